@@ -150,7 +150,11 @@ class GeoGrid:
 
     def latlon_to_enu(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
         """(lat_deg, lon_deg) -> local (east_m, north_m) on the tangent plane."""
-        e, n, _ = pymap3d.geodetic2enu(lat_deg, lon_deg, 0.0, self.lat_deg, self.lon_deg, 0.0)
+        # The tangent plane rises above the ellipsoid away from the origin (about
+        # d^2 / 2R: 2 m at 5 km).  Evaluate the point at the height that puts it on
+        # the plane (u = 0), so that this is the exact inverse of enu_to_latlon.
+        _, _, u = pymap3d.geodetic2enu(lat_deg, lon_deg, 0.0, self.lat_deg, self.lon_deg, 0.0)
+        e, n, _ = pymap3d.geodetic2enu(lat_deg, lon_deg, -float(u), self.lat_deg, self.lon_deg, 0.0)
         return (float(e), float(n))
 
     def grid_to_latlon(self, row: float, col: float) -> tuple[float, float]:
