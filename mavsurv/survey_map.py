@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -21,6 +22,8 @@ from mavsurv.grid import Cell, GeoGrid, king_distances
 
 DEFAULT_HORIZON = 30
 """The paper's N_TS (Table I)."""
+
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -210,8 +213,8 @@ class SurveyMap:
 # -- validation helpers ----------------------------------------------------------------
 def _validate(m: SurveyMap, path: str | None) -> None:
     grid = m.grid
-    if not m.name or any(ch in m.name for ch in "/\\\0"):
-        raise MapError("name", f"'{m.name}' is not a usable name", path)
+    if not _NAME_RE.fullmatch(m.name):
+        raise MapError("name", f"'{m.name}' is not a usable name (letters, digits, '.', '-', '_')", path)
     if not (math.isfinite(m.altitude_m) and m.altitude_m > 0):
         raise MapError("altitude_m", f"must be positive, got {m.altitude_m}", path)
     if m.horizon <= 0:

@@ -1,0 +1,144 @@
+"""``mavsurv plan`` and ``mavsurv reproduce``: learn a patrol route, reproduce Table II."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import click
+
+from mavsurv import atomic
+from mavsurv.cli import main
+from mavsurv.cli.common import Progress, echo_json
+from mavsurv.survey_map import SurveyMap
+
+
+#: The planner's methods (checked against mavsurv.planner.METHODS by a test); kept
+#: literal so that ``--help`` does not import the learners.
+METHOD_NAMES = ("improved", "paper", "scheduled", "exact")
+
+
+def _load_map(path: str) -> SurveyMap:
+    return SurveyMap.from_yaml(path)
+
+
+def _fmt_route(cells: Any) -> str:
+    return " -> ".join(f"[{r},{c}]" for r, c in cells)
+
+
+@main.command("plan")
+@click.option("--grid", "grid_path", required=True, type=click.Path(dir_okay=False),
+              help="Map file (map.yaml).")
+@click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
+              help="improved (default), paper (literal Lee & Cha), scheduled (Junell et al.), exact (DP).")
+@click.option("--seed", default=0, show_default=True, type=int, help="Random seed.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+              help="Write route.json, plots and mission files here.")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
+              help="Numbering of the exported mission files.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
+def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopilot: str,
+             as_json: bool, quiet: bool) -> None:
+    """Learn a patrol route over a map and print it (optionally write files).
+
+    Prints the route, its reward, the exact optimum, the gap and the learner's
+    iterations.  With --out DIR it writes route.json, route.png (the route on
+    the grid), convergence.png (ΔV history with phase boundaries) and the
+    mission as <name>.plan, <name>.waypoints, <name>.geojson and <name>.kml.
+    """
+    from mavsurv.planner import plan
+
+    smap = _load_map(grid_path)
+    with Progress(f"learning ({method})", 0 if method == "exact" else 1, quiet or as_json) as bar:
+        result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar)
+    route = result.route
+
+    written: list[Path] = []
+    if out_dir is not None:
+        written = _write_outputs(Path(out_dir), result, autopilot)
+
+    if as_json:
+        doc = route.to_dict()
+        doc.pop("map", None)
+        doc["map_name"] = smap.name
+        doc["files"] = [str(p) for p in written]
+        echo_json(doc)
+        return
+    gap = route.gap
+    click.echo(f"{smap.name}: method {route.method}, seed {route.seed}")
+    click.echo(f"route ({len(route.cells) - 1} actions): {_fmt_route(route.cells)}")
+    click.echo(f"targets visited: {', '.join(route.targets_visited) or 'none'}"
+               f"{'' if route.reaches_end else '  (does NOT reach the end)'}")
+    click.echo(
+        f"reward {route.reward:.2f}  optimum {route.optimal_reward:.2f}  "
+        f"gap {gap * 100:.2f} %  iterations {route.iterations:,}"
+        if math.isfinite(gap) else f"reward {route.reward:.2f}  iterations {route.iterations:,}"
+    )
+    for p in written:
+        click.echo(f"wrote {p}")
+
+
+def _write_outputs(out: Path, result: Any, autopilot: str) -> list[Path]:
+    """Render everything in memory first, then write each file atomically."""
+    from mavsurv import formats
+    from mavsurv.mission_builder import MissionOptions, build_mission
+
+    route = result.route
+    smap = route.survey_map
+    mission = build_mission(route, MissionOptions(autopilot=autopilot))  # type: ignore[arg-type]
+    texts: dict[str, str] = {"route.json": route.to_json()}
+    for fmt, suffix in (("plan", ".plan"), ("wpl", ".waypoints"), ("geojson", ".geojson"), ("kml", ".kml")):
+        texts[smap.name + suffix] = formats.dumps(mission, fmt)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in texts.items():
+        atomic.write_text(out / name, text)
+        written.append(out / name)
+
+    from mavsurv.plots import plot_history, plot_route
+
+    plot_route(smap, route.cells, out / "route.png",
+               title=f"{smap.name}: {route.method} (seed {route.seed})", reward=route.reward)
+    written.append(out / "route.png")
+    if result.history is not None:
+        plot_history(result.history, out / "convergence.png",
+                     title=f"{smap.name}: {route.method} (seed {route.seed}) — ΔV and convergence criteria")
+        written.append(out / "convergence.png")
+    return written
+
+
+@main.command("reproduce")
+@click.option("--grid", "grid_path", required=True, type=click.Path(dir_okay=False), help="Map file.")
+@click.option("--trials", default=500, show_default=True, type=click.IntRange(min=1), help="Trials per method.")
+@click.option("--seed", default=0, show_default=True, type=int, help="Base seed.")
+@click.option("--tune", is_flag=True, help="Tune (C_lr, C_avg, C_std) by Nelder-Mead first.")
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Processes (default: all cores).")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Write table.md and table.json here.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as one JSON object.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
+def reproduce_cmd(grid_path: str, trials: int, seed: int, tune: bool, workers: int | None,
+                  out_dir: str | None, as_json: bool, quiet: bool) -> None:
+    """Reproduce the paper's Table II (proposed vs scheduled) on a map."""
+    import json
+
+    from mavsurv.reproduce import reproduce
+
+    smap = _load_map(grid_path)
+    with Progress("reproducing", trials, quiet or as_json) as bar:
+        res = reproduce(smap, trials=trials, seed=seed, workers=workers, tune=tune,
+                        progress=None if bar.quiet else bar)
+    md = res.to_markdown()
+    doc = res.to_dict()
+    if out_dir is not None:
+        out = Path(out_dir)
+        atomic.write_text(out / "table.md", md + ("" if md.endswith("\n") else "\n"))
+        atomic.write_text(out / "table.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    if as_json:
+        echo_json(doc)
+    else:
+        click.echo(md)
+        if out_dir is not None:
+            click.echo(f"wrote {os.path.join(out_dir, 'table.md')} and table.json")
