@@ -1,0 +1,268 @@
+"""The numba learning kernel: one loop for the paper's method, the scheduled
+baseline and the improved planner, selected by flags (see :mod:`.params`).
+
+Design notes (why it looks like this):
+
+* The MDP is deterministic and tabular, so one environment step is two array
+  reads (``next_state``, ``reward``/``done``); the kernel keeps the value table,
+  the visit counts and everything it records in preallocated arrays.
+* ΔV is computed per N_u batch from the states touched in that batch only
+  (their value at first touch is saved), so it costs O(N_u), never O(n_states).
+* Criteria (4) and (5) use running sums over a ring buffer of the last N_c
+  ΔV values, so checking them costs O(1) per batch.
+* Randomness comes only from the xoshiro256** state passed in (:mod:`.rng`).
+* ``nogil=True``: :mod:`mavsurv.reproduce` runs trials on threads.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from mavsurv.learners.rng import below, uniform
+
+ALPHA_POWER, ALPHA_HARMONIC, ALPHA_ONE = 0, 1, 2
+CRIT_DV, CRIT_FIXED, CRIT_RESIDUAL = 0, 1, 2
+# out[] slots
+OUT_STEPS, OUT_HIST, OUT_PHASES, OUT_CAPPED, OUT_ROUTE_LEN = 0, 1, 2, 3, 4
+OUT_SIZE = 5
+
+
+@njit(cache=True, nogil=True)
+def _look_ahead(next_state, reward, values, s, gamma, greedy_v, offset):
+    """(greedy action, max_a Q(s, a)) scanning actions from ``offset``; ties keep the first seen."""
+    n_a = next_state.shape[1]
+    best_score = -np.inf
+    best_a = 0
+    q_max = -np.inf
+    for k in range(n_a):
+        a = k + offset
+        if a >= n_a:
+            a -= n_a
+        ns = next_state[s, a]
+        v = values[ns] if ns >= 0 else 0.0
+        q = reward[s, a] + gamma * v
+        score = v if greedy_v else q
+        if score > best_score:
+            best_score = score
+            best_a = a
+        if q > q_max:
+            q_max = q
+    return best_a, q_max
+
+
+@njit(cache=True, nogil=True)
+def learn_kernel(
+    next_state, reward, done, s0, values, visits, alpha_table,
+    backup_max, alpha_mode, gamma, greedy_v, tie_random,
+    n_random, learn_random, greedy_probs, criterion, phase_steps,
+    n_u, n_c, c_avg, c_std, std_square, max_over_phase, dv_update_sum,
+    reset_visits, visits_from, residual_tol, max_steps,
+    rng, record, hist_iter, hist_dv, hist_avg, hist_std, phase_start, route_actions, out,
+):
+    """Run one learning trial in place on ``values``; returns the number of steps.
+
+    ``out`` receives (steps, history length, phases started, capped flag,
+    route length); ``route_actions`` the converged check episode's actions
+    ("residual" criterion only).  Arguments mirror :class:`.params.LearnerParams`.
+    """
+    n_states, n_a = next_state.shape
+    n_phases = greedy_probs.shape[0]
+    n_table = alpha_table.shape[0]
+    c_lr = alpha_table[1] if n_table > 1 else 0.0
+    stamp = np.full(n_states, -1, dtype=np.int64)
+    t_idx = np.empty(n_u, dtype=np.int64)
+    t_old = np.empty(n_u, dtype=np.float64)
+    ring = np.zeros(n_c, dtype=np.float64)
+    ep_actions = np.empty(route_actions.shape[0], dtype=np.int64)
+    n_touched = 0
+    batch = 0
+    batch_upd = 0.0
+    n_hist = 0
+    win_n = 0
+    win_pos = 0
+    win_sum = 0.0
+    win_sq = 0.0
+    phase_max = 0.0
+    capped = 0
+    route_len = 0
+
+    p = -1 if n_random > 0 else 0
+    g = 0.0 if p < 0 else greedy_probs[0]
+    learn = learn_random if p < 0 else True
+    phase_begin = 0
+    if p == 0:
+        phase_start[0] = 0
+    check_ep = criterion == CRIT_RESIDUAL and p == 0 and g >= 1.0
+    ep_res = 0.0
+    ep_len = 0
+    s = s0
+    step = 0
+    while True:
+        if step >= max_steps:
+            capped = 1
+            break
+        # -- act ------------------------------------------------------------------
+        if check_ep or g >= 1.0:
+            is_greedy = True
+        elif g <= 0.0:
+            is_greedy = False
+        else:
+            is_greedy = uniform(rng) < g
+        a_g = 0
+        q_max = 0.0
+        if is_greedy or (backup_max and learn):
+            offset = below(rng, n_a) if tie_random else 0
+            a_g, q_max = _look_ahead(next_state, reward, values, s, gamma, greedy_v, offset)
+        a = a_g if is_greedy else below(rng, n_a)
+        ns = next_state[s, a]
+        d = done[s, a]
+        # -- learn ----------------------------------------------------------------
+        if learn:
+            old = values[s]
+            if backup_max:
+                target = q_max
+            else:
+                target = reward[s, a] + (0.0 if d else gamma * values[ns])
+            if alpha_mode == ALPHA_ONE:
+                new = target
+            else:
+                n = visits[s] + visits_from
+                visits[s] += 1
+                if alpha_mode == ALPHA_POWER:
+                    alpha = alpha_table[n] if n < n_table else c_lr**n
+                else:
+                    alpha = 1.0 / (n if n > 0 else 1)
+                new = old + alpha * (target - old)
+            values[s] = new
+            diff = abs(new - old)
+            if stamp[s] != batch:
+                stamp[s] = batch
+                t_idx[n_touched] = s
+                t_old[n_touched] = old
+                n_touched += 1
+            batch_upd += diff
+            if check_ep and diff > ep_res:
+                ep_res = diff
+        if check_ep and ep_len < ep_actions.shape[0]:
+            ep_actions[ep_len] = a
+            ep_len += 1
+        step += 1
+        phase_done = False
+        # -- episode end ----------------------------------------------------------
+        if d:
+            s = s0
+            if criterion == CRIT_RESIDUAL and p >= 0:
+                if check_ep and ep_res <= residual_tol:
+                    phase_done = True
+                    route_len = ep_len
+                    for k in range(ep_len):
+                        route_actions[k] = ep_actions[k]
+                # explore and check episodes alternate unless the phase is greedy
+                check_ep = True if g >= 1.0 else not check_ep
+            ep_res = 0.0
+            ep_len = 0
+        else:
+            s = ns
+        # -- ΔV batch -------------------------------------------------------------
+        if step % n_u == 0:
+            if dv_update_sum:
+                dv = batch_upd
+            else:
+                dv = 0.0
+                for k in range(n_touched):
+                    dv += abs(values[t_idx[k]] - t_old[k])
+            n_touched = 0
+            batch += 1
+            batch_upd = 0.0
+            avg = np.nan
+            sd = np.nan
+            if p >= 0:
+                if win_n == n_c:
+                    o = ring[win_pos]
+                    win_sum -= o
+                    win_sq -= o * o
+                else:
+                    win_n += 1
+                ring[win_pos] = dv
+                win_sum += dv
+                win_sq += dv * dv
+                win_pos += 1
+                if win_pos == n_c:
+                    win_pos = 0
+                if dv > phase_max:
+                    phase_max = dv
+                if win_n == n_c:
+                    m = phase_max if max_over_phase else np.max(ring)
+                    mu = win_sum / n_c
+                    if std_square:
+                        var = (win_sq - win_sum * mu) / (n_c - 1)
+                    else:  # eq. 5 as printed: the deviations are not squared
+                        var = (win_sum - n_c * mu) / (n_c - 1)
+                    if var < 0.0:
+                        var = 0.0
+                    if m > 0.0:
+                        avg = mu / m * 100.0
+                        sd = math.sqrt(var) / m * 100.0
+                    else:
+                        avg = 0.0
+                        sd = 0.0
+                    if criterion == CRIT_DV and avg <= c_avg and sd <= c_std:
+                        phase_done = True
+            if record and n_hist < hist_iter.shape[0]:
+                hist_iter[n_hist] = step
+                hist_dv[n_hist] = dv
+                hist_avg[n_hist] = avg
+                hist_std[n_hist] = sd
+                n_hist += 1
+        if p < 0:
+            if step >= n_random:
+                phase_done = True
+        elif criterion == CRIT_FIXED and step - phase_begin >= phase_steps[p]:
+            phase_done = True
+        # -- next phase -----------------------------------------------------------
+        if phase_done:
+            p += 1
+            if p >= n_phases:
+                break
+            phase_start[p] = step
+            phase_begin = step
+            g = greedy_probs[p]
+            learn = True
+            win_n = 0
+            win_pos = 0
+            win_sum = 0.0
+            win_sq = 0.0
+            phase_max = 0.0
+            if reset_visits:
+                visits[:] = 0
+            if criterion == CRIT_RESIDUAL:
+                # a phase starting between episodes opens with a check if greedy
+                check_ep = s == s0 and g >= 1.0
+                ep_res = 0.0
+                ep_len = 0
+    out[OUT_STEPS] = step
+    out[OUT_HIST] = n_hist
+    out[OUT_PHASES] = min(p + 1, n_phases) if p >= 0 else 0
+    out[OUT_CAPPED] = capped
+    out[OUT_ROUTE_LEN] = route_len
+    return step
+
+
+@njit(cache=True, nogil=True)
+def greedy_route(next_state, reward, done, s0, values, gamma, greedy_v, actions_out):
+    """Greedy rollout from ``s0`` (ties to the lowest action); returns (length, reward)."""
+    s = s0
+    total = 0.0
+    n = 0
+    for _ in range(actions_out.shape[0]):
+        a, _q = _look_ahead(next_state, reward, values, s, gamma, greedy_v, 0)
+        actions_out[n] = a
+        n += 1
+        total += reward[s, a]
+        if done[s, a]:
+            break
+        s = next_state[s, a]
+    return n, total
