@@ -26,16 +26,30 @@ class MavCmd(IntEnum):
     NAV_RETURN_TO_LAUNCH = 20
     NAV_LAND = 21
     NAV_TAKEOFF = 22
+    NAV_LOITER_TO_ALT = 31
+    NAV_VTOL_TAKEOFF = 84
+    NAV_VTOL_LAND = 85
     NAV_DELAY = 93
+    CONDITION_DELAY = 112
+    CONDITION_YAW = 115
     DO_SET_MODE = 176
     DO_JUMP = 177
     DO_CHANGE_SPEED = 178
     DO_SET_HOME = 179
+    DO_SET_SERVO = 183
+    DO_LAND_START = 189
+    DO_SET_ROI = 201
+    DO_DIGICAM_CONTROL = 203
+    DO_MOUNT_CONTROL = 205
+    DO_SET_CAM_TRIGG_DIST = 206
     DO_SET_MISSION_CURRENT = 224
     COMPONENT_ARM_DISARM = 400
     MISSION_START = 300
     SET_MESSAGE_INTERVAL = 511
     REQUEST_MESSAGE = 512
+    DO_GIMBAL_MANAGER_PITCHYAW = 1000
+    IMAGE_START_CAPTURE = 2000
+    IMAGE_STOP_CAPTURE = 2001
     NAV_FENCE_RETURN_POINT = 5000
     NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
     NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
@@ -182,6 +196,23 @@ class MissionItem:
                 raise ValueError(f"longitude y={self.y} (degE7) not understood.")
         if self.mission_type not in (0, 1, 2):
             raise ValueError(f"mission_type={self.mission_type} not understood.")
+        for name in ("frame", "command", "mission_type"):
+            object.__setattr__(self, name, int(getattr(self, name)))  # plain ints, not enum members
+        for name in _FLOAT_FIELDS:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ValueError(f"{name}={v!r} not understood (a number expected).")
+            # One NaN object for every "not set": records compare and hash by value,
+            # and NaN != NaN would otherwise make equal missions unequal.
+            object.__setattr__(self, name, math.nan if math.isnan(v) else float(v))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, MissionItem):
+            return NotImplemented
+        return _key(self) == _key(other)
+
+    def __hash__(self) -> int:
+        return hash(_key(self))
 
     @property
     def lat_deg(self) -> float:
@@ -201,6 +232,21 @@ class MissionItem:
     def with_seq(self, seq: int) -> MissionItem:
         """A copy with another sequence number."""
         return replace(self, seq=seq)
+
+
+_FLOAT_FIELDS = ("param1", "param2", "param3", "param4", "z")
+
+
+def _key(it: MissionItem) -> tuple[object, ...]:
+    # NaN params are "not set": equal to each other, so map them to None for comparison.
+    def f(v: float) -> float | None:
+        return None if math.isnan(v) else v
+
+    return (
+        it.seq, it.frame, it.command, it.current, it.autocontinue,
+        f(it.param1), f(it.param2), f(it.param3), f(it.param4),
+        it.x, it.y, f(it.z), it.mission_type,
+    )
 
 
 #: Commands whose x/y/z are a position to fly to or a point of a shape.
