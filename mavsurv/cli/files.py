@@ -1,0 +1,192 @@
+"""``mavsurv export`` and ``mavsurv show``: convert and inspect mission files.
+
+Also the mission-builder flags (``--hold-s``, ``--speed-m-s``, ``--loop N|forever``,
+``--simplify``, ``--finish``, ``--no-fence``, ...) as one decorator,
+:func:`builder_flags`, for every command that builds a mission from a route.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+from mavsurv.cli import main
+
+AUTOPILOT_CHOICE = click.Choice(["px4", "ardupilot"])
+FORMAT_CHOICE = click.Choice(["plan", "wpl", "geojson", "kml"])
+_BUILDER_KEYS = (
+    "hold_s", "cell_hold_s", "acceptance_radius_m", "speed_m_s", "altitude_m",
+    "finish", "loop", "simplify", "no_fence", "fence_margin_m",
+)
+
+
+class LoopParam(click.ParamType):
+    """``--loop N`` (repeats after the first pass, N >= 0) or ``--loop forever`` (-1)."""
+
+    name = "N|forever"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> int:
+        if isinstance(value, int):
+            return value
+        text = str(value).strip().lower()
+        if text in ("forever", "-1", "inf"):
+            return -1
+        try:
+            n = int(text)
+        except ValueError:
+            self.fail(f"{value!r} is not a whole number or 'forever'", param, ctx)
+        if n < 0:
+            self.fail(f"{n} is negative (use 'forever' for an endless patrol)", param, ctx)
+        return n
+
+
+def builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
+    """Add the mission-builder options to a click command (all default to None = MissionOptions' default)."""
+    opts = [
+        click.option("--hold-s", type=click.FloatRange(min=0), default=None,
+                     help="Hover time at target cells [s] (default 5)."),
+        click.option("--cell-hold-s", type=click.FloatRange(min=0), default=None,
+                     help="Hover time at ordinary cells [s] (default 0: fly through)."),
+        click.option("--acceptance-radius-m", type=click.FloatRange(min=0, min_open=True), default=None,
+                     help="Waypoint acceptance radius [m] (default a quarter of the cell size)."),
+        click.option("--speed-m-s", type=click.FloatRange(min=0, min_open=True), default=None,
+                     help="Cruise ground speed [m/s] (default 5)."),
+        click.option("--altitude-m", type=click.FloatRange(min=0, min_open=True), default=None,
+                     help="Flight altitude above home [m] (default the map's altitude_m)."),
+        click.option("--finish", type=click.Choice(["land", "rtl"]), default=None,
+                     help="Land at the end cell (default) or return to launch."),
+        click.option("--loop", type=LoopParam(), default=None,
+                     help="Patrol loop: repeat the route N more times, or 'forever' (ArduPilot only)."),
+        click.option("--simplify", is_flag=True, default=None,
+                     help="Merge straight runs of cells (targets, start and end are kept)."),
+        click.option("--no-fence", is_flag=True, default=None, help="No geofence."),
+        click.option("--fence-margin-m", type=click.FloatRange(min=0), default=None,
+                     help="Inclusion fence distance beyond the grid edge [m] (default one cell)."),
+    ]
+    for o in reversed(opts):
+        f = o(f)
+    return f
+
+
+def options_from_flags(autopilot: str, **flags: Any) -> Any:
+    """A MissionOptions from :func:`builder_flags` values (None = default)."""
+    from mavsurv.mission_builder import MissionOptions
+
+    kw: dict[str, Any] = {"autopilot": autopilot}
+    for key in ("hold_s", "cell_hold_s", "acceptance_radius_m", "speed_m_s", "altitude_m",
+                "finish", "loop", "fence_margin_m"):
+        if flags.get(key) is not None:
+            kw[key] = flags[key]
+    if flags.get("simplify"):
+        kw["simplify"] = True
+    if flags.get("no_fence"):
+        kw["fence"] = False
+    return MissionOptions(**kw)
+
+
+def _given_builder_flags(flags: dict[str, Any]) -> list[str]:
+    return ["--" + k.replace("_", "-") for k in _BUILDER_KEYS if flags.get(k) not in (None, False)]
+
+
+def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any:
+    """A route.json (built with the flags) or a mission file (flags refused) as a Mission."""
+    from mavsurv import formats
+    from mavsurv.mission_builder import build_mission
+    from mavsurv.route import Route
+
+    if Path(path).suffix.lower() == ".json":
+        return build_mission(Route.read(path), options_from_flags(autopilot or "px4", **flags))
+    given = _given_builder_flags(flags)
+    if given:
+        raise click.UsageError(f"{', '.join(given)} only apply to a route.json input, not to {path}")
+    return formats.read(path, autopilot=autopilot)  # type: ignore[arg-type]
+
+
+@main.command("export")
+@click.argument("input_path", metavar="INPUT", type=click.Path(dir_okay=False))
+@click.option("--format", "fmt", type=FORMAT_CHOICE, required=True, help="Output format.")
+@click.option("--autopilot", type=AUTOPILOT_CHOICE, default=None,
+              help="Numbering of the output (default: the input's; px4 for route.json).")
+@click.option("-o", "--output", "output", type=click.Path(dir_okay=False, allow_dash=True), default=None,
+              help="Output file, '-' for stdout (default: INPUT's name with the format's suffix, beside it).")
+@builder_flags
+def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | None, **flags: Any) -> None:
+    """Convert a route.json or a mission file (.plan, .waypoints) to another format.
+
+    A route.json is built into a mission with the builder options below; a
+    mission file is converted item for item (--autopilot renumbers it).
+    """
+    from mavsurv import formats
+
+    mission = load_mission(input_path, autopilot, flags)
+    text = formats.dumps(mission, fmt)
+    if output == "-":
+        click.echo(text, nl=False)
+        return
+    src = Path(input_path)
+    target = Path(output) if output else src.with_name(src.stem + formats.FORMATS[fmt])
+    from mavsurv.atomic import write_text
+
+    write_text(target, text)
+    fence = f"{len(mission.fence)} fence items" if fmt != "wpl" else "no fence: WPL holds none"
+    click.echo(f"wrote {target} ({mission.autopilot}, {len(mission.items)} items, {fence})", err=True)
+
+
+def _num(v: float, fmt: str = "{:g}") -> str:
+    return "nan" if math.isnan(v) else fmt.format(v)
+
+
+def item_table(items: Any, title: str) -> list[str]:
+    """Rows of a fixed-width table of mission items."""
+    from mavsurv.formats._common import GLOBAL_FRAME_INTS, command_name
+
+    lines = [title, f"{'seq':>4}  {'command':<34} {'frame':>5}  {'p1':>7} {'p2':>7} {'p3':>7} {'p4':>7}  "
+                    f"{'lat/x':>12} {'lon/y':>12} {'alt/z':>8}"]
+    for it in items:
+        glob = it.frame in GLOBAL_FRAME_INTS
+        x = f"{it.lat_deg:.7f}" if glob else str(it.x)
+        y = f"{it.lon_deg:.7f}" if glob else str(it.y)
+        name = f"{command_name(it.command)} ({it.command})"
+        lines.append(
+            f"{it.seq:>4}  {name:<34} {it.frame:>5}  {_num(it.param1):>7} {_num(it.param2):>7} "
+            f"{_num(it.param3):>7} {_num(it.param4):>7}  {x:>12} {y:>12} {_num(it.z):>8}"
+        )
+    return lines
+
+
+@main.command("show")
+@click.argument("mission_path", metavar="MISSION_FILE", type=click.Path(dir_okay=False))
+@click.option("--autopilot", type=AUTOPILOT_CHOICE, default=None,
+              help="Show in this numbering (default: the file's).")
+@click.option("--png", "png_path", type=click.Path(dir_okay=False), default=None,
+              help="Also render the mission (path, waypoints, fence) to this PNG.")
+def show_cmd(mission_path: str, autopilot: str | None, png_path: str | None) -> None:
+    """Print a mission file (.plan, .waypoints or route.json) as a table of items."""
+    mission = load_mission(mission_path, autopilot, {})
+    out = [
+        f"{mission_path}: {mission.autopilot}, {len(mission.items)} mission items, "
+        f"{len(mission.fence)} fence items, {len(mission.rally)} rally points",
+        f"home {mission.home_lat_deg:.7f} {mission.home_lon_deg:.7f} {mission.home_alt_m:g} m AMSL, "
+        f"cruise {mission.cruise_speed_m_s:g} m/s",
+        "",
+        *item_table(mission.items, "mission:"),
+    ]
+    if mission.fence:
+        out += ["", *item_table(mission.fence, "fence:")]
+    if mission.rally:
+        out += ["", *item_table(mission.rally, "rally:")]
+    click.echo("\n".join(out))
+    if png_path:
+        from mavsurv.mission_plot import write_png
+
+        write_png(png_path, mission)
+        click.echo(f"wrote {png_path}", err=True)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
