@@ -1,0 +1,13 @@
+"""A bundled point-mass autopilot that speaks MAVLink 2 over UDP (``mavsurv emulate``).
+
+Pure parts: :mod:`~mavsurv.emulator.dynamics` (point mass), :mod:`~mavsurv.emulator.protocol`
+(mission-protocol state machine), :mod:`~mavsurv.emulator.navigator` (modes and mission
+execution), :mod:`~mavsurv.emulator.commands` (commands and parameters).  The thin UDP loop
+is :mod:`~mavsurv.emulator.vehicle`.  Nothing here imports the planner.
+"""
+
+from __future__ import annotations
+
+from mavsurv.emulator.vehicle import DEFAULT_HOME, Emulator, VehicleState
+
+__all__ = ["DEFAULT_HOME", "Emulator", "VehicleState"]

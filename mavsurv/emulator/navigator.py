@@ -1,0 +1,561 @@
+"""Mission execution and flight modes on top of the point mass: the emulated autopilot's brain.
+
+Pure and driven by :meth:`Navigator.step` with a fixed ``dt_s`` of simulated
+time.  It keeps no socket and no wall clock; what a client should hear about
+(an item reached, the current item changed, a mode change, a status text) is
+queued in :attr:`Navigator.events` for the socket layer to drain.
+
+Mission semantics (documented in docs/emulator.md):
+
+* NAV_TAKEOFF climbs vertically to its altitude (the item's lat/lon is not
+  flown to); on the ground without a takeoff item, PX4 climbs to
+  ``takeoff_alt_m`` first, ArduPilot refuses ("Auto: Missing Takeoff Cmd").
+* NAV_WAYPOINT: reached inside the acceptance radius (param2, else the
+  parameter) and 1 m vertically; then holds param1 seconds.
+* DO_JUMP: param1 target seq, param2 repeats (-1 = forever, both flavours);
+  DO_CHANGE_SPEED: param2 m/s (-1 unchanged, -2 default).
+* NAV_LAND lands at its position, NAV_RETURN_TO_LAUNCH flies home and lands;
+  both disarm on touchdown.
+* Every item produces MISSION_ITEM_REACHED, DO commands included.  At the end
+  PX4 switches to LOITER, ArduPilot stays in AUTO hovering at the last point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from mavsurv.emulator.dynamics import Body, Geo, Limits, step
+from mavsurv.emulator.modes import BOOT_MODE, MODE_FOR, Behaviour, behaviour_of
+from mavsurv.emulator.protocol import Note
+from mavsurv.mission import MavCmd, MavFrame, MissionItem
+
+#: MAV_RESULT values (common.xml).
+ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
+#: MAV_LANDED_STATE values.
+ON_GROUND, IN_AIR, TAKING_OFF, LANDING = 1, 2, 3, 4
+#: MISSION_STATE values (MISSION_CURRENT.mission_state).
+NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE = 1, 2, 3, 4, 5
+
+_ALT_ACCEPT_M = 1.0
+_MAX_INSTANT_ITEMS = 64  # per step: guards against DO_JUMP loops without a NAV item
+_NAV_HOLD = frozenset({16, 82, 17, 18, 19})  # fly-to-position commands
+
+
+@dataclass(slots=True)
+class FlightParams:
+    """Tunables behind the PARAM interface (SI units; the param layer converts)."""
+
+    cruise_speed_m_s: float = 10.0
+    acceptance_radius_m: float = 2.0
+    takeoff_alt_m: float = 10.0
+    rtl_alt_m: float = 30.0
+    land_speed_m_s: float = 1.5
+
+
+@dataclass(frozen=True, slots=True)
+class Reached:
+    """MISSION_ITEM_REACHED for ``seq``."""
+
+    seq: int
+
+
+@dataclass(frozen=True, slots=True)
+class CurrentChanged:
+    """The current mission item (or mission state) changed: send MISSION_CURRENT."""
+
+    seq: int
+
+
+@dataclass(frozen=True, slots=True)
+class StateChanged:
+    """Armed, mode or landed state changed: send HEARTBEAT / EXTENDED_SYS_STATE now."""
+
+    what: str
+    value: str
+
+
+Event = Reached | CurrentChanged | StateChanged | Note
+
+
+@dataclass(slots=True)
+class _Leg:
+    """Progress through the current item (or the current RTL/land/takeoff manoeuvre)."""
+
+    phase: str = "start"
+    hold_until_s: float = math.inf
+    target: tuple[float, float, float] | None = None
+
+
+@dataclass(slots=True)
+class Navigator:
+    """The emulated autopilot: modes, arming, mission execution, point-mass flight.
+
+    Args:
+        flavour: "px4" or "ardupilot" (mode names, home slot, takeoff rule).
+        geo: home position and the ENU frame around it.
+        limits: kinematic limits.
+        params: tunables.
+    """
+
+    flavour: str
+    geo: Geo
+    limits: Limits = field(default_factory=Limits)
+    params: FlightParams = field(default_factory=FlightParams)
+    body: Body = field(default_factory=Body)
+    armed: bool = False
+    mode: str = ""
+    sim_time_s: float = 0.0
+    items: tuple[MissionItem, ...] = ()
+    current_seq: int = 0
+    reached: list[int] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+    finished: bool = False
+    speed_m_s: float | None = None
+    _jumps: dict[int, int] = field(default_factory=dict)
+    _leg: _Leg = field(default_factory=_Leg)
+    _hold_at: tuple[float, float, float] | None = None
+    _takeoff_to: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.flavour not in ("px4", "ardupilot"):
+            raise ValueError(f"flavour={self.flavour!r} not understood.")
+        if not self.mode:
+            self.mode = BOOT_MODE[self.flavour]
+        self.current_seq = self.first_seq
+
+    # ----------------------------------------------------------- queries
+    @property
+    def first_seq(self) -> int:
+        """First flown item: 1 with ArduPilot's home slot, else 0."""
+        return 1 if self.flavour == "ardupilot" else 0
+
+    @property
+    def landed(self) -> bool:
+        """On the ground and not climbing."""
+        return self.body.u_m <= 0.05 and self.body.vu_m_s <= 0.0
+
+    @property
+    def behaviour(self) -> Behaviour:
+        """What the current mode does."""
+        return behaviour_of(self.flavour, self.mode)
+
+    @property
+    def mission_total(self) -> int:
+        """Item count as MISSION_CURRENT.total reports it (ArduPilot's home excluded)."""
+        n = len(self.items)
+        return max(0, n - 1) if self.flavour == "ardupilot" else n
+
+    @property
+    def mission_state(self) -> int:
+        """MISSION_STATE for MISSION_CURRENT."""
+        if self.mission_total == 0:
+            return NO_MISSION
+        if self.finished:
+            return COMPLETE
+        if self.behaviour is Behaviour.MISSION and self.armed:
+            return ACTIVE
+        return PAUSED if self.reached else NOT_STARTED
+
+    @property
+    def landed_state(self) -> int:
+        """MAV_LANDED_STATE."""
+        if self.landed:
+            return ON_GROUND
+        if self.body.vu_m_s > 0.2 and self.body.u_m < 2.0:
+            return TAKING_OFF
+        if self.body.vu_m_s < -0.2 and self.body.u_m < 2.0:
+            return LANDING
+        return IN_AIR
+
+    def has_mission(self) -> bool:
+        """Whether there is anything to fly."""
+        return self.mission_total > 0
+
+    # ---------------------------------------------------------- commands
+    def note(self, text: str, severity: int = 6, event: str = "note") -> None:
+        """Queue a STATUSTEXT."""
+        self.events.append(Note(text, severity, event))
+
+    def arm(self, arm: bool, *, force: bool = False) -> int:
+        """COMPONENT_ARM_DISARM; returns a MAV_RESULT."""
+        if arm == self.armed:
+            return ACCEPTED
+        if arm:
+            if self.flavour == "ardupilot" and self.behaviour is Behaviour.MISSION and not self._takeoff_first_ok():
+                self.note("Auto: Missing Takeoff Cmd", 4)
+                return FAILED
+            self._set_armed(True)
+            return ACCEPTED
+        if not self.landed and not force:
+            self.note("Disarming denied: vehicle in the air", 4)
+            return DENIED
+        if not self.landed:
+            self.body = Body(e_m=self.body.e_m, n_m=self.body.n_m)  # forced in the air: drops
+        self._set_armed(False)
+        return ACCEPTED
+
+    def set_mode(self, mode: str) -> int:
+        """Switch flight mode; returns a MAV_RESULT."""
+        b = behaviour_of(self.flavour, mode)
+        if b is Behaviour.MISSION and not self.has_mission():
+            self.note("Mission rejected: no mission uploaded", 4)
+            return DENIED
+        if (
+            b is Behaviour.MISSION
+            and self.flavour == "ardupilot"
+            and self.armed
+            and self.landed
+            and not self._takeoff_first_ok()
+        ):
+            self.note("Auto: Missing Takeoff Cmd", 4)
+            return FAILED
+        if b is Behaviour.TAKEOFF and not self.armed:
+            return DENIED
+        if b is Behaviour.MISSION and self.finished:
+            self.restart()  # re-engaging a completed mission flies it again
+        self._enter_mode(mode)
+        return ACCEPTED
+
+    def start_mission(self, first: float, last: float) -> int:
+        """MAV_CMD_MISSION_START with p1 first item, p2 last item."""
+        if not self.has_mission():
+            self.note("Mission start rejected: no mission", 4)
+            return DENIED
+        if self.flavour == "ardupilot":
+            # ArduCopter: p1/p2 must be 0 (or unset); switches to AUTO and starts.
+            if any(math.isfinite(p) and p != 0 for p in (first, last)):
+                return DENIED
+            return self.set_mode("AUTO")
+        seq = int(first) if math.isfinite(first) else -1
+        if not -1 <= seq < len(self.items):
+            return DENIED
+        if seq >= 0:
+            self.set_current(seq)
+        elif self.finished:
+            self.restart()
+        self._enter_mode("MISSION")
+        if not self.armed:
+            self._set_armed(True)  # PX4 arms on MISSION_START
+        return ACCEPTED
+
+    def takeoff(self, alt_m: float) -> int:
+        """MAV_CMD_NAV_TAKEOFF outside a mission (alt relative to home; NaN = default)."""
+        if not self.armed:
+            self.note("Takeoff denied: disarmed", 4)
+            return DENIED
+        if self.flavour == "ardupilot" and self.mode != "GUIDED":
+            return FAILED
+        alt = alt_m if math.isfinite(alt_m) and alt_m > 0 else self.params.takeoff_alt_m
+        self._enter_mode(MODE_FOR[self.flavour][Behaviour.TAKEOFF])
+        self._takeoff_to = alt
+        return ACCEPTED
+
+    def change_speed(self, speed_m_s: float) -> int:
+        """DO_CHANGE_SPEED p2: m/s, -1 unchanged, -2 default."""
+        if not math.isfinite(speed_m_s) or speed_m_s == -1:
+            return ACCEPTED
+        if speed_m_s == -2:
+            self.speed_m_s = None
+            return ACCEPTED
+        if speed_m_s <= 0:
+            return DENIED
+        self.speed_m_s = min(speed_m_s, self.limits.max_speed_m_s)
+        return ACCEPTED
+
+    def set_mission(self, items: tuple[MissionItem, ...]) -> None:
+        """A new mission was stored: restart from its first item, counters reset."""
+        self.items = items
+        self.restart()
+
+    def restart(self) -> None:
+        """Back to the first item with fresh DO_JUMP counters."""
+        self._jumps.clear()
+        self.reached.clear()
+        self.finished = False
+        self._leg = _Leg()
+        self.current_seq = self.first_seq if len(self.items) > self.first_seq else 0
+        self.events.append(CurrentChanged(self.current_seq))
+
+    def set_current(self, seq: int, *, reset_jumps: bool = False) -> bool:
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT; False for an invalid seq."""
+        if seq == 0 and self.flavour == "ardupilot" and len(self.items) > 1:
+            seq = 1  # ArduPilot never flies the home slot
+        if not 0 <= seq < len(self.items):
+            self.note(f"Set current rejected: item {seq} does not exist", 4)
+            return False
+        if reset_jumps:
+            self._jumps.clear()
+        self.current_seq = seq
+        self.finished = False
+        self._leg = _Leg()
+        self.events.append(CurrentChanged(seq))
+        return True
+
+    # -------------------------------------------------------------- step
+    def step(self, dt_s: float) -> None:
+        """Advance the simulation by ``dt_s`` seconds of simulated time."""
+        self.sim_time_s += dt_s
+        target: tuple[float, float, float] | None
+        if not self.armed:
+            target = None
+        else:
+            b = self.behaviour
+            if b is Behaviour.MISSION:
+                target = self._mission_target()
+            elif b is Behaviour.RTL:
+                target = self._rtl_target()
+            elif b is Behaviour.LAND:
+                target = self._land_target()
+            elif b is Behaviour.TAKEOFF:
+                target = self._takeoff_target()
+            elif self._takeoff_to is not None:
+                target = self._takeoff_target()
+            else:
+                target = self._hold_target()
+        was_landed = self.landed
+        speed = self.speed_m_s if self.speed_m_s is not None else self.params.cruise_speed_m_s
+        self.body = step(self.body, target, speed, dt_s, self.limits)
+        if self.landed != was_landed:
+            self.events.append(StateChanged("landed", str(self.landed)))
+            if self.landed and self.armed and self._leg.phase in ("descend", "land"):
+                self._touchdown()
+
+    # ------------------------------------------------------------ internals
+    def _set_armed(self, armed: bool) -> None:
+        self.armed = armed
+        self.events.append(StateChanged("armed", str(armed)))
+        self.note("Armed" if armed else "Disarmed", 6, "armed" if armed else "disarmed")
+        if not armed:
+            self._leg = _Leg()
+
+    def _enter_mode(self, mode: str) -> None:
+        if mode != self.mode:
+            self.mode = mode
+            self.events.append(StateChanged("mode", mode))
+            self.events.append(CurrentChanged(self.current_seq))
+        else:
+            return  # same mode again: keep going
+        self._hold_at = None
+        self._takeoff_to = None
+        self._leg = _Leg()
+
+    def _takeoff_first_ok(self) -> bool:
+        """ArduCopter: on the ground, the current item must be a takeoff."""
+        if not self.landed:
+            return True
+        if not 0 <= self.current_seq < len(self.items):
+            return False
+        return self.items[self.current_seq].command == MavCmd.NAV_TAKEOFF
+
+    def _alt_of(self, it: MissionItem) -> float:
+        """Item altitude relative to home (flat terrain at home altitude)."""
+        if it.frame in (MavFrame.GLOBAL, MavFrame.GLOBAL_INT):
+            return it.z - self.geo.alt_m
+        return it.z
+
+    def _pos_of(self, it: MissionItem) -> tuple[float, float, float]:
+        if it.x == 0 and it.y == 0:  # 0/0 means "here", as both autopilots read it
+            e, n = self.body.e_m, self.body.n_m
+        else:
+            e, n = self.geo.to_enu(it.lat_deg, it.lon_deg)
+        return e, n, self._alt_of(it)
+
+    def _hold_target(self) -> tuple[float, float, float] | None:
+        if self.landed and self.body.vu_m_s <= 0:
+            return None
+        if self._hold_at is None:
+            self._hold_at = (self.body.e_m, self.body.n_m, self.body.u_m)
+        return self._hold_at
+
+    def _takeoff_target(self) -> tuple[float, float, float] | None:
+        """Climb after NAV_TAKEOFF (the command); then hold (PX4: LOITER, ArduCopter: GUIDED)."""
+        alt = self._takeoff_to if self._takeoff_to is not None else self.params.takeoff_alt_m
+        target = (self.body.e_m, self.body.n_m, alt)
+        if self.body.u_m >= alt - 0.5:
+            self._takeoff_to = None
+            self.note("Takeoff complete", 6, "takeoff_done")
+            if self.flavour == "px4":
+                self._enter_mode("LOITER")
+            self._hold_at = target
+        return target
+
+    def _rtl_target(self) -> tuple[float, float, float] | None:
+        """Climb to the RTL altitude, fly home, land."""
+        leg = self._leg
+        if self.landed and leg.phase in ("start", "descend"):
+            if self.armed and self.behaviour is Behaviour.RTL:
+                self._set_armed(False)
+            return None
+        if leg.phase == "start":
+            far = self.body.horizontal_distance_m(0.0, 0.0) > self.params.acceptance_radius_m
+            leg.phase = "climb" if far else "descend"
+            leg.target = (self.body.e_m, self.body.n_m, max(self.body.u_m, self.params.rtl_alt_m))
+            self.note("Returning to launch", 6, "rtl")
+        if leg.phase == "climb":
+            assert leg.target is not None
+            if self.body.u_m >= leg.target[2] - _ALT_ACCEPT_M:
+                leg.phase = "home"
+                leg.target = (0.0, 0.0, leg.target[2])
+        if leg.phase == "home":
+            assert leg.target is not None
+            if self.body.horizontal_distance_m(0.0, 0.0) <= 0.5:
+                leg.phase = "descend"
+        if leg.phase == "descend":
+            return (0.0, 0.0, -1.0) if self.body.horizontal_distance_m(0, 0) < 1.0 else (self.body.e_m, self.body.n_m, -1.0)
+        return leg.target
+
+    def _land_target(self) -> tuple[float, float, float] | None:
+        if self.landed:
+            if self.armed:
+                self._set_armed(False)  # LAND on the ground: disarm, as both autopilots do
+            return None
+        self._leg.phase = "land"
+        return (self.body.e_m, self.body.n_m, -1.0)
+
+    def _touchdown(self) -> None:
+        """Landed at the end of LAND/RTL: disarm, and finish the mission item if it was one."""
+        in_mission = self.behaviour is Behaviour.MISSION
+        self.note("Landed", 6, "landed")
+        if in_mission and 0 <= self.current_seq < len(self.items):
+            self._mark_reached(self.current_seq)
+            self._finish()
+        self._set_armed(False)
+
+    def _mark_reached(self, seq: int) -> None:
+        self.reached.append(seq)
+        self.events.append(Reached(seq))
+
+    def _finish(self) -> None:
+        self.finished = True
+        self.note("Mission finished", 6, "mission_finished")
+        self.events.append(CurrentChanged(self.current_seq))
+        if self.flavour == "px4" and not self.landed:
+            self._enter_mode("LOITER")
+
+    def _advance(self, to: int | None = None) -> None:
+        nxt = self.current_seq + 1 if to is None else to
+        self._leg = _Leg()
+        if nxt >= len(self.items):
+            self._finish()
+            return
+        self.current_seq = nxt
+        self.events.append(CurrentChanged(nxt))
+
+    def _mission_target(self) -> tuple[float, float, float] | None:
+        if self.finished or not self.items:
+            return self._hold_target()
+        for _ in range(_MAX_INSTANT_ITEMS):
+            if self.finished:
+                return self._hold_target()
+            if not 0 <= self.current_seq < len(self.items):
+                self._finish()
+                return self._hold_target()
+            it = self.items[self.current_seq]
+            if self.flavour == "ardupilot" and self.current_seq == 0:
+                self._advance()  # never fly the home slot
+                continue
+            if self._is_instant(it):
+                self._do_instant(it)
+                continue
+            return self._nav_target(it)
+        return self._hold_target()
+
+    @staticmethod
+    def _is_instant(it: MissionItem) -> bool:
+        return it.command not in (16, 17, 18, 19, 20, 21, 22, 82, 93)
+
+    def _do_instant(self, it: MissionItem) -> None:
+        seq = it.seq
+        self._mark_reached(seq)
+        if it.command == MavCmd.DO_JUMP:
+            target = int(it.param1) if math.isfinite(it.param1) else -1
+            repeats = int(it.param2) if math.isfinite(it.param2) else 0
+            done = self._jumps.get(seq, 0)
+            if not 0 <= target < len(self.items):
+                self.note(f"DO_JUMP {seq}: target {target} does not exist", 4)
+                self._advance()
+            elif repeats < 0 or done < repeats:
+                self._jumps[seq] = done + 1
+                self._advance(to=target)
+            else:
+                self._advance()
+            return
+        if it.command == MavCmd.DO_CHANGE_SPEED:
+            self.change_speed(it.param2)
+        self._advance()
+
+    def _nav_target(self, it: MissionItem) -> tuple[float, float, float] | None:
+        leg = self._leg
+        cmd = it.command
+        if leg.phase == "start" and self.landed and cmd not in (MavCmd.NAV_TAKEOFF, MavCmd.NAV_LAND):
+            if self.flavour == "ardupilot":
+                return None  # ArduCopter does not take off without a takeoff item
+            leg.phase = "implicit_takeoff"
+        if leg.phase == "implicit_takeoff":
+            if self.body.u_m < self.params.takeoff_alt_m - 0.5:
+                return (self.body.e_m, self.body.n_m, self.params.takeoff_alt_m)
+            leg.phase = "start"
+        if cmd == MavCmd.NAV_TAKEOFF:
+            alt = self._alt_of(it)
+            if self.body.u_m >= alt - 0.5:
+                self._mark_reached(it.seq)
+                self._advance()
+                return (self.body.e_m, self.body.n_m, alt)
+            return (self.body.e_m, self.body.n_m, alt)
+        if cmd == MavCmd.NAV_RETURN_TO_LAUNCH:
+            return self._rtl_target()
+        if cmd == MavCmd.NAV_LAND:
+            if leg.phase == "start":
+                pos = self._pos_of(it)
+                leg.target = (pos[0], pos[1], self.body.u_m)
+                leg.phase = "approach"
+            if leg.phase == "approach":
+                assert leg.target is not None
+                if self.body.horizontal_distance_m(leg.target[0], leg.target[1]) > 0.5:
+                    return leg.target
+                leg.phase = "descend"
+            if self.landed:
+                self._touchdown()
+                return None
+            assert leg.target is not None
+            return (leg.target[0], leg.target[1], -1.0)
+        if cmd == MavCmd.NAV_DELAY:
+            if leg.phase == "start":
+                leg.phase = "hold"
+                leg.target = (self.body.e_m, self.body.n_m, self.body.u_m)
+                leg.hold_until_s = self.sim_time_s + (it.param1 if math.isfinite(it.param1) and it.param1 > 0 else 0.0)
+            if self.sim_time_s >= leg.hold_until_s:
+                self._mark_reached(it.seq)
+                self._advance()
+            return leg.target
+        # Waypoint-like: fly there, report, hold, move on.
+        if leg.phase == "start":
+            leg.target = self._pos_of(it)
+            leg.phase = "fly"
+        assert leg.target is not None
+        if leg.phase == "fly":
+            radius = it.param2 if cmd == MavCmd.NAV_WAYPOINT and math.isfinite(it.param2) and it.param2 > 0 else 0.0
+            radius = radius or self.params.acceptance_radius_m
+            if (
+                self.body.horizontal_distance_m(leg.target[0], leg.target[1]) <= radius
+                and abs(self.body.u_m - leg.target[2]) <= _ALT_ACCEPT_M
+            ):
+                self._mark_reached(it.seq)
+                leg.phase = "hold"
+                leg.hold_until_s = self.sim_time_s + self._hold_time_s(it)
+        if leg.phase == "hold" and self.sim_time_s >= leg.hold_until_s:
+            self._advance()
+        return leg.target
+
+    def _hold_time_s(self, it: MissionItem) -> float:
+        p1 = it.param1 if math.isfinite(it.param1) else 0.0
+        if it.command in (MavCmd.NAV_WAYPOINT, 82, MavCmd.NAV_LOITER_TIME):
+            return max(0.0, p1)
+        if it.command == MavCmd.NAV_LOITER_TURNS:
+            radius = abs(it.param3) if math.isfinite(it.param3) and it.param3 else 10.0
+            speed = self.speed_m_s or self.params.cruise_speed_m_s
+            return max(0.0, p1) * 2 * math.pi * radius / max(speed, 0.1)
+        if it.command == MavCmd.NAV_LOITER_UNLIM:
+            return math.inf
+        return 0.0

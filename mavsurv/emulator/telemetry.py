@@ -1,0 +1,258 @@
+"""Telemetry messages built from the navigator's state (pymavlink message objects).
+
+The stream scheduler lives here too: message rates are given in SIMULATED
+time (a 5 Hz position stream is 5 messages per simulated second) but capped in
+real time, so at 100x a client is not flooded with 500 messages a second.
+HEARTBEAT is the exception: it goes out once per REAL second whatever the
+speed-up, because clients time the link out on it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mavsurv._mavlink import mavlink
+from mavsurv.emulator.commands import (
+    MSG_ATTITUDE,
+    MSG_AUTOPILOT_VERSION,
+    MSG_EXTENDED_SYS_STATE,
+    MSG_GLOBAL_POSITION_INT,
+    MSG_HEARTBEAT,
+    MSG_HOME_POSITION,
+    MSG_MISSION_CURRENT,
+    MSG_SYS_STATUS,
+)
+from mavsurv.emulator.modes import Behaviour, custom_mode_of
+from mavsurv.emulator.navigator import Navigator
+from mavsurv.mission import deg_to_e7
+
+#: Default stream rates in Hz of simulated time.
+DEFAULT_RATES_HZ = {
+    MSG_SYS_STATUS: 1.0,
+    MSG_GLOBAL_POSITION_INT: 5.0,
+    MSG_ATTITUDE: 2.0,
+    MSG_EXTENDED_SYS_STATE: 1.0,
+    MSG_MISSION_CURRENT: 1.0,
+    MSG_HOME_POSITION: 0.5,
+}
+#: Real-time caps in Hz.
+MAX_REAL_HZ = {MSG_GLOBAL_POSITION_INT: 25.0, MSG_ATTITUDE: 10.0}
+DEFAULT_MAX_REAL_HZ = 10.0
+HEARTBEAT_REAL_S = 1.0
+
+# MAV_PROTOCOL_CAPABILITY bits (common.xml).
+_CAPS = 1 | 2 | 4 | 8 | 8192 | 16384 | 32768  # MISSION_FLOAT, PARAM_FLOAT, MISSION_INT, COMMAND_INT, MAVLINK2, FENCE, RALLY
+_CAP_PARAM_BYTEWISE = 16
+_CAP_PARAM_C_CAST = 131072
+#: Sensors reported present, enabled and healthy: gyro, accel, mag, baro, GPS, motors.
+_SENSORS = 1 | 2 | 4 | 8 | 32 | 0x8000
+
+
+@dataclass(slots=True)
+class Stream:
+    """One periodic message: its simulated-time rate and the real-time cap."""
+
+    msg_id: int
+    rate_hz: float
+    next_real_s: float = 0.0
+
+    def real_interval_s(self, speedup: float) -> float:
+        """Real seconds between two messages at this speed-up (inf when off)."""
+        if self.rate_hz <= 0:
+            return math.inf
+        cap = MAX_REAL_HZ.get(self.msg_id, DEFAULT_MAX_REAL_HZ)
+        return max(1.0 / (self.rate_hz * speedup), 1.0 / cap)
+
+
+class Telemetry:
+    """Builds telemetry messages for one vehicle.
+
+    Args:
+        nav: the navigator whose state is reported.
+        speedup: simulated seconds per real second (for the stream scheduler).
+    """
+
+    def __init__(self, nav: Navigator, speedup: float) -> None:
+        self.nav = nav
+        self.speedup = speedup
+        self.streams = {mid: Stream(mid, hz) for mid, hz in DEFAULT_RATES_HZ.items()}
+        self.next_heartbeat_s = 0.0
+
+    def set_interval(self, msg_id: int, interval_us: float) -> None:
+        """SET_MESSAGE_INTERVAL: µs of simulated time; -1 stops, 0 restores the default."""
+        if msg_id == MSG_HEARTBEAT:
+            return  # always 1 Hz real time
+        if interval_us == 0:
+            hz = DEFAULT_RATES_HZ.get(msg_id, 0.0)
+        elif interval_us < 0:
+            hz = 0.0
+        else:
+            hz = 1e6 / interval_us
+        st = self.streams.setdefault(msg_id, Stream(msg_id, hz))
+        st.rate_hz = hz
+        st.next_real_s = 0.0
+
+    def due(self, now_s: float) -> list[int]:
+        """Message ids due at real time ``now_s`` (and reschedule them)."""
+        out: list[int] = []
+        if now_s >= self.next_heartbeat_s:
+            out.append(MSG_HEARTBEAT)
+            self.next_heartbeat_s = now_s + HEARTBEAT_REAL_S
+        for st in self.streams.values():
+            if now_s >= st.next_real_s and st.rate_hz > 0:
+                out.append(st.msg_id)
+                st.next_real_s = now_s + st.real_interval_s(self.speedup)
+        return out
+
+    def next_due_s(self) -> float:
+        """Real time of the next scheduled message."""
+        times = [st.next_real_s for st in self.streams.values() if st.rate_hz > 0]
+        return min([self.next_heartbeat_s, *times])
+
+    # ------------------------------------------------------------ builders
+    def build(self, msg_id: int) -> mavlink.MAVLink_message | None:
+        """The message for ``msg_id`` from the current state, or None if not sendable."""
+        builder = _BUILDERS.get(msg_id)
+        return builder(self) if builder else None
+
+    @property
+    def time_boot_ms(self) -> int:
+        """Simulated time since boot in ms (uint32 wraps)."""
+        return int(self.nav.sim_time_s * 1000.0) % (2**32)
+
+    def heartbeat(self) -> mavlink.MAVLink_message:
+        """HEARTBEAT: quadrotor, PX4 or ArduPilot, custom mode and armed bit."""
+        nav = self.nav
+        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if nav.armed:
+            base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        b = nav.behaviour
+        if b is not Behaviour.HOLD or nav.flavour == "px4":
+            base |= mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED | mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
+        if b in (Behaviour.MISSION, Behaviour.RTL, Behaviour.LAND, Behaviour.TAKEOFF):
+            base |= mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+        status = mavlink.MAV_STATE_ACTIVE if nav.armed else mavlink.MAV_STATE_STANDBY
+        autopilot = mavlink.MAV_AUTOPILOT_PX4 if nav.flavour == "px4" else mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+        return mavlink.MAVLink_heartbeat_message(
+            type=mavlink.MAV_TYPE_QUADROTOR,
+            autopilot=autopilot,
+            base_mode=base,
+            custom_mode=custom_mode_of(nav.flavour, nav.mode),
+            system_status=status,
+            mavlink_version=3,
+        )
+
+    def sys_status(self) -> mavlink.MAVLink_message:
+        """SYS_STATUS with healthy sensors and a full battery."""
+        return mavlink.MAVLink_sys_status_message(
+            onboard_control_sensors_present=_SENSORS,
+            onboard_control_sensors_enabled=_SENSORS,
+            onboard_control_sensors_health=_SENSORS,
+            load=100,
+            voltage_battery=12600,
+            current_battery=-1,
+            battery_remaining=100,
+            drop_rate_comm=0,
+            errors_comm=0,
+            errors_count1=0,
+            errors_count2=0,
+            errors_count3=0,
+            errors_count4=0,
+        )
+
+    def global_position_int(self) -> mavlink.MAVLink_message:
+        """GLOBAL_POSITION_INT, time_boot_ms in SIMULATED time."""
+        nav = self.nav
+        body = nav.body
+        lat, lon = nav.geo.to_latlon(body.e_m, body.n_m)
+        hdg = _heading_cdeg(body.ve_m_s, body.vn_m_s)
+        return mavlink.MAVLink_global_position_int_message(
+            time_boot_ms=self.time_boot_ms,
+            lat=deg_to_e7(lat),
+            lon=deg_to_e7(lon),
+            alt=round((nav.geo.alt_m + body.u_m) * 1000.0),
+            relative_alt=round(body.u_m * 1000.0),
+            vx=round(body.vn_m_s * 100.0),
+            vy=round(body.ve_m_s * 100.0),
+            vz=round(-body.vu_m_s * 100.0),
+            hdg=hdg,
+        )
+
+    def attitude(self) -> mavlink.MAVLink_message:
+        """ATTITUDE: level, yaw along the velocity."""
+        b = self.nav.body
+        yaw = math.atan2(b.ve_m_s, b.vn_m_s) if b.ground_speed_m_s > 0.1 else 0.0
+        return mavlink.MAVLink_attitude_message(
+            time_boot_ms=self.time_boot_ms, roll=0.0, pitch=0.0, yaw=yaw, rollspeed=0.0, pitchspeed=0.0, yawspeed=0.0
+        )
+
+    def extended_sys_state(self) -> mavlink.MAVLink_message:
+        """EXTENDED_SYS_STATE: the landed state."""
+        return mavlink.MAVLink_extended_sys_state_message(vtol_state=0, landed_state=self.nav.landed_state)
+
+    def mission_current(self) -> mavlink.MAVLink_message:
+        """MISSION_CURRENT: seq, total (ArduPilot's home excluded; 65535 = no mission), state, mode."""
+        nav = self.nav
+        total = nav.mission_total
+        return mavlink.MAVLink_mission_current_message(
+            seq=nav.current_seq,
+            total=total if total else 65535,
+            mission_state=nav.mission_state,
+            mission_mode=1 if nav.behaviour is Behaviour.MISSION else 2,
+        )
+
+    def home_position(self) -> mavlink.MAVLink_message:
+        """HOME_POSITION at the ENU origin."""
+        g = self.nav.geo
+        return mavlink.MAVLink_home_position_message(
+            latitude=deg_to_e7(g.lat_deg),
+            longitude=deg_to_e7(g.lon_deg),
+            altitude=round(g.alt_m * 1000.0),
+            x=0.0,
+            y=0.0,
+            z=0.0,
+            q=[1.0, 0.0, 0.0, 0.0],
+            approach_x=0.0,
+            approach_y=0.0,
+            approach_z=0.0,
+            time_usec=int(self.nav.sim_time_s * 1e6),
+        )
+
+    def autopilot_version(self) -> mavlink.MAVLink_message:
+        """AUTOPILOT_VERSION with the capabilities the emulator really has."""
+        px4 = self.nav.flavour == "px4"
+        caps = _CAPS | (_CAP_PARAM_BYTEWISE if px4 else _CAP_PARAM_C_CAST)
+        version = (1 << 24) | (14 << 16) | (0 << 8) | 255 if px4 else (4 << 24) | (5 << 16) | (0 << 8) | 255
+        return mavlink.MAVLink_autopilot_version_message(
+            capabilities=caps,
+            flight_sw_version=version,
+            middleware_sw_version=0,
+            os_sw_version=0,
+            board_version=0,
+            flight_custom_version=[0] * 8,
+            middleware_custom_version=[0] * 8,
+            os_custom_version=[0] * 8,
+            vendor_id=0,
+            product_id=0,
+            uid=0x6D617673,  # "mavs"
+            uid2=[0] * 18,
+        )
+
+
+def _heading_cdeg(ve: float, vn: float) -> int:
+    if math.hypot(ve, vn) < 0.1:
+        return 65535  # unknown
+    return round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100.0) % 36000
+
+
+_BUILDERS = {
+    MSG_HEARTBEAT: Telemetry.heartbeat,
+    MSG_SYS_STATUS: Telemetry.sys_status,
+    MSG_GLOBAL_POSITION_INT: Telemetry.global_position_int,
+    MSG_ATTITUDE: Telemetry.attitude,
+    MSG_EXTENDED_SYS_STATE: Telemetry.extended_sys_state,
+    MSG_MISSION_CURRENT: Telemetry.mission_current,
+    MSG_HOME_POSITION: Telemetry.home_position,
+    MSG_AUTOPILOT_VERSION: Telemetry.autopilot_version,
+}

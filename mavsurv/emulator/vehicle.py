@@ -1,0 +1,399 @@
+"""The emulated vehicle on a UDP socket: a thin loop over the pure parts.
+
+One background thread owns the socket, the simulated clock, the navigator and
+the mission server.  It receives datagrams (through the optional fault line),
+parses them with pymavlink's robust parser (garbage and bad CRCs are skipped,
+never raised), dispatches them, steps the physics in fixed ``dt_s`` steps of
+simulated time, sends due telemetry and the queued events.  Public methods
+(:meth:`Emulator.snapshot`, :meth:`Emulator.mission`) read under a lock.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import select
+import socket
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from mavsurv._mavlink import mavlink
+from mavsurv.emulator import protocol as proto
+from mavsurv.emulator.commands import CommandHandler, Params
+from mavsurv.emulator.dynamics import Geo, Limits
+from mavsurv.emulator.faults import FaultLine
+from mavsurv.emulator.handlers import Dispatcher
+from mavsurv.emulator.navigator import CurrentChanged, FlightParams, Navigator, Reached, StateChanged
+from mavsurv.emulator.telemetry import Telemetry
+from mavsurv.mission import AUTOPILOTS, MavFrame, MissionItem, deg_to_e7
+
+logger = logging.getLogger(__name__)
+
+#: Default home: PX4 SITL's Zurich airfield.
+DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+_MAX_STEPS_PER_LOOP = 4000
+_IDLE_WAIT_S = 0.01
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VehicleState:
+    """A consistent snapshot of the emulated vehicle."""
+
+    armed: bool
+    mode: str
+    lat_deg: float
+    lon_deg: float
+    rel_alt_m: float
+    current_seq: int
+    reached_seqs: tuple[int, ...]
+    sim_time_s: float
+    landed: bool
+    mission_state: int
+    ground_speed_m_s: float
+    mission_finished: bool
+
+
+class Emulator:
+    """A point-mass autopilot speaking MAVLink 2 over UDP (sysid 1, compid 1).
+
+    Use as a context manager; the UDP loop runs in a background thread::
+
+        with Emulator(autopilot="ardupilot", speedup=100) as emu:
+            conn = mavutil.mavlink_connection(f"udpout:{emu.address}")
+
+    Args:
+        autopilot: "px4" or "ardupilot" (modes, home slot, parameters).
+        speedup: simulated seconds per real second (>= 0.1).
+        home: (lat_deg, lon_deg, alt_m AMSL) of home / the takeoff point.
+        host: address to bind (loopback by default).
+        port: UDP port to bind (0 = ephemeral).
+        loss: probability a datagram is dropped (each direction, see ``fault_direction``).
+        duplicate: probability a datagram is duplicated.
+        reorder: probability a datagram is held back and overtaken.
+        delay_s: latency added to every datagram.
+        legacy_requests: request uploads with MISSION_REQUEST, as ArduPilot does.
+        capacity: maximum items per plan type (NO_SPACE beyond).
+        seed: seed of the fault-injection random generator.
+        log_path: JSON-lines event log (appended, one line per event).
+        remote: also send to this (host, port) from the start (``--udp``: SITL-style udpout).
+        dt_s: physics step in simulated seconds.
+        fault_direction: "both", "in" (received) or "out" (sent) datagrams get the faults.
+        busy_s: answer uploads with NO_SPACE for this long after start (ArduPilot boot).
+        prearm_s: refuse arming (TEMPORARILY_REJECTED) for this long after start, real seconds.
+        limits: kinematic limits.
+        flight: flight parameters (speed, acceptance radius, takeoff/RTL altitude).
+    """
+
+    def __init__(
+        self,
+        autopilot: str = "px4",
+        speedup: float = 1.0,
+        home: tuple[float, float, float] = DEFAULT_HOME,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        loss: float = 0.0,
+        duplicate: float = 0.0,
+        reorder: float = 0.0,
+        delay_s: float = 0.0,
+        legacy_requests: bool = False,
+        capacity: int = 1000,
+        seed: int = 0,
+        log_path: str | Path | None = None,
+        *,
+        remote: tuple[str, int] | None = None,
+        dt_s: float = 0.05,
+        fault_direction: str = "both",
+        busy_s: float = 0.0,
+        prearm_s: float = 0.0,
+        limits: Limits | None = None,
+        flight: FlightParams | None = None,
+    ) -> None:
+        if autopilot not in AUTOPILOTS:
+            raise ValueError(f"autopilot={autopilot!r} not understood (px4 or ardupilot).")
+        if not (math.isfinite(speedup) and 0.1 <= speedup <= 10000):
+            raise ValueError(f"speedup={speedup} not understood (0.1 .. 10000).")
+        if not (math.isfinite(dt_s) and 0.001 <= dt_s <= 1.0):
+            raise ValueError(f"dt_s={dt_s} not understood.")
+        if fault_direction not in ("both", "in", "out"):
+            raise ValueError(f"fault_direction={fault_direction!r} not understood.")
+        if not 0 <= port <= 65535:
+            raise ValueError(f"port={port} not understood.")
+        self.autopilot = autopilot
+        self.speedup = float(speedup)
+        self.dt_s = float(dt_s)
+        self.host = host
+        self._req_port = port
+        self.remote = remote
+        self.log_path = Path(log_path) if log_path is not None else None
+        self.geo = Geo(lat_deg=home[0], lon_deg=home[1], alt_m=home[2])
+        self.nav = Navigator(
+            flavour=autopilot, geo=self.geo, limits=limits or Limits(), params=flight or FlightParams()
+        )
+        self.server = proto.MissionServer(
+            capacity=capacity, legacy_requests=legacy_requests, home_slot=autopilot == "ardupilot"
+        )
+        self.server.set_home(
+            MissionItem(
+                seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]), z=float(home[2])
+            )
+        )
+        self.nav.items = self.server.plan(0)
+        self.commands = CommandHandler(self.nav)
+        self.params = Params(self.nav)
+        self.telemetry = Telemetry(self.nav, self.speedup)
+        rng = np.random.default_rng(seed)
+        faults = {"loss": loss, "duplicate": duplicate, "reorder": reorder, "delay_s": delay_s}
+        none = {"loss": 0.0, "duplicate": 0.0, "reorder": 0.0, "delay_s": 0.0}
+        self.faults_in = FaultLine(rng=rng, **(faults if fault_direction in ("both", "in") else none))
+        self.faults_out = FaultLine(rng=rng, **(faults if fault_direction in ("both", "out") else none))
+        self._busy_s = busy_s
+        self._prearm_s = prearm_s
+        self._lock = threading.RLock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._sock: socket.socket | None = None
+        self._log: IO[str] | None = None
+        self._t0_real = 0.0
+        self._steps = 0
+        self._sim_base_s = 0.0
+        self.errors = 0
+        self.frames_in = 0
+        self.frames_out = 0
+        self.dispatcher: Dispatcher | None = None
+
+    # ------------------------------------------------------------ lifecycle
+    def __enter__(self) -> Emulator:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def start(self) -> None:
+        """Bind the socket and start the loop thread."""
+        if self._thread is not None:
+            return
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            sock.bind((self.host, self._req_port))
+        except OSError:
+            sock.close()
+            raise
+        sock.setblocking(False)
+        self._sock = sock
+        if self.log_path is not None:
+            self.log_path.parent.mkdir(parents=True, exist_ok=True)
+            self._log = self.log_path.open("a", encoding="utf-8")
+        self._t0_real = time.monotonic()
+        self.server.busy_until_s = self._t0_real + self._busy_s
+        self.dispatcher = Dispatcher(self)
+        if self.remote is not None:
+            self.dispatcher.add_peer(self.remote)
+        self.log_event("start", autopilot=self.autopilot, address=self.address, speedup=self.speedup)
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, name=f"emulator-{self.port}", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the loop thread and close the socket and log."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
+        if self._log is not None:
+            self.log_event("stop", frames_in=self.frames_in, frames_out=self.frames_out, errors=self.errors)
+            self._log.close()
+            self._log = None
+
+    def serve_forever(self) -> None:
+        """Run until :meth:`stop` is called from another thread (or Ctrl-C in the caller)."""
+        self.start()
+        try:
+            while not self._stop.wait(0.2):
+                pass
+        finally:
+            self.stop()
+
+    # --------------------------------------------------------------- queries
+    @property
+    def port(self) -> int:
+        """The bound UDP port."""
+        if self._sock is None:
+            raise RuntimeError("emulator not started")
+        return int(self._sock.getsockname()[1])
+
+    @property
+    def address(self) -> str:
+        """``HOST:PORT`` for clients (``udpout:`` + this)."""
+        return f"{self.host}:{self.port}"
+
+    def mission(self, mission_type: int = 0) -> tuple[MissionItem, ...]:
+        """The stored items of one plan type, as on the wire (ArduPilot: home at seq 0)."""
+        with self._lock:
+            return self.server.plan(mission_type)
+
+    def snapshot(self) -> VehicleState:
+        """A frozen, consistent view of the vehicle."""
+        with self._lock:
+            nav = self.nav
+            lat, lon = self.geo.to_latlon(nav.body.e_m, nav.body.n_m)
+            return VehicleState(
+                armed=nav.armed,
+                mode=nav.mode,
+                lat_deg=lat,
+                lon_deg=lon,
+                rel_alt_m=nav.body.u_m,
+                current_seq=nav.current_seq,
+                reached_seqs=tuple(nav.reached),
+                sim_time_s=nav.sim_time_s,
+                landed=nav.landed,
+                mission_state=nav.mission_state,
+                ground_speed_m_s=nav.body.ground_speed_m_s,
+                mission_finished=nav.finished,
+            )
+
+    def wait_until(self, predicate: Callable[[VehicleState], bool], timeout_s: float) -> VehicleState:
+        """Poll :meth:`snapshot` until ``predicate`` holds; raise TimeoutError after ``timeout_s`` real s."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            s = self.snapshot()
+            if predicate(s):
+                return s
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"condition not met within {timeout_s} s; last state {s}")
+            time.sleep(0.01)
+
+    @property
+    def real_elapsed_s(self) -> float:
+        """Real seconds since start."""
+        return time.monotonic() - self._t0_real
+
+    @property
+    def prearm_ok(self) -> bool:
+        """Whether the optional pre-arm delay has passed."""
+        return self.real_elapsed_s >= self._prearm_s
+
+    # --------------------------------------------------------------- logging
+    def log_event(self, event: str, **data: Any) -> None:
+        """Append one JSON line to the event log (if any)."""
+        if self._log is None:
+            return
+        rec = {"t_real_s": round(self.real_elapsed_s, 4), "t_sim_s": round(self.nav.sim_time_s, 3), "event": event}
+        rec.update(data)
+        self._log.write(json.dumps(rec, default=str) + "\n")
+        self._log.flush()
+
+    # ------------------------------------------------------------------ send
+    def send(self, msg: mavlink.MAVLink_message, addr: tuple[str, int] | None = None) -> None:
+        """Queue ``msg`` to one peer, or to every peer when ``addr`` is None."""
+        assert self.dispatcher is not None
+        data = self.dispatcher.pack(msg)
+        targets = [addr] if addr is not None else list(self.dispatcher.peers)
+        now = time.monotonic()
+        for a in targets:
+            self.faults_out.push(data, a, now)
+
+    def _flush(self, now: float) -> None:
+        sock = self._sock
+        if sock is None:
+            return
+        for data, addr in self.faults_out.pop_ready(now):
+            try:
+                sock.sendto(data, addr)  # type: ignore[arg-type]
+                self.frames_out += 1
+            except OSError:
+                # A peer that went away (ICMP unreachable on loopback): not our problem.
+                pass
+
+    # ------------------------------------------------------------------ loop
+    def _run(self) -> None:
+        sock = self._sock
+        assert sock is not None and self.dispatcher is not None
+        while not self._stop.is_set():
+            now = time.monotonic()
+            try:
+                self._iteration(sock, now)
+            except Exception:  # the loop must survive anything; record it and go on
+                self.errors += 1
+                logger.exception("emulator loop error")
+                self.log_event("error", detail="loop")
+            wait = min(
+                self.telemetry.next_due_s(),
+                self.faults_in.next_release_s(),
+                self.faults_out.next_release_s(),
+                now + _IDLE_WAIT_S,
+            ) - time.monotonic()
+            if wait > 0:
+                try:
+                    select.select([sock], [], [], min(wait, _IDLE_WAIT_S))
+                except (OSError, ValueError):
+                    return  # socket closed under us by stop()
+
+    def _iteration(self, sock: socket.socket, now: float) -> None:
+        assert self.dispatcher is not None
+        for _ in range(512):
+            try:
+                data, addr = sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                break  # e.g. ECONNREFUSED echoed back from a closed peer port
+            self.faults_in.push(data, addr, now)
+        with self._lock:
+            for data, addr in self.faults_in.pop_ready(now):
+                self.frames_in += 1
+                self.dispatcher.datagram(data, addr, now)  # type: ignore[arg-type]
+            self._advance_sim(now)
+            self.dispatcher.replies(self.server.tick(now))
+            self.drain_events()
+            for msg_id in self.telemetry.due(now):
+                msg = self.telemetry.build(msg_id)
+                if msg is not None:
+                    self.send(msg)
+        self._flush(time.monotonic())
+
+    def _advance_sim(self, now: float) -> None:
+        target_s = self._sim_base_s + (now - self._t0_real) * self.speedup
+        n = int((target_s - self._steps * self.dt_s) / self.dt_s)
+        if n > _MAX_STEPS_PER_LOOP:
+            # Falling behind: let the simulated clock slip rather than spiral.
+            self._sim_base_s -= (n - _MAX_STEPS_PER_LOOP) * self.dt_s
+            n = _MAX_STEPS_PER_LOOP
+        for _ in range(n):
+            self._steps += 1
+            self.nav.step(self.dt_s)
+            self.nav.sim_time_s = self._steps * self.dt_s  # no float drift
+            if self.nav.events:
+                self.drain_events()
+
+    def drain_events(self) -> None:
+        """Send what the navigator queued: reached, current, state changes, status texts."""
+        events, self.nav.events = self.nav.events, []
+        sent_current = False
+        for ev in events:
+            if isinstance(ev, Reached):
+                self.send(mavlink.MAVLink_mission_item_reached_message(seq=ev.seq))
+                self.log_event("reached", seq=ev.seq)
+            elif isinstance(ev, CurrentChanged):
+                if not sent_current:
+                    self.send(self.telemetry.mission_current())
+                    sent_current = True
+                self.log_event("current", seq=self.nav.current_seq, state=self.nav.mission_state)
+            elif isinstance(ev, StateChanged):
+                self.send(self.telemetry.heartbeat())
+                if ev.what == "landed":
+                    self.send(self.telemetry.extended_sys_state())
+                self.log_event(ev.what, value=ev.value)
+            elif isinstance(ev, proto.Note):
+                self.dispatcher.statustext(ev.text, ev.severity) if self.dispatcher else None
+                self.log_event(ev.event, text=ev.text)
