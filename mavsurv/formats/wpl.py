@@ -140,6 +140,8 @@ def loads(text: str, path: str = "<waypoints>", autopilot: Autopilot = "ardupilo
     for it in rows:
         if it.command == MavCmd.DO_JUMP:
             t = it.param1
+            if t == 0:
+                raise PlanFormatError(path, "DO_JUMP to row 0 (home) not supported", it.seq)
             if not (math.isfinite(t) and t == int(t) and 1 <= t < len(rows) and t != it.seq):
                 raise PlanFormatError(path, f"DO_JUMP to row {t:g}, which does not exist", it.seq)
     mission = Mission(

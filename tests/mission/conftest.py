@@ -1,0 +1,121 @@
+"""Fixtures for the mission tests: maps, routes, built missions, a MAVLink peer for MAVSDK."""
+
+from __future__ import annotations
+
+import importlib.util
+import itertools
+from collections import deque
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+DATA = HERE / "data"
+ROOT = HERE.parents[1]
+MAP_PATHS = sorted((ROOT / "missions").glob("*.yaml")) + sorted(DATA.glob("*.yaml"))
+
+
+def _load_helper(name: str) -> ModuleType:
+    # --import-mode=importlib: load sibling helper modules by path, not by package import.
+    spec = importlib.util.spec_from_file_location(f"mission_tests_{name}", HERE / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def king_path(smap, a, b):
+    """A shortest king-move path a -> b avoiding no-fly cells (BFS), both ends included."""
+    prev = {a: None}
+    queue = deque([a])
+    while queue:
+        cur = queue.popleft()
+        if cur == b:
+            break
+        for dr, dc in itertools.product((-1, 0, 1), repeat=2):
+            nxt = (cur[0] + dr, cur[1] + dc)
+            if (dr or dc) and smap.grid.contains(nxt) and nxt not in smap.no_fly and nxt not in prev:
+                prev[nxt] = cur
+                queue.append(nxt)
+    path = [b]
+    while path[-1] != a:
+        path.append(prev[path[-1]])
+    return path[::-1]
+
+
+def tour_route(smap):
+    """A planner-free route: start -> every target in file order -> end, by shortest king paths."""
+    from mavsurv.route import Route
+
+    stops = [smap.start, *smap.target_cells, smap.end]
+    cells = [smap.start]
+    for a, b in itertools.pairwise(stops):
+        cells += king_path(smap, a, b)[1:]
+    return Route(survey_map=smap, cells=tuple(cells), method="tour")
+
+
+@pytest.fixture(scope="session")
+def maps():
+    """Every bundled map plus the test maps, by name."""
+    from mavsurv.survey_map import SurveyMap
+
+    return {p.stem: SurveyMap.from_yaml(p) for p in MAP_PATHS}
+
+
+@pytest.fixture(scope="session")
+def routes(maps):
+    """A route per map: the exact optimum for the paper map, a target tour for the others."""
+    from mavsurv.mdp import PatrolMDP, optimum
+    from mavsurv.route import Route
+
+    out = {}
+    for name, smap in maps.items():
+        if name == "paper-6x6":
+            sol = optimum(PatrolMDP.from_map(smap))
+            out[name] = Route(survey_map=smap, cells=sol.cells, method="exact", reward=sol.reward)
+        else:
+            out[name] = tour_route(smap)
+    return out
+
+
+@pytest.fixture(scope="session")
+def paper_route(routes):
+    return routes["paper-6x6"]
+
+
+@pytest.fixture(scope="session")
+def option_sets():
+    """Builder options exercised by the round-trip and interop tests (both autopilots)."""
+    from mavsurv.mission_builder import MissionOptions
+
+    sets = []
+    for ap in ("px4", "ardupilot"):
+        sets += [
+            MissionOptions(autopilot=ap),
+            MissionOptions(autopilot=ap, loop=3, simplify=True),
+            MissionOptions(autopilot=ap, loop=1, finish="rtl", fence=False, hold_s=12.5, speed_m_s=7.25),
+        ]
+    sets.append(MissionOptions(autopilot="ardupilot", loop=-1, simplify=True, fence_margin_m=3.3))
+    return sets
+
+
+@pytest.fixture(scope="session")
+def missions(routes, option_sets):
+    """(label, Mission) for every map x option set (loops skipped where the straight leg is unsafe)."""
+    from mavsurv.errors import InputError
+    from mavsurv.mission_builder import build_mission
+
+    out = []
+    for name, route in routes.items():
+        for k, opts in enumerate(option_sets):
+            try:
+                out.append((f"{name}-{opts.autopilot}-{k}", build_mission(route, opts)))
+            except InputError:
+                assert opts.loop, "only an unsafe loop leg may refuse to build"
+    return out
+
+
+@pytest.fixture(scope="session")
+def heartbeat_peer_mod() -> ModuleType:
+    return _load_helper("mavlink_peer")
