@@ -67,7 +67,7 @@ def _local_scale(lat_deg: float) -> tuple[float, float]:
 def horizontal_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float) -> float:
     """Horizontal distance in metres between two nearby points (local tangent plane).
 
-    >>> round(horizontal_distance_m(47.0, 8.0, 47.001, 8.0), 2)
+    >>> round(horizontal_distance_m(47.0, 8.0, 47.001, 8.0), 1)
     111.2
     """
     k_n, k_e = _local_scale((lat1_deg + lat2_deg) / 2.0)

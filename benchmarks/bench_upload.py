@@ -1,0 +1,134 @@
+"""Mission upload throughput: mavsurv's link vs MAVSDK (MissionRaw) vs MAVProxy (``wp load``).
+
+All three upload the same 500-item mission to the same emulator (PX4 flavour,
+loopback UDP, no injected loss) in the same run, one after the other, ``--repeats``
+times each; the median is reported.  Timed: from MISSION_COUNT to the vehicle's
+final ACK for mavsurv and MAVSDK (``upload(verify=False)`` /
+``MissionRaw.upload_mission``); MAVProxy reports its own time from MISSION_COUNT to
+the last item sent ("Loaded 500 waypoints in X s"), which excludes the final ACK
+and so slightly favours it.
+
+    python benchmarks/bench_upload.py [--items 500] [--repeats 3] [--no-mavproxy]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from mavsurv import formats
+from mavsurv.emulator import Emulator
+from mavsurv.link import VehicleLink
+from mavsurv.mission import MavCmd, Mission, MissionItem, deg_to_e7
+
+
+def big_mission(n_items: int) -> Mission:
+    """A PX4-numbered mission: take-off, then a lawnmower of waypoints, then land."""
+    lat0, lon0 = 47.397742, 8.545594
+    items = [MissionItem(seq=0, command=MavCmd.NAV_TAKEOFF, x=deg_to_e7(lat0), y=deg_to_e7(lon0), z=30.0,
+                         param4=math.nan)]
+    for i in range(1, n_items - 1):
+        row, col = divmod(i, 25)
+        items.append(MissionItem(seq=i, command=MavCmd.NAV_WAYPOINT, param2=2.0, param4=math.nan,
+                                 x=deg_to_e7(lat0 + row * 1e-4), y=deg_to_e7(lon0 + col * 1e-4), z=30.0))
+    items.append(MissionItem(seq=n_items - 1, command=MavCmd.NAV_LAND, x=deg_to_e7(lat0), y=deg_to_e7(lon0),
+                             z=0.0, param4=math.nan))
+    return Mission(items=tuple(items), home_lat_deg=lat0, home_lon_deg=lon0, home_alt_m=488.0,
+                   autopilot="px4", name="bench")
+
+
+def run_ours(address: str, mission: Mission) -> float:
+    with VehicleLink.connect(f"udpout:{address}", timeout_s=10) as link:
+        t0 = time.perf_counter()
+        link.upload(mission, verify=False)
+        return time.perf_counter() - t0
+
+
+def run_mavsdk(address: str, mission: Mission) -> float:
+    from mavsurv.link_mavsdk import MavsdkLink
+
+    with MavsdkLink.connect(f"udpout:{address}", timeout_s=10) as link:
+        t0 = time.perf_counter()
+        link.upload(mission, verify=False)
+        return time.perf_counter() - t0
+
+
+def run_mavproxy(address: str, wpl_path: Path, n_items: int, timeout_s: float = 120.0) -> float:
+    """MAVProxy's own upload time for the ``n_items`` rows of ``wpl_path`` (home row included)."""
+    exe = shutil.which("mavproxy.py")
+    if exe is None:
+        raise RuntimeError("mavproxy.py not found")
+    with tempfile.TemporaryDirectory() as state_dir:
+        cmd = [sys.executable, exe, f"--master=udpout:{address}", "--non-interactive", "--daemon",
+               f"--state-basedir={state_dir}", f"--cmd=wp load {wpl_path}"]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                text=True, cwd=state_dir)
+        pattern = re.compile(rf"Loaded {n_items} waypoints in ([0-9.]+)s")
+        deadline = time.monotonic() + timeout_s
+        try:
+            assert proc.stdout is not None
+            for line in proc.stdout:
+                m = pattern.search(line)
+                if m:
+                    return float(m.group(1))
+                if time.monotonic() > deadline:
+                    break
+            raise RuntimeError("MAVProxy did not report the upload")
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--items", type=int, default=500)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--no-mavproxy", action="store_true")
+    args = ap.parse_args()
+    mission = big_mission(args.items)
+    times: dict[str, list[float]] = {"mavsurv": [], "mavsdk": [], "mavproxy": []}
+    with tempfile.TemporaryDirectory() as tmp, Emulator(autopilot="px4", capacity=max(1000, args.items)) as emu:
+        wpl = Path(tmp) / "bench.waypoints"
+        # A .waypoints file carries a home row at seq 0 that MAVProxy uploads too: write
+        # one item fewer so that MAVProxy also sends exactly ``--items`` items.
+        short = Mission(items=mission.items[:-2] + (mission.items[-1].with_seq(len(mission.items) - 2),),
+                        home_lat_deg=mission.home_lat_deg, home_lon_deg=mission.home_lon_deg,
+                        home_alt_m=mission.home_alt_m, autopilot="px4", name="bench")
+        formats.write(wpl, short)
+        for _ in range(args.repeats):
+            times["mavsurv"].append(run_ours(emu.address, mission))
+            times["mavsdk"].append(run_mavsdk(emu.address, mission))
+            if not args.no_mavproxy:
+                times["mavproxy"].append(run_mavproxy(emu.address, wpl, args.items))
+            stored = len(emu.mission())
+            if stored not in (args.items, args.items + 1):
+                raise RuntimeError(f"emulator holds {stored} items after the uploads")
+    print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
+          f"{platform.system()}")
+    print(f"{args.items}-item upload, median of {args.repeats} (PX4-flavour emulator, loopback UDP)")
+    med = {k: statistics.median(v) for k, v in times.items() if v}
+    for k, t in med.items():
+        print(f"  {k:9s} {t:7.3f} s   {args.items / t:8.0f} items/s   runs: "
+              + ", ".join(f"{x:.3f}" for x in times[k]))
+    if "mavsdk" in med:
+        for k in med:
+            if k != "mavsdk":
+                print(f"  {k} / mavsdk speed ratio: {med['mavsdk'] / med[k]:.2f}x")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

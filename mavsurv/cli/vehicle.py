@@ -1,0 +1,220 @@
+"""``mavsurv upload``, ``download``, ``clear`` and ``fly``: missions on real vehicles and on the emulator.
+
+Thin: options are parsed here, the work is done by :mod:`mavsurv.link`
+(or :mod:`mavsurv.link_mavsdk`) and :mod:`mavsurv.fly`; library errors become one
+line and an exit code in :mod:`mavsurv.cli`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+from mavsurv.cli import main
+from mavsurv.cli.common import Progress, echo_json
+
+METHOD_NAMES = ("improved", "paper", "scheduled", "exact")
+
+
+def _address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    fn = click.option("--tcp", metavar="HOST:PORT", help="Connect to a TCP server (ArduPilot SITL: 127.0.0.1:5760).")(fn)
+    fn = click.option("--udpin", metavar="[HOST:]PORT",
+                      help="Listen for a vehicle that sends to us (e.g. 14550).")(fn)
+    fn = click.option("--udp", metavar="HOST:PORT",
+                      help="Send to a vehicle that listens (PX4 SITL: 127.0.0.1:14540).")(fn)
+    return fn
+
+
+def _link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar.")(fn)
+    fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
+                      help="Re-sends of one protocol message before giving up.")(fn)
+    fn = click.option("--timeout-s", default=15.0, show_default=True, type=click.FloatRange(0.1, 3600),
+                      help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
+    return fn
+
+
+def _params(timeout_s: float, retries: int) -> Any:
+    from mavsurv.link import LinkParams
+
+    return LinkParams(retries=retries, ready_timeout_s=min(timeout_s, 10.0))
+
+
+def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    fn = click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")(fn)
+    fn = click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
+                      help="Planner method (with --grid).")(fn)
+    fn = click.option("--hold-s", type=click.FloatRange(min=0), default=None,
+                      help="Hover time at targets (with --grid; default of the mission builder).")(fn)
+    fn = click.option("--loop", type=click.IntRange(min=-1), default=None,
+                      help="Fly the patrol N more times (DO_JUMP); -1 forever (ArduPilot).")(fn)
+    return fn
+
+
+def _planned_mission(grid: str, autopilot: str, loop: int | None, hold_s: float | None,
+                     method: str, seed: int) -> tuple[Any, Any]:
+    """(mission, survey map) planned over a map with the default planner and builder options."""
+    from mavsurv.mission_builder import MissionOptions, build_mission
+    from mavsurv.planner import plan
+    from mavsurv.survey_map import SurveyMap
+
+    smap = SurveyMap.from_yaml(grid)
+    route = plan(smap, method=method, seed=seed).route
+    kw: dict[str, Any] = {"autopilot": autopilot, "loop": loop}
+    if hold_s is not None:
+        kw["hold_s"] = hold_s
+    return build_mission(route, MissionOptions(**kw)), (smap, route)
+
+
+def _source(mission_file: str | None, grid: str | None) -> None:
+    if (mission_file is None) == (grid is None):
+        raise click.UsageError("give either a MISSION_FILE or --grid MAP (exactly one)")
+
+
+@main.command("upload")
+@click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
+@click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and upload the result.")
+@_address_options
+@click.option("--autopilot", type=click.Choice(["auto", "px4", "ardupilot"]), default="auto", show_default=True,
+              help="Mission numbering; auto = from the vehicle's HEARTBEAT (12 PX4, 3 ArduPilot).")
+@click.option("--fence", is_flag=True, help="Also upload the geofence and rally points.")
+@click.option("--start", is_flag=True, help="Arm and start the mission after the upload.")
+@click.option("--no-verify", is_flag=True, help="Do not read the mission back (success = the vehicle's ACK).")
+@click.option("--backend", type=click.Choice(["pymavlink", "mavsdk"]), default="pymavlink", show_default=True)
+@_builder_options
+@_link_options
+def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
+               autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, loop: int | None,
+               hold_s: float | None, method: str, seed: int, timeout_s: float, retries: int, quiet: bool) -> None:
+    """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
+
+    Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
+    """
+    from mavsurv.address import from_options
+    from mavsurv.mission_builder import convert_autopilot
+
+    _source(mission_file, grid)
+    addr = from_options(udp, udpin, tcp)
+    if grid is not None:
+        mission, _ = _planned_mission(grid, "px4", loop, hold_s, method, seed)
+    else:
+        from mavsurv import formats
+
+        mission = formats.read(mission_file)
+    params = _params(timeout_s, retries)
+    if backend == "mavsdk":
+        from mavsurv.link_mavsdk import MavsdkLink
+
+        link: Any = MavsdkLink.connect(addr, timeout_s=timeout_s, params=params)
+    else:
+        from mavsurv.link import VehicleLink
+
+        link = VehicleLink.connect(addr, timeout_s=timeout_s, params=params)
+    with link:
+        flavour = link.autopilot if autopilot == "auto" else autopilot
+        if flavour in ("px4", "ardupilot"):
+            mission = convert_autopilot(mission, flavour)
+        n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
+        with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
+            res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
+        started = ""
+        if start:
+            link.start(arm_timeout_s=timeout_s, status=lambda m: click.echo(f"mavsurv: {m}", err=True))
+            started = "; armed and started"
+    click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{started}")
+
+
+@main.command("download")
+@_address_options
+@click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False),
+              help="Write here; format from the suffix (.plan, .waypoints, .geojson, .kml).")
+@click.option("--fence", is_flag=True, help="Also download the geofence and rally points.")
+@_link_options
+def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: str, fence: bool,
+                 timeout_s: float, retries: int, quiet: bool) -> None:
+    """Download the vehicle's mission into a file (written atomically)."""
+    from dataclasses import replace
+
+    from mavsurv import formats
+    from mavsurv.address import from_options
+    from mavsurv.link import VehicleLink
+
+    addr = from_options(udp, udpin, tcp)
+    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link, \
+            Progress("downloading", 1, quiet) as bar:
+        mission = link.download(fence=fence, progress=None if bar.quiet else bar)
+    mission = replace(mission, name=Path(output).stem)
+    formats.write(output, mission)
+    extra = f" + {len(mission.fence)} fence + {len(mission.rally)} rally" if fence else ""
+    click.echo(f"downloaded {len(mission.items)} mission{extra} items from {mission.autopilot} at {addr} to {output}")
+
+
+@main.command("clear")
+@_address_options
+@_link_options
+def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: float, retries: int,
+              quiet: bool) -> None:
+    """Clear the vehicle's mission, geofence and rally points."""
+    from mavsurv.address import from_options
+    from mavsurv.link import VehicleLink
+
+    del quiet
+    addr = from_options(udp, udpin, tcp)
+    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link:
+        link.clear()
+    click.echo(f"cleared mission, fence and rally points at {addr}")
+
+
+@main.command("fly")
+@click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
+@click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and fly the result.")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default=None,
+              help="Emulated autopilot (default: px4 with --grid, the file's numbering otherwise).")
+@click.option("--speedup", default=20.0, show_default=True, type=click.FloatRange(0.1, 1000),
+              help="Simulated seconds per wall second.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+              help="Write the flown track (GeoJSON) and a planned-vs-flown PNG here.")
+@click.option("--max-sim-s", default=3600.0, show_default=True, type=click.FloatRange(1, 1e6),
+              help="Stop following the flight after this many simulated seconds.")
+@_builder_options
+@click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
+def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
+            out_dir: str | None, max_sim_s: float, loop: int | None, hold_s: float | None, method: str,
+            seed: int, quiet: bool) -> None:
+    """Fly a mission (or a plan over --grid MAP) on the bundled emulator; report flight time and time lag.
+
+    Targets are the map's (with --grid); for a MISSION_FILE the waypoints that
+    hold (param1 > 0), or every waypoint when none holds, named wp<seq>.
+    """
+    from mavsurv.fly import fly, mission_targets, write_flight_outputs
+    from mavsurv.mission_builder import convert_autopilot
+
+    _source(mission_file, grid)
+    if loop == -1:
+        raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
+    targets = None
+    if grid is not None:
+        mission, (smap, _route) = _planned_mission(grid, autopilot or "px4", loop, hold_s, method, seed)
+        targets = {t.name: smap.grid.cell_to_latlon(t.cell) for t in smap.targets}
+    else:
+        from mavsurv import formats
+
+        if loop is not None or hold_s is not None:
+            raise click.UsageError("--loop and --hold-s apply to --grid; a MISSION_FILE is flown as it is")
+        mission = formats.read(mission_file)
+        if autopilot is not None:
+            mission = convert_autopilot(mission, autopilot)
+        targets = mission_targets(mission)
+    say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
+    report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say)
+    written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []
+    if as_json:
+        echo_json(report.to_json())
+        return
+    click.echo(report.summary())
+    for p in written:
+        click.echo(f"wrote {p}")

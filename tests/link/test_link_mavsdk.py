@@ -1,0 +1,35 @@
+"""The MAVSDK backend (MAVSDK-Python 4.x MissionRaw) against the emulator: same results as ours."""
+
+from __future__ import annotations
+
+import pytest
+
+from mavsurv.errors import MissionRejected
+from mavsurv.link import LinkParams
+from mavsurv.link_mavsdk import MavsdkLink
+from mavsurv.link_verify import mission_differences
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_mavsdk_upload_verify_and_start(emulator, make_mission, autopilot: str) -> None:
+    mission = make_mission(autopilot)
+    with emulator(autopilot=autopilot, speedup=20) as emu, \
+            MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
+        assert link.autopilot == autopilot
+        res = link.upload(mission, fence=True)
+        assert res.verified and res.counts == {"mission": len(mission.items), "fence": 4}
+        home_slot = autopilot == "ardupilot"
+        assert mission_differences(mission.items, emu.mission(0), home_slot=home_slot, ardupilot=home_slot) == []
+        assert len(link.download_items(1)) == 4
+        link.start(arm_timeout_s=10)
+        state = emu.wait_until(lambda s: bool(s.reached_seqs), timeout_s=20)
+        assert state.armed and state.mode in ("MISSION", "AUTO")
+
+
+def test_mavsdk_no_space_is_named_like_ours(emulator, make_mission) -> None:
+    mission = make_mission("px4", n_waypoints=10)
+    with emulator(autopilot="px4", capacity=4) as emu, \
+            MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10, params=LinkParams(ready_timeout_s=0.5)) as link:
+        with pytest.raises(MissionRejected) as info:
+            link.upload(mission)
+    assert info.value.result == "MAV_MISSION_NO_SPACE"
