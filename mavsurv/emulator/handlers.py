@@ -84,6 +84,7 @@ class Dispatcher:
         if peer is None:
             peer = Peer(_new_parser(), time.monotonic())
             self.peers[addr] = peer
+            self.emu.telemetry.next_heartbeat_s = 0.0  # greet a new peer at once: clients wait for it
             self.emu.log_event("peer", address=f"{addr[0]}:{addr[1]}")
         return peer
 

@@ -1,0 +1,134 @@
+"""``mavsurv emulate``: run the bundled point-mass autopilot on a UDP port until Ctrl-C."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import click
+
+from mavsurv.cli import main
+from mavsurv.errors import InputError, LinkError
+
+#: Where the emulator listens by default: PX4 SITL binds its API link here too.
+DEFAULT_UDPIN = "127.0.0.1:14580"
+
+
+def _home(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise InputError(f"--home {text!r}: expected LAT,LON,ALT (degrees, degrees, metres AMSL)")
+    try:
+        lat, lon, alt = (float(p) for p in parts)
+    except ValueError:
+        raise InputError(f"--home {text!r}: LAT,LON,ALT must be numbers") from None
+    if not (math.isfinite(lat) and -90 <= lat <= 90):
+        raise InputError(f"--home {text!r}: latitude {lat} outside -90..90")
+    if not (math.isfinite(lon) and -180 <= lon <= 180):
+        raise InputError(f"--home {text!r}: longitude {lon} outside -180..180")
+    if not (math.isfinite(alt) and -500 <= alt <= 9000):
+        raise InputError(f"--home {text!r}: altitude {alt} outside -500..9000 m")
+    return lat, lon, alt
+
+
+def _probability(name: str, p: float) -> float:
+    if not (math.isfinite(p) and 0.0 <= p < 1.0):
+        raise InputError(f"--{name} {p}: expected a probability in [0, 1)")
+    return p
+
+
+class _OneLineCommand(click.Command):
+    """Option errors as one line (``mavsurv: error: ...``, exit 2) instead of click's usage block."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        try:
+            return super().parse_args(ctx, args)
+        except click.UsageError as exc:
+            raise InputError(f"emulate: {exc.format_message()}") from None
+
+
+@main.command(cls=_OneLineCommand)
+@click.option("--udpin", metavar="[HOST:]PORT", default=None,
+              help=f"Listen here; clients connect with udpout:HOST:PORT. [default: {DEFAULT_UDPIN}]")
+@click.option("--udp", metavar="HOST:PORT", default=None,
+              help="Send to a ground station listening there (like SITL), and answer whoever talks back.")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
+              help="Flavour: modes, parameters, ArduPilot's home at seq 0.")
+@click.option("--speedup", type=float, default=1.0, show_default=True, help="Simulated seconds per real second.")
+@click.option("--home", "home_text", metavar="LAT,LON,ALT", default="47.397742,8.545594,488.0", show_default=True,
+              help="Home position (degrees, degrees, metres AMSL).")
+@click.option("--loss", type=float, default=0.0, show_default=True, help="Drop this share of datagrams (both ways).")
+@click.option("--duplicate", type=float, default=0.0, show_default=True, help="Duplicate this share of datagrams.")
+@click.option("--reorder", type=float, default=0.0, show_default=True, help="Reorder this share of datagrams.")
+@click.option("--delay-s", type=float, default=0.0, show_default=True, help="Add this latency to every datagram.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the fault injection.")
+@click.option("--legacy-requests", is_flag=True, help="Request upload items with MISSION_REQUEST (as ArduPilot).")
+@click.option("--capacity", type=int, default=1000, show_default=True, help="Most items per plan (NO_SPACE beyond).")
+@click.option("--busy-s", type=float, default=0.0, show_default=True,
+              help="Answer uploads with NO_SPACE for this long after start (ArduPilot boot).")
+@click.option("--prearm-s", type=float, default=0.0, show_default=True,
+              help="Refuse arming for this long after start (real seconds).")
+@click.option("--log", "log_path", type=click.Path(dir_okay=False), default=None,
+              help="Append a JSON-lines event log here.")
+@click.option("--duration-s", type=float, default=None, help="Stop after this many real seconds (default: Ctrl-C).")
+def emulate(
+    udpin: str | None, udp: str | None, autopilot: str, speedup: float, home_text: str, loss: float,
+    duplicate: float, reorder: float, delay_s: float, seed: int, legacy_requests: bool, capacity: int,
+    busy_s: float, prearm_s: float, log_path: str | None, duration_s: float | None,
+) -> None:
+    """Run an emulated PX4 or ArduPilot quadcopter (sysid 1, compid 1) speaking MAVLink 2 over UDP."""
+    from mavsurv.address import parse_address
+    from mavsurv.emulator import Emulator
+
+    if udpin is not None and udp is not None:
+        raise InputError("give --udpin or --udp, not both")
+    if not (math.isfinite(speedup) and 0.1 <= speedup <= 10000):
+        raise InputError(f"--speedup {speedup}: expected 0.1 .. 10000")
+    if not (math.isfinite(delay_s) and 0 <= delay_s <= 10):
+        raise InputError(f"--delay-s {delay_s}: expected 0 .. 10 seconds")
+    for name, value in (("busy-s", busy_s), ("prearm-s", prearm_s)):
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"--{name} {value}: expected a duration >= 0")
+    if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
+        raise InputError(f"--duration-s {duration_s}: expected a duration > 0")
+    if not 1 <= capacity < 65535:
+        raise InputError(f"--capacity {capacity}: expected 1 .. 65534")
+    home = _home(home_text)
+    for name, p in (("loss", loss), ("duplicate", duplicate), ("reorder", reorder)):
+        _probability(name, p)
+    remote: tuple[str, int] | None = None
+    if udp is not None:
+        addr = parse_address("udp", udp)
+        remote = (addr.host, addr.port)
+        host, port = ("127.0.0.1" if addr.host in ("127.0.0.1", "localhost") else "0.0.0.0"), 0
+        how = f"sending to {addr.host}:{addr.port} (clients listen there, e.g. udpin:{addr.host}:{addr.port})"
+    else:
+        text = (udpin if udpin is not None else DEFAULT_UDPIN).strip()
+        ephemeral = text == "0" or text.endswith(":0")  # port 0: let the OS pick (printed below)
+        addr = parse_address("udpin", text[:-1] + "1" if ephemeral else text)
+        # A bare port binds loopback, not every interface: opening the vehicle to the
+        # network must be asked for with an explicit host.
+        host = "127.0.0.1" if ":" not in text or text.startswith(":") else addr.host
+        port = 0 if ephemeral else addr.port
+        how = ""
+    emu = Emulator(
+        autopilot=autopilot, speedup=speedup, home=home, host=host, port=port, loss=loss, duplicate=duplicate,
+        reorder=reorder, delay_s=delay_s, legacy_requests=legacy_requests, capacity=capacity, seed=seed,
+        log_path=log_path, remote=remote, busy_s=busy_s, prearm_s=prearm_s,
+    )
+    try:
+        emu.start()
+    except OSError as exc:
+        raise LinkError(f"cannot bind {host}:{port}: {exc.strerror or exc}") from None
+    if not how:
+        how = f"listening on {emu.address} (connect with udpout:{emu.address})"
+    click.echo(f"mavsurv emulate: {autopilot} vehicle sysid 1 {how}, speedup {speedup:g}x; Ctrl-C stops", err=True)
+    try:
+        deadline = math.inf if duration_s is None else time.monotonic() + duration_s
+        while time.monotonic() < deadline:
+            time.sleep(min(0.2, max(0.0, deadline - time.monotonic())))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        emu.stop()
+    click.echo(f"mavsurv emulate: stopped after {emu.nav.sim_time_s:.1f} s simulated", err=True)
