@@ -587,13 +587,15 @@ class VehicleLink:
             res = self.command(MavCmd.COMPONENT_ARM_DISARM, [1.0])
             if res == mavlink.MAV_RESULT_ACCEPTED:
                 return
+            retry = res in (mavlink.MAV_RESULT_DENIED, mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
+                            mavlink.MAV_RESULT_FAILED) and time.monotonic() + 1.0 <= deadline
+            # The vehicle's STATUSTEXT with the reason usually follows its COMMAND_ACK.
+            self._recv(time.monotonic() + (1.0 if retry else 0.3), frozenset())
             reason = self._last_status()
-            if res not in (mavlink.MAV_RESULT_DENIED, mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
-                           mavlink.MAV_RESULT_FAILED) or time.monotonic() + 1.0 > deadline:
+            if not retry:
                 raise CommandRejected("arm", mav_result_name(res), reason or f"gave up after {timeout_s:g} s")
             if status is not None:
                 status(f"arming refused ({mav_result_name(res)}){': ' + reason if reason else ''}; retrying")
-            self._recv(time.monotonic() + 1.0, frozenset())
 
     def start(self, *, arm_timeout_s: float = 60.0, status: StatusFn | None = None) -> None:
         """Arm and start the uploaded mission the way the autopilot needs it.

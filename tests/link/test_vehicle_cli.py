@@ -1,0 +1,146 @@
+"""`mavsurv upload / download / clear / fly` through the real CLI (CliRunner) against the emulator."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from mavsurv import formats
+from mavsurv.cli import main
+from mavsurv.link_verify import mission_differences
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "missions" / "paper-6x6.yaml"
+
+
+def _invoke(*args: str):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def test_upload_file_download_clear(emulator, make_mission, tmp_path) -> None:
+    mission = make_mission("px4")
+    plan_path = tmp_path / "small.plan"
+    formats.write(plan_path, mission)
+    with emulator(autopilot="px4") as emu:
+        res = _invoke("upload", str(plan_path), "--udp", emu.address, "--fence", "-q")
+        assert res.exit_code == 0, res.stderr
+        lines = res.stdout.strip().splitlines()
+        assert len(lines) == 1 and "verified" in lines[0] and f"udp {emu.address}" in lines[0]
+        assert mission_differences(mission.items, emu.mission(0), home_slot=False, ardupilot=False) == []
+        assert len(emu.mission(1)) == 4
+
+        out = tmp_path / "back.waypoints"
+        res = _invoke("download", "--udp", emu.address, "-o", str(out), "-q")
+        assert res.exit_code == 0, res.stderr
+        assert f"downloaded {len(mission.items)} mission items" in res.stdout
+        back = formats.read(out)
+        assert [it.command for it in back.items][-len(mission.items):] == [it.command for it in mission.items]
+
+        res = _invoke("clear", "--udp", emu.address)
+        assert res.exit_code == 0 and res.stdout.startswith("cleared")
+        assert emu.mission(0) == ()
+
+
+def test_upload_grid_auto_detects_ardupilot_and_starts(emulator) -> None:
+    with emulator(autopilot="ardupilot", speedup=20) as emu:
+        res = _invoke("upload", "--grid", str(PAPER), "--udp", emu.address, "--method", "exact",
+                      "--fence", "--start", "--loop", "1")
+        assert res.exit_code == 0, res.stderr
+        assert "to ardupilot at" in res.stdout and "armed and started" in res.stdout
+        stored = emu.mission(0)
+        # home slot + takeoff first, a DO_JUMP for the loop, land last
+        assert stored[1].command == 22 and stored[-1].command == 21
+        assert any(it.command == 177 for it in stored)
+        assert len(emu.mission(1)) > 0
+        assert emu.snapshot().armed
+        assert "uploading" in res.stderr  # the progress bar goes to stderr
+
+
+def test_upload_with_mavsdk_backend(emulator, make_mission, tmp_path) -> None:
+    path = tmp_path / "m.plan"
+    formats.write(path, make_mission("px4"))
+    with emulator(autopilot="px4") as emu:
+        res = _invoke("upload", str(path), "--udp", emu.address, "--backend", "mavsdk", "-q")
+        assert res.exit_code == 0, res.stderr
+        assert "verified" in res.stdout
+        assert len(emu.mission(0)) == 8
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--udp", "localhost"], "--udp 'localhost': expected HOST:PORT"),
+        (["--udp", "127.0.0.1:99999"], "outside 1..65535"),
+        (["--tcp", "no host:5760"], "not a valid host"),
+        ([], "no vehicle address"),
+        (["--udp", "127.0.0.1:5", "--tcp", "127.0.0.1:6"], "only one"),
+    ],
+)
+def test_bad_addresses_are_usage_errors(tmp_path, make_mission, args: list[str], needle: str) -> None:
+    path = tmp_path / "m.plan"
+    formats.write(path, make_mission("px4"))
+    res = _invoke("upload", str(path), *args)
+    assert res.exit_code == 2
+    assert res.stderr.count("\n") == 1 and needle in res.stderr and res.stdout == ""
+
+
+def test_mission_source_must_be_exactly_one(tmp_path) -> None:
+    res = _invoke("upload", "--udp", "127.0.0.1:5")
+    assert res.exit_code == 2 and "MISSION_FILE or --grid" in res.stderr
+
+
+def test_no_heartbeat_is_one_line_naming_the_address(make_mission, tmp_path) -> None:
+    path = tmp_path / "m.plan"
+    formats.write(path, make_mission("px4"))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as silent:
+        silent.bind(("127.0.0.1", 0))
+        port = silent.getsockname()[1]
+        # a subprocess: the real entry point, its exit code and its stderr
+        proc = subprocess.run([sys.executable, "-c", "from mavsurv.cli import main; main()", "upload", str(path), "--udp",
+                               f"127.0.0.1:{port}", "--timeout-s", "1", "-q"],
+                              capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1
+    assert proc.stderr.strip() == (f"mavsurv: error: timeout during heartbeat at udp 127.0.0.1:{port} "
+                                   ": no vehicle HEARTBEAT in 1 s")
+    assert proc.stdout == ""
+
+
+def test_nack_is_one_line_with_the_result_name(emulator, make_mission, tmp_path) -> None:
+    path = tmp_path / "m.plan"
+    formats.write(path, make_mission("px4", n_waypoints=10))
+    with emulator(autopilot="px4", capacity=3) as emu:
+        res = _invoke("upload", str(path), "--udp", emu.address, "--timeout-s", "0.5", "-q")
+    assert res.exit_code == 1
+    assert res.stderr == "mavsurv: error: vehicle rejected mission upload with MAV_MISSION_NO_SPACE\n"
+    assert res.stdout == ""
+
+
+def test_fly_grid_json(tmp_path) -> None:
+    out = tmp_path / "out"
+    res = _invoke("fly", "--grid", str(PAPER), "--method", "exact", "--speedup", "50", "--json",
+                  "--out", str(out))
+    assert res.exit_code == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert set(doc) == {"flight_time_s", "distance_m", "items_reached", "targets"}
+    assert set(doc["targets"]) == {"gate", "yard", "tower"}
+    firsts = [doc["targets"][n]["first_visit_s"] for n in ("gate", "yard", "tower")]
+    assert all(f is not None for f in firsts) and firsts == sorted(firsts)
+    assert sorted(p.name for p in out.iterdir()) == ["paper-6x6-flight.png", "paper-6x6-track.geojson"]
+
+
+def test_fly_mission_file_reports_holding_waypoints(make_mission, tmp_path) -> None:
+    path = tmp_path / "hold.plan"
+    formats.write(path, make_mission("px4", n_waypoints=3, hold_s=1.0))
+    res = _invoke("fly", str(path), "--speedup", "50", "--autopilot", "ardupilot")
+    assert res.exit_code == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert lines[0].startswith("flight time ")
+    # ArduPilot numbering: home at 0, takeoff at 1, the three waypoints at 2..4
+    assert [ln.split(":")[0].strip() for ln in lines[1:]] == ["wp2", "wp3", "wp4"]
+    assert all("1 visit" in ln for ln in lines[1:])
