@@ -19,34 +19,54 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import int64, njit, uint64
 
-from mavsurv.learners.rng import below, uniform
+from mavsurv.learners.rng import next_u64
 
 ALPHA_POWER, ALPHA_HARMONIC, ALPHA_ONE = 0, 1, 2
 CRIT_DV, CRIT_FIXED, CRIT_RESIDUAL = 0, 1, 2
 # out[] slots
 OUT_STEPS, OUT_HIST, OUT_PHASES, OUT_CAPPED, OUT_ROUTE_LEN = 0, 1, 2, 3, 4
 OUT_SIZE = 5
+LOW32 = np.uint64(0xFFFFFFFF)
+TWO_M53 = 1.0 / 9007199254740992.0
+ALPHA_FLOOR = 1e-200
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _look_ahead(next_state, reward, values, s, gamma, offset):
+    """(greedy action, max_a Q(s, a)), scanning the 8 actions cyclically from ``offset``.
+
+    Ties keep the first action seen, so a random ``offset`` breaks them at random.
+    The scan wraps with ``& 7`` (8 king moves): a compare-and-subtract wrap made
+    the look-ahead 2.5x slower in measurements, and so did a ``greedy_v`` branch
+    inside it (the "v" rule has its own function, chosen by the caller).
+    """
+    best = -np.inf
+    best_a = 0
+    for k in range(8):
+        a = (k + offset) & 7
+        ns = next_state[s, a]
+        q = reward[s, a] + gamma * (values[ns] if ns >= 0 else 0.0)
+        if q > best:
+            best = q
+            best_a = a
+    return best_a, best
 
 
 @njit(cache=True, nogil=True)
-def _look_ahead(next_state, reward, values, s, gamma, greedy_v, offset):
-    """(greedy action, max_a Q(s, a)) scanning actions from ``offset``; ties keep the first seen."""
-    n_a = next_state.shape[1]
+def _look_ahead_v(next_state, reward, values, s, gamma, offset):
+    """As :func:`_look_ahead` but the greedy action maximises V(s') (terminal = 0)."""
     best_score = -np.inf
     best_a = 0
     q_max = -np.inf
-    for k in range(n_a):
-        a = k + offset
-        if a >= n_a:
-            a -= n_a
+    for k in range(8):
+        a = (k + offset) & 7
         ns = next_state[s, a]
         v = values[ns] if ns >= 0 else 0.0
         q = reward[s, a] + gamma * v
-        score = v if greedy_v else q
-        if score > best_score:
-            best_score = score
+        if v > best_score:
+            best_score = v
             best_a = a
         if q > q_max:
             q_max = q
@@ -55,7 +75,7 @@ def _look_ahead(next_state, reward, values, s, gamma, greedy_v, offset):
 
 @njit(cache=True, nogil=True)
 def learn_kernel(
-    next_state, reward, done, s0, values, visits, alpha_table,
+    next_state, reward, done, s0, values, visits, alpha_now, c_lr,
     backup_max, alpha_mode, gamma, greedy_v, tie_random,
     n_random, learn_random, greedy_probs, criterion, phase_steps,
     n_u, n_c, c_avg, c_std, std_square, max_over_phase, dv_update_sum,
@@ -70,8 +90,8 @@ def learn_kernel(
     """
     n_states, n_a = next_state.shape
     n_phases = greedy_probs.shape[0]
-    n_table = alpha_table.shape[0]
-    c_lr = alpha_table[1] if n_table > 1 else 0.0
+    alpha_first = c_lr**visits_from
+    alpha_now[:] = alpha_first
     stamp = np.full(n_states, -1, dtype=np.int64)
     t_idx = np.empty(n_u, dtype=np.int64)
     t_old = np.empty(n_u, dtype=np.float64)
@@ -100,23 +120,31 @@ def learn_kernel(
     ep_len = 0
     s = s0
     step = 0
+    to_batch = n_u  # steps left in the current ΔV batch (no modulo in the loop)
     while True:
         if step >= max_steps:
             capped = 1
             break
         # -- act ------------------------------------------------------------------
+        # One 64-bit draw per step: the top 53 bits decide greedy vs random, the
+        # low 32 bits pick the random action or the greedy scan's start (ties).
+        u = next_u64(rng)
+        pick = int64(((u & LOW32) * uint64(n_a)) >> uint64(32))
         if check_ep or g >= 1.0:
             is_greedy = True
         elif g <= 0.0:
             is_greedy = False
         else:
-            is_greedy = uniform(rng) < g
+            is_greedy = float(u >> uint64(11)) * TWO_M53 < g
         a_g = 0
         q_max = 0.0
         if is_greedy or (backup_max and learn):
-            offset = below(rng, n_a) if tie_random else 0
-            a_g, q_max = _look_ahead(next_state, reward, values, s, gamma, greedy_v, offset)
-        a = a_g if is_greedy else below(rng, n_a)
+            off = pick if tie_random else 0
+            if greedy_v:
+                a_g, q_max = _look_ahead_v(next_state, reward, values, s, gamma, off)
+            else:
+                a_g, q_max = _look_ahead(next_state, reward, values, s, gamma, off)
+        a = a_g if is_greedy else pick
         ns = next_state[s, a]
         d = done[s, a]
         # -- learn ----------------------------------------------------------------
@@ -129,11 +157,17 @@ def learn_kernel(
             if alpha_mode == ALPHA_ONE:
                 new = target
             else:
-                n = visits[s] + visits_from
-                visits[s] += 1
                 if alpha_mode == ALPHA_POWER:
-                    alpha = alpha_table[n] if n < n_table else c_lr**n
+                    # α = C_lr^N_s kept per state as a running product, because a
+                    # pow() per step cost more than the rest of the step.  Below
+                    # ALPHA_FLOOR α is flushed to 0: denormal arithmetic is ~100x slower
+                    # and such an α moves V by under 1e-200 times the TD error.
+                    alpha = alpha_now[s]
+                    nxt_alpha = alpha * c_lr
+                    alpha_now[s] = nxt_alpha if nxt_alpha >= ALPHA_FLOOR else 0.0
                 else:
+                    n = visits[s] + visits_from
+                    visits[s] += 1
                     alpha = 1.0 / (n if n > 0 else 1)
                 new = old + alpha * (target - old)
             values[s] = new
@@ -167,7 +201,9 @@ def learn_kernel(
         else:
             s = ns
         # -- ΔV batch -------------------------------------------------------------
-        if step % n_u == 0:
+        to_batch -= 1
+        if to_batch == 0:
+            to_batch = n_u
             if dv_update_sum:
                 dv = batch_upd
             else:
@@ -238,6 +274,7 @@ def learn_kernel(
             phase_max = 0.0
             if reset_visits:
                 visits[:] = 0
+                alpha_now[:] = alpha_first
             if criterion == CRIT_RESIDUAL:
                 # a phase starting between episodes opens with a check if greedy
                 check_ep = s == s0 and g >= 1.0
@@ -258,7 +295,10 @@ def greedy_route(next_state, reward, done, s0, values, gamma, greedy_v, actions_
     total = 0.0
     n = 0
     for _ in range(actions_out.shape[0]):
-        a, _q = _look_ahead(next_state, reward, values, s, gamma, greedy_v, 0)
+        if greedy_v:
+            a, _q = _look_ahead_v(next_state, reward, values, s, gamma, 0)
+        else:
+            a, _q = _look_ahead(next_state, reward, values, s, gamma, 0)
         actions_out[n] = a
         n += 1
         total += reward[s, a]

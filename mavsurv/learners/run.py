@@ -17,7 +17,6 @@ from mavsurv.mdp import PatrolMDP
 
 _ALPHA = {"power": K.ALPHA_POWER, "harmonic": K.ALPHA_HARMONIC, "one": K.ALPHA_ONE}
 _CRIT = {"dv": K.CRIT_DV, "fixed": K.CRIT_FIXED, "residual": K.CRIT_RESIDUAL}
-_ALPHA_TABLE_LEN = 4096
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -44,11 +43,6 @@ class LearnOutcome:
     history: LearnHistory | None
 
 
-def alpha_table(c_lr: float) -> npt.NDArray[np.float64]:
-    """``c_lr ** n`` for n < 4096, so the kernel does not call pow per step."""
-    return np.power(float(c_lr), np.arange(_ALPHA_TABLE_LEN, dtype=np.float64))
-
-
 def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
     """Run one learning trial of ``params`` on ``mdp`` with ``seed``."""
     if mdp.rewards.invalid_move != params.invalid_move:
@@ -56,6 +50,8 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
             f"params.invalid_move={params.invalid_move!r} but the MDP was built with "
             f"{mdp.rewards.invalid_move!r}."
         )
+    if mdp.n_actions != 8:
+        raise ValueError(f"the kernel needs the 8 king moves, got {mdp.n_actions} actions.")
     values = initial_values(mdp, params.init)
     visits = np.zeros(mdp.n_states, dtype=np.int64)
     probs = np.asarray(params.greedy_probs, dtype=np.float64)
@@ -71,7 +67,7 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
     rng = seed_state(seed)
     K.learn_kernel(
         mdp.next_state, mdp.reward, mdp.done, np.int64(mdp.initial_state), values, visits,
-        alpha_table(params.c_lr if params.alpha == "power" else 0.5),
+        np.empty(mdp.n_states, dtype=np.float64), float(params.c_lr),
         params.backup == "max", np.int64(_ALPHA[params.alpha]), float(params.gamma),
         params.greedy == "v", params.tie_break == "random",
         np.int64(params.n_random), bool(params.learn_random_steps), probs,
