@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 from collections import deque
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 
@@ -14,15 +12,6 @@ HERE = Path(__file__).resolve().parent
 DATA = HERE / "data"
 ROOT = HERE.parents[1]
 MAP_PATHS = sorted((ROOT / "missions").glob("*.yaml")) + sorted(DATA.glob("*.yaml"))
-
-
-def _load_helper(name: str) -> ModuleType:
-    # --import-mode=importlib: load sibling helper modules by path, not by package import.
-    spec = importlib.util.spec_from_file_location(f"mission_tests_{name}", HERE / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def king_path(smap, a, b):
@@ -114,8 +103,3 @@ def missions(routes, option_sets):
             except InputError:
                 assert opts.loop, "only an unsafe loop leg may refuse to build"
     return out
-
-
-@pytest.fixture(scope="session")
-def heartbeat_peer_mod() -> ModuleType:
-    return _load_helper("mavlink_peer")
