@@ -269,7 +269,7 @@ class MissionServer:
             got = item_from_fields(fields, mission_type)
         if isinstance(got, MavMissionResult):
             self._upload = None
-            return [Ack(peer, got, mission_type), Note(f"upload failed: item {seq}: {got.name}", 4)]
+            return [Ack(peer, got, mission_type), Note(f"upload failed: item {seq}: {got.name.removeprefix('MAV_MISSION_')}", 4)]
         up.items.append(replace(got, seq=seq, mission_type=mission_type))
         up.retries_left = self.retries
         up.last_request_s = now_s

@@ -54,8 +54,9 @@ def test_upload_download_and_fly_to_the_end(autopilot, emulator, gcs, square, sa
     assert reached == list(range(first, len(items)))
     s = emu.snapshot()
     assert s.landed and not s.armed and s.mission_finished
-    # time_boot_ms is simulated time: far beyond the few real seconds the test took.
-    assert last_boot_ms / 1000.0 > 60.0
+    # time_boot_ms is simulated time: the flight physically needs > 30 s (160 m at 10 m/s,
+    # 15 m up at 3 m/s and down at 1.5 m/s), far more than the real seconds the test takes.
+    assert 30.0 < last_boot_ms / 1000.0 <= s.sim_time_s + 1e-3
     assert emu.errors == 0
 
 

@@ -1,0 +1,90 @@
+"""MAVSDK-Python 4.x (the C++ MAVSDK through ctypes) as a client of the emulator over loopback."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+
+mavsdk = pytest.importorskip("mavsdk")
+from mavsdk import ComponentType, Configuration, Mavsdk  # noqa: E402
+from mavsdk.plugins.action import Action  # noqa: E402
+from mavsdk.plugins.mission_raw import MissionItem as RawItem  # noqa: E402
+from mavsdk.plugins.mission_raw import MissionRaw  # noqa: E402
+
+pytestmark = pytest.mark.timeout(90)
+
+
+def to_raw(it, current: int) -> RawItem:
+    return RawItem(it.seq, it.frame, it.command, current, it.autocontinue, it.param1, it.param2, it.param3,
+                   it.param4, it.x, it.y, it.z, it.mission_type)
+
+
+def raw_fields(r: RawItem) -> tuple:
+    return (r.seq, r.frame, r.command, r.autocontinue, r.x, r.y, r.mission_type,
+            *(("nan" if v != v else round(float(v), 5)) for v in (r.param1, r.param2, r.param3, r.param4, r.z)))
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_mavsdk_connects_uploads_downloads_and_flies_the_mission(autopilot, emulator, square):
+    emu = emulator(autopilot=autopilot, speedup=50)
+    items = square(autopilot, hold_s=1.0)
+    raw = [to_raw(it, 1 if i == 0 else 0) for i, it in enumerate(items)]
+    with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as drone:
+        drone.add_any_connection(f"udpout://{emu.address}")
+        system = drone.first_autopilot(10.0)
+        assert system is not None
+        mission = MissionRaw(system)
+        mission.upload_mission(raw)
+        stored = emu.mission()
+        assert len(stored) == len(items)
+        back = mission.download_mission()
+        assert len(back) == len(raw)
+        first = 1 if autopilot == "ardupilot" else 0
+        assert [raw_fields(r) for r in back[first:]] == [raw_fields(r) for r in raw[first:]]
+        if autopilot == "ardupilot":  # home replaces seq 0, as ArduPilot does
+            assert back[0].x == stored[0].x and back[0].frame == 0
+        progress: list[tuple[int, int]] = []
+        lock = threading.Lock()
+
+        def on_progress(p, _ud) -> None:
+            with lock:
+                progress.append((p.current, p.total))
+
+        mission.subscribe_mission_progress(on_progress)
+        Action(system).arm()
+        mission.start_mission()
+        deadline = time.monotonic() + 40
+        while time.monotonic() < deadline:
+            with lock:
+                done = bool(progress) and progress[-1][0] == progress[-1][1] == len(items)
+            if done:
+                break
+            time.sleep(0.05)
+        with lock:
+            seen = list(progress)
+        assert seen and seen[-1] == (len(items), len(items)), seen
+        currents = [c for c, _ in seen]
+        assert currents == sorted(currents)  # progress only moves forward
+        assert mission.is_mission_finished()
+        emu.wait_until(lambda s: s.landed and not s.armed, timeout_s=20)
+    assert emu.snapshot().reached_seqs == tuple(range(first, len(items)))
+    assert emu.errors == 0
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_mavsdk_upload_with_15_percent_inbound_loss_completes(emulator, square, seed):
+    # Loss on what the vehicle receives: its 250 ms re-requests recover every lost item.
+    # (Loss of the final MISSION_ACK is not recoverable with MAVSDK: it does not re-send
+    # the last item, so it times out although the vehicle stored the mission.)
+    emu = emulator(autopilot="px4", speedup=10, loss=0.15, seed=seed, fault_direction="in")
+    items = square("px4") + square("px4")[1:]
+    items = [it.with_seq(i) for i, it in enumerate(items)]
+    raw = [to_raw(it, 1 if i == 0 else 0) for i, it in enumerate(items)]
+    with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as drone:
+        drone.add_any_connection(f"udpout://{emu.address}")
+        system = drone.first_autopilot(10.0)
+        assert system is not None
+        MissionRaw(system).upload_mission(raw)
+    assert len(emu.mission()) == len(items)
