@@ -145,7 +145,9 @@ def item_table(items: Any, title: str) -> list[str]:
     """Rows of a fixed-width table of mission items."""
     from mavsurv.formats._common import GLOBAL_FRAME_INTS, command_name
 
-    lines = [title, f"{'seq':>4}  {'command':<34} {'frame':>5}  {'p1':>7} {'p2':>7} {'p3':>7} {'p4':>7}  "
+    items = list(items)
+    w = max([34] + [len(f"{command_name(it.command)} ({it.command})") for it in items])
+    lines = [title, f"{'seq':>4}  {'command':<{w}} {'frame':>5}  {'p1':>7} {'p2':>7} {'p3':>7} {'p4':>7}  "
                     f"{'lat/x':>12} {'lon/y':>12} {'alt/z':>8}"]
     for it in items:
         glob = it.frame in GLOBAL_FRAME_INTS
@@ -153,7 +155,7 @@ def item_table(items: Any, title: str) -> list[str]:
         y = f"{it.lon_deg:.7f}" if glob else str(it.y)
         name = f"{command_name(it.command)} ({it.command})"
         lines.append(
-            f"{it.seq:>4}  {name:<34} {it.frame:>5}  {_num(it.param1):>7} {_num(it.param2):>7} "
+            f"{it.seq:>4}  {name:<{w}} {it.frame:>5}  {_num(it.param1):>7} {_num(it.param2):>7} "
             f"{_num(it.param3):>7} {_num(it.param4):>7}  {x:>12} {y:>12} {_num(it.z):>8}"
         )
     return lines
