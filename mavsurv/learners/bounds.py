@@ -46,7 +46,9 @@ def upper_bound(mdp: PatrolMDP) -> npt.NDArray[np.float64]:
     cols = np.arange(n_cells) % g.cols
 
     def cheb(cell: tuple[int, int]) -> npt.NDArray[np.int64]:
-        return np.maximum(np.abs(rows - cell[0]), np.abs(cols - cell[1]))
+        # at least 1: from the cell itself (a state no episode reaches, but the
+        # table covers it) the drone must move off and back, or hold with "stay"
+        return np.maximum(np.maximum(np.abs(rows - cell[0]), np.abs(cols - cell[1])), 1)
 
     t = np.arange(horizon)[:, None, None]  # (t, mask, pos)
     remaining = horizon - t
@@ -56,12 +58,12 @@ def upper_bound(mdp: PatrolMDP) -> npt.NDArray[np.float64]:
     for j, cell in enumerate(m.target_cells):
         d = cheb(cell)[None, None, :]
         open_ = ((masks >> j) & 1) == 0
-        ok = open_ & (d >= 1) & (d <= remaining)
+        ok = open_ & (d <= remaining)
         gain = np.maximum(rp.target_reward - rp.penalty_per_action * (t + d), 0.0)
         total += np.where(ok, gain, 0.0)
         n_reach += ok
     popcount = np.array([bin(k).count("1") for k in range(n_masks)], dtype=np.float64)[None, :, None]
     d_end = cheb(m.end)[None, None, :]
     dest = rp.destination_reward_per_target * (popcount + n_reach) - rp.penalty_per_action * (t + d_end)
-    total += np.where((d_end >= 1) & (d_end <= remaining), np.maximum(dest, 0.0), 0.0)
+    total += np.where(d_end <= remaining, np.maximum(dest, 0.0), 0.0)
     return total.reshape(-1).astype(np.float64)
