@@ -232,7 +232,8 @@ def convert_autopilot(mission: Mission, autopilot: Autopilot) -> Mission:
     subtracts 1.  Fence and rally items are numbered on their own and stay.
 
     Raises:
-        InputError: if an ArduPilot DO_JUMP targets the home slot (seq 0), which PX4 cannot express.
+        InputError: if an ArduPilot DO_JUMP targets the home slot (seq 0) or repeats
+            forever (-1), which PX4 cannot express.
     """
     if autopilot not in AUTOPILOTS:
         raise InputError(f"autopilot {autopilot!r} not supported (px4 or ardupilot)")
@@ -247,6 +248,10 @@ def convert_autopilot(mission: Mission, autopilot: Autopilot) -> Mission:
         for it in mission.items[1:]:
             if it.command == MavCmd.DO_JUMP and it.param1 < 1:
                 raise InputError(f"item {it.seq}: DO_JUMP to the home slot has no PX4 equivalent")
+            if it.command == MavCmd.DO_JUMP and it.param2 < 0:
+                raise InputError(
+                    f"item {it.seq}: DO_JUMP repeating forever (-1) has no PX4 equivalent; give a repeat count"
+                )
         body = [_shift(it, shift) for it in mission.items[1:]]
     return replace(
         mission,

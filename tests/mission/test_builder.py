@@ -54,6 +54,10 @@ def test_ardupilot_has_home_at_seq0_and_takeoff_at_seq1(paper_route):
 def test_convert_autopilot_round_trips(missions):
     for label, m in missions:
         other = "px4" if m.autopilot == "ardupilot" else "ardupilot"
+        if any(it.command == MavCmd.DO_JUMP and it.param2 < 0 for it in m.items):
+            with pytest.raises(InputError):
+                convert_autopilot(m, other)
+            continue
         back = convert_autopilot(convert_autopilot(m, other), m.autopilot)
         assert back.items == m.items, label
         assert back.fence == m.fence
@@ -76,6 +80,8 @@ def test_loop_forever(paper_route):
     assert jump.param2 == -1.0
     with pytest.raises(InputError, match="PX4"):
         build_mission(paper_route, MissionOptions(autopilot="px4", loop=-1))
+    with pytest.raises(InputError, match="forever"):
+        convert_autopilot(ap, "px4")
     none = build_mission(paper_route, MissionOptions(loop=0))
     assert MavCmd.DO_JUMP not in _cmds(none)
 
