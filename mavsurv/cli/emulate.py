@@ -48,15 +48,34 @@ class _OneLineCommand(click.Command):
 
 
 @main.command(cls=_OneLineCommand)
-@click.option("--udpin", metavar="[HOST:]PORT", default=None,
-              help=f"Listen here; clients connect with udpout:HOST:PORT. [default: {DEFAULT_UDPIN}]")
-@click.option("--udp", metavar="HOST:PORT", default=None,
-              help="Send to a ground station listening there (like SITL), and answer whoever talks back.")
-@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
-              help="Flavour: modes, parameters, ArduPilot's home at seq 0.")
+@click.option(
+    "--udpin",
+    metavar="[HOST:]PORT",
+    default=None,
+    help=f"Listen here; clients connect with udpout:HOST:PORT. [default: {DEFAULT_UDPIN}]",
+)
+@click.option(
+    "--udp",
+    metavar="HOST:PORT",
+    default=None,
+    help="Send to a ground station listening there (like SITL), and answer whoever talks back.",
+)
+@click.option(
+    "--autopilot",
+    type=click.Choice(["px4", "ardupilot"]),
+    default="px4",
+    show_default=True,
+    help="Flavour: modes, parameters, ArduPilot's home at seq 0.",
+)
 @click.option("--speedup", type=float, default=1.0, show_default=True, help="Simulated seconds per real second.")
-@click.option("--home", "home_text", metavar="LAT,LON,ALT", default="47.397742,8.545594,488.0", show_default=True,
-              help="Home position (degrees, degrees, metres AMSL).")
+@click.option(
+    "--home",
+    "home_text",
+    metavar="LAT,LON,ALT",
+    default="47.397742,8.545594,488.0",
+    show_default=True,
+    help="Home position (degrees, degrees, metres AMSL).",
+)
 @click.option("--loss", type=float, default=0.0, show_default=True, help="Drop this share of datagrams (both ways).")
 @click.option("--duplicate", type=float, default=0.0, show_default=True, help="Duplicate this share of datagrams.")
 @click.option("--reorder", type=float, default=0.0, show_default=True, help="Reorder this share of datagrams.")
@@ -64,17 +83,41 @@ class _OneLineCommand(click.Command):
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the fault injection.")
 @click.option("--legacy-requests", is_flag=True, help="Request upload items with MISSION_REQUEST (as ArduPilot).")
 @click.option("--capacity", type=int, default=1000, show_default=True, help="Most items per plan (NO_SPACE beyond).")
-@click.option("--busy-s", type=float, default=0.0, show_default=True,
-              help="Answer uploads with NO_SPACE for this long after start (ArduPilot boot).")
-@click.option("--prearm-s", type=float, default=0.0, show_default=True,
-              help="Refuse arming for this long after start (real seconds).")
-@click.option("--log", "log_path", type=click.Path(dir_okay=False), default=None,
-              help="Append a JSON-lines event log here.")
+@click.option(
+    "--busy-s",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Answer uploads with NO_SPACE for this long after start (ArduPilot boot).",
+)
+@click.option(
+    "--prearm-s",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Refuse arming for this long after start (real seconds).",
+)
+@click.option(
+    "--log", "log_path", type=click.Path(dir_okay=False), default=None, help="Append a JSON-lines event log here."
+)
 @click.option("--duration-s", type=float, default=None, help="Stop after this many real seconds (default: Ctrl-C).")
 def emulate(
-    udpin: str | None, udp: str | None, autopilot: str, speedup: float, home_text: str, loss: float,
-    duplicate: float, reorder: float, delay_s: float, seed: int, legacy_requests: bool, capacity: int,
-    busy_s: float, prearm_s: float, log_path: str | None, duration_s: float | None,
+    udpin: str | None,
+    udp: str | None,
+    autopilot: str,
+    speedup: float,
+    home_text: str,
+    loss: float,
+    duplicate: float,
+    reorder: float,
+    delay_s: float,
+    seed: int,
+    legacy_requests: bool,
+    capacity: int,
+    busy_s: float,
+    prearm_s: float,
+    log_path: str | None,
+    duration_s: float | None,
 ) -> None:
     """Run an emulated PX4 or ArduPilot quadcopter (sysid 1, compid 1) speaking MAVLink 2 over UDP."""
     from mavsurv.address import parse_address
@@ -112,9 +155,22 @@ def emulate(
         port = 0 if ephemeral else addr.port
         how = ""
     emu = Emulator(
-        autopilot=autopilot, speedup=speedup, home=home, host=host, port=port, loss=loss, duplicate=duplicate,
-        reorder=reorder, delay_s=delay_s, legacy_requests=legacy_requests, capacity=capacity, seed=seed,
-        log_path=log_path, remote=remote, busy_s=busy_s, prearm_s=prearm_s,
+        autopilot=autopilot,
+        speedup=speedup,
+        home=home,
+        host=host,
+        port=port,
+        loss=loss,
+        duplicate=duplicate,
+        reorder=reorder,
+        delay_s=delay_s,
+        legacy_requests=legacy_requests,
+        capacity=capacity,
+        seed=seed,
+        log_path=log_path,
+        remote=remote,
+        busy_s=busy_s,
+        prearm_s=prearm_s,
     )
     try:
         emu.start()

@@ -9,7 +9,7 @@ says which messages the socket layer must send or re-schedule
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 
 from mavsurv.emulator.modes import mode_from_custom
 from mavsurv.emulator.navigator import ACCEPTED, DENIED, FAILED, UNSUPPORTED, Navigator
@@ -135,8 +135,6 @@ class Params:
         spec = self.specs[i]
         si = value / spec.scale
         if spec.target.startswith("limit:"):
-            from dataclasses import replace
-
             self.nav.limits = replace(self.nav.limits, **{spec.target[6:]: si})
         else:
             setattr(self.nav.params, spec.target, si)
@@ -154,12 +152,10 @@ class CommandHandler:
     """Dispatch MAV_CMDs to the navigator.
 
     Args:
-        nav: the navigator.
-        mission_count: callable-free snapshot of how many items the mission holds (set by the vehicle).
+        nav: the navigator the commands act on.
     """
 
     nav: Navigator
-    log: list[str] = field(default_factory=list)
 
     def handle(self, command: int, p: tuple[float, float, float, float, float, float, float]) -> Outcome:
         """Execute one command; unknown commands are UNSUPPORTED."""

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from mavsurv._mavlink import mavlink
 from mavsurv.emulator import protocol as proto
-from mavsurv.emulator.commands import CMD_DO_SET_MODE, CMD_DO_SET_MISSION_CURRENT, ACCEPTED
+from mavsurv.emulator.commands import ACCEPTED, CMD_DO_SET_MISSION_CURRENT, CMD_DO_SET_MODE
 from mavsurv.emulator.navigator import TEMPORARILY_REJECTED
 from mavsurv.mission import GLOBAL_FRAMES, deg_to_e7
 
@@ -30,6 +30,8 @@ _FTP_TERMINATE, _FTP_RESET = 1, 2
 _FTP_ERR_FILE_NOT_FOUND = 10
 _MSG_ID_SET_MODE = 11
 _PARAM_REAL32 = 9
+#: Peers not heard from for this long (real seconds) get no more telemetry.
+PEER_TIMEOUT_S = 60.0
 Addr = tuple[str, int]
 
 
@@ -75,7 +77,11 @@ class Dispatcher:
             "PARAM_SET": self._param_set,
             "FILE_TRANSFER_PROTOCOL": self._ftp,
             "TIMESYNC": self._timesync,
+            "MISSION_WRITE_PARTIAL_LIST": self._partial,
+            "MISSION_REQUEST_PARTIAL_LIST": self._partial,
         }
+        self._next_prune_s = 0.0
+        self.keep: set[Addr] = set()
 
     # ---------------------------------------------------------------- wire
     def add_peer(self, addr: Addr) -> Peer:
@@ -87,6 +93,16 @@ class Dispatcher:
             self.emu.telemetry.next_heartbeat_s = 0.0  # greet a new peer at once: clients wait for it
             self.emu.log_event("peer", address=f"{addr[0]}:{addr[1]}")
         return peer
+
+    def prune(self, now_s: float) -> None:
+        """Forget peers silent for PEER_TIMEOUT_S (a restarted GCS comes back on a new port)."""
+        if now_s < self._next_prune_s:
+            return
+        self._next_prune_s = now_s + 1.0
+        for addr in [a for a, p in self.peers.items() if now_s - p.last_heard_s > PEER_TIMEOUT_S]:
+            if addr not in self.keep:
+                del self.peers[addr]
+                self.emu.log_event("peer_gone", address=f"{addr[0]}:{addr[1]}")
 
     def pack(self, msg: Any) -> bytes:
         """Serialise with our sysid/compid and sequence counter."""
@@ -143,7 +159,9 @@ class Dispatcher:
                 continue
             addr, sysid, compid = r.peer  # type: ignore[misc]
             if isinstance(r, proto.Request):
-                cls = mavlink.MAVLink_mission_request_message if r.legacy else mavlink.MAVLink_mission_request_int_message
+                cls = (
+                    mavlink.MAVLink_mission_request_message if r.legacy else mavlink.MAVLink_mission_request_int_message
+                )
                 msg = cls(target_system=sysid, target_component=compid, seq=r.seq, mission_type=r.mission_type)
             elif isinstance(r, proto.Ack):
                 msg = mavlink.MAVLink_mission_ack_message(
@@ -186,7 +204,20 @@ class Dispatcher:
     def _mission_item(self, msg: Any, addr: Addr, now_s: float) -> None:
         fields = {
             k: getattr(msg, k)
-            for k in ("seq", "frame", "command", "current", "autocontinue", "param1", "param2", "param3", "param4", "x", "y", "z")
+            for k in (
+                "seq",
+                "frame",
+                "command",
+                "current",
+                "autocontinue",
+                "param1",
+                "param2",
+                "param3",
+                "param4",
+                "x",
+                "y",
+                "z",
+            )
         }
         if msg.get_type() == "MISSION_ITEM":  # legacy float lat/lon
             for k in ("x", "y"):
@@ -242,7 +273,7 @@ class Dispatcher:
             return
         out = emu.commands.handle(cmd, p7)
         self._ack(cmd, out.result, msg, addr)
-        emu.log_event("command", command=cmd, result=out.result)
+        emu.log_event("command", command=cmd, p1=p7[0] if math.isfinite(p7[0]) else None, result=out.result)
         for mid in out.send:
             m = emu.telemetry.build(mid)
             if m is not None:
@@ -264,8 +295,11 @@ class Dispatcher:
         params = self.emu.params
         name, value = params.get(index)
         msg = mavlink.MAVLink_param_value_message(
-            param_id=name.encode(), param_value=float(value), param_type=_PARAM_REAL32,
-            param_count=len(params), param_index=index,
+            param_id=name.encode(),
+            param_value=float(value),
+            param_type=_PARAM_REAL32,
+            param_count=len(params),
+            param_index=index,
         )
         self.emu.send(msg, addr)
 
@@ -319,11 +353,19 @@ class Dispatcher:
             addr,
         )
 
+    def _partial(self, msg: Any, addr: Addr, now_s: float) -> None:
+        """Partial lists (an ArduPilot extension) are not offered: say so rather than stay silent."""
+        ack = mavlink.MAVLink_mission_ack_message(
+            target_system=msg.get_srcSystem(),
+            target_component=msg.get_srcComponent(),
+            type=int(proto.R.MAV_MISSION_UNSUPPORTED),
+            mission_type=msg.mission_type,
+        )
+        self.send_to(ack, addr)
+
     def _timesync(self, msg: Any, addr: Addr, now_s: float) -> None:
         if msg.tc1 == 0:  # a request: answer with our (simulated) clock in ns
-            self.send_to(
-                mavlink.MAVLink_timesync_message(tc1=int(self.emu.nav.sim_time_s * 1e9), ts1=msg.ts1), addr
-            )
+            self.send_to(mavlink.MAVLink_timesync_message(tc1=int(self.emu.nav.sim_time_s * 1e9), ts1=msg.ts1), addr)
 
 
 def _param_name(raw: Any) -> str:

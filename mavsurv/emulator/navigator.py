@@ -307,9 +307,7 @@ class Navigator:
                 target = self._rtl_target()
             elif b is Behaviour.LAND:
                 target = self._land_target()
-            elif b is Behaviour.TAKEOFF:
-                target = self._takeoff_target()
-            elif self._takeoff_to is not None:
+            elif b is Behaviour.TAKEOFF or self._takeoff_to is not None:
                 target = self._takeoff_target()
             else:
                 target = self._hold_target()
@@ -402,7 +400,11 @@ class Navigator:
             if self.body.horizontal_distance_m(0.0, 0.0) <= 0.5:
                 leg.phase = "descend"
         if leg.phase == "descend":
-            return (0.0, 0.0, -1.0) if self.body.horizontal_distance_m(0, 0) < 1.0 else (self.body.e_m, self.body.n_m, -1.0)
+            return (
+                (0.0, 0.0, -1.0)
+                if self.body.horizontal_distance_m(0, 0) < 1.0
+                else (self.body.e_m, self.body.n_m, -1.0)
+            )
         return leg.target
 
     def _land_target(self) -> tuple[float, float, float] | None:

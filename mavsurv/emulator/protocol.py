@@ -36,14 +36,11 @@ from mavsurv.mission import GLOBAL_FRAMES, MavCmd, MavFrame, MavMissionResult, M
 R = MavMissionResult
 
 #: Commands accepted in a flight plan (acted on, or parsed and ignored as PX4 does).
-MISSION_COMMANDS = frozenset(
-    {
-        16, 17, 18, 19, 20, 21, 22, 82, 93,  # NAV: waypoint, loiters, RTL, land, takeoff, spline, delay
-        112, 113, 114, 115,  # CONDITION_*
-        177, 178, 179, 183, 184, 189, 200, 201, 203, 205, 206, 214, 600, 601,  # DO_*
-        2000, 2001, 2500, 2501, 3000,  # camera / video / VTOL transition
-    }
-)
+_NAV = (16, 17, 18, 19, 20, 21, 22, 82, 93)  # waypoint, loiters, RTL, land, takeoff, spline, delay
+_CONDITION = (112, 113, 114, 115)
+_DO = (177, 178, 179, 183, 184, 189, 200, 201, 203, 205, 206, 214, 600, 601)
+_PAYLOAD = (2000, 2001, 2500, 2501, 3000)  # camera, video, VTOL transition
+MISSION_COMMANDS = frozenset(_NAV + _CONDITION + _DO + _PAYLOAD)
 #: Commands whose x/y/z are a position (these need a global frame).
 _POSITIONAL = frozenset({16, 17, 18, 19, 21, 22, 82, 201, 5000, 5001, 5002, 5003, 5004, 5100})
 FENCE_COMMANDS = frozenset({5000, 5001, 5002, 5003, 5004})
@@ -235,7 +232,10 @@ class MissionServer:
             return [Ack(peer, R.MAV_MISSION_INVALID, mission_type), Note(f"upload rejected: count {count}", 4)]
         if count > self.capacity:
             self._upload = None
-            return [Ack(peer, R.MAV_MISSION_NO_SPACE, mission_type), Note(f"upload rejected: {count} items > capacity {self.capacity}", 4)]
+            return [
+                Ack(peer, R.MAV_MISSION_NO_SPACE, mission_type),
+                Note(f"upload rejected: {count} items > capacity {self.capacity}", 4),
+            ]
         if count == 0:
             self._upload = None
             self._plans[mission_type] = ()
@@ -245,7 +245,9 @@ class MissionServer:
         self._last_done = None
         return [self._request(0)]
 
-    def on_item(self, peer: Hashable, fields: Mapping[str, float | int], mission_type: int, now_s: float) -> list[Reply]:
+    def on_item(
+        self, peer: Hashable, fields: Mapping[str, float | int], mission_type: int, now_s: float
+    ) -> list[Reply]:
         """MISSION_ITEM_INT (or legacy MISSION_ITEM converted to integer x/y)."""
         seq = int(fields["seq"])
         up = self._upload
@@ -257,7 +259,10 @@ class MissionServer:
         expected = len(up.items)
         if seq >= up.count:
             self._upload = None
-            return [Ack(peer, R.MAV_MISSION_INVALID_SEQUENCE, mission_type), Note(f"upload failed: seq {seq} out of range", 4)]
+            return [
+                Ack(peer, R.MAV_MISSION_INVALID_SEQUENCE, mission_type),
+                Note(f"upload failed: seq {seq} out of range", 4),
+            ]
         if seq < expected:
             return []  # a duplicate of an item we already have
         if seq > expected:
@@ -269,7 +274,10 @@ class MissionServer:
             got = item_from_fields(fields, mission_type)
         if isinstance(got, MavMissionResult):
             self._upload = None
-            return [Ack(peer, got, mission_type), Note(f"upload failed: item {seq}: {got.name.removeprefix('MAV_MISSION_')}", 4)]
+            return [
+                Ack(peer, got, mission_type),
+                Note(f"upload failed: item {seq}: {got.name.removeprefix('MAV_MISSION_')}", 4),
+            ]
         up.items.append(replace(got, seq=seq, mission_type=mission_type))
         up.retries_left = self.retries
         up.last_request_s = now_s

@@ -140,9 +140,7 @@ class Emulator:
             capacity=capacity, legacy_requests=legacy_requests, home_slot=autopilot == "ardupilot"
         )
         self.server.set_home(
-            MissionItem(
-                seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]), z=float(home[2])
-            )
+            MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]), z=float(home[2]))
         )
         self.nav.items = self.server.plan(0)
         self.commands = CommandHandler(self.nav)
@@ -196,6 +194,7 @@ class Emulator:
         self.dispatcher = Dispatcher(self)
         if self.remote is not None:
             self.dispatcher.add_peer(self.remote)
+            self.dispatcher.keep.add(self.remote)
         self.log_event("start", autopilot=self.autopilot, address=self.address, speedup=self.speedup)
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name=f"emulator-{self.port}", daemon=True)
@@ -327,12 +326,15 @@ class Emulator:
                 self.errors += 1
                 logger.exception("emulator loop error")
                 self.log_event("error", detail="loop")
-            wait = min(
-                self.telemetry.next_due_s(),
-                self.faults_in.next_release_s(),
-                self.faults_out.next_release_s(),
-                now + _IDLE_WAIT_S,
-            ) - time.monotonic()
+            wait = (
+                min(
+                    self.telemetry.next_due_s(),
+                    self.faults_in.next_release_s(),
+                    self.faults_out.next_release_s(),
+                    now + _IDLE_WAIT_S,
+                )
+                - time.monotonic()
+            )
             if wait > 0:
                 try:
                     select.select([sock], [], [], min(wait, _IDLE_WAIT_S))
@@ -346,10 +348,13 @@ class Emulator:
                 data, addr = sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
                 break
+            except (ConnectionRefusedError, ConnectionResetError):
+                continue  # an ICMP "port unreachable" from a peer that went away; more may wait
             except OSError:
-                break  # e.g. ECONNREFUSED echoed back from a closed peer port
+                break
             self.faults_in.push(data, addr, now)
         with self._lock:
+            self.dispatcher.prune(now)
             for data, addr in self.faults_in.pop_ready(now):
                 self.frames_in += 1
                 self.dispatcher.datagram(data, addr, now)  # type: ignore[arg-type]

@@ -20,8 +20,9 @@ from mavsurv.mission import MavCmd, MavFrame, MissionItem, deg_to_e7
 HOME = (47.397742, 8.545594, 488.0)
 
 
-def square_items(autopilot: str = "px4", side_m: float = 40.0, alt_m: float = 15.0, hold_s: float = 0.0,
-                 finish: str = "rtl") -> list[MissionItem]:
+def square_items(
+    autopilot: str = "px4", side_m: float = 40.0, alt_m: float = 15.0, hold_s: float = 0.0, finish: str = "rtl"
+) -> list[MissionItem]:
     """Takeoff, four corners of a square east/north of home, then RTL or LAND; wire numbering."""
     from mavsurv.emulator.dynamics import Geo
 
@@ -29,17 +30,27 @@ def square_items(autopilot: str = "px4", side_m: float = 40.0, alt_m: float = 15
     items: list[MissionItem] = []
     if autopilot == "ardupilot":
         items.append(MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(HOME[0]), y=deg_to_e7(HOME[1]), z=HOME[2]))
-    items.append(MissionItem(seq=len(items), command=MavCmd.NAV_TAKEOFF, x=deg_to_e7(HOME[0]),
-                             y=deg_to_e7(HOME[1]), z=alt_m, param4=math.nan))
+    items.append(
+        MissionItem(
+            seq=len(items),
+            command=MavCmd.NAV_TAKEOFF,
+            x=deg_to_e7(HOME[0]),
+            y=deg_to_e7(HOME[1]),
+            z=alt_m,
+            param4=math.nan,
+        )
+    )
     for e, n in ((side_m, 0.0), (side_m, side_m), (0.0, side_m), (0.0, 0.0)):
         lat, lon = geo.to_latlon(e, n)
-        items.append(MissionItem(seq=len(items), x=deg_to_e7(lat), y=deg_to_e7(lon), z=alt_m, param1=hold_s,
-                                 param4=math.nan))
+        items.append(
+            MissionItem(seq=len(items), x=deg_to_e7(lat), y=deg_to_e7(lon), z=alt_m, param1=hold_s, param4=math.nan)
+        )
     if finish == "rtl":
         items.append(MissionItem(seq=len(items), frame=MavFrame.MISSION, command=MavCmd.NAV_RETURN_TO_LAUNCH))
     else:
-        items.append(MissionItem(seq=len(items), command=MavCmd.NAV_LAND, x=deg_to_e7(HOME[0]),
-                                 y=deg_to_e7(HOME[1]), z=0.0))
+        items.append(
+            MissionItem(seq=len(items), command=MavCmd.NAV_LAND, x=deg_to_e7(HOME[0]), y=deg_to_e7(HOME[1]), z=0.0)
+        )
     return items
 
 
@@ -65,8 +76,7 @@ class Gcs:
     def __init__(self, address: str, source_system: int = 255, timeout_s: float = 5.0) -> None:
         from mavsurv._mavlink import mavutil
 
-        self.conn = mavutil.mavlink_connection(f"udpout:{address}", source_system=source_system,
-                                               source_component=190)
+        self.conn = mavutil.mavlink_connection(f"udpout:{address}", source_system=source_system, source_component=190)
         self.mav = self.conn.mav
         self.timeout_s = timeout_s
         self.heartbeat()
@@ -79,8 +89,9 @@ class Gcs:
     def heartbeat(self) -> None:
         self.mav.heartbeat_send(6, 8, 0, 0, 0)  # MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID
 
-    def recv(self, types: str | list[str], timeout_s: float | None = None,
-             cond: Callable[[Any], bool] | None = None) -> Any:
+    def recv(
+        self, types: str | list[str], timeout_s: float | None = None, cond: Callable[[Any], bool] | None = None
+    ) -> Any:
         """The next message of ``types`` (and ``cond``), or None after ``timeout_s``."""
         deadline = time.monotonic() + (self.timeout_s if timeout_s is None else timeout_s)
         while True:
@@ -97,19 +108,35 @@ class Gcs:
 
     # ----------------------------------------------------------- mission
     def send_item(self, it: MissionItem, seq: int | None = None, mission_type: int | None = None) -> None:
-        self.mav.mission_item_int_send(1, 1, it.seq if seq is None else seq, it.frame, it.command, it.current,
-                                       it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x, it.y,
-                                       it.z, it.mission_type if mission_type is None else mission_type)
+        self.mav.mission_item_int_send(
+            1,
+            1,
+            it.seq if seq is None else seq,
+            it.frame,
+            it.command,
+            it.current,
+            it.autocontinue,
+            it.param1,
+            it.param2,
+            it.param3,
+            it.param4,
+            it.x,
+            it.y,
+            it.z,
+            it.mission_type if mission_type is None else mission_type,
+        )
 
-    def upload(self, items: list[MissionItem], mission_type: int = 0, retries: int = 10,
-               timeout_s: float = 1.5) -> int:
+    def upload(self, items: list[MissionItem], mission_type: int = 0, retries: int = 10, timeout_s: float = 1.5) -> int:
         """Upload; returns the MISSION_ACK result.  Re-sends MISSION_COUNT if no request comes."""
         self.drain()
         self.mav.mission_count_send(1, 1, len(items), mission_type)
         tries = 0
         while True:
-            m = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout_s=timeout_s,
-                          cond=lambda m: m.mission_type == mission_type)
+            m = self.recv(
+                ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
+                timeout_s=timeout_s,
+                cond=lambda m: m.mission_type == mission_type,
+            )
             if m is None:
                 tries += 1
                 if tries > retries:
@@ -141,10 +168,23 @@ class Gcs:
                     break
             else:
                 raise TimeoutError(f"download: item {seq}")
-            out.append(MissionItem(seq=it.seq, frame=it.frame, command=it.command, current=it.current,
-                                   autocontinue=it.autocontinue, param1=it.param1, param2=it.param2,
-                                   param3=it.param3, param4=it.param4, x=it.x, y=it.y, z=it.z,
-                                   mission_type=it.mission_type))
+            out.append(
+                MissionItem(
+                    seq=it.seq,
+                    frame=it.frame,
+                    command=it.command,
+                    current=it.current,
+                    autocontinue=it.autocontinue,
+                    param1=it.param1,
+                    param2=it.param2,
+                    param3=it.param3,
+                    param4=it.param4,
+                    x=it.x,
+                    y=it.y,
+                    z=it.z,
+                    mission_type=it.mission_type,
+                )
+            )
         self.mav.mission_ack_send(1, 1, 0, mission_type)
         return out
 

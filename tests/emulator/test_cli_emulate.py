@@ -43,8 +43,12 @@ def test_bad_options_exit_2_with_one_line(args, needle):
 
 
 def _start(args: list[str]) -> tuple[subprocess.Popen, str]:
-    proc = subprocess.Popen([sys.executable, "-c", "import sys; from mavsurv.cli import main; sys.exit(main())", "emulate", *args], stderr=subprocess.PIPE,
-                            text=True, env=dict(os.environ))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from mavsurv.cli import main; sys.exit(main())", "emulate", *args],
+        stderr=subprocess.PIPE,
+        text=True,
+        env=dict(os.environ),
+    )
     assert proc.stderr is not None
     first = proc.stderr.readline()
     return proc, first
@@ -52,8 +56,7 @@ def _start(args: list[str]) -> tuple[subprocess.Popen, str]:
 
 def test_emulate_listens_answers_and_stops_on_ctrl_c(tmp_path):
     log = tmp_path / "events.jsonl"
-    proc, first = _start(["--udpin", "127.0.0.1:0", "--autopilot", "ardupilot", "--speedup", "20",
-                          "--log", str(log)])
+    proc, first = _start(["--udpin", "127.0.0.1:0", "--autopilot", "ardupilot", "--speedup", "20", "--log", str(log)])
     try:
         m = re.search(r"udpout:(127\.0\.0\.1):(\d+)", first)
         assert m, first

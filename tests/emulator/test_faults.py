@@ -62,8 +62,14 @@ def test_upload_survives_faults_with_a_retrying_client(emulator, gcs, square, sa
     stored = emu.mission()
     assert len(stored) == len(items) and all(same(a, b) for a, b in zip(items, stored, strict=True))
     line = emu.faults_in
-    touched = line.dropped + line.duplicated + line.reordered + emu.faults_out.dropped + \
-        emu.faults_out.duplicated + emu.faults_out.reordered
+    touched = (
+        line.dropped
+        + line.duplicated
+        + line.reordered
+        + emu.faults_out.dropped
+        + emu.faults_out.duplicated
+        + emu.faults_out.reordered
+    )
     assert touched > 0 or faults.get("delay_s")
 
 

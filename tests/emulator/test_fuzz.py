@@ -33,12 +33,26 @@ def _valid_message(rng: np.random.Generator):
         return mavlink.MAVLink_mission_count_message(target, 1, u16(), mt)
     if kind == 1:
         return mavlink.MAVLink_mission_item_int_message(
-            target, 1, u16(), int(rng.integers(0, 256)), int(_pick(rng, [16, 22, 177, 20, 21, 5001, 9999, u16()])),
-            int(rng.integers(0, 256)), int(rng.integers(0, 256)), f(), f(), f(), f(),
-            int(rng.integers(-(2**31), 2**31)), int(rng.integers(-(2**31), 2**31)), f(), mt)
+            target,
+            1,
+            u16(),
+            int(rng.integers(0, 256)),
+            int(_pick(rng, [16, 22, 177, 20, 21, 5001, 9999, u16()])),
+            int(rng.integers(0, 256)),
+            int(rng.integers(0, 256)),
+            f(),
+            f(),
+            f(),
+            f(),
+            int(rng.integers(-(2**31), 2**31)),
+            int(rng.integers(-(2**31), 2**31)),
+            f(),
+            mt,
+        )
     if kind == 2:
         return mavlink.MAVLink_mission_item_message(
-            target, 1, u16(), int(rng.integers(0, 256)), u16(), 0, 1, f(), f(), f(), f(), f(), f(), f(), mt)
+            target, 1, u16(), int(rng.integers(0, 256)), u16(), 0, 1, f(), f(), f(), f(), f(), f(), f(), mt
+        )
     if kind == 3:
         return mavlink.MAVLink_mission_request_int_message(target, 1, u16(), mt)
     if kind == 4:
@@ -53,8 +67,20 @@ def _valid_message(rng: np.random.Generator):
         return mavlink.MAVLink_command_long_message(target, 1, cmd, 0, f(), f(), f(), f(), f(), f(), f())
     if kind == 8:
         return mavlink.MAVLink_command_int_message(
-            target, 1, int(rng.integers(0, 20)), u16(), 0, 0, f(), f(), f(), f(),
-            int(rng.integers(-(2**31), 2**31)), int(rng.integers(-(2**31), 2**31)), f())
+            target,
+            1,
+            int(rng.integers(0, 20)),
+            u16(),
+            0,
+            0,
+            f(),
+            f(),
+            f(),
+            f(),
+            int(rng.integers(-(2**31), 2**31)),
+            int(rng.integers(-(2**31), 2**31)),
+            f(),
+        )
     if kind == 9:
         name = _pick(rng, [b"WPNAV_SPEED", b"MPC_XY_CRUISE", b"NAV_ACC_RAD", b"\xff\xfe", b"", b"X" * 16])
         return mavlink.MAVLink_param_set_message(target, 1, name, f(), int(rng.integers(0, 256)))

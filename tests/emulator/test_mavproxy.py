@@ -24,9 +24,20 @@ class MavProxy:
     def __init__(self, address: str, cwd: Path) -> None:
         env = dict(os.environ, MAVLINK20="1")
         self.proc = subprocess.Popen(
-            [sys.executable, MAVPROXY, f"--master=udpout:{address}", "--no-state", "--nowait",
-             "--default-modules=wp,mode,arm,cmdlong,param"],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=cwd, env=env,
+            [
+                sys.executable,
+                MAVPROXY,
+                f"--master=udpout:{address}",
+                "--no-state",
+                "--nowait",
+                "--default-modules=wp,mode,arm,cmdlong,param",
+            ],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            cwd=cwd,
+            env=env,
         )
         self.lines: queue.Queue[str] = queue.Queue()
         self.log: list[str] = []
@@ -64,9 +75,22 @@ def write_wpl(path: Path, items) -> None:
     rows = ["QGC WPL 110"]
     for it in items:
         p = [it.param1, it.param2, it.param3, 0.0 if it.param4 != it.param4 else it.param4]
-        rows.append("\t".join(str(v) for v in (
-            it.seq, 1 if it.seq == 0 else 0, {5: 0, 6: 3}.get(it.frame, it.frame), it.command,
-            *p, it.x / 1e7, it.y / 1e7, it.z, it.autocontinue)))
+        rows.append(
+            "\t".join(
+                str(v)
+                for v in (
+                    it.seq,
+                    1 if it.seq == 0 else 0,
+                    {5: 0, 6: 3}.get(it.frame, it.frame),
+                    it.command,
+                    *p,
+                    it.x / 1e7,
+                    it.y / 1e7,
+                    it.z,
+                    it.autocontinue,
+                )
+            )
+        )
     path.write_text("\n".join(rows) + "\n")
 
 

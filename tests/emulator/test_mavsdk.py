@@ -17,13 +17,34 @@ pytestmark = pytest.mark.timeout(90)
 
 
 def to_raw(it, current: int) -> RawItem:
-    return RawItem(it.seq, it.frame, it.command, current, it.autocontinue, it.param1, it.param2, it.param3,
-                   it.param4, it.x, it.y, it.z, it.mission_type)
+    return RawItem(
+        it.seq,
+        it.frame,
+        it.command,
+        current,
+        it.autocontinue,
+        it.param1,
+        it.param2,
+        it.param3,
+        it.param4,
+        it.x,
+        it.y,
+        it.z,
+        it.mission_type,
+    )
 
 
 def raw_fields(r: RawItem) -> tuple:
-    return (r.seq, r.frame, r.command, r.autocontinue, r.x, r.y, r.mission_type,
-            *(("nan" if v != v else round(float(v), 5)) for v in (r.param1, r.param2, r.param3, r.param4, r.z)))
+    return (
+        r.seq,
+        r.frame,
+        r.command,
+        r.autocontinue,
+        r.x,
+        r.y,
+        r.mission_type,
+        *(("nan" if v != v else round(float(v), 5)) for v in (r.param1, r.param2, r.param3, r.param4, r.z)),
+    )
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])

@@ -48,9 +48,13 @@ def test_upload_download_and_fly_to_the_end(autopilot, emulator, gcs, square, sa
         elif m.get_type() == "GLOBAL_POSITION_INT":
             assert m.time_boot_ms >= last_boot_ms
             last_boot_ms = m.time_boot_ms
-        elif m.get_type() == "HEARTBEAT" and not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and reached:
-            if reached[-1] == len(items) - 1:
-                break
+        elif (
+            m.get_type() == "HEARTBEAT"
+            and not m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+            and reached
+            and reached[-1] == len(items) - 1
+        ):
+            break
     assert reached == list(range(first, len(items)))
     s = emu.snapshot()
     assert s.landed and not s.armed and s.mission_finished
@@ -84,12 +88,28 @@ def test_fence_and_rally_upload_and_download(emulator, gcs, same):
     emu = emulator(speedup=10)
     g = gcs(emu.address)
     fence = [
-        MissionItem(seq=i, frame=MavFrame.GLOBAL_INT, command=MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION,
-                    param1=4, x=deg_to_e7(HOME_LAT + dy), y=deg_to_e7(HOME_LON + dx), mission_type=1)
+        MissionItem(
+            seq=i,
+            frame=MavFrame.GLOBAL_INT,
+            command=MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+            param1=4,
+            x=deg_to_e7(HOME_LAT + dy),
+            y=deg_to_e7(HOME_LON + dx),
+            mission_type=1,
+        )
         for i, (dy, dx) in enumerate([(-1e-3, -1e-3), (-1e-3, 1e-3), (1e-3, 1e-3), (1e-3, -1e-3)])
     ]
-    rally = [MissionItem(seq=0, frame=MavFrame.GLOBAL_RELATIVE_ALT_INT, command=MavCmd.NAV_RALLY_POINT,
-                         x=deg_to_e7(HOME_LAT), y=deg_to_e7(HOME_LON + 5e-4), z=30.0, mission_type=2)]
+    rally = [
+        MissionItem(
+            seq=0,
+            frame=MavFrame.GLOBAL_RELATIVE_ALT_INT,
+            command=MavCmd.NAV_RALLY_POINT,
+            x=deg_to_e7(HOME_LAT),
+            y=deg_to_e7(HOME_LON + 5e-4),
+            z=30.0,
+            mission_type=2,
+        )
+    ]
     assert g.upload(fence, mission_type=1) == 0
     assert g.upload(rally, mission_type=2) == 0
     assert all(same(a, b) for a, b in zip(fence, g.download(mission_type=1), strict=True))
@@ -209,3 +229,36 @@ def test_event_log_is_json_lines(tmp_path, emulator, gcs, square):
     names = [e["event"] for e in events]
     assert names[0] == "start" and names[-1] == "stop" and "uploaded" in names
     assert all("t_sim_s" in e for e in events)
+
+
+def test_command_int_is_handled_like_command_long(emulator, gcs):
+    emu = emulator(autopilot="px4", speedup=20)
+    g = gcs(emu.address)
+    assert g.command(400, 1) == 0
+    g.mav.command_int_send(1, 1, 6, 22, 0, 0, 0, 0, 0, math.nan, 0, 0, 12.0)  # NAV_TAKEOFF to 12 m
+    ack = g.recv("COMMAND_ACK", timeout_s=2, cond=lambda m: m.command == 22)
+    assert ack.result == 0
+    s = emu.wait_until(lambda s: s.mode == "LOITER" and s.rel_alt_m > 11, timeout_s=10)
+    assert s.armed and not s.landed
+    g.mav.command_int_send(1, 1, 2, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0)  # RTL
+    assert g.recv("COMMAND_ACK", timeout_s=2, cond=lambda m: m.command == 20).result == 0
+    emu.wait_until(lambda s: s.landed and not s.armed, timeout_s=20)
+
+
+def test_prearm_delay_and_startup_busy_period(emulator, gcs, square):
+    emu = emulator(autopilot="ardupilot", speedup=10, busy_s=1.0, prearm_s=1.0)
+    g = gcs(emu.address)
+    items = square("ardupilot")
+    assert g.upload(items) == int(mavlink.MAV_MISSION_NO_SPACE)
+    assert g.command(400, 1) == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+    time.sleep(max(0.0, 1.05 - emu.real_elapsed_s))
+    assert g.upload(items) == 0
+    assert g.command(400, 1) == 0
+
+
+def test_partial_lists_are_refused_not_ignored(emulator, gcs):
+    emu = emulator(autopilot="ardupilot", speedup=10)
+    g = gcs(emu.address)
+    g.mav.mission_write_partial_list_send(1, 1, 1, 2, 0)
+    ack = g.recv("MISSION_ACK", timeout_s=2)
+    assert ack.type == mavlink.MAV_MISSION_UNSUPPORTED
