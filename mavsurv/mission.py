@@ -8,6 +8,7 @@ wire's integers (degrees x 1e7, ``x``/``y``); :func:`deg_to_e7` rounds, never tr
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 from enum import IntEnum
 from typing import Literal
@@ -200,7 +201,7 @@ class MissionItem:
             object.__setattr__(self, name, int(getattr(self, name)))  # plain ints, not enum members
         for name in _FLOAT_FIELDS:
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
+            if isinstance(v, bool) or not isinstance(v, numbers.Real):  # numpy scalars welcome
                 raise ValueError(f"{name}={v!r} not understood (a number expected).")
             # One NaN object for every "not set": records compare and hash by value,
             # and NaN != NaN would otherwise make equal missions unequal.

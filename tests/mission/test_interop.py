@@ -178,10 +178,15 @@ def test_mavproxy_wp_load_uploads_every_waypoints_file(autopilot, missions, tmp_
         try:
             assert mp.wait_for("online system", 1, 30.0), "".join(mp.lines)[-2000:]
             time.sleep(1.0)  # let MAVProxy's own first mission download finish
-            for k, (label, path) in enumerate(files, start=1):
-                mp.send(f"wp load {path}")
-                assert mp.wait_for("Got MISSION_ACK: TYPE_MISSION: ACCEPTED", k, 30.0), (
-                    label, "".join(mp.lines)[-2000:])
+            accepted = "Got MISSION_ACK: TYPE_MISSION: ACCEPTED"
+            for label, path in files:
+                done = mp.count(accepted)
+                for _attempt in range(3):  # a load racing MAVProxy's own start-up fetch is lost: load again
+                    mp.send(f"wp load {path}")
+                    if mp.wait_for(accepted, done + 1, 20.0):
+                        break
+                else:
+                    pytest.fail(f"{label}: MAVProxy did not upload: {''.join(mp.lines)[-2000:]}")
                 rows = formats.loads(path.read_text(encoding="utf-8"), "wpl", autopilot="ardupilot").items
                 stored = emu.mission()
                 # MAVProxy uploads every row, row 0 included: on ArduPilot the vehicle keeps its own home
