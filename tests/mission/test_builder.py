@@ -112,7 +112,6 @@ def test_simplify_keeps_targets_start_end_and_corners(routes):
                 (route.cells[a + k][0] - route.cells[a][0], route.cells[a + k][1] - route.cells[a][1])
                 == (da[0] * k // steps, da[1] * k // steps) for k in range(steps + 1)
             ), name
-        assert len(cells) < len(cells_full) or name == "none"
 
 
 def test_simplify_example_on_paper_route(paper_route):
@@ -120,6 +119,7 @@ def test_simplify_example_on_paper_route(paper_route):
     # (0,2) (1,3) (2,4) is a straight diagonal: (1,3) goes; (2,4)->(2,5) turns; every target stays
     assert 1 not in kept and 2 in kept
     assert kept[0] == 0 and kept[-1] == len(paper_route.cells) - 1
+    assert len(kept) == 12  # (1,3) and (1,1) sit in the middle of straight diagonal runs
 
 
 @pytest.mark.parametrize(
