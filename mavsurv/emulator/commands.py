@@ -19,6 +19,7 @@ CMD_NAV_RETURN_TO_LAUNCH = 20
 CMD_NAV_LAND = 21
 CMD_NAV_TAKEOFF = 22
 CMD_DO_SET_MODE = 176
+CMD_DO_REPOSITION = 192
 CMD_DO_CHANGE_SPEED = 178
 CMD_DO_SET_MISSION_CURRENT = 224
 CMD_MISSION_START = 300
@@ -174,6 +175,8 @@ class CommandHandler:
             return Outcome(nav.set_mode("RTL") if nav.armed else DENIED)
         if command == CMD_NAV_LAND:
             return Outcome(nav.set_mode("LAND") if nav.armed else DENIED)
+        if command == CMD_DO_REPOSITION:
+            return Outcome(nav.goto(p[4], p[5], p[6]))
         if command == CMD_DO_CHANGE_SPEED:
             return Outcome(nav.change_speed(p[1]) if _set(p[1]) else ACCEPTED)
         if command == CMD_DO_SET_MISSION_CURRENT:

@@ -262,7 +262,10 @@ class Dispatcher:
         emu = self.emu
         p = (msg.param1, msg.param2, msg.param3, msg.param4)
         if msg.get_type() == "COMMAND_INT":
-            p7 = (*p, float(msg.x), float(msg.y), msg.z)
+            x, y = float(msg.x), float(msg.y)
+            if msg.frame in GLOBAL_FRAMES:  # positions in degE7
+                x, y = x / 1e7, y / 1e7
+            p7 = (*p, x, y, msg.z)
         else:
             p7 = (*p, msg.param5, msg.param6, msg.param7)
         cmd = msg.command

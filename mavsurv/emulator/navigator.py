@@ -23,7 +23,7 @@ Mission semantics (documented in docs/emulator.md):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from mavsurv.emulator.dynamics import Body, Geo, Limits, step
 from mavsurv.emulator.modes import BOOT_MODE, MODE_FOR, Behaviour, behaviour_of
@@ -116,6 +116,7 @@ class Navigator:
     _leg: _Leg = field(default_factory=_Leg)
     _hold_at: tuple[float, float, float] | None = None
     _takeoff_to: float | None = None
+    _land_cache: tuple[tuple[Limits, float], Limits] | None = None
 
     def __post_init__(self) -> None:
         if self.flavour not in ("px4", "ardupilot"):
@@ -267,6 +268,20 @@ class Navigator:
         """A new mission was stored: restart from its first item, counters reset."""
         self.items = items
         self.restart()
+        if self.behaviour is Behaviour.MISSION and not self.has_mission():
+            self._enter_mode(MODE_FOR[self.flavour][Behaviour.HOLD])  # mission cleared under us: hold
+
+    def goto(self, lat_deg: float, lon_deg: float, alt_m: float) -> int:
+        """DO_REPOSITION: hold at a point (NaN keeps that coordinate); PX4 LOITER, ArduCopter GUIDED."""
+        if not self.armed or self.landed:
+            return DENIED
+        e, n = self.body.e_m, self.body.n_m
+        if math.isfinite(lat_deg) and math.isfinite(lon_deg):
+            e, n = self.geo.to_enu(lat_deg, lon_deg)
+        u = alt_m if math.isfinite(alt_m) else self.body.u_m
+        self._enter_mode("LOITER" if self.flavour == "px4" else "GUIDED")
+        self._hold_at = (e, n, max(u, 1.0))
+        return ACCEPTED
 
     def restart(self) -> None:
         """Back to the first item with fresh DO_JUMP counters."""
@@ -313,13 +328,24 @@ class Navigator:
                 target = self._hold_target()
         was_landed = self.landed
         speed = self.speed_m_s if self.speed_m_s is not None else self.params.cruise_speed_m_s
-        self.body = step(self.body, target, speed, dt_s, self.limits)
+        limits = self.limits
+        if self._leg.phase in ("descend", "land") or self.behaviour is Behaviour.LAND:
+            limits = self._landing_limits()
+        self.body = step(self.body, target, speed, dt_s, limits)
         if self.landed != was_landed:
             self.events.append(StateChanged("landed", str(self.landed)))
             if self.landed and self.armed and self._leg.phase in ("descend", "land"):
                 self._touchdown()
 
     # ------------------------------------------------------------ internals
+    def _landing_limits(self) -> Limits:
+        """The limits with the descent rate capped at the land speed (cached per setting)."""
+        key = (self.limits, self.params.land_speed_m_s)
+        if self._land_cache is None or self._land_cache[0] != key:
+            descend = min(self.limits.descend_m_s, max(self.params.land_speed_m_s, 0.1))
+            self._land_cache = (key, replace(self.limits, descend_m_s=descend))
+        return self._land_cache[1]
+
     def _set_armed(self, armed: bool) -> None:
         self.armed = armed
         self.events.append(StateChanged("armed", str(armed)))

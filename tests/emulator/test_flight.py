@@ -278,3 +278,29 @@ def test_params_convert_ardupilot_centimetres_and_apply():
     assert not params.set("NO_SUCH", 1.0)
     assert not params.set("WPNAV_SPEED", -5.0)
     assert Params(Navigator(flavour="px4", geo=GEO)).index_of("MPC_XY_CRUISE") is not None
+
+
+def test_land_mode_descends_at_the_land_speed():
+    nav = px4([takeoff()])
+    nav.params.land_speed_m_s = 0.5
+    nav.arm(True)
+    nav.takeoff(10.0)
+    fly(nav, until=lambda n: n.mode == "LOITER")
+    nav.set_mode("LAND")
+    fastest = 0.0
+    for _ in range(2000):
+        nav.step(0.05)
+        fastest = min(fastest, nav.body.vu_m_s)
+    assert fastest == pytest.approx(-0.5, abs=1e-9)
+
+
+def test_reposition_holds_at_the_new_point_and_clearing_the_mission_holds():
+    nav = px4([takeoff(), at(500, 0)])
+    nav.start_mission(NAN, NAN)
+    fly(nav, until=lambda n: n.current_seq == 1 and n.body.e_m > 50)
+    nav.set_mission(())  # the mission is cleared while flying it
+    assert nav.mode == "LOITER"
+    lat, lon = GEO.to_latlon(-30.0, 40.0)
+    assert CommandHandler(nav).handle(192, (-1.0, 1.0, 0.0, NAN, lat, lon, 25.0)).result == ACCEPTED
+    fly(nav, max_s=200, until=lambda n: math.hypot(n.body.e_m + 30, n.body.n_m - 40) < 0.05)
+    assert abs(nav.body.u_m - 25.0) < 0.05
