@@ -54,6 +54,14 @@ def _start(args: list[str]) -> tuple[subprocess.Popen, str]:
     return proc, first
 
 
+def _finish(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.kill()
+    proc.wait(timeout=10)
+    if proc.stderr is not None:
+        proc.stderr.close()
+
+
 def test_emulate_listens_answers_and_stops_on_ctrl_c(tmp_path):
     log = tmp_path / "events.jsonl"
     proc, first = _start(["--udpin", "127.0.0.1:0", "--autopilot", "ardupilot", "--speedup", "20", "--log", str(log)])
@@ -76,8 +84,7 @@ def test_emulate_listens_answers_and_stops_on_ctrl_c(tmp_path):
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=10) == 0
     finally:
-        if proc.poll() is None:
-            proc.kill()
+        _finish(proc)
     events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
     assert events[0] == "start" and "peer" in events and events[-1] == "stop"
 
@@ -105,5 +112,4 @@ def test_emulate_udp_sends_heartbeats_to_a_listening_ground_station():
         assert proc.wait(timeout=10) == 0
     finally:
         gcs.close()
-        if proc.poll() is None:
-            proc.kill()
+        _finish(proc)

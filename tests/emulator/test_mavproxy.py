@@ -69,6 +69,9 @@ class MavProxy:
         if self.proc.poll() is None:
             self.proc.kill()
         self.proc.wait(timeout=10)
+        for pipe in (self.proc.stdin, self.proc.stdout):
+            if pipe is not None:
+                pipe.close()
 
 
 def write_wpl(path: Path, items) -> None:
