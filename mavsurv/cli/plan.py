@@ -12,6 +12,7 @@ import click
 from mavsurv import atomic
 from mavsurv.cli import main
 from mavsurv.cli.common import Progress, echo_json
+from mavsurv.cli.files import builder_flags, options_from_flags
 from mavsurv.survey_map import SurveyMap
 
 
@@ -38,10 +39,11 @@ def _fmt_route(cells: Any) -> str:
               help="Write route.json, plots and mission files here.")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
               help="Numbering of the exported mission files.")
+@builder_flags
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopilot: str,
-             as_json: bool, quiet: bool) -> None:
+             as_json: bool, quiet: bool, **flags: Any) -> None:
     """Learn a patrol route over a map and print it (optionally write files).
 
     Prints the route, its reward, the exact optimum, the gap and the learner's
@@ -52,13 +54,14 @@ def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopi
     from mavsurv.planner import plan
 
     smap = _load_map(grid_path)
+    options = options_from_flags(autopilot, **flags)  # checked before learning, not after
     with Progress(f"learning ({method})", 0 if method == "exact" else 1, quiet or as_json) as bar:
         result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar)
     route = result.route
 
     written: list[Path] = []
     if out_dir is not None:
-        written = _write_outputs(Path(out_dir), result, autopilot)
+        written = _write_outputs(Path(out_dir), result, options)
 
     if as_json:
         doc = route.to_dict()
@@ -81,22 +84,18 @@ def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopi
         click.echo(f"wrote {p}")
 
 
-def _write_outputs(out: Path, result: Any, autopilot: str) -> list[Path]:
-    """Render everything in memory first, then write each file atomically."""
+def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
+    """Build everything that can fail first, then write each file atomically."""
     from mavsurv import formats
-    from mavsurv.mission_builder import MissionOptions, build_mission
+    from mavsurv.mission_builder import build_mission
 
     route = result.route
     smap = route.survey_map
-    mission = build_mission(route, MissionOptions(autopilot=autopilot))  # type: ignore[arg-type]
-    texts: dict[str, str] = {"route.json": route.to_json()}
-    for fmt, suffix in (("plan", ".plan"), ("wpl", ".waypoints"), ("geojson", ".geojson"), ("kml", ".kml")):
-        texts[smap.name + suffix] = formats.dumps(mission, fmt)
+    mission = build_mission(route, options)
+    route_text = route.to_json()
     out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, text in texts.items():
-        atomic.write_text(out / name, text)
-        written.append(out / name)
+    atomic.write_text(out / "route.json", route_text)
+    written = [out / "route.json", *formats.export_all(mission, out, smap.name)]
 
     from mavsurv.plots import plot_history, plot_route
 

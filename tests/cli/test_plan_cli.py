@@ -1,0 +1,124 @@
+"""`mavsurv plan` and `mavsurv reproduce` end to end through the real CLI."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from mavsurv.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "missions" / "paper-6x6.yaml"
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "mavsurv.cli", *args], capture_output=True, text=True,
+                          timeout=240)
+
+
+def test_methods_match_planner() -> None:
+    from mavsurv.cli.plan import METHOD_NAMES
+    from mavsurv.planner import METHODS
+
+    assert set(METHOD_NAMES) == set(METHODS)
+
+
+def test_plan_json_exact(tmp_path: Path) -> None:
+    res = CliRunner().invoke(main, ["plan", "--grid", str(PAPER), "--method", "exact", "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    for key in ("route", "waypoints", "reward", "optimal_reward", "iterations", "targets_visited",
+                "method", "seed"):
+        assert key in doc
+    assert doc["reward"] == pytest.approx(42.0)
+    assert doc["optimal_reward"] == pytest.approx(42.0)
+    assert doc["route"][0] == [0, 2] and doc["route"][-1] == [0, 0]
+    assert len(doc["waypoints"]) == len(doc["route"])
+    assert sorted(doc["targets_visited"]) == ["gate", "tower", "yard"]
+    lat, lon = doc["waypoints"][0]
+    assert 47.39 < lat < 47.41 and 8.54 < lon < 8.55
+
+
+def test_plan_default_learns_optimum_and_writes_files(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["plan", "--grid", str(PAPER), "--seed", "3", "--out", str(out), "-q"])
+    assert res.exit_code == 0, res.output
+    assert "optimum 42.00" in res.output
+    for name in ("route.json", "route.png", "convergence.png", "paper-6x6.plan", "paper-6x6.waypoints",
+                 "paper-6x6.geojson", "paper-6x6.kml"):
+        assert (out / name).stat().st_size > 0, name
+    assert (out / "route.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    doc = json.loads((out / "route.json").read_text())
+    assert doc["method"] == "improved" and doc["seed"] == 3
+    assert doc["reward"] >= 0.99 * doc["optimal_reward"]
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_plan_same_seed_same_route() -> None:
+    args = ["plan", "--grid", str(PAPER), "--method", "paper", "--seed", "11", "--json"]
+    a = json.loads(CliRunner().invoke(main, args).stdout)
+    b = json.loads(CliRunner().invoke(main, args).stdout)
+    assert a["route"] == b["route"] and a["iterations"] == b["iterations"]
+
+
+def _bad_map(tmp_path: Path, **changes) -> Path:
+    d = yaml.safe_load(PAPER.read_text())
+    d.update(changes)
+    p = tmp_path / "bad.yaml"
+    p.write_text(yaml.safe_dump(d))
+    return p
+
+
+BAD = {
+    "malformed": None,
+    "missing field": {"rows": None},
+    "target outside": {"targets": [{"name": "x", "cell": [9, 9]}]},
+    "target on no-fly": {"no_fly": [[2, 5]]},
+    "unreachable target": {"no_fly": [[1, 4], [1, 5], [2, 4], [3, 4], [3, 5]]},
+    "start == end": {"end": [0, 2]},
+    "non-positive size": {"cell_size_m": -20},
+    "horizon too short": {"horizon": 1},
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_plan_bad_input_one_line_exit_2_nothing_written(case: str, tmp_path: Path) -> None:
+    if BAD[case] is None:
+        p = tmp_path / "bad.yaml"
+        p.write_text("name: x\norigin: {lat_deg: 47\n")
+    else:
+        p = _bad_map(tmp_path, **BAD[case])
+    out = tmp_path / "out"
+    proc = _run("plan", "--grid", str(p), "--out", str(out), "-q")
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("mavsurv: error: ") and "field '" in lines[0]
+    assert "Traceback" not in proc.stderr
+    assert not out.exists()
+
+
+def test_plan_missing_file_and_bad_method(tmp_path: Path) -> None:
+    proc = _run("plan", "--grid", str(tmp_path / "none.yaml"))
+    assert proc.returncode == 2 and "cannot read" in proc.stderr
+    proc = _run("plan", "--grid", str(PAPER), "--method", "magic")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_reproduce_small(tmp_path: Path) -> None:
+    out = tmp_path / "rep"
+    res = CliRunner().invoke(main, ["reproduce", "--grid", str(PAPER), "--trials", "6", "--workers", "2",
+                                    "--out", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    text = json.dumps(doc)
+    assert "39.0" in text or "39" in text  # the paper's figure beside ours
+    md = (out / "table.md").read_text()
+    assert "|" in md and "42" in md
+    assert json.loads((out / "table.json").read_text()) == doc
