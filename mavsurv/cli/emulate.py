@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import click
 
@@ -172,9 +173,13 @@ def emulate(
         busy_s=busy_s,
         prearm_s=prearm_s,
     )
+    if log_path is not None and Path(log_path).is_dir():
+        raise InputError(f"--log {log_path}: is a directory")
     try:
         emu.start()
     except OSError as exc:
+        if exc.filename is not None:  # the log file
+            raise InputError(f"--log {log_path}: {exc.strerror or exc}") from None
         raise LinkError(f"cannot bind {host}:{port}: {exc.strerror or exc}") from None
     if not how:
         how = f"listening on {emu.address} (connect with udpout:{emu.address})"

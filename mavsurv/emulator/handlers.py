@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from mavsurv._mavlink import mavlink
 from mavsurv.emulator import protocol as proto
-from mavsurv.emulator.commands import ACCEPTED, CMD_DO_SET_MISSION_CURRENT, CMD_DO_SET_MODE
+from mavsurv.emulator.commands import CMD_DO_SET_MISSION_CURRENT
 from mavsurv.emulator.navigator import TEMPORARILY_REJECTED
 from mavsurv.mission import GLOBAL_FRAMES, deg_to_e7
 
@@ -157,7 +157,8 @@ class Dispatcher:
                     emu.nav.set_mission(emu.server.plan(0))
                 emu.log_event("plan_changed", mission_type=r.mission_type, count=len(emu.server.plan(r.mission_type)))
                 continue
-            addr, sysid, compid = r.peer  # type: ignore[misc]
+            key: tuple[Addr, int, int] = r.peer  # type: ignore[assignment]  # as built by _key()
+            addr, sysid, compid = key
             if isinstance(r, proto.Request):
                 cls = (
                     mavlink.MAVLink_mission_request_message if r.legacy else mavlink.MAVLink_mission_request_int_message
@@ -377,4 +378,4 @@ def _param_name(raw: Any) -> str:
     return str(raw).split("\x00", 1)[0]
 
 
-__all__ = ["ACCEPTED", "CMD_DO_SET_MODE", "Dispatcher", "Peer"]
+__all__ = ["Dispatcher", "Peer"]

@@ -175,20 +175,29 @@ class Emulator:
         self.stop()
 
     def start(self) -> None:
-        """Bind the socket and start the loop thread."""
+        """Open the log, bind the socket and start the loop thread.
+
+        Raises:
+            OSError: the log cannot be opened or the address cannot be bound
+                (nothing is left open then).
+        """
         if self._thread is not None:
             return
+        log: IO[str] | None = None
+        if self.log_path is not None:
+            self.log_path.parent.mkdir(parents=True, exist_ok=True)
+            log = self.log_path.open("a", encoding="utf-8")
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.bind((self.host, self._req_port))
         except OSError:
             sock.close()
+            if log is not None:
+                log.close()
             raise
         sock.setblocking(False)
         self._sock = sock
-        if self.log_path is not None:
-            self.log_path.parent.mkdir(parents=True, exist_ok=True)
-            self._log = self.log_path.open("a", encoding="utf-8")
+        self._log = log
         self._t0_real = time.monotonic()
         self.server.busy_until_s = self._t0_real + self._busy_s
         self.dispatcher = Dispatcher(self)
@@ -308,7 +317,7 @@ class Emulator:
             return
         for data, addr in self.faults_out.pop_ready(now):
             try:
-                sock.sendto(data, addr)  # type: ignore[arg-type]
+                sock.sendto(data, addr)  # type: ignore[call-overload]  # addr is a (host, port) tuple
                 self.frames_out += 1
             except OSError:
                 # A peer that went away (ICMP unreachable on loopback): not our problem.

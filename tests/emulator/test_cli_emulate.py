@@ -113,3 +113,20 @@ def test_emulate_udp_sends_heartbeats_to_a_listening_ground_station():
     finally:
         gcs.close()
         _finish(proc)
+
+
+def test_port_in_use_exits_1_and_unopenable_log_exits_2(tmp_path):
+    taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    taken.bind(("127.0.0.1", 0))
+    try:
+        port = taken.getsockname()[1]
+        result = CliRunner().invoke(main, ["emulate", "--udpin", f"127.0.0.1:{port}", "--duration-s", "0.2"])
+        assert result.exit_code == 1
+        assert result.output.strip().splitlines()[-1].startswith("mavsurv: error: cannot bind")
+    finally:
+        taken.close()
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    result = CliRunner().invoke(main, ["emulate", "--udpin", "127.0.0.1:0", "--log", str(blocker / "log.jsonl")])
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines()[-1].startswith("mavsurv: error: --log")
