@@ -109,3 +109,29 @@ def test_mavsdk_upload_with_15_percent_inbound_loss_completes(emulator, square, 
         assert system is not None
         MissionRaw(system).upload_mission(raw)
     assert len(emu.mission()) == len(items)
+    assert emu.faults_in.dropped > 0  # the faults really happened
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_mavsdk_geofence_round_trip_and_clear(autopilot, emulator, square):
+    emu = emulator(autopilot=autopilot, speedup=10)
+    lat, lon = 473977420, 85455940
+    fence = [
+        RawItem(i, 5, 5001, 0, 1, 4.0, 0.0, 0.0, 0.0, lat + dy, lon + dx, 0.0, 1)
+        for i, (dy, dx) in enumerate([(-10000, -10000), (-10000, 10000), (10000, 10000), (10000, -10000)])
+    ]
+    with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as drone:
+        drone.add_any_connection(f"udpout://{emu.address}")
+        system = drone.first_autopilot(10.0)
+        assert system is not None
+        mission = MissionRaw(system)
+        mission.upload_geofence(fence)
+        assert len(emu.mission(1)) == 4
+        back = mission.download_geofence()
+        assert [raw_fields(r) for r in back] == [raw_fields(r) for r in fence]
+        items = square(autopilot)
+        mission.upload_mission([to_raw(it, int(i == 0)) for i, it in enumerate(items)])
+        mission.clear_mission()  # ArduPilot flavour: MAVSDK uploads one empty item instead
+        stored = emu.mission()
+        assert len(stored) == (1 if autopilot == "ardupilot" else 0)
+        assert len(emu.mission(1)) == 4  # clearing the mission leaves the fence

@@ -1,0 +1,74 @@
+"""The emulator's boundaries: what it imports, and the pure parts without pymavlink; the stream scheduler."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import mavsurv.emulator
+from mavsurv.emulator.dynamics import Geo
+from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.telemetry import HEARTBEAT_REAL_S, Telemetry
+
+PKG = Path(mavsurv.emulator.__file__).parent
+ALLOWED_MAVSURV = {"mavsurv.mission", "mavsurv._mavlink", "mavsurv.errors", "mavsurv.atomic"}
+PURE = ("dynamics", "protocol", "modes", "navigator", "commands", "faults")
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    names: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+    return names
+
+
+def test_the_emulator_imports_nothing_of_the_planner():
+    for path in PKG.glob("*.py"):
+        for name in _imports(path):
+            if name.startswith("mavsurv"):
+                assert name.startswith("mavsurv.emulator") or name in ALLOWED_MAVSURV, (path.name, name)
+
+
+def test_pure_modules_run_without_pymavlink():
+    code = (
+        "import sys\n"
+        f"for m in {PURE!r}:\n"
+        "    __import__('mavsurv.emulator.' + m)\n"
+        "assert 'pymavlink' not in sys.modules, 'pymavlink imported'\n"
+        "assert not {'mavsurv.mdp', 'mavsurv.planner', 'mavsurv.learners'} & set(sys.modules)\n"
+    )
+    # Import the pure modules by file so the package __init__ (which pulls in vehicle.py) stays out.
+    loader = (
+        "import importlib.util, sys, types\n"
+        f"pkg = types.ModuleType('mavsurv.emulator'); pkg.__path__ = [{str(PKG)!r}]\n"
+        "sys.modules['mavsurv.emulator'] = pkg\n"
+    )
+    subprocess.run([sys.executable, "-c", loader + code], check=True)
+
+
+def test_stream_scheduler_keeps_heartbeat_real_time_and_caps_other_rates():
+    nav = Navigator(flavour="px4", geo=Geo(lat_deg=47.0, lon_deg=8.0))
+    for speedup, gpi_real_s in ((1.0, 0.2), (100.0, 1 / 25.0)):
+        tel = Telemetry(nav, speedup)
+        due: dict[int, list[float]] = {}
+        t = 0.0
+        while t < 10.0:
+            for mid in tel.due(t):
+                due.setdefault(mid, []).append(t)
+            t = round(t + 0.001, 6)
+        hb = due[0]
+        assert all(abs((b - a) - HEARTBEAT_REAL_S) < 0.0015 for a, b in zip(hb, hb[1:], strict=False))
+        gpi = due[33]
+        gaps = [b - a for a, b in zip(gpi, gpi[1:], strict=False)]
+        assert min(gaps) >= gpi_real_s - 0.0015 and max(gaps) <= gpi_real_s + 0.0015
+    tel = Telemetry(nav, 1.0)
+    tel.set_interval(33, -1)
+    assert 33 not in tel.due(100.0)
+    tel.set_interval(33, 0)
+    assert 33 in tel.due(200.0)
