@@ -131,8 +131,8 @@ def step(
     if u <= ground_u_m:
         u = ground_u_m
         vu = max(vu, 0.0)
-        if vu == 0.0:
-            # On the ground: no horizontal sliding.
+        if target is None and vu == 0.0:
+            # Parked on the ground: no sliding.  (With a target it may skim along at 0 m.)
             ve = vn = 0.0
             e, n = body.e_m, body.n_m
     return Body(e_m=e, n_m=n, u_m=u, ve_m_s=ve, vn_m_s=vn, vu_m_s=vu)

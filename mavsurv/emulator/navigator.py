@@ -38,6 +38,8 @@ ON_GROUND, IN_AIR, TAKING_OFF, LANDING = 1, 2, 3, 4
 NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE = 1, 2, 3, 4, 5
 
 _ALT_ACCEPT_M = 1.0
+#: Length of the reached-items history kept for snapshots.
+MAX_REACHED_KEPT = 10_000
 _MAX_INSTANT_ITEMS = 64  # per step: guards against DO_JUMP loops without a NAV item
 _NAV_HOLD = frozenset({16, 82, 17, 18, 19})  # fly-to-position commands
 
@@ -408,7 +410,9 @@ class Navigator:
         """Climb to the RTL altitude, fly home, land."""
         leg = self._leg
         if self.landed and leg.phase in ("start", "descend"):
-            if self.armed and self.behaviour is Behaviour.RTL:
+            if self.armed and self.behaviour is Behaviour.MISSION:
+                self._touchdown()  # an RTL item reached on the ground: done
+            elif self.armed and self.behaviour is Behaviour.RTL:
                 self._set_armed(False)
             return None
         if leg.phase == "start":
@@ -451,6 +455,8 @@ class Navigator:
         self._set_armed(False)
 
     def _mark_reached(self, seq: int) -> None:
+        if len(self.reached) >= MAX_REACHED_KEPT:
+            del self.reached[: MAX_REACHED_KEPT // 2]  # an endless patrol: keep the recent history
         self.reached.append(seq)
         self.events.append(Reached(seq))
 
@@ -516,7 +522,8 @@ class Navigator:
     def _nav_target(self, it: MissionItem) -> tuple[float, float, float] | None:
         leg = self._leg
         cmd = it.command
-        if leg.phase == "start" and self.landed and cmd not in (MavCmd.NAV_TAKEOFF, MavCmd.NAV_LAND):
+        on_ground_ok = (MavCmd.NAV_TAKEOFF, MavCmd.NAV_LAND, MavCmd.NAV_RETURN_TO_LAUNCH)
+        if leg.phase == "start" and self.landed and cmd not in on_ground_ok:
             if self.flavour == "ardupilot":
                 return None  # ArduCopter does not take off without a takeoff item
             leg.phase = "implicit_takeoff"
@@ -534,6 +541,9 @@ class Navigator:
         if cmd == MavCmd.NAV_RETURN_TO_LAUNCH:
             return self._rtl_target()
         if cmd == MavCmd.NAV_LAND:
+            if leg.phase == "start" and self.landed:
+                self._touchdown()  # already on the ground: the landing is done
+                return None
             if leg.phase == "start":
                 pos = self._pos_of(it)
                 leg.target = (pos[0], pos[1], self.body.u_m)

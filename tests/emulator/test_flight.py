@@ -304,3 +304,15 @@ def test_reposition_holds_at_the_new_point_and_clearing_the_mission_holds():
     assert CommandHandler(nav).handle(192, (-1.0, 1.0, 0.0, NAN, lat, lon, 25.0)).result == ACCEPTED
     fly(nav, max_s=200, until=lambda n: math.hypot(n.body.e_m + 30, n.body.n_m - 40) < 0.05)
     assert abs(nav.body.u_m - 25.0) < 0.05
+
+
+def test_odd_missions_do_not_hang_land_on_the_ground_and_a_waypoint_at_0_m():
+    nav = px4([MissionItem(seq=0, command=MavCmd.NAV_LAND, x=at(30, 0).x, y=at(30, 0).y)])
+    nav.start_mission(NAN, NAN)
+    assert fly(nav, max_s=10) == [0]
+    nav = px4([takeoff(5.0), at(30, 0, alt=0.0), rtl()])
+    nav.start_mission(NAN, NAN)
+    assert fly(nav) == [0, 1, 2]
+    nav = px4([rtl()])  # RTL as the only item, on the ground
+    nav.start_mission(NAN, NAN)
+    assert fly(nav, max_s=10) == [0]
