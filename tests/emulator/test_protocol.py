@@ -234,3 +234,48 @@ def test_notes_are_notes():
     s = MissionServer(capacity=1)
     out = s.on_count(GCS, 2, 0, 0.0)
     assert any(isinstance(r, Note) for r in out)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_random_event_storms_keep_the_plan_either_old_or_complete(seed):
+    """Seeded random interleavings of counts, items, requests, acks, clears and ticks from three peers."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    peers = [GCS, OTHER, ("third", 9, 1)]
+    s = MissionServer(capacity=8, home_slot=bool(seed % 2))
+    t = 0.0
+    last_plan = s.plan(0)
+    stored_nonempty = 0
+    for _ in range(4000):
+        t += float(rng.exponential(0.05))
+        peer = peers[int(rng.integers(3))]
+        mt = int(rng.choice([0, 0, 0, 1, 7]))
+        k = int(rng.integers(8))
+        n = int(rng.choice([0, 1, 3, 8, 9, 65535]))
+        seq = int(rng.integers(-1, 10)) % 65536
+        if k == 0:
+            out = s.on_count(peer, n, mt, t)
+        elif k in (1, 2, 3):
+            bad = rng.random() < 0.1
+            out = s.on_item(peer, wp(seq, command=9999 if bad else 16, mission_type=mt), mt, t)
+        elif k == 4:
+            out = s.on_request(peer, seq, mt)
+        elif k == 5:
+            out = s.on_request_list(peer, mt)
+        elif k == 6:
+            out = s.on_ack(peer, int(rng.integers(16)), mt)
+        else:
+            out = s.tick(t) if rng.random() < 0.9 else s.on_clear(peer, int(rng.choice([0, 1, 255])))
+        for r in out:
+            assert isinstance(r, (Ack, Request, Count, Item, Note, Changed))
+            if isinstance(r, Changed) and r.mission_type == 0:
+                last_plan = s.plan(0)
+                stored_nonempty += bool(s._plans[0])
+        plan = s.plan(0)
+        # The plan changes only together with a Changed reply (a whole, accepted upload or a clear).
+        assert plan == last_plan
+        assert [it.seq for it in plan] == list(range(len(plan)))
+        assert all(it.mission_type == 0 for it in plan)
+        assert len(plan) <= 8
+    assert stored_nonempty > 0  # the storm did complete some uploads
