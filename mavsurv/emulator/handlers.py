@@ -77,6 +77,7 @@ class Dispatcher:
             "PARAM_SET": self._param_set,
             "FILE_TRANSFER_PROTOCOL": self._ftp,
             "TIMESYNC": self._timesync,
+            "PING": self._ping,
             "MISSION_WRITE_PARTIAL_LIST": self._partial,
             "MISSION_REQUEST_PARTIAL_LIST": self._partial,
         }
@@ -367,9 +368,23 @@ class Dispatcher:
         )
         self.send_to(ack, addr)
 
+    def _ping(self, msg: Any, addr: Addr, now_s: float) -> None:
+        if msg.target_system == 0:  # a ping request (MAVSDK sends one at connect): echo it back
+            self.send_to(
+                mavlink.MAVLink_ping_message(
+                    time_usec=msg.time_usec,
+                    seq=msg.seq,
+                    target_system=msg.get_srcSystem(),
+                    target_component=msg.get_srcComponent(),
+                ),
+                addr,
+            )
+
     def _timesync(self, msg: Any, addr: Addr, now_s: float) -> None:
         if msg.tc1 == 0:  # a request: answer with our (simulated) clock in ns
-            self.send_to(mavlink.MAVLink_timesync_message(tc1=int(self.emu.nav.sim_time_s * 1e9), ts1=msg.ts1), addr)
+            self.send_to(
+                mavlink.MAVLink_timesync_message(tc1=max(1, int(self.emu.nav.sim_time_s * 1e9)), ts1=msg.ts1), addr
+            )
 
 
 def _param_name(raw: Any) -> str:

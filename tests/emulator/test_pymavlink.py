@@ -262,3 +262,14 @@ def test_partial_lists_are_refused_not_ignored(emulator, gcs):
     g.mav.mission_write_partial_list_send(1, 1, 1, 2, 0)
     ack = g.recv("MISSION_ACK", timeout_s=2)
     assert ack.type == mavlink.MAV_MISSION_UNSUPPORTED
+
+
+def test_ping_and_timesync_requests_are_answered(emulator, gcs):
+    emu = emulator(speedup=10)
+    g = gcs(emu.address)
+    g.mav.ping_send(123456, 7, 0, 0)
+    pong = g.recv("PING", timeout_s=2)
+    assert (pong.time_usec, pong.seq, pong.target_system) == (123456, 7, 255)
+    g.mav.timesync_send(0, 42)
+    ts = g.recv("TIMESYNC", timeout_s=2, cond=lambda m: m.ts1 == 42)
+    assert ts.tc1 > 0
