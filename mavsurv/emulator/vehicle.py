@@ -123,6 +123,8 @@ class Emulator:
             raise ValueError(f"dt_s={dt_s} not understood.")
         if fault_direction not in ("both", "in", "out"):
             raise ValueError(f"fault_direction={fault_direction!r} not understood.")
+        if len(home) != 3:
+            raise ValueError(f"home={home!r} not understood (lat_deg, lon_deg, alt_m).")
         if not 0 <= port <= 65535:
             raise ValueError(f"port={port} not understood.")
         self.autopilot = autopilot

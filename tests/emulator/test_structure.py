@@ -72,3 +72,22 @@ def test_stream_scheduler_keeps_heartbeat_real_time_and_caps_other_rates():
     assert 33 not in tel.due(100.0)
     tel.set_interval(33, 0)
     assert 33 in tel.due(200.0)
+
+
+def test_emulator_rejects_bad_arguments_before_binding():
+    import pytest
+
+    from mavsurv.emulator import Emulator
+
+    for kw, needle in (
+        ({"autopilot": "inav"}, "autopilot"),
+        ({"speedup": 0.0}, "speedup"),
+        ({"home": (47.0, 8.0)}, "home"),
+        ({"home": (95.0, 8.0, 0.0)}, "latitude"),
+        ({"loss": 2.0}, "loss"),
+        ({"capacity": 0}, "capacity"),
+        ({"fault_direction": "sideways"}, "fault_direction"),
+        ({"port": 70000}, "port"),
+    ):
+        with pytest.raises(ValueError, match=needle):
+            Emulator(**kw)
