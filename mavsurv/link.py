@@ -29,6 +29,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
+from mavsurv import _mission_frames as frames
 from mavsurv._mavlink import mavlink, mavutil
 from mavsurv.address import Address, parse_url
 from mavsurv.errors import CommandRejected, LinkError, LinkTimeout, MissionRejected, VerifyError
@@ -159,6 +160,11 @@ class VehicleLink:
         self.statustexts: deque[str] = deque(maxlen=20)
         self._last_hb_sent = -math.inf
         self._listeners: list[Callable[[Any], None]] = []
+        self._queue: deque[Any] = deque()
+        # Hand-framed requests/items only over datagram links without MAVLink signing.
+        self._fast = isinstance(conn, mavutil.mavudp) and not conn.mav.signing.sign_outgoing
+        self._framer = frames.Framer(conn.mav)
+        self._latest: dict[str, Any] = {}
 
     # -- connection -------------------------------------------------------------
     @classmethod
@@ -266,6 +272,7 @@ class VehicleLink:
             return False
         if self.target_system:
             kind = msg.get_type()
+            self._latest[kind] = msg
             if kind == "HEARTBEAT":
                 self._note_heartbeat(msg)
             elif kind == "STATUSTEXT":
@@ -274,22 +281,51 @@ class VehicleLink:
                 fn(msg)
         return True
 
+    def _read(self, timeout_s: float) -> None:
+        """Wait up to ``timeout_s`` for bytes, then parse everything that has arrived into the queue.
+
+        A thin loop over pymavlink's connection (``select`` + ``recv`` + ``parse_buffer``)
+        instead of ``recv_match``: one system call per datagram and no per-call
+        bookkeeping, which is what keeps a 500-item upload quick.
+        """
+        conn = self._conn
+        if not conn.select(max(timeout_s, 0.0)):
+            return
+        for _ in range(256):  # bounded: a flood cannot starve the caller's deadline
+            data = conn.recv()
+            if not data:
+                return
+            if conn.first_byte:
+                conn.auto_mavlink_version(data)
+            # An upload's item requests skip pymavlink's parser (see _mission_frames);
+            # only whole unsigned datagrams, and only while pymavlink holds no partial frame.
+            fast = frames.parse_request(data) if self._fast and conn.mav.buf_len() == 0 else None
+            if fast is not None:
+                self._queue.append(fast)
+                return  # answer it now; anything else queued is read on the next call
+            msgs = conn.mav.parse_buffer(data)
+            if msgs:
+                self._queue.extend(msgs)
+            if not conn.select(0.0):
+                return
+
     def _recv(self, deadline: float, types: frozenset[str] | None) -> Any:
         """The next accepted message of one of ``types`` before ``deadline`` (monotonic), else None."""
+        queue = self._queue
         while True:
+            while queue:
+                msg = queue.popleft()
+                if self._accept(msg) and (types is None or msg.get_type() in types):
+                    return msg
             now = time.monotonic()
             self._heartbeat_tick(now)
             remaining = deadline - now
             if remaining <= 0:
                 return None
             try:
-                msg = self._conn.recv_match(blocking=True, timeout=min(remaining, 0.2))
+                self._read(min(remaining, 0.2))
             except (OSError, ConnectionError) as exc:
                 raise LinkError(f"link to {self.address} failed: {exc}") from None
-            if msg is None or not self._accept(msg):
-                continue
-            if types is None or msg.get_type() in types:
-                return msg
 
     def recv(self, types: Iterable[str] | None = None, timeout_s: float = 1.0) -> Any:
         """The next message from the vehicle of one of ``types`` (all when None), or None after ``timeout_s``."""
@@ -297,18 +333,20 @@ class VehicleLink:
 
     def _drain(self) -> None:
         """Consume what is already queued, so stale replies of an earlier transaction are not taken as answers."""
-        for _ in range(10000):
-            msg = self._conn.recv_match(blocking=False)
-            if msg is None:
-                return
-            self._accept(msg)
+        self._read(0.0)
+        while self._queue:
+            self._accept(self._queue.popleft())
+
+    def latest(self, msg_type: str) -> Any:
+        """The last message of a type heard from the vehicle, or None."""
+        return self._latest.get(msg_type)
 
     def _ids(self) -> dict[str, int]:
         return {"target_system": self.target_system, "target_component": self.target_component}
 
     # -- mission protocol -------------------------------------------------------
-    def _send_item(self, it: MissionItem) -> None:
-        self._conn.mav.mission_item_int_send(
+    def _encode_item(self, it: MissionItem) -> Any:
+        return self._conn.mav.mission_item_int_encode(
             **self._ids(), seq=it.seq, frame=it.frame, command=it.command, current=it.current,
             autocontinue=it.autocontinue, param1=it.param1, param2=it.param2, param3=it.param3,
             param4=it.param4, x=it.x, y=it.y, z=it.z, mission_type=it.mission_type,
@@ -321,6 +359,18 @@ class VehicleLink:
         p = self.params
         op = f"{_TYPE_LABEL[mission_type]} upload"
         count = len(items)
+        # Encoded up front, so answering a request is one frame + one send.
+        if self._fast:
+            payloads = [frames.item_payload(it, self.target_system, self.target_component) for it in items]
+            framer, write = self._framer, self._conn.write
+
+            def send_item(seq: int) -> None:
+                write(framer.frame(frames.MSG_MISSION_ITEM_INT, payloads[seq]))
+        else:
+            encoded = [self._encode_item(it) for it in items]
+
+            def send_item(seq: int) -> None:
+                self._conn.mav.send(encoded[seq])
         self._drain()
         began = time.monotonic()
 
@@ -348,7 +398,7 @@ class VehicleLink:
                     send_count()
                     deadline = now + p.timeout_s
                 else:
-                    self._send_item(items[requested])
+                    send_item(requested)
                     deadline = now + (p.timeout_s if requested == count - 1 else p.item_timeout_s)
                 continue
             if msg.mission_type != mission_type:
@@ -372,7 +422,7 @@ class VehicleLink:
             seq = msg.seq
             if not 0 <= seq < count:
                 continue  # a request left over from an earlier, longer upload
-            self._send_item(items[seq])
+            send_item(seq)
             requested = seq
             if seq > highest:
                 highest = seq
@@ -511,9 +561,8 @@ class VehicleLink:
         if autopilot == "ardupilot" and items:
             home = (items[0].lat_deg, items[0].lon_deg, items[0].z)
         else:
-            seen = self._conn.messages
-            hp = seen.get("HOME_POSITION")
-            gp = seen.get("GLOBAL_POSITION_INT")
+            hp = self.latest("HOME_POSITION")
+            gp = self.latest("GLOBAL_POSITION_INT")
             if hp is not None:
                 home = (hp.latitude / 1e7, hp.longitude / 1e7, hp.altitude / 1000.0)
             elif gp is not None:
