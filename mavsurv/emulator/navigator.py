@@ -26,6 +26,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from mavsurv.emulator.dynamics import Body, Geo, Limits, step
+from mavsurv.emulator.execution import ALT_ACCEPT_M, mission_target
 from mavsurv.emulator.modes import BOOT_MODE, MODE_FOR, Behaviour, behaviour_of
 from mavsurv.emulator.protocol import Note
 from mavsurv.mission import MavCmd, MavFrame, MissionItem
@@ -37,11 +38,8 @@ ON_GROUND, IN_AIR, TAKING_OFF, LANDING = 1, 2, 3, 4
 #: MISSION_STATE values (MISSION_CURRENT.mission_state).
 NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE = 1, 2, 3, 4, 5
 
-_ALT_ACCEPT_M = 1.0
 #: Length of the reached-items history kept for snapshots.
 MAX_REACHED_KEPT = 10_000
-_MAX_INSTANT_ITEMS = 64  # per step: guards against DO_JUMP loops without a NAV item
-_NAV_HOLD = frozenset({16, 82, 17, 18, 19})  # fly-to-position commands
 
 
 @dataclass(slots=True)
@@ -81,7 +79,7 @@ Event = Reached | CurrentChanged | StateChanged | Note
 
 
 @dataclass(slots=True)
-class _Leg:
+class Leg:
     """Progress through the current item (or the current RTL/land/takeoff manoeuvre)."""
 
     phase: str = "start"
@@ -114,8 +112,8 @@ class Navigator:
     events: list[Event] = field(default_factory=list)
     finished: bool = False
     speed_m_s: float | None = None
-    _jumps: dict[int, int] = field(default_factory=dict)
-    _leg: _Leg = field(default_factory=_Leg)
+    jumps: dict[int, int] = field(default_factory=dict)
+    leg: Leg = field(default_factory=Leg)
     _hold_at: tuple[float, float, float] | None = None
     _takeoff_to: float | None = None
     _land_cache: tuple[tuple[Limits, float], Limits] | None = None
@@ -287,10 +285,10 @@ class Navigator:
 
     def restart(self) -> None:
         """Back to the first item with fresh DO_JUMP counters."""
-        self._jumps.clear()
+        self.jumps.clear()
         self.reached.clear()
         self.finished = False
-        self._leg = _Leg()
+        self.leg = Leg()
         self.current_seq = self.first_seq if len(self.items) > self.first_seq else 0
         self.events.append(CurrentChanged(self.current_seq))
 
@@ -302,10 +300,10 @@ class Navigator:
             self.note(f"Set current rejected: item {seq} does not exist", 4)
             return False
         if reset_jumps:
-            self._jumps.clear()
+            self.jumps.clear()
         self.current_seq = seq
         self.finished = False
-        self._leg = _Leg()
+        self.leg = Leg()
         self.events.append(CurrentChanged(seq))
         return True
 
@@ -319,25 +317,25 @@ class Navigator:
         else:
             b = self.behaviour
             if b is Behaviour.MISSION:
-                target = self._mission_target()
+                target = mission_target(self)
             elif b is Behaviour.RTL:
-                target = self._rtl_target()
+                target = self.rtl_target()
             elif b is Behaviour.LAND:
                 target = self._land_target()
             elif b is Behaviour.TAKEOFF or self._takeoff_to is not None:
                 target = self._takeoff_target()
             else:
-                target = self._hold_target()
+                target = self.hold_target()
         was_landed = self.landed
         speed = self.speed_m_s if self.speed_m_s is not None else self.params.cruise_speed_m_s
         limits = self.limits
-        if self._leg.phase in ("descend", "land") or self.behaviour is Behaviour.LAND:
+        if self.leg.phase in ("descend", "land") or self.behaviour is Behaviour.LAND:
             limits = self._landing_limits()
         self.body = step(self.body, target, speed, dt_s, limits)
         if self.landed != was_landed:
             self.events.append(StateChanged("landed", str(self.landed)))
-            if self.landed and self.armed and self._leg.phase in ("descend", "land"):
-                self._touchdown()
+            if self.landed and self.armed and self.leg.phase in ("descend", "land"):
+                self.touchdown()
 
     # ------------------------------------------------------------ internals
     def _landing_limits(self) -> Limits:
@@ -353,7 +351,7 @@ class Navigator:
         self.events.append(StateChanged("armed", str(armed)))
         self.note("Armed" if armed else "Disarmed", 6, "armed" if armed else "disarmed")
         if not armed:
-            self._leg = _Leg()
+            self.leg = Leg()
 
     def _enter_mode(self, mode: str) -> None:
         if mode != self.mode:
@@ -364,7 +362,7 @@ class Navigator:
             return  # same mode again: keep going
         self._hold_at = None
         self._takeoff_to = None
-        self._leg = _Leg()
+        self.leg = Leg()
 
     def _takeoff_first_ok(self) -> bool:
         """ArduCopter: on the ground, the current item must be a takeoff."""
@@ -374,20 +372,22 @@ class Navigator:
             return False
         return self.items[self.current_seq].command == MavCmd.NAV_TAKEOFF
 
-    def _alt_of(self, it: MissionItem) -> float:
+    def alt_of(self, it: MissionItem) -> float:
         """Item altitude relative to home (flat terrain at home altitude)."""
         if it.frame in (MavFrame.GLOBAL, MavFrame.GLOBAL_INT):
             return it.z - self.geo.alt_m
         return it.z
 
-    def _pos_of(self, it: MissionItem) -> tuple[float, float, float]:
+    def pos_of(self, it: MissionItem) -> tuple[float, float, float]:
+        """An item's position in ENU metres (altitude relative to home)."""
         if it.x == 0 and it.y == 0:  # 0/0 means "here", as both autopilots read it
             e, n = self.body.e_m, self.body.n_m
         else:
             e, n = self.geo.to_enu(it.lat_deg, it.lon_deg)
-        return e, n, self._alt_of(it)
+        return e, n, self.alt_of(it)
 
-    def _hold_target(self) -> tuple[float, float, float] | None:
+    def hold_target(self) -> tuple[float, float, float] | None:
+        """Hover where the vehicle is (None on the ground: stay parked)."""
         if self.landed and self.body.vu_m_s <= 0:
             return None
         if self._hold_at is None:
@@ -406,12 +406,12 @@ class Navigator:
             self._hold_at = target
         return target
 
-    def _rtl_target(self) -> tuple[float, float, float] | None:
+    def rtl_target(self) -> tuple[float, float, float] | None:
         """Climb to the RTL altitude, fly home, land."""
-        leg = self._leg
+        leg = self.leg
         if self.landed and leg.phase in ("start", "descend"):
             if self.armed and self.behaviour is Behaviour.MISSION:
-                self._touchdown()  # an RTL item reached on the ground: done
+                self.touchdown()  # an RTL item reached on the ground: done
             elif self.armed and self.behaviour is Behaviour.RTL:
                 self._set_armed(False)
             return None
@@ -422,7 +422,7 @@ class Navigator:
             self.note("Returning to launch", 6, "rtl")
         if leg.phase == "climb":
             assert leg.target is not None
-            if self.body.u_m >= leg.target[2] - _ALT_ACCEPT_M:
+            if self.body.u_m >= leg.target[2] - ALT_ACCEPT_M:
                 leg.phase = "home"
                 leg.target = (0.0, 0.0, leg.target[2])
         if leg.phase == "home":
@@ -442,158 +442,39 @@ class Navigator:
             if self.armed:
                 self._set_armed(False)  # LAND on the ground: disarm, as both autopilots do
             return None
-        self._leg.phase = "land"
+        self.leg.phase = "land"
         return (self.body.e_m, self.body.n_m, -1.0)
 
-    def _touchdown(self) -> None:
+    def touchdown(self) -> None:
         """Landed at the end of LAND/RTL: disarm, and finish the mission item if it was one."""
         in_mission = self.behaviour is Behaviour.MISSION
         self.note("Landed", 6, "landed")
         if in_mission and 0 <= self.current_seq < len(self.items):
-            self._mark_reached(self.current_seq)
-            self._finish()
+            self.mark_reached(self.current_seq)
+            self.finish()
         self._set_armed(False)
 
-    def _mark_reached(self, seq: int) -> None:
+    def mark_reached(self, seq: int) -> None:
+        """Record and announce MISSION_ITEM_REACHED for ``seq``."""
         if len(self.reached) >= MAX_REACHED_KEPT:
             del self.reached[: MAX_REACHED_KEPT // 2]  # an endless patrol: keep the recent history
         self.reached.append(seq)
         self.events.append(Reached(seq))
 
-    def _finish(self) -> None:
+    def finish(self) -> None:
+        """The mission is complete: announce it; PX4 switches to LOITER if still flying."""
         self.finished = True
         self.note("Mission finished", 6, "mission_finished")
         self.events.append(CurrentChanged(self.current_seq))
         if self.flavour == "px4" and not self.landed:
             self._enter_mode("LOITER")
 
-    def _advance(self, to: int | None = None) -> None:
+    def advance(self, to: int | None = None) -> None:
+        """Make the next item (or ``to``) current; past the last item the mission is finished."""
         nxt = self.current_seq + 1 if to is None else to
-        self._leg = _Leg()
+        self.leg = Leg()
         if nxt >= len(self.items):
-            self._finish()
+            self.finish()
             return
         self.current_seq = nxt
         self.events.append(CurrentChanged(nxt))
-
-    def _mission_target(self) -> tuple[float, float, float] | None:
-        if self.finished or not self.items:
-            return self._hold_target()
-        for _ in range(_MAX_INSTANT_ITEMS):
-            if self.finished:
-                return self._hold_target()
-            if not 0 <= self.current_seq < len(self.items):
-                self._finish()
-                return self._hold_target()
-            it = self.items[self.current_seq]
-            if self.flavour == "ardupilot" and self.current_seq == 0:
-                self._advance()  # never fly the home slot
-                continue
-            if self._is_instant(it):
-                self._do_instant(it)
-                continue
-            return self._nav_target(it)
-        return self._hold_target()
-
-    @staticmethod
-    def _is_instant(it: MissionItem) -> bool:
-        return it.command not in (16, 17, 18, 19, 20, 21, 22, 82, 93)
-
-    def _do_instant(self, it: MissionItem) -> None:
-        seq = it.seq
-        self._mark_reached(seq)
-        if it.command == MavCmd.DO_JUMP:
-            target = int(it.param1) if math.isfinite(it.param1) else -1
-            repeats = int(it.param2) if math.isfinite(it.param2) else 0
-            done = self._jumps.get(seq, 0)
-            if not 0 <= target < len(self.items):
-                self.note(f"DO_JUMP {seq}: target {target} does not exist", 4)
-                self._advance()
-            elif repeats < 0 or done < repeats:
-                self._jumps[seq] = done + 1
-                self._advance(to=target)
-            else:
-                self._advance()
-            return
-        if it.command == MavCmd.DO_CHANGE_SPEED:
-            self.change_speed(it.param2)
-        self._advance()
-
-    def _nav_target(self, it: MissionItem) -> tuple[float, float, float] | None:
-        leg = self._leg
-        cmd = it.command
-        on_ground_ok = (MavCmd.NAV_TAKEOFF, MavCmd.NAV_LAND, MavCmd.NAV_RETURN_TO_LAUNCH)
-        if leg.phase == "start" and self.landed and cmd not in on_ground_ok:
-            if self.flavour == "ardupilot":
-                return None  # ArduCopter does not take off without a takeoff item
-            leg.phase = "implicit_takeoff"
-        if leg.phase == "implicit_takeoff":
-            if self.body.u_m < self.params.takeoff_alt_m - 0.5:
-                return (self.body.e_m, self.body.n_m, self.params.takeoff_alt_m)
-            leg.phase = "start"
-        if cmd == MavCmd.NAV_TAKEOFF:
-            alt = self._alt_of(it)
-            if self.body.u_m >= alt - 0.5:
-                self._mark_reached(it.seq)
-                self._advance()
-                return (self.body.e_m, self.body.n_m, alt)
-            return (self.body.e_m, self.body.n_m, alt)
-        if cmd == MavCmd.NAV_RETURN_TO_LAUNCH:
-            return self._rtl_target()
-        if cmd == MavCmd.NAV_LAND:
-            if leg.phase == "start" and self.landed:
-                self._touchdown()  # already on the ground: the landing is done
-                return None
-            if leg.phase == "start":
-                pos = self._pos_of(it)
-                leg.target = (pos[0], pos[1], self.body.u_m)
-                leg.phase = "approach"
-            if leg.phase == "approach":
-                assert leg.target is not None
-                if self.body.horizontal_distance_m(leg.target[0], leg.target[1]) > 0.5:
-                    return leg.target
-                leg.phase = "descend"
-            if self.landed:
-                self._touchdown()
-                return None
-            assert leg.target is not None
-            return (leg.target[0], leg.target[1], -1.0)
-        if cmd == MavCmd.NAV_DELAY:
-            if leg.phase == "start":
-                leg.phase = "hold"
-                leg.target = (self.body.e_m, self.body.n_m, self.body.u_m)
-                leg.hold_until_s = self.sim_time_s + (it.param1 if math.isfinite(it.param1) and it.param1 > 0 else 0.0)
-            if self.sim_time_s >= leg.hold_until_s:
-                self._mark_reached(it.seq)
-                self._advance()
-            return leg.target
-        # Waypoint-like: fly there, report, hold, move on.
-        if leg.phase == "start":
-            leg.target = self._pos_of(it)
-            leg.phase = "fly"
-        assert leg.target is not None
-        if leg.phase == "fly":
-            radius = it.param2 if cmd == MavCmd.NAV_WAYPOINT and math.isfinite(it.param2) and it.param2 > 0 else 0.0
-            radius = radius or self.params.acceptance_radius_m
-            if (
-                self.body.horizontal_distance_m(leg.target[0], leg.target[1]) <= radius
-                and abs(self.body.u_m - leg.target[2]) <= _ALT_ACCEPT_M
-            ):
-                self._mark_reached(it.seq)
-                leg.phase = "hold"
-                leg.hold_until_s = self.sim_time_s + self._hold_time_s(it)
-        if leg.phase == "hold" and self.sim_time_s >= leg.hold_until_s:
-            self._advance()
-        return leg.target
-
-    def _hold_time_s(self, it: MissionItem) -> float:
-        p1 = it.param1 if math.isfinite(it.param1) else 0.0
-        if it.command in (MavCmd.NAV_WAYPOINT, 82, MavCmd.NAV_LOITER_TIME):
-            return max(0.0, p1)
-        if it.command == MavCmd.NAV_LOITER_TURNS:
-            radius = abs(it.param3) if math.isfinite(it.param3) and it.param3 else 10.0
-            speed = self.speed_m_s or self.params.cruise_speed_m_s
-            return max(0.0, p1) * 2 * math.pi * radius / max(speed, 0.1)
-        if it.command == MavCmd.NAV_LOITER_UNLIM:
-            return math.inf
-        return 0.0

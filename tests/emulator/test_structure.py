@@ -14,7 +14,7 @@ from mavsurv.emulator.telemetry import HEARTBEAT_REAL_S, Telemetry
 
 PKG = Path(mavsurv.emulator.__file__).parent
 ALLOWED_MAVSURV = {"mavsurv.mission", "mavsurv._mavlink", "mavsurv.errors", "mavsurv.atomic"}
-PURE = ("dynamics", "protocol", "modes", "navigator", "commands", "faults")
+PURE = ("dynamics", "protocol", "modes", "navigator", "execution", "commands", "faults")
 
 
 def _imports(path: Path) -> set[str]:
