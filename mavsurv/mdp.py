@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -87,6 +88,17 @@ class PatrolMDP:
     def n_states(self) -> int:
         """``N_P * 2**N_T * N_TS``."""
         return self.n_cells * self.n_masks * self.horizon
+
+    @cached_property
+    def next_state_or_terminal(self) -> npt.NDArray[np.int32]:
+        """``next_state`` with every episode end mapped to ``n_states``.
+
+        Learners keep a value table of ``n_states + 1`` entries whose last one (the
+        terminal sentinel) stays 0, so ``r + γV(s')`` needs no branch.  Read-only.
+        """
+        arr = np.where(self.next_state < 0, self.n_states, self.next_state).astype(np.int32)
+        arr.flags.writeable = False
+        return arr
 
     # -- encoding ----------------------------------------------------------------------
     def encode(self, cell: Cell, mask: int, t: int) -> int:

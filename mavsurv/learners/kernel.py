@@ -6,6 +6,9 @@ Design notes (why it looks like this):
 * The MDP is deterministic and tabular, so one environment step is two array
   reads (``next_state``, ``reward``/``done``); the kernel keeps the value table,
   the visit counts and everything it records in preallocated arrays.
+* Episode ends are a sentinel state ``n_states`` whose value stays 0
+  (:attr:`mavsurv.mdp.PatrolMDP.next_state_or_terminal`), so the look-ahead
+  ``r + γV(s')`` has no branch; ``values`` has ``n_states + 1`` entries.
 * ΔV is computed per N_u batch from the states touched in that batch only
   (their value at first touch is saved), so it costs O(N_u), never O(n_states).
 * Criteria (4) and (5) use running sums over a ring buffer of the last N_c
@@ -33,25 +36,35 @@ TWO_M53 = 1.0 / 9007199254740992.0
 ALPHA_FLOOR = 1e-200
 
 
+#: index of the lowest set bit of each 8-bit mask (0 for 0, never used)
+_FIRST_BIT = np.array([0 if m == 0 else (m & -m).bit_length() - 1 for m in range(256)], dtype=np.int64)
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _look_ahead(next_state, reward, values, s, gamma, offset):
-    """(greedy action, max_a Q(s, a)), scanning the 8 actions cyclically from ``offset``.
+    """(greedy action, max_a Q(s, a)): the first maximal action scanning cyclically from ``offset``.
 
-    Ties keep the first action seen, so a random ``offset`` breaks them at random.
-    The scan wraps with ``& 7`` (8 king moves): a compare-and-subtract wrap made
-    the look-ahead 2.5x slower in measurements, and so did a ``greedy_v`` branch
-    inside it (the "v" rule has its own function, chosen by the caller).
+    A random ``offset`` breaks ties at random.  Written without branches: the 8
+    Q values, their exact maximum, a bit mask of the actions equal to it, the mask
+    rotated by ``offset`` and its lowest set bit.  This equals a linear scan with
+    ``q > best`` (tested) and measured 30 % faster; a ``greedy_v`` branch inside
+    made it 2x slower, so the "v" rule has its own function chosen by the caller.
     """
-    best = -np.inf
-    best_a = 0
-    for k in range(8):
-        a = (k + offset) & 7
-        ns = next_state[s, a]
-        q = reward[s, a] + gamma * (values[ns] if ns >= 0 else 0.0)
-        if q > best:
-            best = q
-            best_a = a
-    return best_a, best
+    q0 = reward[s, 0] + gamma * values[next_state[s, 0]]
+    q1 = reward[s, 1] + gamma * values[next_state[s, 1]]
+    q2 = reward[s, 2] + gamma * values[next_state[s, 2]]
+    q3 = reward[s, 3] + gamma * values[next_state[s, 3]]
+    q4 = reward[s, 4] + gamma * values[next_state[s, 4]]
+    q5 = reward[s, 5] + gamma * values[next_state[s, 5]]
+    q6 = reward[s, 6] + gamma * values[next_state[s, 6]]
+    q7 = reward[s, 7] + gamma * values[next_state[s, 7]]
+    m = max(max(max(q0, q1), max(q2, q3)), max(max(q4, q5), max(q6, q7)))
+    mask = (
+        int64(q0 == m) | (int64(q1 == m) << 1) | (int64(q2 == m) << 2) | (int64(q3 == m) << 3)
+        | (int64(q4 == m) << 4) | (int64(q5 == m) << 5) | (int64(q6 == m) << 6) | (int64(q7 == m) << 7)
+    )
+    rot = ((mask >> offset) | (mask << (8 - offset))) & 255
+    return (_FIRST_BIT[rot] + offset) & 7, m
 
 
 @njit(cache=True, nogil=True)
@@ -62,8 +75,7 @@ def _look_ahead_v(next_state, reward, values, s, gamma, offset):
     q_max = -np.inf
     for k in range(8):
         a = (k + offset) & 7
-        ns = next_state[s, a]
-        v = values[ns] if ns >= 0 else 0.0
+        v = values[next_state[s, a]]
         q = reward[s, a] + gamma * v
         if v > best_score:
             best_score = v
@@ -75,7 +87,7 @@ def _look_ahead_v(next_state, reward, values, s, gamma, offset):
 
 @njit(cache=True, nogil=True)
 def learn_kernel(
-    next_state, reward, done, s0, values, visits, alpha_now, c_lr,
+    next_state, reward, s0, values, visits, alpha_now, c_lr,
     backup_max, alpha_mode, gamma, greedy_v, tie_random,
     n_random, learn_random, greedy_probs, criterion, phase_steps,
     n_u, n_c, c_avg, c_std, std_square, max_over_phase, dv_update_sum,
@@ -89,12 +101,13 @@ def learn_kernel(
     ("residual" criterion only).  Arguments mirror :class:`.params.LearnerParams`.
     """
     n_states, n_a = next_state.shape
+    n_term = values.shape[0] - 1
     n_phases = greedy_probs.shape[0]
     alpha_first = c_lr**visits_from
     alpha_now[:] = alpha_first
     stamp = np.full(n_states, -1, dtype=np.int64)
-    t_idx = np.empty(n_u, dtype=np.int64)
-    t_old = np.empty(n_u, dtype=np.float64)
+    t_idx = np.empty(n_u + 1, dtype=np.int64)
+    t_old = np.empty(n_u + 1, dtype=np.float64)
     ring = np.zeros(n_c, dtype=np.float64)
     ep_actions = np.empty(route_actions.shape[0], dtype=np.int64)
     n_touched = 0
@@ -146,14 +159,14 @@ def learn_kernel(
                 a_g, q_max = _look_ahead(next_state, reward, values, s, gamma, off)
         a = a_g if is_greedy else pick
         ns = next_state[s, a]
-        d = done[s, a]
+        d = ns == n_term
         # -- learn ----------------------------------------------------------------
         if learn:
             old = values[s]
             if backup_max:
                 target = q_max
             else:
-                target = reward[s, a] + (0.0 if d else gamma * values[ns])
+                target = reward[s, a] + gamma * values[ns]
             if alpha_mode == ALPHA_ONE:
                 new = target
             else:
@@ -172,11 +185,13 @@ def learn_kernel(
                 new = old + alpha * (target - old)
             values[s] = new
             diff = abs(new - old)
-            if stamp[s] != batch:
-                stamp[s] = batch
-                t_idx[n_touched] = s
-                t_old[n_touched] = old
-                n_touched += 1
+            # record s at its first touch in this batch, without a branch (an
+            # unpredictable one here cost ~20 ns a step): the slot is written
+            # always and kept only if s is new
+            t_idx[n_touched] = s
+            t_old[n_touched] = old
+            n_touched += stamp[s] != batch
+            stamp[s] = batch
             batch_upd += diff
             if check_ep and diff > ep_res:
                 ep_res = diff
@@ -289,7 +304,7 @@ def learn_kernel(
 
 
 @njit(cache=True, nogil=True)
-def greedy_route(next_state, reward, done, s0, values, gamma, greedy_v, actions_out):
+def greedy_route(next_state, reward, s0, values, gamma, greedy_v, actions_out):
     """Greedy rollout from ``s0`` (ties to the lowest action); returns (length, reward)."""
     s = s0
     total = 0.0
@@ -302,7 +317,7 @@ def greedy_route(next_state, reward, done, s0, values, gamma, greedy_v, actions_
         actions_out[n] = a
         n += 1
         total += reward[s, a]
-        if done[s, a]:
+        if next_state[s, a] == values.shape[0] - 1:
             break
         s = next_state[s, a]
     return n, total

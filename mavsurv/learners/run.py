@@ -52,7 +52,7 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
         )
     if mdp.n_actions != 8:
         raise ValueError(f"the kernel needs the 8 king moves, got {mdp.n_actions} actions.")
-    values = initial_values(mdp, params.init)
+    values = np.append(initial_values(mdp, params.init), 0.0)  # + the terminal sentinel
     visits = np.zeros(mdp.n_states, dtype=np.int64)
     probs = np.asarray(params.greedy_probs, dtype=np.float64)
     phase_steps = np.asarray(params.phase_steps or (0,) * probs.size, dtype=np.int64)[: probs.size]
@@ -66,7 +66,7 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
     out = np.zeros(K.OUT_SIZE, dtype=np.int64)
     rng = seed_state(seed)
     K.learn_kernel(
-        mdp.next_state, mdp.reward, mdp.done, np.int64(mdp.initial_state), values, visits,
+        mdp.next_state_or_terminal, mdp.reward, np.int64(mdp.initial_state), values, visits,
         np.empty(mdp.n_states, dtype=np.float64), float(params.c_lr),
         params.backup == "max", np.int64(_ALPHA[params.alpha]), float(params.gamma),
         params.greedy == "v", params.tie_break == "random",
@@ -85,7 +85,7 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
         reward = mdp.evaluate_actions(list(actions))
     else:
         buf = np.zeros(mdp.horizon, dtype=np.int64)
-        n, _ = K.greedy_route(mdp.next_state, mdp.reward, mdp.done, np.int64(mdp.initial_state),
+        n, _ = K.greedy_route(mdp.next_state_or_terminal, mdp.reward, np.int64(mdp.initial_state),
                               values, float(params.gamma), params.greedy == "v", buf)
         actions = tuple(int(a) for a in buf[:n])
         reward = mdp.evaluate_actions(list(actions))
@@ -101,6 +101,6 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
             n_random=params.n_random,
         )
     return LearnOutcome(
-        values=values, steps=steps, actions=actions, reward=reward, phases_run=n_ph,
+        values=values[:-1], steps=steps, actions=actions, reward=reward, phases_run=n_ph,
         capped=bool(out[K.OUT_CAPPED]), history=history,
     )

@@ -107,3 +107,19 @@ def test_stay_reading_runs(paper_map: SurveyMap) -> None:
 def test_v_greedy_reading_runs(paper_mdp: PatrolMDP) -> None:
     out = learn(paper_mdp, replace(paper_params(record_history=False), greedy="v"), 0)
     assert np.isfinite(out.reward) and out.steps > 0
+
+
+def test_branchless_look_ahead_equals_a_linear_scan(paper_mdp: PatrolMDP) -> None:
+    from mavsurv.learners.kernel import _look_ahead
+
+    rng = np.random.default_rng(4)
+    # values on a 0.1 grid so that many actions tie exactly
+    values = np.append(np.round(rng.random(paper_mdp.n_states) * 3, 1), 0.0)
+    ns, r = paper_mdp.next_state_or_terminal, paper_mdp.reward
+    for s in rng.choice(paper_mdp.n_states, 400, replace=False):
+        q = r[s] + 0.99 * values[ns[s]]
+        for off in range(8):
+            order = [(off + k) % 8 for k in range(8)]
+            want = max(order, key=lambda a: (q[a], -order.index(a)))  # first maximal in scan order
+            a, qmax = _look_ahead(ns, r, values, int(s), 0.99, off)
+            assert a == want and qmax == q.max()
