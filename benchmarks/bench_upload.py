@@ -2,7 +2,8 @@
 
 All three upload the same 500-item mission to the same emulator (PX4 flavour,
 loopback UDP, no injected loss) in the same run, one after the other, ``--repeats``
-times each; the median is reported.  Timed: from MISSION_COUNT to the vehicle's
+times each, interleaved; the best (least disturbed by other load on the machine, as
+``timeit`` advises) and the median run are reported.  Timed: from MISSION_COUNT to the vehicle's
 final ACK for mavsurv and MAVSDK (``upload(verify=False)`` /
 ``MissionRaw.upload_mission``); MAVProxy reports its own time from MISSION_COUNT to
 the last item sent ("Loaded 500 waypoints in X s"), which excludes the final ACK
@@ -131,7 +132,7 @@ def run_mavproxy(address: str, wpl_path: Path, timeout_s: float = 120.0) -> tupl
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--items", type=int, default=500)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=10)
     ap.add_argument("--no-mavproxy", action="store_true")
     args = ap.parse_args()
     mission = big_mission(args.items)
@@ -153,16 +154,19 @@ def main() -> int:
                 times["mavproxy"].append(seconds)
     print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
           f"{platform.system()}")
-    print(f"{args.items}-item upload, median of {args.repeats} (PX4-flavour emulator, loopback UDP)")
+    print(f"{args.items}-item upload, {args.repeats} interleaved runs each (PX4-flavour emulator in its own "
+          "process, loopback UDP)")
+    best = {k: min(v) for k, v in times.items() if v}
     med = {k: statistics.median(v) for k, v in times.items() if v}
-    for k, t in med.items():
-        print(f"  {k:9s} {counts[k]} items {t:7.3f} s   {counts[k] / t:8.0f} items/s   runs: "
-              + ", ".join(f"{x:.3f}" for x in times[k]))
-    if "mavsdk" in med:
-        for k in med:
+    for k in best:
+        print(f"  {k:9s} {counts[k]} items  best {best[k]:.3f} s = {counts[k] / best[k]:6.0f} items/s   "
+              f"median {med[k]:.3f} s = {counts[k] / med[k]:6.0f} items/s")
+    if "mavsdk" in best:
+        for k in best:
             if k != "mavsdk":
-                ratio = (counts[k] / med[k]) / (counts["mavsdk"] / med["mavsdk"])
-                print(f"  {k} / mavsdk throughput ratio: {ratio:.2f}x")
+                r_best = (counts[k] / best[k]) / (counts["mavsdk"] / best["mavsdk"])
+                r_med = (counts[k] / med[k]) / (counts["mavsdk"] / med["mavsdk"])
+                print(f"  {k} / mavsdk throughput: best {r_best:.2f}x, median {r_med:.2f}x")
     return 0
 
 

@@ -21,7 +21,6 @@ checks every byte against pymavlink's own encoder and decoder.
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
 from typing import Any
 
 from mavsurv.mission import MissionItem
@@ -54,17 +53,24 @@ except ImportError:  # pragma: no cover - depends on the environment
     crc_mcrf4xx = _crc_py
 
 
-@dataclass(frozen=True, slots=True)
 class RequestFrame:
-    """A parsed MISSION_REQUEST(_INT), with the few accessors of a pymavlink message the link uses."""
+    """A parsed MISSION_REQUEST(_INT), with the few accessors of a pymavlink message the link uses.
 
-    msg_type: str
-    seq: int
-    target_system: int
-    target_component: int
-    mission_type: int
-    src_system: int
-    src_component: int
+    A plain slotted class rather than a frozen dataclass: one is built per item in the upload loop.
+    """
+
+    __slots__ = ("msg_type", "seq", "target_system", "target_component", "mission_type", "src_system",
+                 "src_component")
+
+    def __init__(self, msg_type: str, seq: int, target_system: int, target_component: int, mission_type: int,
+                 src_system: int, src_component: int) -> None:
+        self.msg_type = msg_type
+        self.seq = seq
+        self.target_system = target_system
+        self.target_component = target_component
+        self.mission_type = mission_type
+        self.src_system = src_system
+        self.src_component = src_component
 
     def get_type(self) -> str:
         """pymavlink-style type name."""

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import logging
 import math
+import socket
+import struct
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
@@ -162,7 +164,9 @@ class VehicleLink:
         self._listeners: list[Callable[[Any], None]] = []
         self._queue: deque[Any] = deque()
         # Hand-framed requests/items only over datagram links without MAVLink signing.
-        self._fast = isinstance(conn, mavutil.mavudp) and not conn.mav.signing.sign_outgoing
+        self._udp = isinstance(conn, mavutil.mavudp) and not getattr(conn, "broadcast", False)
+        self._fast = self._udp and not conn.mav.signing.sign_outgoing
+        self._slice_s = _READ_SLICE_S if self._udp and _set_read_slice(conn.port, _READ_SLICE_S) else 0.0
         self._framer = frames.Framer(conn.mav)
         self._latest: dict[str, Any] = {}
 
@@ -281,33 +285,54 @@ class VehicleLink:
                 fn(msg)
         return True
 
-    def _read(self, timeout_s: float) -> None:
-        """Wait up to ``timeout_s`` for bytes, then parse everything that has arrived into the queue.
+    def _read(self, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` for data and parse what came into the queue; False if nothing came.
 
-        A thin loop over pymavlink's connection (``select`` + ``recv`` + ``parse_buffer``)
-        instead of ``recv_match``: one system call per datagram and no per-call
-        bookkeeping, which is what keeps a 500-item upload quick.
+        A thin pump instead of pymavlink's ``recv_match``: over UDP one datagram per
+        call straight from the socket (one wait + one read in C), a vehicle's item
+        request recognised without pymavlink's parser (see :mod:`mavsurv._mission_frames`)
+        — this is what keeps a 500-item upload quick.  Other links use pymavlink's
+        ``select`` + ``recv`` + ``parse_buffer``.
         """
         conn = self._conn
-        if not conn.select(max(timeout_s, 0.0)):
-            return
-        for _ in range(256):  # bounded: a flood cannot starve the caller's deadline
-            data = conn.recv()
-            if not data:
-                return
-            if conn.first_byte:
-                conn.auto_mavlink_version(data)
-            # An upload's item requests skip pymavlink's parser (see _mission_frames);
-            # only whole unsigned datagrams, and only while pymavlink holds no partial frame.
-            fast = frames.parse_request(data) if self._fast and conn.mav.buf_len() == 0 else None
+        if self._udp:
+            sock = conn.port
+            try:
+                if timeout_s <= 0:
+                    data, addr = sock.recvfrom(65535, socket.MSG_DONTWAIT)
+                elif self._slice_s:
+                    # a blocking read that the kernel ends after one slice: one system call
+                    data, addr = sock.recvfrom(65535)
+                else:
+                    sock.settimeout(timeout_s)
+                    data, addr = sock.recvfrom(65535)
+            except (TimeoutError, BlockingIOError, InterruptedError):
+                return False
+            except ConnectionRefusedError:  # ICMP port unreachable from an earlier send
+                return False
+            if conn.udp_server:  # keep pymavlink's peer list, so replies go to whoever spoke
+                conn.clients.add(addr)
+                conn.clients_last_alive[addr] = time.time()
+            mav = conn.mav
+            fast = frames.parse_request(data) if self._fast and mav.buf_len() == 0 else None
             if fast is not None:
                 self._queue.append(fast)
-                return  # answer it now; anything else queued is read on the next call
-            msgs = conn.mav.parse_buffer(data)
+                return True
+            msgs = mav.parse_buffer(data)
             if msgs:
                 self._queue.extend(msgs)
-            if not conn.select(0.0):
-                return
+            return True
+        if not conn.select(max(timeout_s, 0.0)):
+            return False
+        data = conn.recv()
+        if not data:
+            return False
+        if conn.first_byte:
+            conn.auto_mavlink_version(data)
+        msgs = conn.mav.parse_buffer(data)
+        if msgs:
+            self._queue.extend(msgs)
+        return True
 
     def _recv(self, deadline: float, types: frozenset[str] | None) -> Any:
         """The next accepted message of one of ``types`` before ``deadline`` (monotonic), else None."""
@@ -327,15 +352,56 @@ class VehicleLink:
             except (OSError, ConnectionError) as exc:
                 raise LinkError(f"link to {self.address} failed: {exc}") from None
 
+    def _next_request_fast(self, deadline: float, types: frozenset[str]) -> Any:
+        """:meth:`_recv` for the upload loop over UDP: an item request straight off the socket.
+
+        Everything that is not a request from our vehicle to us goes through the
+        general path (:meth:`_accept`, listeners, the queue) as before.
+        """
+        conn = self._conn
+        sock = conn.port
+        mav = conn.mav
+        vehicle = (self.target_system, self.target_component)
+        ours = (0, conn.source_system)
+        while True:
+            if self._queue:
+                return self._recv(deadline, types)
+            now = time.monotonic()
+            if now - self._last_hb_sent >= self.params.heartbeat_period_s:
+                self._heartbeat_tick(now)
+            if now >= deadline:
+                return None
+            try:
+                data, addr = sock.recvfrom(65535)
+            except (TimeoutError, BlockingIOError, InterruptedError, ConnectionRefusedError):
+                continue
+            except OSError as exc:
+                raise LinkError(f"link to {self.address} failed: {exc}") from None
+            if conn.udp_server:
+                conn.clients.add(addr)
+                conn.clients_last_alive[addr] = time.time()
+            req = frames.parse_request(data) if mav.buf_len() == 0 else None
+            if req is not None and (req.src_system, req.src_component) == vehicle and req.target_system in ours:
+                for fn in self._listeners:
+                    fn(req)
+                return req
+            if req is not None:
+                continue  # a request meant for someone else
+            msgs = mav.parse_buffer(data)
+            if msgs:
+                self._queue.extend(msgs)
+
     def recv(self, types: Iterable[str] | None = None, timeout_s: float = 1.0) -> Any:
         """The next message from the vehicle of one of ``types`` (all when None), or None after ``timeout_s``."""
         return self._recv(time.monotonic() + timeout_s, frozenset(types) if types is not None else None)
 
     def _drain(self) -> None:
         """Consume what is already queued, so stale replies of an earlier transaction are not taken as answers."""
-        self._read(0.0)
-        while self._queue:
-            self._accept(self._queue.popleft())
+        for _ in range(10000):  # bounded: a vehicle flooding us cannot stall the caller
+            while self._queue:
+                self._accept(self._queue.popleft())
+            if not self._read(0.0):
+                return
 
     def latest(self, msg_type: str) -> Any:
         """The last message of a type heard from the vehicle, or None."""
@@ -382,8 +448,9 @@ class VehicleLink:
         highest = -1  # the highest seq sent
         retries = p.retries
         deadline = time.monotonic() + p.timeout_s
+        next_reply = self._next_request_fast if self._fast and self._slice_s else self._recv
         while True:
-            msg = self._recv(deadline, _REQUESTS)
+            msg = next_reply(deadline, _REQUESTS)
             now = time.monotonic()
             if msg is None:
                 if retries == 0:
@@ -671,6 +738,23 @@ class VehicleLink:
     def set_message_interval(self, message_id: int, interval_s: float) -> int:
         """Ask for a message stream (MAV_CMD_SET_MESSAGE_INTERVAL); returns the MAV_RESULT code."""
         return self.command(MavCmd.SET_MESSAGE_INTERVAL, [float(message_id), interval_s * 1e6])
+
+
+_READ_SLICE_S = 0.02
+"""Longest single blocking read on a UDP link: deadlines are met to within this."""
+
+
+def _set_read_slice(sock: socket.socket, slice_s: float) -> bool:
+    """Make ``sock`` blocking with a kernel receive timeout (SO_RCVTIMEO); False where unsupported."""
+    try:
+        sec = int(slice_s)
+        usec = int(round((slice_s - sec) * 1e6))
+        sock.setblocking(True)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", sec, usec))
+    except (OSError, struct.error):
+        sock.setblocking(False)
+        return False
+    return True
 
 
 def _command_label(command: int) -> str:
