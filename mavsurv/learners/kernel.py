@@ -163,7 +163,9 @@ def learn_kernel(
         # -- learn ----------------------------------------------------------------
         if learn:
             old = values[s]
-            if backup_max:
+            if backup_max or (is_greedy and not greedy_v):
+                # the look-ahead already computed r + γV(s') of the greedy action,
+                # bit for bit; reusing it takes a dependent load off the step
                 target = q_max
             else:
                 target = reward[s, a] + gamma * values[ns]
