@@ -22,9 +22,9 @@ METHOD_NAMES = ("improved", "paper", "scheduled", "exact")
 def _address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     fn = click.option("--tcp", metavar="HOST:PORT", help="Connect to a TCP server (ArduPilot SITL: 127.0.0.1:5760).")(fn)
     fn = click.option("--udpin", metavar="[HOST:]PORT",
-                      help="Listen for a vehicle that sends to us (e.g. 14550).")(fn)
+                      help="Listen for a vehicle that sends to us (PX4 SITL: 14540; sim_vehicle.py: 14550).")(fn)
     fn = click.option("--udp", metavar="HOST:PORT",
-                      help="Send to a vehicle that listens (PX4 SITL: 127.0.0.1:14540).")(fn)
+                      help="Send to a vehicle that listens (mavsurv emulate, PX4 SITL: 127.0.0.1:14580).")(fn)
     return fn
 
 
