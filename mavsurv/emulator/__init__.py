@@ -1,9 +1,10 @@
 """A bundled point-mass autopilot that speaks MAVLink 2 over UDP (``mavsurv emulate``).
 
 Pure parts: :mod:`~mavsurv.emulator.dynamics` (point mass), :mod:`~mavsurv.emulator.protocol`
-(mission-protocol state machine), :mod:`~mavsurv.emulator.navigator` (modes, manoeuvres) with
-:mod:`~mavsurv.emulator.execution` (mission items), :mod:`~mavsurv.emulator.commands` (commands and parameters).  The thin UDP loop
-is :mod:`~mavsurv.emulator.vehicle`.  Nothing here imports the planner.
+(mission-protocol state machine), :mod:`~mavsurv.emulator.navigator` (modes, manoeuvres)
+with :mod:`~mavsurv.emulator.execution` (mission items), :mod:`~mavsurv.emulator.commands`
+(commands and parameters).  The thin UDP loop is :mod:`~mavsurv.emulator.vehicle`.
+Nothing here imports the planner.
 """
 
 from __future__ import annotations
