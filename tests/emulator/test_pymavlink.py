@@ -208,13 +208,15 @@ def test_set_message_interval_changes_the_stream_rate(emulator, gcs):
     assert g.command(511, 33, -1) == 0  # stop GLOBAL_POSITION_INT
     g.drain()
     assert g.recv("GLOBAL_POSITION_INT", timeout_s=1.0) is None
-    assert g.command(511, 33, 50_000) == 0  # 20 Hz
-    t0 = time.monotonic()
-    n = 0
-    while time.monotonic() - t0 < 1.0:
-        if g.recv("GLOBAL_POSITION_INT", timeout_s=0.2) is not None:
-            n += 1
-    assert n >= 12
+    assert g.command(511, 33, 50_000) == 0  # every 50 ms of simulated time
+    stamps = []
+    while len(stamps) < 15:
+        m = g.recv("GLOBAL_POSITION_INT", timeout_s=2.0)
+        assert m is not None
+        stamps.append(m.time_boot_ms)
+    gaps = sorted(b - a for a, b in zip(stamps, stamps[1:], strict=False))
+    # Spacing in the vehicle's own (simulated) clock: 50 ms, give or take one loop tick.
+    assert 40 <= gaps[len(gaps) // 2] <= 75
 
 
 def test_event_log_is_json_lines(tmp_path, emulator, gcs, square):
@@ -246,12 +248,12 @@ def test_command_int_is_handled_like_command_long(emulator, gcs):
 
 
 def test_prearm_delay_and_startup_busy_period(emulator, gcs, square):
-    emu = emulator(autopilot="ardupilot", speedup=10, busy_s=1.0, prearm_s=1.0)
+    emu = emulator(autopilot="ardupilot", speedup=10, busy_s=2.0, prearm_s=2.0)
     g = gcs(emu.address)
     items = square("ardupilot")
     assert g.upload(items) == int(mavlink.MAV_MISSION_NO_SPACE)
     assert g.command(400, 1) == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
-    time.sleep(max(0.0, 1.05 - emu.real_elapsed_s))
+    time.sleep(max(0.0, 2.05 - emu.real_elapsed_s))
     assert g.upload(items) == 0
     assert g.command(400, 1) == 0
 
