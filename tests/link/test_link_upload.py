@@ -159,3 +159,25 @@ def test_no_heartbeat_times_out_naming_the_address() -> None:
         assert time.monotonic() - t0 < 5
     assert f"udp 127.0.0.1:{port}" in str(info.value)
     assert info.value.op == "heartbeat"
+
+
+def test_udpin_we_listen_and_the_vehicle_sends_first(emulator, make_mission) -> None:
+    # the SITL layout: the vehicle sends to a port where the ground station listens
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    mission = make_mission("px4")
+    with emulator(autopilot="px4", remote=("127.0.0.1", port)) as emu, \
+            VehicleLink.connect(f"udpin:127.0.0.1:{port}", timeout_s=5) as link:
+        assert link.upload(mission).verified
+        assert len(emu.mission()) == len(mission.items)
+
+
+def test_tcp_port_with_no_server_is_one_clean_error() -> None:
+    from mavsurv.errors import LinkError
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]  # bound but not listening: connections are refused
+        with pytest.raises(LinkError, match=f"cannot open tcp 127.0.0.1:{port}"):
+            VehicleLink.connect(f"tcp:127.0.0.1:{port}", timeout_s=1)
