@@ -63,12 +63,14 @@ class PatrolEnv(gym.Env[int, int]):
         self.action_space = spaces.Discrete(self.mdp.n_actions)
         self.s = self.mdp.initial_state
         self._last_reason = ""
+        self._final: tuple[tuple[int, int], int] = (survey_map.start, 0)  # drone cell, mask at the end
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[int, dict[str, Any]]:
         """Start an episode at the start cell, no target visited, t = 0."""
         super().reset(seed=seed)
         self.s = self.mdp.initial_state
         self._last_reason = ""
+        self._final = (self.survey_map.start, 0)
         return int(self.s), self._info(self.s)
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
@@ -83,10 +85,14 @@ class PatrolEnv(gym.Env[int, int]):
         done = bool(self.mdp.done[s, a])
         info: dict[str, Any]
         if done:
-            cell, _, t = self.mdp.decode(s)
+            cell, mask, _ = self.mdp.decode(s)
             dr, dc = KING_MOVES[a]
             new = (cell[0] + dr, cell[1] + dc)
             blocked = not self.survey_map.grid.contains(new) or new in self.survey_map.no_fly
+            target = None if blocked else self.survey_map.target_at(new)
+            if target is not None:
+                mask |= 1 << self.survey_map.targets.index(target)
+            self._final = (cell if blocked else new, mask)
             if new == self.survey_map.end and not blocked:
                 reason = "destination"
             elif blocked and self.mdp.rewards.invalid_move == "end":
@@ -107,8 +113,9 @@ class PatrolEnv(gym.Env[int, int]):
         if self.render_mode != "ansi":
             return None
         m = self.survey_map
-        drone, mask = None, (1 << m.n_targets) - 1
-        if self.s != self.terminal_state:
+        if self.s == self.terminal_state:
+            drone, mask = self._final
+        else:
             drone, mask, _ = self.mdp.decode(self.s)
         lines = []
         for r in range(m.grid.rows - 1, -1, -1):  # north up

@@ -64,3 +64,7 @@ def test_render_ansi(paper_map: SurveyMap) -> None:
     rows = pic.splitlines()
     assert len(rows) == 6 and rows[-1] == "E.D..."  # row 0 at the bottom: end, -, drone on start
     assert rows[1] == ".T...T"
+    for a in optimum(env.mdp).actions:
+        env.step(a)
+    final = env.render()
+    assert final is not None and final.splitlines()[-1] == "D.S..." and ".t...t" in final
