@@ -1,15 +1,16 @@
 """Mission upload throughput: mavsurv's link vs MAVSDK (MissionRaw) vs MAVProxy (``wp load``).
 
-All three upload the same 500-item mission to the same emulator (PX4 flavour,
-loopback UDP, no injected loss) in the same run, one after the other, ``--repeats``
-times each, interleaved; the best (least disturbed by other load on the machine, as
-``timeit`` advises) and the median run are reported.  Timed: from MISSION_COUNT to the vehicle's
-final ACK for mavsurv and MAVSDK (``upload(verify=False)`` /
+All three upload the same 500-item mission to the same emulator (PX4 flavour, in its
+own process, loopback UDP, no injected loss) in the same run.  mavsurv and MAVSDK stay
+connected side by side and take turns (``--repeats`` pairs, alternating who goes
+first), so load from elsewhere on the machine hits both alike; the report gives the
+best and median runs, the median of the per-pair ratios, and each client's CPU time
+per item.  Timed: from MISSION_COUNT to the vehicle's final ACK for mavsurv and MAVSDK (``upload(verify=False)`` /
 ``MissionRaw.upload_mission``); MAVProxy reports its own time from MISSION_COUNT to
 the last item sent ("Loaded 500 waypoints in X s"), which excludes the final ACK
 and so slightly favours it.
 
-    python benchmarks/bench_upload.py [--items 500] [--repeats 3] [--no-mavproxy]
+    python benchmarks/bench_upload.py [--items 500] [--repeats 15] [--no-mavproxy]
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import math
 import multiprocessing as mp
+import os
 import platform
 import re
 import shutil
@@ -74,22 +76,6 @@ class EmulatorProcess:
         self._proc.join(timeout=10)
 
 
-def run_ours(address: str, mission: Mission) -> float:
-    with VehicleLink.connect(f"udpout:{address}", timeout_s=10) as link:
-        t0 = time.perf_counter()
-        link.upload(mission, verify=False)
-        return time.perf_counter() - t0
-
-
-def run_mavsdk(address: str, mission: Mission) -> float:
-    from mavsurv.link_mavsdk import MavsdkLink
-
-    with MavsdkLink.connect(f"udpout:{address}", timeout_s=10) as link:
-        t0 = time.perf_counter()
-        link.upload(mission, verify=False)
-        return time.perf_counter() - t0
-
-
 def run_mavproxy(address: str, wpl_path: Path, timeout_s: float = 120.0) -> tuple[int, float]:
     """MAVProxy's own report (items, seconds) for ``wp load`` of ``wpl_path`` (its home row included).
 
@@ -129,44 +115,66 @@ def run_mavproxy(address: str, wpl_path: Path, timeout_s: float = 120.0) -> tupl
                 proc.wait()
 
 
+def _timed(upload) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    cpu0, t0 = time.process_time(), time.perf_counter()
+    upload()
+    return time.perf_counter() - t0, time.process_time() - cpu0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--items", type=int, default=500)
-    ap.add_argument("--repeats", type=int, default=10)
+    ap.add_argument("--repeats", type=int, default=15, help="pairs of mavsurv/MAVSDK uploads")
+    ap.add_argument("--mavproxy-repeats", type=int, default=3)
     ap.add_argument("--no-mavproxy", action="store_true")
     args = ap.parse_args()
+    from mavsurv.link_mavsdk import MavsdkLink
+
     mission = big_mission(args.items)
-    times: dict[str, list[float]] = {"mavsurv": [], "mavsdk": [], "mavproxy": []}
+    wall: dict[str, list[float]] = {"mavsurv": [], "mavsdk": [], "mavproxy": []}
+    cpu: dict[str, list[float]] = {"mavsurv": [], "mavsdk": []}
     counts = {"mavsurv": args.items, "mavsdk": args.items, "mavproxy": args.items}
     with tempfile.TemporaryDirectory() as tmp, EmulatorProcess(max(1000, args.items)) as emu:
-        wpl = Path(tmp) / "bench.waypoints"
-        # A .waypoints file carries a home row at seq 0 that MAVProxy uploads too: write
-        # one item fewer so that MAVProxy also sends exactly ``--items`` items.
-        short = Mission(items=mission.items[:-2] + (mission.items[-1].with_seq(len(mission.items) - 2),),
-                        home_lat_deg=mission.home_lat_deg, home_lon_deg=mission.home_lon_deg,
-                        home_alt_m=mission.home_alt_m, autopilot="px4", name="bench")
-        formats.write(wpl, short)
-        for _ in range(args.repeats):
-            times["mavsurv"].append(run_ours(emu.address, mission))
-            times["mavsdk"].append(run_mavsdk(emu.address, mission))
-            if not args.no_mavproxy:
+        # Both clients stay connected for the whole run (connection set-up is not timed) and
+        # take turns, so load from elsewhere on the machine hits both alike.
+        with VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10) as ours, \
+                MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as sdk:
+            for i in range(args.repeats):
+                order = [("mavsurv", ours), ("mavsdk", sdk)]
+                for name, link in order if i % 2 == 0 else order[::-1]:
+                    w, c = _timed(lambda link=link: link.upload(mission, verify=False))
+                    wall[name].append(w)
+                    cpu[name].append(c)
+            ours.upload(mission, verify=True)  # the last transfer, checked item by item
+        if not args.no_mavproxy:
+            wpl = Path(tmp) / "bench.waypoints"
+            # A .waypoints file carries a home row at seq 0 that MAVProxy uploads too: write
+            # one item fewer so that MAVProxy also sends exactly ``--items`` items.
+            short = Mission(items=mission.items[:-2] + (mission.items[-1].with_seq(len(mission.items) - 2),),
+                            home_lat_deg=mission.home_lat_deg, home_lon_deg=mission.home_lon_deg,
+                            home_alt_m=mission.home_alt_m, autopilot="px4", name="bench")
+            formats.write(wpl, short)
+            for _ in range(args.mavproxy_repeats):
                 counts["mavproxy"], seconds = run_mavproxy(emu.address, wpl)
-                times["mavproxy"].append(seconds)
+                wall["mavproxy"].append(seconds)
     print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
-          f"{platform.system()}")
-    print(f"{args.items}-item upload, {args.repeats} interleaved runs each (PX4-flavour emulator in its own "
-          "process, loopback UDP)")
-    best = {k: min(v) for k, v in times.items() if v}
-    med = {k: statistics.median(v) for k, v in times.items() if v}
-    for k in best:
-        print(f"  {k:9s} {counts[k]} items  best {best[k]:.3f} s = {counts[k] / best[k]:6.0f} items/s   "
-              f"median {med[k]:.3f} s = {counts[k] / med[k]:6.0f} items/s")
-    if "mavsdk" in best:
-        for k in best:
-            if k != "mavsdk":
-                r_best = (counts[k] / best[k]) / (counts["mavsdk"] / best["mavsdk"])
-                r_med = (counts[k] / med[k]) / (counts["mavsdk"] / med["mavsdk"])
-                print(f"  {k} / mavsdk throughput: best {r_best:.2f}x, median {r_med:.2f}x")
+          f"{platform.system()}, {os.cpu_count()} cores")
+    print(f"{args.items}-item upload to the PX4-flavour emulator (own process, loopback UDP): "
+          f"{args.repeats} alternating mavsurv/MAVSDK pairs, {len(wall['mavproxy'])} MAVProxy runs")
+    for k, v in wall.items():
+        if not v:
+            continue
+        best, med = min(v), statistics.median(v)
+        extra = f"   client CPU {statistics.median(cpu[k]) / counts[k] * 1e6:5.1f} us/item" if k in cpu else ""
+        print(f"  {k:9s} {counts[k]} items  best {best:.3f} s = {counts[k] / best:5.0f} items/s   "
+              f"median {med:.3f} s = {counts[k] / med:5.0f} items/s{extra}")
+    pair = [s_ / o for o, s_ in zip(wall["mavsurv"], wall["mavsdk"], strict=True)]
+    print(f"  mavsurv / mavsdk throughput: median of pairs {statistics.median(pair):.2f}x, "
+          f"best {min(wall['mavsdk']) / min(wall['mavsurv']):.2f}x, "
+          f"median {statistics.median(wall['mavsdk']) / statistics.median(wall['mavsurv']):.2f}x")
+    if wall["mavproxy"]:
+        r = (counts["mavproxy"] / statistics.median(wall["mavproxy"])) / (args.items / statistics.median(wall["mavsdk"]))
+        print(f"  mavproxy / mavsdk throughput: median {r:.2f}x")
     return 0
 
 
