@@ -58,17 +58,20 @@ def test_legacy_mission_request_is_answered_with_item_int(emulator, make_mission
         assert len(emu.mission()) == len(mission.items)
 
 
-@pytest.mark.parametrize(("loss", "retries"), [(0.10, 5), (0.20, 10)])
-def test_upload_verifies_through_packet_loss(emulator, make_mission, loss: float, retries: int) -> None:
+@pytest.mark.parametrize(("autopilot", "loss", "retries"), [("px4", 0.10, 5), ("ardupilot", 0.15, 5), ("px4", 0.20, 10)])
+def test_upload_verifies_through_packet_loss(emulator, make_mission, autopilot: str, loss: float,
+                                             retries: int) -> None:
     # 20 % loss each way fails a round trip 36 % of the time: 5 retries would still lose
     # about 1 item exchange in 450, so the 20 % case runs with a larger retry budget.
-    mission = make_mission("px4", n_waypoints=10)
-    with emulator(autopilot="px4", loss=loss, duplicate=0.05, reorder=0.05, seed=3) as emu, \
+    mission = make_mission(autopilot, n_waypoints=10)
+    home_slot = autopilot == "ardupilot"
+    with emulator(autopilot=autopilot, loss=loss, duplicate=0.05, reorder=0.05, seed=3,
+                  legacy_requests=home_slot) as emu, \
             VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10,
                                 params=LinkParams(retries=retries)) as link:
         res = link.upload(mission, fence=True)
         assert res.verified
-        _same_items(mission.items, emu.mission(0), home_slot=False)
+        _same_items(mission.items, emu.mission(0), home_slot=home_slot)
         assert len(emu.mission(1)) == 4
 
 

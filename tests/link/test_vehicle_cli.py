@@ -144,3 +144,21 @@ def test_fly_mission_file_reports_holding_waypoints(make_mission, tmp_path) -> N
     # ArduPilot numbering: home at 0, takeoff at 1, the three waypoints at 2..4
     assert [ln.split(":")[0].strip() for ln in lines[1:]] == ["wp2", "wp3", "wp4"]
     assert all("1 visit" in ln for ln in lines[1:])
+
+
+def test_no_verify_reports_acknowledged_and_download_plan_of_ardupilot(emulator, make_mission, tmp_path) -> None:
+    path = tmp_path / "m.waypoints"
+    mission = make_mission("ardupilot")
+    formats.write(path, mission)
+    with emulator(autopilot="ardupilot") as emu:
+        res = _invoke("upload", str(path), "--udp", emu.address, "--no-verify", "-q")
+        assert res.exit_code == 0, res.stderr
+        assert "acknowledged, not verified" in res.stdout and "to ardupilot" in res.stdout
+        out = tmp_path / "back.plan"
+        res = _invoke("download", "--udp", emu.address, "-o", str(out), "--fence", "-q")
+        assert res.exit_code == 0, res.stderr
+        assert "+ 0 fence + 0 rally" in res.stdout
+    back = formats.read(out)
+    assert back.autopilot == "ardupilot"
+    assert [it.command for it in back.items[1:]] == [it.command for it in mission.items[1:]]
+    assert (back.home_lat_deg, back.home_lon_deg) == pytest.approx((mission.home_lat_deg, mission.home_lon_deg))
