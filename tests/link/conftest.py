@@ -20,6 +20,7 @@ def small_mission(autopilot: str = "px4", n_waypoints: int = 6, hold_s: float = 
     items: list[MissionItem] = []
     if autopilot == "ardupilot":
         items.append(MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(lat), y=deg_to_e7(lon), z=alt))
+
     def add(**kw: Any) -> None:
         items.append(MissionItem(seq=len(items), **kw))
     add(command=MavCmd.NAV_TAKEOFF, x=deg_to_e7(lat), y=deg_to_e7(lon), z=20.0, param4=math.nan)
@@ -45,20 +46,13 @@ def make_mission() -> Callable[..., Mission]:
 
 @pytest.fixture
 def emulator() -> Iterator[Callable[..., Any]]:
-    """A factory of emulators (context managers) on ephemeral ports; all are stopped at teardown."""
+    """A factory of emulators (context managers) on ephemeral loopback ports, home at HOME by default."""
     from mavsurv.emulator import Emulator
-
-    started: list[Any] = []
 
     @contextmanager
     def make(**kw: Any) -> Iterator[Any]:
         kw.setdefault("home", HOME)
-        emu = Emulator(**kw)
-        emu.__enter__()
-        started.append(emu)
-        try:
+        with Emulator(**kw) as emu:
             yield emu
-        finally:
-            emu.__exit__(None, None, None)
 
     yield make
