@@ -173,7 +173,8 @@ def main() -> int:
           f"best {min(wall['mavsdk']) / min(wall['mavsurv']):.2f}x, "
           f"median {statistics.median(wall['mavsdk']) / statistics.median(wall['mavsurv']):.2f}x")
     if wall["mavproxy"]:
-        r = (counts["mavproxy"] / statistics.median(wall["mavproxy"])) / (args.items / statistics.median(wall["mavsdk"]))
+        mavproxy_rate = counts["mavproxy"] / statistics.median(wall["mavproxy"])
+        r = mavproxy_rate / (args.items / statistics.median(wall["mavsdk"]))
         print(f"  mavproxy / mavsdk throughput: median {r:.2f}x")
     return 0
 

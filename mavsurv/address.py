@@ -33,7 +33,8 @@ _SCHEME_KIND = {"udpout": "udp", "udpin": "udpin", "tcp": "tcp", "udp": "udpin"}
 
 # A host name (RFC 1123 labels) or a dotted IPv4 address; IPv6 is not offered
 # because pymavlink's "host:port" splitting cannot carry it.
-_HOST_RE = re.compile(r"^(?=.{1,253}$)[A-Za-z0-9](?:[A-Za-z0-9-]{0,61}[A-Za-z0-9])?(?:\.[A-Za-z0-9](?:[A-Za-z0-9-]{0,61}[A-Za-z0-9])?)*$")
+_LABEL = r"[A-Za-z0-9](?:[A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
+_HOST_RE = re.compile(rf"^(?=.{{1,253}}$){_LABEL}(?:\.{_LABEL})*$")
 _IPV4_RE = re.compile(r"^\d{1,3}(?:\.\d{1,3}){3}$")
 
 

@@ -147,9 +147,8 @@ def fly(
         kind = msg.get_type()
         if kind == "GLOBAL_POSITION_INT":
             samples.append((msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1000.0))
-        elif kind == "MISSION_ITEM_REACHED":
-            if not reached or reached[-1] != msg.seq:  # a duplicated packet is not a second arrival
-                reached.append(msg.seq)
+        elif kind == "MISSION_ITEM_REACHED" and (not reached or reached[-1] != msg.seq):
+            reached.append(msg.seq)  # (a repeat of the last seq is a duplicated packet, not an arrival)
 
     opts = dict(emulator_options or {})
     with Emulator(autopilot=mission.autopilot, speedup=speedup, home=home, **opts) as emu, \
@@ -169,7 +168,8 @@ def fly(
             if len(samples) != last_count:
                 last_count, last_progress = len(samples), time.monotonic()
             elif time.monotonic() - last_progress > stall_timeout_s:
-                raise LinkTimeout("flight telemetry", link.address, detail=f"no GLOBAL_POSITION_INT for {stall_timeout_s:g} s")
+                raise LinkTimeout("flight telemetry", link.address,
+                                  detail=f"no GLOBAL_POSITION_INT for {stall_timeout_s:g} s")
             if t_start is None and samples:
                 t_start = samples[start_index][0] if len(samples) > start_index else samples[0][0]
             if link.armed:

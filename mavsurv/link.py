@@ -389,18 +389,24 @@ class VehicleLink(MessagePump):
             parts = [parts[0]] + [(t, its) for t, its in parts[1:] if its]
         total = sum(len(its) for _, its in parts) * (2 if verify else 1)
         done = 0
+
+        def report(n: int) -> None:
+            if progress is not None:
+                progress(done + n, total)
+
+        def report_down(n: int, _count: int) -> None:
+            report(n)
+
         acked = True
         for mtype, its in parts:
-            base = done
-            acked &= self._upload_items(its, mtype, lambda n, b=base: progress(b + n, total) if progress else None)
+            acked &= self._upload_items(its, mtype, report)
             done += len(its)
         if not acked and not verify:
             raise LinkTimeout("upload", self.address, detail="all items sent but no MISSION_ACK; not verified")
         if verify:
-            ardupilot = self.autopilot == "ardupilot" or (self.autopilot == "generic" and mission.autopilot == "ardupilot")
+            ardupilot = uses_home_slot(self.autopilot, mission)
             for mtype, its in parts:
-                base = done
-                got = self._download_items(mtype, (lambda n, _c, b=base: progress(b + n, total)) if progress else None)
+                got = self._download_items(mtype, report_down)
                 diffs = mission_differences(its, got, home_slot=ardupilot and mtype == MissionType.MISSION,
                                             ardupilot=ardupilot)
                 if diffs:
@@ -544,6 +550,11 @@ class VehicleLink(MessagePump):
     def set_message_interval(self, message_id: int, interval_s: float) -> int:
         """Ask for a message stream (MAV_CMD_SET_MESSAGE_INTERVAL); returns the MAV_RESULT code."""
         return self.command(MavCmd.SET_MESSAGE_INTERVAL, [float(message_id), interval_s * 1e6])
+
+
+def uses_home_slot(vehicle_autopilot: str, mission: Mission) -> bool:
+    """Whether seq 0 is the vehicle's home slot: an ArduPilot vehicle, or an unknown one given an ArduPilot mission."""
+    return vehicle_autopilot == "ardupilot" or (vehicle_autopilot == "generic" and mission.autopilot == "ardupilot")
 
 
 def _command_label(command: int) -> str:

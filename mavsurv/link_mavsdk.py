@@ -27,7 +27,7 @@ from mavsurv.errors import (
     MissionRejected,
     VerifyError,
 )
-from mavsurv.link import GCS_COMPONENT_ID, GCS_SYSTEM_ID, LinkParams, UploadResult
+from mavsurv.link import GCS_COMPONENT_ID, GCS_SYSTEM_ID, LinkParams, UploadResult, uses_home_slot
 from mavsurv.link_verify import mission_differences
 from mavsurv.mission import Mission, MissionItem, MissionType
 
@@ -189,7 +189,8 @@ class MavsdkLink:
         t0 = time.monotonic()
         parts: list[tuple[int, Sequence[MissionItem]]] = [(MissionType.MISSION, mission.items)]
         if fence:
-            parts += [(t, its) for t, its in ((MissionType.FENCE, mission.fence), (MissionType.RALLY, mission.rally)) if its]
+            extra = ((MissionType.FENCE, mission.fence), (MissionType.RALLY, mission.rally))
+            parts += [(t, its) for t, its in extra if its]
         uploaders = {0: self._mission.upload_mission, 1: self._mission.upload_geofence,
                      2: self._mission.upload_rally_points}
         downloaders = {0: self._mission.download_mission, 1: self._mission.download_geofence,
@@ -202,7 +203,7 @@ class MavsdkLink:
             if progress is not None:
                 progress(done, total)
         if verify:
-            ardupilot = self.autopilot == "ardupilot" or (self.autopilot == "generic" and mission.autopilot == "ardupilot")
+            ardupilot = uses_home_slot(self.autopilot, mission)
             for mtype, its in parts:
                 got = [_from_raw(r) for r in self._call(downloaders[mtype], f"{_TYPE_LABEL[mtype]} download")]
                 diffs = mission_differences(its, got, home_slot=ardupilot and mtype == MissionType.MISSION,

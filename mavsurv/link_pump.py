@@ -11,6 +11,7 @@ message of each type) and goes to the registered listeners.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import socket
 import struct
@@ -58,10 +59,8 @@ class MessagePump:
 
     def close(self) -> None:
         """Close the connection."""
-        try:
+        with contextlib.suppress(OSError):  # closing a socket the OS already dropped is harmless
             self._conn.close()
-        except OSError:  # closing a socket that the OS already dropped is harmless
-            pass
 
     # -- message pump -----------------------------------------------------------
     def add_listener(self, fn: Callable[[Any], None]) -> None:

@@ -9,32 +9,34 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import click
 
 from mavsurv.cli import main
 from mavsurv.cli.common import Progress, echo_json
 
+if TYPE_CHECKING:
+    from mavsurv.mission import Autopilot
+
 METHOD_NAMES = ("improved", "paper", "scheduled", "exact")
 
 
 def _address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    fn = click.option("--tcp", metavar="HOST:PORT", help="Connect to a TCP server (ArduPilot SITL: 127.0.0.1:5760).")(fn)
+    fn = click.option("--tcp", metavar="HOST:PORT",
+                      help="Connect to a TCP server (ArduPilot SITL: 127.0.0.1:5760).")(fn)
     fn = click.option("--udpin", metavar="[HOST:]PORT",
                       help="Listen for a vehicle that sends to us (PX4 SITL: 14540; sim_vehicle.py: 14550).")(fn)
-    fn = click.option("--udp", metavar="HOST:PORT",
-                      help="Send to a vehicle that listens (mavsurv emulate, PX4 SITL: 127.0.0.1:14580).")(fn)
-    return fn
+    return click.option("--udp", metavar="HOST:PORT",
+                        help="Send to a vehicle that listens (mavsurv emulate, PX4 SITL: 127.0.0.1:14580).")(fn)
 
 
 def _link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar.")(fn)
     fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
                       help="Re-sends of one protocol message before giving up.")(fn)
-    fn = click.option("--timeout-s", default=15.0, show_default=True, type=click.FloatRange(0.1, 3600),
-                      help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
-    return fn
+    return click.option("--timeout-s", default=15.0, show_default=True, type=click.FloatRange(0.1, 3600),
+                        help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
 
 
 def _params(timeout_s: float, retries: int) -> Any:
@@ -49,9 +51,8 @@ def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
                       help="Planner method (with --grid).")(fn)
     fn = click.option("--hold-s", type=click.FloatRange(min=0), default=None,
                       help="Hover time at targets (with --grid; default of the mission builder).")(fn)
-    fn = click.option("--loop", type=click.IntRange(min=-1), default=None,
-                      help="Fly the patrol N more times (DO_JUMP); -1 forever (ArduPilot).")(fn)
-    return fn
+    return click.option("--loop", type=click.IntRange(min=-1), default=None,
+                        help="Fly the patrol N more times (DO_JUMP); -1 forever (ArduPilot).")(fn)
 
 
 def _planned_mission(grid: str, autopilot: str, loop: int | None, hold_s: float | None,
@@ -103,7 +104,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     else:
         from mavsurv import formats
 
-        mission = formats.read(mission_file)
+        mission = formats.read(str(mission_file))
     params = _params(timeout_s, retries)
     if backend == "mavsdk":
         from mavsurv.link_mavsdk import MavsdkLink
@@ -116,7 +117,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     with link:
         flavour = link.autopilot if autopilot == "auto" else autopilot
         if flavour in ("px4", "ardupilot"):
-            mission = convert_autopilot(mission, flavour)
+            mission = convert_autopilot(mission, cast("Autopilot", flavour))
         n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
         with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
@@ -205,9 +206,9 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
 
         if loop is not None or hold_s is not None:
             raise click.UsageError("--loop and --hold-s apply to --grid; a MISSION_FILE is flown as it is")
-        mission = formats.read(mission_file)
+        mission = formats.read(str(mission_file))
         if autopilot is not None:
-            mission = convert_autopilot(mission, autopilot)
+            mission = convert_autopilot(mission, cast("Autopilot", autopilot))
         targets = mission_targets(mission)
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say)

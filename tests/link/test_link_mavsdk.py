@@ -29,7 +29,7 @@ def test_mavsdk_upload_verify_and_start(emulator, make_mission, autopilot: str) 
 def test_mavsdk_no_space_is_named_like_ours(emulator, make_mission) -> None:
     mission = make_mission("px4", n_waypoints=10)
     with emulator(autopilot="px4", capacity=4) as emu, \
-            MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10, params=LinkParams(ready_timeout_s=0.5)) as link:
-        with pytest.raises(MissionRejected) as info:
-            link.upload(mission)
+            MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10, params=LinkParams(ready_timeout_s=0.5)) as link, \
+            pytest.raises(MissionRejected) as info:
+        link.upload(mission)
     assert info.value.result == "MAV_MISSION_NO_SPACE"

@@ -7,6 +7,7 @@ import math
 import socket
 import threading
 import time
+from dataclasses import replace
 
 import pytest
 
@@ -14,7 +15,6 @@ from mavsurv.errors import LinkTimeout, MissionRejected
 from mavsurv.link import LinkParams, VehicleLink
 from mavsurv.link_verify import mission_differences
 from mavsurv.mission import MavFrame, MissionType
-from dataclasses import replace
 
 
 def _same_items(sent, got, home_slot: bool) -> None:
@@ -58,7 +58,8 @@ def test_legacy_mission_request_is_answered_with_item_int(emulator, make_mission
         assert len(emu.mission()) == len(mission.items)
 
 
-@pytest.mark.parametrize(("autopilot", "loss", "retries"), [("px4", 0.10, 5), ("ardupilot", 0.15, 5), ("px4", 0.20, 10)])
+@pytest.mark.parametrize(("autopilot", "loss", "retries"),
+                         [("px4", 0.10, 5), ("ardupilot", 0.15, 5), ("px4", 0.20, 10)])
 def test_upload_verifies_through_packet_loss(emulator, make_mission, autopilot: str, loss: float,
                                              retries: int) -> None:
     # 20 % loss each way fails a round trip 36 % of the time: 5 retries would still lose
@@ -77,19 +78,24 @@ def test_upload_verifies_through_packet_loss(emulator, make_mission, autopilot: 
 
 def test_frame_3_readback_and_rounding_are_tolerated(make_mission) -> None:
     m = make_mission("px4")
-    got = [replace(it, frame=MavFrame.GLOBAL_RELATIVE_ALT if it.frame == MavFrame.GLOBAL_RELATIVE_ALT_INT else it.frame,
-                   z=it.z + 1e-5) for it in m.items]
+    six_as_three = {MavFrame.GLOBAL_RELATIVE_ALT_INT: MavFrame.GLOBAL_RELATIVE_ALT}
+    got = [replace(it, frame=six_as_three.get(it.frame, it.frame), z=it.z + 1e-5) for it in m.items]
     assert mission_differences(m.items, got, home_slot=False, ardupilot=False) == []
     bad = list(got)
     bad[2] = replace(bad[2], z=bad[2].z + 1.0)
-    assert mission_differences(m.items, bad, home_slot=False, ardupilot=False) == [f"item 2: z {m.items[2].z!r} -> {bad[2].z!r}"]
+    assert mission_differences(m.items, bad, home_slot=False, ardupilot=False) == [
+        f"item 2: z {m.items[2].z!r} -> {bad[2].z!r}"
+    ]
     # ArduPilot: seq 0 is home (not compared), params rounded to whole units, NaN stored as 0
     a = make_mission("ardupilot", hold_s=2.5)
     back = [replace(a.items[0], x=0, y=0)] + [
-        replace(it, param1=float(int(it.param1)), param4=0.0 if math.isnan(it.param4) else it.param4) for it in a.items[1:]
+        replace(it, param1=float(int(it.param1)), param4=0.0 if math.isnan(it.param4) else it.param4)
+        for it in a.items[1:]
     ]
     assert mission_differences(a.items, back, home_slot=True, ardupilot=True) == []
-    assert mission_differences(a.items, back[:-1], home_slot=True, ardupilot=True) == [f"count {len(a.items)} -> {len(a.items) - 1}"]
+    assert mission_differences(a.items, back[:-1], home_slot=True, ardupilot=True) == [
+        f"count {len(a.items)} -> {len(a.items) - 1}"
+    ]
 
 
 def test_capacity_exceeded_is_no_space(emulator, make_mission) -> None:
@@ -124,9 +130,9 @@ def test_second_uploader_is_denied(emulator, make_mission) -> None:
             other.mav.heartbeat_send(6, 8, 0, 0, 4)
             other.mav.mission_count_send(1, 1, 3, 0)
             other.recv_match(type=["MISSION_REQUEST_INT", "MISSION_REQUEST"], blocking=True, timeout=3)
-            with VehicleLink.connect(f"udpout:{emu.address}", timeout_s=5) as link:
-                with pytest.raises(MissionRejected, match="MAV_MISSION_DENIED"):
-                    link.upload(mission)
+            with VehicleLink.connect(f"udpout:{emu.address}", timeout_s=5) as link, \
+                    pytest.raises(MissionRejected, match="MAV_MISSION_DENIED"):
+                link.upload(mission)
         finally:
             other.close()
 

@@ -102,9 +102,9 @@ def test_no_heartbeat_is_one_line_naming_the_address(make_mission, tmp_path) -> 
         silent.bind(("127.0.0.1", 0))
         port = silent.getsockname()[1]
         # a subprocess: the real entry point, its exit code and its stderr
-        proc = subprocess.run([sys.executable, "-c", "from mavsurv.cli import main; main()", "upload", str(path), "--udp",
-                               f"127.0.0.1:{port}", "--timeout-s", "1", "-q"],
-                              capture_output=True, text=True, timeout=60)
+        cmd = [sys.executable, "-c", "from mavsurv.cli import main; main()",
+               "upload", str(path), "--udp", f"127.0.0.1:{port}", "--timeout-s", "1", "-q"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1
     assert proc.stderr.strip() == (f"mavsurv: error: timeout during heartbeat at udp 127.0.0.1:{port} "
                                    ": no vehicle HEARTBEAT in 1 s")
