@@ -77,14 +77,14 @@ class LinkTimeout(LinkError):
         self.op = op
         self.address = address
         self.seq = seq
-        parts = [f"timeout during {op}"]
+        text = f"timeout during {op}"
         if address:
-            parts.append(f"at {address}")
+            text += f" at {address}"
         if seq is not None:
-            parts.append(f"(item {seq})")
+            text += f" (item {seq})"
         if detail:
-            parts.append(f": {detail}")
-        super().__init__(" ".join(parts))
+            text += f": {detail}"
+        super().__init__(text)
 
 
 class MissionRejected(LinkError):

@@ -106,7 +106,7 @@ def test_no_heartbeat_is_one_line_naming_the_address(make_mission, tmp_path) -> 
                "upload", str(path), "--udp", f"127.0.0.1:{port}", "--timeout-s", "1", "-q"]
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1
-    assert proc.stderr.strip() == (f"mavsurv: error: timeout during heartbeat at udp 127.0.0.1:{port} "
+    assert proc.stderr.strip() == (f"mavsurv: error: timeout during heartbeat at udp 127.0.0.1:{port}"
                                    ": no vehicle HEARTBEAT in 1 s")
     assert proc.stdout == ""
 
