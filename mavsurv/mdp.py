@@ -25,11 +25,13 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from mavsurv.errors import MapError
 from mavsurv.grid import KING_MOVES, Cell
 from mavsurv.survey_map import SurveyMap
 
 InvalidMove = Literal["end", "stay"]
-MAX_STATES = 50_000_000
+#: Largest state space built: the arrays take ~100 bytes a state (500 MB here).
+MAX_STATES = 5_000_000
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -128,8 +130,11 @@ class PatrolMDP:
         n_masks, horizon = 1 << n_t, survey_map.horizon
         n_states = n_cells * n_masks * horizon
         if n_states > MAX_STATES:
-            raise ValueError(
-                f"{n_states} states (cells x 2^targets x horizon) exceed the limit of {MAX_STATES}."
+            # bad input, not a bug: the CLI reports it as one line, exit 2
+            raise MapError(
+                "targets",
+                f"{n_states:,} states (cells x 2^targets x horizon = {n_cells} x {n_masks} x {horizon}) "
+                f"exceed the planner's limit of {MAX_STATES:,}; use fewer targets, cells or a shorter horizon",
             )
         n_actions = len(KING_MOVES)
 

@@ -63,3 +63,13 @@ def test_discounted_optimal_policy_also_earns_42(paper_mdp: PatrolMDP) -> None:
 def test_stay_variant_keeps_the_optimum(paper_map: SurveyMap) -> None:
     mdp = PatrolMDP.from_map(paper_map, RewardParams(invalid_move="stay"))
     assert optimum(mdp).reward == pytest.approx(42.0, abs=1e-9)
+
+
+def test_too_many_states_is_a_map_error() -> None:
+    from mavsurv.errors import MapError
+    from mavsurv.learners.random_maps import random_map
+
+    m = random_map(3, rows=30, cols=30, n_targets=12, max_no_fly=0, horizon=60)
+    with pytest.raises(MapError, match="exceed the planner's limit") as exc:
+        PatrolMDP.from_map(m)
+    assert exc.value.field == "targets" and exc.value.exit_code == 2
