@@ -114,7 +114,7 @@ def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
 @click.option("--trials", default=500, show_default=True, type=click.IntRange(min=1), help="Trials per method.")
 @click.option("--seed", default=0, show_default=True, type=int, help="Base seed.")
 @click.option("--tune", is_flag=True, help="Tune (C_lr, C_avg, C_std) by Nelder-Mead first.")
-@click.option("--workers", type=click.IntRange(min=1), default=None, help="Processes (default: all cores).")
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker threads (default: all cores).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Write table.md and table.json here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as one JSON object.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")

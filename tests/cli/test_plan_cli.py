@@ -117,8 +117,16 @@ def test_reproduce_small(tmp_path: Path) -> None:
                                     "--out", str(out), "--json"])
     assert res.exit_code == 0, res.output
     doc = json.loads(res.stdout)
-    text = json.dumps(doc)
-    assert "39.0" in text or "39" in text  # the paper's figure beside ours
+    assert doc["trials"] == 6 and doc["optimum"] == pytest.approx(42.0)
+    assert set(doc["methods"]) >= {"paper", "scheduled", "improved"}
+    for stats in doc["methods"].values():
+        assert 0.0 < stats["mean_reward"] <= 42.0 + 1e-9
+        assert stats["mean_iterations"] > 0
+    assert doc["methods"]["scheduled"]["mean_iterations"] == 320_000
+    assert doc["methods"]["improved"]["share_optimal"] == 1.0
+    # the paper's own Table II figures stand beside ours
+    assert doc["paper"]["paper"]["mean_reward"] == 39.0
+    assert doc["paper"]["scheduled"]["std_reward"] == 4.12
     md = (out / "table.md").read_text()
-    assert "|" in md and "42" in md
+    assert "250,853" in md and "320,000" in md and "39.0" in md
     assert json.loads((out / "table.json").read_text()) == doc
