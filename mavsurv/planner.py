@@ -16,6 +16,10 @@ Methods (``METHODS``):
 * ``"exact"``: the exact optimum by backward induction (no learning).
 
 ``optimal_reward`` of every result is the exact DP optimum, for reference only.
+
+With ``smooth=True`` (the default) the route is straightened among the routes
+of equal reward (:mod:`mavsurv.route_smoothing`); its reward is checked against
+the learned route's and the learned route is kept should they ever differ.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from mavsurv.learners.params import LearnerParams, improved_params, paper_params
 from mavsurv.learners.run import learn
 from mavsurv.mdp import PatrolMDP, RewardParams, optimum
 from mavsurv.route import Route
+from mavsurv.route_smoothing import cells_to_actions, dedupe_stays, smooth_cells, timed_cells
 from mavsurv.survey_map import SurveyMap
 
 __all__ = ["METHODS", "LearnHistory", "PlanResult", "default_params", "plan", "actions_to_cells"]
@@ -90,6 +95,7 @@ def plan(
     seed: int = 0,
     params: object | None = None,
     progress: Callable[[int, int], None] | None = None,
+    smooth: bool = True,
 ) -> PlanResult:
     """Learn (or solve) a route over ``survey_map``.
 
@@ -101,6 +107,9 @@ def plan(
             methods only).
         progress: called as ``progress(done, total)``; the kernel runs in one call,
             so it reports (0, 1) before and (1, 1) after learning.
+        smooth: fly the straightest route of the same reward events (same
+            reward, same targets at the same action indices); reward and
+            iterations reported are those of the learned route.
 
     Returns:
         The :class:`PlanResult`.
@@ -117,20 +126,41 @@ def plan(
     if method == "exact":
         mdp = PatrolMDP.from_map(survey_map)
         sol = optimum(mdp)
-        route = Route(survey_map=survey_map, cells=sol.cells, method="exact", seed=seed,
-                      reward=sol.reward, optimal_reward=sol.reward, iterations=0)
+        cells, smoothed = _flown_cells(mdp, sol.actions, smooth)
+        route = Route(survey_map=survey_map, cells=cells, method="exact", seed=seed,
+                      reward=sol.reward, optimal_reward=sol.reward, iterations=0,
+                      extra={"smoothed": smoothed})
         result = PlanResult(route=route, history=None)
     else:
         lp = params if isinstance(params, LearnerParams) else default_params(method)
         mdp = PatrolMDP.from_map(survey_map, RewardParams(invalid_move=lp.invalid_move))
         out = learn(mdp, lp, seed)
         best = optimum(mdp).reward
+        cells, smoothed = _flown_cells(mdp, out.actions, smooth)
         route = Route(
-            survey_map=survey_map, cells=actions_to_cells(survey_map, out.actions), method=method,
+            survey_map=survey_map, cells=cells, method=method,
             seed=seed, reward=out.reward, optimal_reward=best, iterations=out.steps,
-            extra={"phases_run": out.phases_run, "capped": out.capped},
+            extra={"phases_run": out.phases_run, "capped": out.capped, "smoothed": smoothed},
         )
         result = PlanResult(route=route, history=out.history, params=lp, capped=out.capped)
     if progress is not None:
         progress(1, 1)
     return result
+
+
+def _flown_cells(mdp: PatrolMDP, actions: tuple[int, ...], smooth: bool) -> tuple[tuple[Cell, ...], bool]:
+    """Route cells of ``actions``, straightened when ``smooth`` and the reward is unchanged.
+
+    Returns:
+        The cells (held steps not repeated) and whether they are the smoothed ones.
+    """
+    smap = mdp.survey_map
+    timed = timed_cells(smap, actions, mdp.rewards.invalid_move)
+    if not smooth:
+        return dedupe_stays(timed), False
+    straight = smooth_cells(smap, timed)
+    # Smoothing keeps every reward event at its action index, so the two sums are
+    # equal term by term; should that ever fail, the learned route is flown.
+    same = mdp.evaluate_actions(list(cells_to_actions(smap, straight))) == mdp.evaluate_actions(
+        list(cells_to_actions(smap, timed)))
+    return dedupe_stays(straight if same else timed), same

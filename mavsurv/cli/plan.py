@@ -39,24 +39,29 @@ def _fmt_route(cells: Any) -> str:
               help="Write route.json, plots and mission files here.")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
               help="Numbering of the exported mission files.")
+@click.option("--no-smooth", is_flag=True,
+              help="Fly the learned route as is, not the straightest one of the same reward.")
 @builder_flags
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopilot: str,
-             as_json: bool, quiet: bool, **flags: Any) -> None:
+             no_smooth: bool, as_json: bool, quiet: bool, **flags: Any) -> None:
     """Learn a patrol route over a map and print it (optionally write files).
 
     Prints the route, its reward, the exact optimum, the gap and the learner's
-    iterations.  With --out DIR it writes route.json, route.png (the route on
-    the grid), convergence.png (ΔV history with phase boundaries) and the
-    mission as <name>.plan, <name>.waypoints, <name>.geojson and <name>.kml.
+    iterations.  Among routes of equal reward it flies the straightest one
+    (fewest metres, then fewest turns) unless --no-smooth.  With --out DIR it
+    writes route.json, route.png (the route on the grid), convergence.png (ΔV
+    history with phase boundaries) and the mission as <name>.plan,
+    <name>.waypoints, <name>.geojson and <name>.kml.
     """
     from mavsurv.planner import plan
 
     smap = _load_map(grid_path)
     options = options_from_flags(autopilot, **flags)  # checked before learning, not after
     with Progress(f"learning ({method})", 0 if method == "exact" else 1, quiet or as_json) as bar:
-        result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar)
+        result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar,
+                      smooth=not no_smooth)
     route = result.route
 
     written: list[Path] = []
