@@ -15,7 +15,6 @@ from mavsurv.cli.common import Progress, echo_json
 from mavsurv.cli.files import builder_flags, options_from_flags
 from mavsurv.survey_map import SurveyMap
 
-
 #: The planner's methods (checked against mavsurv.planner.METHODS by a test); kept
 #: literal so that ``--help`` does not import the learners.
 METHOD_NAMES = ("improved", "paper", "scheduled", "exact")
