@@ -152,6 +152,10 @@ def same_frame(a: int, b: int) -> bool:
     return int(INT_FRAME.get(a, a)) == int(INT_FRAME.get(b, b))  # type: ignore[call-overload]
 
 
+#: Largest altitude magnitude accepted on a position item (the Kármán line), metres.
+MAX_ABS_ALT_M = 100_000.0
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class MissionItem:
     """One mission item, field for field as MAVLink's MISSION_ITEM_INT.
@@ -206,6 +210,14 @@ class MissionItem:
             # One NaN object for every "not set": records compare and hash by value,
             # and NaN != NaN would otherwise make equal missions unequal.
             object.__setattr__(self, name, math.nan if math.isnan(v) else float(v))
+        for name in ("param1", "param2", "param3", "param4", "z"):
+            if math.isinf(getattr(self, name)):
+                raise ValueError(f"{name}={getattr(self, name)} not understood (NaN means unset; inf is not allowed).")
+        if self.frame in GLOBAL_FRAMES and self.command in POSITION_COMMANDS:
+            if not math.isfinite(self.z):
+                raise ValueError(f"altitude z={self.z} not understood for a position item.")
+            if abs(self.z) > MAX_ABS_ALT_M:
+                raise ValueError(f"altitude z={self.z} m not understood (beyond {MAX_ABS_ALT_M:g} m).")
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, MissionItem):

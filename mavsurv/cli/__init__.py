@@ -15,7 +15,25 @@ from mavsurv.errors import MavsurvError
 
 
 class _Group(click.Group):
-    """A group that turns library errors into one clean line and an exit code."""
+    """A group that turns library errors into one clean line and an exit code.
+
+    Click's own usage errors (a bad option value, a missing option) are shown the
+    same way: one line naming the problem, exit 2, instead of click's three-line
+    usage block.
+    """
+
+    def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:
+        if not standalone_mode:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            rv = super().main(*args, standalone_mode=False, **kwargs)
+        except click.ClickException as exc:
+            click.echo(f"mavsurv: error: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        except click.Abort:
+            click.echo("mavsurv: aborted", err=True)
+            sys.exit(1)
+        sys.exit(rv if isinstance(rv, int) else 0)
 
     def invoke(self, ctx: click.Context) -> Any:
         try:

@@ -45,18 +45,28 @@ class LoopParam(click.ParamType):
         return n
 
 
+class FiniteFloat(click.FloatRange):
+    """A FloatRange that also refuses NaN and infinities (click lets them through)."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        rv = super().convert(value, param, ctx)
+        if not math.isfinite(rv):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return rv
+
+
 def builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
     """Add the mission-builder options to a click command (all default to None = MissionOptions' default)."""
     opts = [
-        click.option("--hold-s", type=click.FloatRange(min=0), default=None,
+        click.option("--hold-s", type=FiniteFloat(min=0), default=None,
                      help="Hover time at target cells [s] (default 5)."),
-        click.option("--cell-hold-s", type=click.FloatRange(min=0), default=None,
+        click.option("--cell-hold-s", type=FiniteFloat(min=0), default=None,
                      help="Hover time at ordinary cells [s] (default 0: fly through)."),
-        click.option("--acceptance-radius-m", type=click.FloatRange(min=0, min_open=True), default=None,
+        click.option("--acceptance-radius-m", type=FiniteFloat(min=0, min_open=True), default=None,
                      help="Waypoint acceptance radius [m] (default a quarter of the cell size)."),
-        click.option("--speed-m-s", type=click.FloatRange(min=0, min_open=True), default=None,
+        click.option("--speed-m-s", type=FiniteFloat(min=0, min_open=True), default=None,
                      help="Cruise ground speed [m/s] (default 5)."),
-        click.option("--altitude-m", type=click.FloatRange(min=0, min_open=True), default=None,
+        click.option("--altitude-m", type=FiniteFloat(min=0, min_open=True), default=None,
                      help="Flight altitude above home [m] (default the map's altitude_m)."),
         click.option("--finish", type=click.Choice(["land", "rtl"]), default=None,
                      help="Land at the end cell (default) or return to launch."),
@@ -65,7 +75,7 @@ def builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--simplify", is_flag=True, default=None,
                      help="Merge straight runs of cells (targets, start and end are kept)."),
         click.option("--no-fence", is_flag=True, default=None, help="No geofence."),
-        click.option("--fence-margin-m", type=click.FloatRange(min=0), default=None,
+        click.option("--fence-margin-m", type=FiniteFloat(min=0), default=None,
                      help="Inclusion fence distance beyond the grid edge [m] (default one cell)."),
     ]
     for o in reversed(opts):
@@ -86,7 +96,10 @@ def options_from_flags(autopilot: str, **flags: Any) -> Any:
         kw["simplify"] = True
     if flags.get("no_fence"):
         kw["fence"] = False
-    return MissionOptions(**kw)
+    try:
+        return MissionOptions(**kw)
+    except ValueError as exc:
+        raise click.UsageError(f"mission options: {exc}".rstrip(".")) from None
 
 
 def _given_builder_flags(flags: dict[str, Any]) -> list[str]:

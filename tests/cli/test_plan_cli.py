@@ -130,3 +130,18 @@ def test_reproduce_small(tmp_path: Path) -> None:
     md = (out / "table.md").read_text()
     assert "250,853" in md and "320,000" in md and "39.0" in md
     assert json.loads((out / "table.json").read_text()) == doc
+
+
+@pytest.mark.parametrize("args", [
+    ["plan", "--grid", str(PAPER), "--method", "magic"],
+    ["plan"],
+    ["plan", "--grid", str(PAPER), "--speed-m-s", "inf"],
+    ["plan", "--grid", str(PAPER), "--altitude-m", "nan"],
+    ["plan", "--grid", str(PAPER), "--loop", "twice"],
+])
+def test_usage_errors_are_one_line_exit_2(args: list[str], tmp_path: Path) -> None:
+    proc = _run(*args, "--out", str(tmp_path / "o")) if args[1:] else _run(*args)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mavsurv: error: "), proc.stderr
+    assert not (tmp_path / "o").exists()

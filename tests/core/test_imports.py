@@ -27,3 +27,4 @@ def test_core_imports_no_mavlink_nor_click() -> None:
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
+
