@@ -20,6 +20,7 @@ A malformed address raises :class:`~mavsurv.errors.AddressError` (exit code 2).
 from __future__ import annotations
 
 import re
+import socket
 from dataclasses import dataclass
 from typing import Literal
 
@@ -145,4 +146,20 @@ def from_options(udp: str | None, udpin: str | None, tcp: str | None) -> Address
     if len(given) > 1:
         raise AddressError(f"give only one vehicle address, got {', '.join('--' + k for k, _ in given)}")
     kind, text = given[0]
-    return parse_address(kind, text)
+    return resolve(parse_address(kind, text))
+
+
+def resolve(address: Address) -> Address:
+    """Check that the address's host name resolves (a typo is an input error, not a timeout).
+
+    Raises:
+        AddressError: the host name does not resolve.
+    """
+    if _IPV4_RE.match(address.host):
+        return address
+    try:
+        socket.getaddrinfo(address.host, address.port, family=socket.AF_INET)
+    except OSError:
+        raise AddressError(f"--{address.kind} {address.host}:{address.port}: host {address.host!r} "
+                           "does not resolve") from None
+    return address

@@ -61,3 +61,12 @@ def test_str_names_kind_and_endpoint() -> None:
     assert str(parse_address("udp", "127.0.0.1:14540")) == "udp 127.0.0.1:14540"
     with pytest.raises(AddressError):
         parse_url("serial:/dev/ttyUSB0")
+
+
+def test_unresolvable_host_is_an_address_error() -> None:
+    from mavsurv.address import from_options
+    from mavsurv.errors import AddressError
+
+    with pytest.raises(AddressError, match="does not resolve"):
+        from_options("nosuchhost.invalid:14550", None, None)
+    assert from_options("localhost:14550", None, None).host == "localhost"
