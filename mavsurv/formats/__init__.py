@@ -104,7 +104,12 @@ def read(path: str | os.PathLike[str], autopilot: Autopilot | None = None) -> Mi
         raise PlanFormatError(p, "not UTF-8 text (corrupt?)") from None
     except OSError as exc:
         raise PlanFormatError(p, f"cannot read: {exc.strerror or exc}") from None
-    return loads(text, fmt, path=p, autopilot=autopilot)
+    try:
+        return loads(text, fmt, path=p, autopilot=autopilot)
+    except PlanFormatError:
+        raise
+    except InputError as exc:  # e.g. a renumbering the target autopilot cannot express
+        raise PlanFormatError(p, str(exc)) from None
 
 
 def export_all(mission: Mission, out_dir: str | os.PathLike[str], name: str) -> list[Path]:
