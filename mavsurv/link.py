@@ -45,6 +45,10 @@ _TYPE_LABEL = {0: "mission", 1: "fence", 2: "rally", 255: "all"}
 _REQUESTS = frozenset({"MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"})
 _COPTER_GUIDED = 4
 _PX4_AUTO, _PX4_AUTO_MISSION = 4, 4
+_MSG_HOME_POSITION = 242
+_CMD_GET_HOME_POSITION = 410  # MAV_CMD_GET_HOME_POSITION, deprecated for REQUEST_MESSAGE(242) but still answered
+HOME_TIMEOUT_S = 2.0
+"""How long :meth:`VehicleLink.download` waits for the vehicle's HOME_POSITION."""
 
 ProgressFn = Callable[[int, int], None]
 StatusFn = Callable[[str], None]
@@ -423,11 +427,16 @@ class VehicleLink(MessagePump):
         """Download the items of one mission type as the vehicle numbers them."""
         return tuple(self._download_items(int(mission_type), progress))
 
-    def download(self, *, fence: bool = False, progress: ProgressFn | None = None) -> Mission:
+    def download(self, *, fence: bool = False, progress: ProgressFn | None = None,
+                 home_timeout_s: float = HOME_TIMEOUT_S) -> Mission:
         """Download the mission (and fence and rally points when ``fence``) as a :class:`Mission`.
 
-        The home position is ArduPilot's seq 0, else the last HOME_POSITION or
-        GLOBAL_POSITION_INT heard, else the first positioned item.
+        The home position is a HOME_POSITION the vehicle sends now (asked for, see
+        :meth:`home_position`); without one, ArduPilot's home item at seq 0.
+
+        Raises:
+            LinkError: the vehicle gave no home position and the mission has no home item
+                (rather than recording a made-up home).
         """
         items = self.download_items(MissionType.MISSION, progress)
         fence_items: tuple[MissionItem, ...] = ()
@@ -436,22 +445,48 @@ class VehicleLink(MessagePump):
             fence_items = self.download_items(MissionType.FENCE)
             rally_items = self.download_items(MissionType.RALLY)
         autopilot = "ardupilot" if self.autopilot == "ardupilot" else "px4"
-        home = (0.0, 0.0, 0.0)
-        if autopilot == "ardupilot" and items:
+        home = self.home_position(timeout_s=home_timeout_s)
+        if home is None and autopilot == "ardupilot" and items and items[0].has_position:
             home = (items[0].lat_deg, items[0].lon_deg, items[0].z)
-        else:
-            hp = self.latest("HOME_POSITION")
-            gp = self.latest("GLOBAL_POSITION_INT")
-            if hp is not None:
-                home = (hp.latitude / 1e7, hp.longitude / 1e7, hp.altitude / 1000.0)
-            elif gp is not None:
-                home = (gp.lat / 1e7, gp.lon / 1e7, (gp.alt - gp.relative_alt) / 1000.0)
-            else:
-                first = next((it for it in items if it.has_position), None)
-                if first is not None:
-                    home = (first.lat_deg, first.lon_deg, 0.0)
+        if home is None:
+            raise LinkTimeout("home position", self.address, detail=(
+                f"the vehicle sent no HOME_POSITION in {home_timeout_s:g} s (asked with MAV_CMD_REQUEST_MESSAGE "
+                "and MAV_CMD_GET_HOME_POSITION; has it a GPS fix?), so its home is unknown"))
         return Mission(items=items, fence=fence_items, rally=rally_items, home_lat_deg=home[0],
                        home_lon_deg=home[1], home_alt_m=home[2], autopilot=autopilot)  # type: ignore[arg-type]
+
+    def home_position(self, *, timeout_s: float = HOME_TIMEOUT_S) -> tuple[float, float, float] | None:
+        """The vehicle's home ``(lat_deg, lon_deg, alt_m AMSL)`` from a HOME_POSITION received now, else None.
+
+        Asks with MAV_CMD_REQUEST_MESSAGE(242); if that is refused, or nothing came in
+        half of ``timeout_s``, with the legacy MAV_CMD_GET_HOME_POSITION as well.  A
+        streamed HOME_POSITION arriving meanwhile counts too.  An earlier one is not
+        trusted: home moves when the vehicle arms.
+        """
+        before = self._latest.get("HOME_POSITION")
+        began = time.monotonic()
+        deadline = began + timeout_s
+        legacy_at = began + timeout_s / 2
+        self._send_command(MavCmd.REQUEST_MESSAGE, [float(_MSG_HOME_POSITION)])
+        legacy_sent = False
+        while True:
+            hp = self._latest.get("HOME_POSITION")
+            if hp is not None and hp is not before and (hp.latitude, hp.longitude) != (0, 0):
+                return hp.latitude / 1e7, hp.longitude / 1e7, hp.altitude / 1000.0
+            wait_until = deadline if legacy_sent else min(deadline, legacy_at)
+            msg = self._recv(wait_until, frozenset({"HOME_POSITION", "COMMAND_ACK"}))
+            if msg is None:
+                if time.monotonic() >= deadline:
+                    return None
+            elif msg.get_type() == "HOME_POSITION" or (
+                    msg.command == MavCmd.REQUEST_MESSAGE
+                    and msg.result in (mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_IN_PROGRESS)):
+                continue
+            elif msg.command != MavCmd.REQUEST_MESSAGE:
+                continue  # an ACK of something else (or of the legacy command)
+            if not legacy_sent:
+                legacy_sent = True
+                self._send_command(_CMD_GET_HOME_POSITION, [])
 
     def clear(self, mission_type: int = MissionType.ALL) -> None:
         """Clear the vehicle's mission (MISSION_CLEAR_ALL; default: mission, fence and rally)."""
@@ -476,13 +511,9 @@ class VehicleLink(MessagePump):
         Raises:
             LinkTimeout: no COMMAND_ACK after the retries.
         """
-        p7 = list(params) + [0.0] * (7 - len(params))
         wait_s = self.params.timeout_s if timeout_s is None else timeout_s
         for attempt in range(self.params.retries + 1):
-            self._conn.mav.command_long_send(
-                **self._ids(), command=int(command), confirmation=min(attempt, 255),
-                param1=p7[0], param2=p7[1], param3=p7[2], param4=p7[3], param5=p7[4], param6=p7[5], param7=p7[6],
-            )
+            self._send_command(command, params, confirmation=attempt)
             deadline = time.monotonic() + wait_s
             while (msg := self._recv(deadline, frozenset({"COMMAND_ACK"}))) is not None:
                 if msg.command != int(command):
@@ -492,6 +523,14 @@ class VehicleLink(MessagePump):
                     continue
                 return int(msg.result)
         raise LinkTimeout(_command_label(command), self.address, detail="no COMMAND_ACK")
+
+    def _send_command(self, command: int, params: Sequence[float], *, confirmation: int = 0) -> None:
+        """One COMMAND_LONG (params beyond those given are 0)."""
+        p7 = list(params) + [0.0] * (7 - len(params))
+        self._conn.mav.command_long_send(
+            **self._ids(), command=int(command), confirmation=min(confirmation, 255),
+            param1=p7[0], param2=p7[1], param3=p7[2], param4=p7[3], param5=p7[4], param6=p7[5], param7=p7[6],
+        )
 
     def _command_ok(self, command: int, params: Sequence[float], label: str) -> None:
         res = self.command(command, params)

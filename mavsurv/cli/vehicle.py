@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 import click
+from click.core import ParameterSource
 
 from mavsurv.cli import main
 from mavsurv.cli.common import Progress, echo_json
@@ -70,9 +71,24 @@ def _planned_mission(grid: str, autopilot: str, loop: int | None, hold_s: float 
     return build_mission(route, MissionOptions(**kw)), (smap, route)
 
 
+_GRID_ONLY = ("loop", "hold_s", "method", "seed")
+_GIVEN = (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
+
+
 def _source(mission_file: str | None, grid: str | None) -> None:
+    """Exactly one mission source; the planner/builder flags only with --grid (a file is used as it is)."""
     if (mission_file is None) == (grid is None):
         raise click.UsageError("give either a MISSION_FILE or --grid MAP (exactly one)")
+    if mission_file is None:
+        return
+    ctx = click.get_current_context()
+    # Given on the command line (or by an env var), even when equal to the default: still ignored, so refused.
+    given = [f"--{name.replace('_', '-')}" for name in _GRID_ONLY
+             if ctx.get_parameter_source(name) in _GIVEN]
+    if given:
+        verb = "applies" if len(given) == 1 else "apply"
+        raise click.UsageError(f"{', '.join(given)} only {verb} to --grid, not to a MISSION_FILE ({mission_file}), "
+                               "which is used as it is")
 
 
 @main.command("upload")
@@ -204,8 +220,6 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     else:
         from mavsurv import formats
 
-        if loop is not None or hold_s is not None:
-            raise click.UsageError("--loop and --hold-s apply to --grid; a MISSION_FILE is flown as it is")
         mission = formats.read(str(mission_file))
         if autopilot is not None:
             mission = convert_autopilot(mission, cast("Autopilot", autopilot))

@@ -162,3 +162,35 @@ def test_no_verify_reports_acknowledged_and_download_plan_of_ardupilot(emulator,
     assert back.autopilot == "ardupilot"
     assert [it.command for it in back.items[1:]] == [it.command for it in mission.items[1:]]
     assert (back.home_lat_deg, back.home_lon_deg) == pytest.approx((mission.home_lat_deg, mission.home_lon_deg))
+
+
+@pytest.mark.parametrize(
+    ("command", "flags", "named"),
+    [
+        ("upload", ["--loop", "2"], "--loop only applies"),
+        ("upload", ["--loop", "2", "--hold-s", "3", "--method", "improved", "--seed", "0"],
+         "--loop, --hold-s, --method, --seed only apply"),
+        ("fly", ["--method", "exact"], "--method only applies"),
+        ("fly", ["--seed", "4", "--hold-s", "0"], "--hold-s, --seed only apply"),
+    ],
+)
+def test_grid_only_flags_with_a_mission_file_are_refused(emulator, make_mission, tmp_path, command: str,
+                                                         flags: list[str], named: str) -> None:
+    # a defaulted value given explicitly is refused too: it would be ignored just the same
+    path = tmp_path / "m.plan"
+    formats.write(path, make_mission("px4"))
+    with emulator(autopilot="px4") as emu:
+        address = ["--udp", emu.address] if command == "upload" else []
+        res = _invoke(command, str(path), *address, *flags, "-q")
+        assert res.exit_code == 2 and res.stdout == ""
+        assert res.stderr.count("\n") == 1
+        assert f"{named} to --grid, not to a MISSION_FILE ({path})" in res.stderr
+        assert emu.mission(0) == ()  # nothing was uploaded
+
+
+def test_upload_grid_flags_still_apply_with_grid(emulator) -> None:
+    with emulator(autopilot="px4") as emu:
+        res = _invoke("upload", "--grid", str(PAPER), "--udp", emu.address, "--loop", "2", "--seed", "1", "-q")
+        assert res.exit_code == 0, res.stderr
+        jumps = [it for it in emu.mission(0) if it.command == 177]
+        assert len(jumps) == 1 and jumps[0].param2 == 2.0
