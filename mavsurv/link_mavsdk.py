@@ -7,6 +7,10 @@ are mapped to mavsurv's own (:class:`~mavsurv.link.UploadResult`,
 :class:`~mavsurv.errors.MissionRejected` naming the MAV_MISSION_RESULT, ...), so
 the CLI reports both backends the same way.
 
+The vehicle's STATUSTEXT lines come through ``Telemetry.subscribe_status_text``
+(a MAVSDK thread appends them to :attr:`MavsdkLink.statustexts`), so a refused
+arm is reported with the vehicle's reason, as the pymavlink backend does.
+
 Known difference: MAVSDK has no GUIDED-mode call, so for ArduCopter the start
 is arm + ``MissionRaw.start_mission`` (MAVSDK switches to AUTO) instead of
 GUIDED + arm + MISSION_START; on a real ArduCopter prefer the pymavlink backend.
@@ -15,6 +19,7 @@ GUIDED + arm + MISSION_START; on a real ArduCopter prefer the pymavlink backend.
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -51,11 +56,12 @@ def _import_mavsdk() -> Any:
         import mavsdk
         from mavsdk.plugins.action import Action
         from mavsdk.plugins.mission_raw import MissionRaw
+        from mavsdk.plugins.telemetry import Telemetry
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise DependencyNotInstalled(
             f"--backend mavsdk needs MAVSDK-Python 4.x (pip install 'mavsdk>=4.1,<5'): {exc}"
         ) from None
-    return mavsdk, MissionRaw, Action
+    return mavsdk, MissionRaw, Action, Telemetry
 
 
 def mavsdk_url(address: Address) -> str:
@@ -105,17 +111,27 @@ def _from_raw(r: Any) -> MissionItem:
 
 
 class MavsdkLink:
-    """A vehicle connected through MAVSDK.  Use :meth:`connect`; close with :meth:`close` or ``with``."""
+    """A vehicle connected through MAVSDK.  Use :meth:`connect`; close with :meth:`close` or ``with``.
+
+    Attributes:
+        address: the peer, for messages.
+        autopilot: "px4", "ardupilot" or "generic".
+        statustexts: the vehicle's latest STATUSTEXT lines (filled from a MAVSDK thread).
+    """
 
     def __init__(self, sdk: Any, system: Any, address: str, params: LinkParams) -> None:
         self._sdk = sdk
         self._system = system
         self.address = address
         self.params = params
-        mavsdk, mission_raw_cls, action_cls = _import_mavsdk()
+        mavsdk, mission_raw_cls, action_cls, telemetry_cls = _import_mavsdk()
         self._raw_mod = __import__("mavsdk.plugins.mission_raw.mission_raw", fromlist=["MissionItem"])
         self._mission = mission_raw_cls(system)
         self._action = action_cls(system)
+        self.statustexts: deque[str] = deque(maxlen=20)
+        self._statustexts_seen = 0  # a counter: the deque's length stops growing at maxlen
+        self._telemetry = telemetry_cls(system)
+        self._telemetry.subscribe_status_text(self._on_status_text)
         kind = system.autopilot_type()
         self.autopilot = {mavsdk.Autopilot.PX4: "px4", mavsdk.Autopilot.ARDUPILOT: "ardupilot"}.get(kind, "generic")
 
@@ -129,7 +145,7 @@ class MavsdkLink:
             LinkTimeout: no autopilot heartbeat within ``timeout_s``.
         """
         addr = url if isinstance(url, Address) else parse_url(url)
-        mavsdk, _, _ = _import_mavsdk()
+        mavsdk = _import_mavsdk()[0]
         _quiet_mavsdk_log(mavsdk)
         cfg = mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION)
         cfg.system_id = GCS_SYSTEM_ID
@@ -149,7 +165,7 @@ class MavsdkLink:
 
     def close(self) -> None:
         """Release MAVSDK."""
-        for plugin in (self._mission, self._action):
+        for plugin in (self._telemetry, self._mission, self._action):
             plugin.destroy()
         self._sdk.destroy()
 
@@ -158,6 +174,19 @@ class MavsdkLink:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+    def _on_status_text(self, status_text: Any, _user_data: Any) -> None:
+        # Called on a MAVSDK thread; deque.append is atomic.  Must not raise (MAVSDK would print it).
+        self.statustexts.append(str(getattr(status_text, "text", "")).rstrip("\x00"))
+        self._statustexts_seen += 1
+
+    def _reason_after(self, seen: int, wait_s: float) -> str:
+        """The vehicle's latest STATUSTEXT, waiting up to ``wait_s`` for one newer than the ``seen``-th."""
+        deadline = time.monotonic() + wait_s
+        # The STATUSTEXT with the reason usually follows the COMMAND_ACK MAVSDK has just returned on.
+        while self._statustexts_seen == seen and time.monotonic() < deadline:
+            time.sleep(0.02)
+        return self.statustexts[-1] if self.statustexts else ""
 
     def _mission_error(self, exc: Any, op: str) -> Exception:
         name = exc.result.name
@@ -227,22 +256,34 @@ class MavsdkLink:
         self._call(self._mission.clear_mission, "mission clear")
 
     def start(self, *, arm_timeout_s: float = 60.0, status: Callable[[str], None] | None = None) -> None:
-        """Arm (retrying while refused until ``arm_timeout_s``) and start the mission."""
+        """Arm (retrying while refused until ``arm_timeout_s``) and start the mission.
+
+        Each refusal reports the vehicle's latest STATUSTEXT through ``status``.
+
+        Raises:
+            CommandRejected: arming still refused at the deadline (with the vehicle's last reason).
+        """
         from mavsdk.plugins.action.action import ActionError
         from mavsdk.plugins.mission_raw.mission_raw import MissionRawError
 
         deadline = time.monotonic() + arm_timeout_s
+        self.statustexts.clear()
         while True:
+            seen = self._statustexts_seen
+            tried = time.monotonic()
             try:
                 self._action.arm()
                 break
             except ActionError as exc:
                 name = exc.result.name
-                if name not in ("COMMAND_DENIED", "BUSY", "FAILED") or time.monotonic() + 1.0 > deadline:
-                    raise CommandRejected("arm", f"MAVSDK {name}") from None
+                retry = name in ("COMMAND_DENIED", "BUSY", "FAILED") and time.monotonic() + 1.0 <= deadline
+                reason = self._reason_after(seen, 1.0 if retry else 0.3)
+                if not retry:
+                    raise CommandRejected("arm", f"MAVSDK {name}",
+                                          reason or f"gave up after {arm_timeout_s:g} s") from None
                 if status is not None:
-                    status(f"arming refused (MAVSDK {name}); retrying")
-                time.sleep(1.0)
+                    status(f"arming refused (MAVSDK {name}){': ' + reason if reason else ''}; retrying")
+                time.sleep(max(0.0, tried + 1.0 - time.monotonic()))  # about one attempt a second
         try:
             self._mission.start_mission()
         except MissionRawError as exc:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from mavsurv.errors import MissionRejected
+from mavsurv.errors import CommandRejected, MissionRejected
 from mavsurv.link import LinkParams
 from mavsurv.link_mavsdk import MavsdkLink
 from mavsurv.link_verify import mission_differences
@@ -33,3 +33,28 @@ def test_mavsdk_no_space_is_named_like_ours(emulator, make_mission) -> None:
             pytest.raises(MissionRejected) as info:
         link.upload(mission)
     assert info.value.result == "MAV_MISSION_NO_SPACE"
+
+
+def test_mavsdk_prearm_refusals_show_the_vehicles_reason(emulator, make_mission) -> None:
+    mission = make_mission("ardupilot")
+    lines: list[str] = []
+    with emulator(autopilot="ardupilot", speedup=20, prearm_s=3.0) as emu, \
+            MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
+        link.upload(mission)
+        link.start(arm_timeout_s=15, status=lines.append)
+        assert emu.snapshot().armed
+    assert lines, "the refusals were not reported"
+    # the vehicle's own reason (its STATUSTEXT, through MAVSDK's Telemetry) beside MAVSDK's result
+    assert all(line == "arming refused (MAVSDK COMMAND_DENIED): PreArm: system not ready; retrying"
+               for line in lines), lines
+
+
+def test_mavsdk_arming_gives_up_with_the_vehicles_reason(emulator, make_mission) -> None:
+    with emulator(autopilot="px4", prearm_s=60.0) as emu, \
+            MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
+        link.upload(make_mission("px4"))
+        with pytest.raises(CommandRejected) as info:
+            link.start(arm_timeout_s=1.5)
+        assert not emu.snapshot().armed
+    assert info.value.command == "arm" and info.value.result.startswith("MAVSDK ")
+    assert str(info.value).endswith(": PreArm: system not ready")
