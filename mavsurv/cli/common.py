@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -50,3 +51,13 @@ class Progress:
 
 
 ProgressFn = Callable[[int, int], None]
+
+
+class FiniteFloat(click.FloatRange):
+    """A FloatRange that also refuses NaN and infinities (click lets them through)."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        rv = super().convert(value, param, ctx)
+        if not math.isfinite(rv):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return rv

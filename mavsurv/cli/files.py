@@ -16,6 +16,7 @@ from typing import Any
 import click
 
 from mavsurv.cli import main
+from mavsurv.cli.common import FiniteFloat
 
 AUTOPILOT_CHOICE = click.Choice(["px4", "ardupilot"])
 FORMAT_CHOICE = click.Choice(["plan", "wpl", "geojson", "kml"])
@@ -43,16 +44,6 @@ class LoopParam(click.ParamType):
         if n < 0:
             self.fail(f"{n} is negative (use 'forever' for an endless patrol)", param, ctx)
         return n
-
-
-class FiniteFloat(click.FloatRange):
-    """A FloatRange that also refuses NaN and infinities (click lets them through)."""
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        rv = super().convert(value, param, ctx)
-        if not math.isfinite(rv):
-            self.fail(f"{value!r} is not a finite number", param, ctx)
-        return rv
 
 
 def builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:

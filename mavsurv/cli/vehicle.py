@@ -15,7 +15,7 @@ import click
 from click.core import ParameterSource
 
 from mavsurv.cli import main
-from mavsurv.cli.common import Progress, echo_json
+from mavsurv.cli.common import FiniteFloat, Progress, echo_json
 
 if TYPE_CHECKING:
     from mavsurv.mission import Autopilot
@@ -36,7 +36,7 @@ def _link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar.")(fn)
     fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
                       help="Re-sends of one protocol message before giving up.")(fn)
-    return click.option("--timeout-s", default=15.0, show_default=True, type=click.FloatRange(0.1, 3600),
+    return click.option("--timeout-s", default=15.0, show_default=True, type=FiniteFloat(0.1, 3600),
                         help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
 
 
@@ -50,7 +50,7 @@ def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     fn = click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")(fn)
     fn = click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
                       help="Planner method (with --grid).")(fn)
-    fn = click.option("--hold-s", type=click.FloatRange(min=0), default=None,
+    fn = click.option("--hold-s", type=FiniteFloat(min=0), default=None,
                       help="Hover time at targets (with --grid; default of the mission builder).")(fn)
     return click.option("--loop", type=click.IntRange(min=-1), default=None,
                         help="Fly the patrol N more times (DO_JUMP); -1 forever (ArduPilot).")(fn)
@@ -190,12 +190,12 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
 @click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and fly the result.")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default=None,
               help="Emulated autopilot (default: px4 with --grid, the file's numbering otherwise).")
-@click.option("--speedup", default=20.0, show_default=True, type=click.FloatRange(0.1, 1000),
+@click.option("--speedup", default=20.0, show_default=True, type=FiniteFloat(0.1, 1000),
               help="Simulated seconds per wall second.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False),
               help="Write the flown track (GeoJSON) and a planned-vs-flown PNG here.")
-@click.option("--max-sim-s", default=3600.0, show_default=True, type=click.FloatRange(1, 1e6),
+@click.option("--max-sim-s", default=3600.0, show_default=True, type=FiniteFloat(1, 1e6),
               help="Stop following the flight after this many simulated seconds.")
 @_builder_options
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")

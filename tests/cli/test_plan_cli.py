@@ -145,3 +145,15 @@ def test_usage_errors_are_one_line_exit_2(args: list[str], tmp_path: Path) -> No
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("mavsurv: error: "), proc.stderr
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("args", [
+    ["fly", "--grid", str(PAPER), "--speedup", "nan"],
+    ["upload", str(PAPER), "--udp", "127.0.0.1:9", "--timeout-s", "nan"],
+    ["export", str(PAPER), "--format", "plan", "--hold-s", "inf"],
+])
+def test_non_finite_numbers_refused_everywhere(args: list[str]) -> None:
+    proc = _run(*args)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [proc.stderr.strip()]
+    assert "is not a finite number" in proc.stderr
