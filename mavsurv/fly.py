@@ -4,8 +4,17 @@
 port, uploads the mission through the very same :class:`~mavsurv.link.VehicleLink`
 used for real vehicles, arms, starts, and follows the telemetry until the vehicle
 has landed and disarmed.  The flown track is GLOBAL_POSITION_INT, timed by its
-``time_boot_ms``, which the emulator stamps in *simulated* time: flight time and
-visit times are sim seconds whatever the speed-up.
+``time_boot_ms``, which the emulator stamps in *simulated* time and samples at
+fixed simulated instants: flight time and visit times are sim seconds whatever
+the speed-up.
+
+The flight is cut from the telemetry itself, not from when the commands were
+answered (at 200x a round trip of 5 ms is a simulated second): it starts at the
+last sample on the ground before lift-off and ends at the first sample at rest
+on the ground after touchdown.  If the samples in that window are too sparse
+to see a pass through the acceptance circle (two samples further apart than
+the acceptance radius at the speed flown), :func:`fly` raises
+:class:`~mavsurv.errors.LinkError` instead of reporting missed visits.
 
 Targets: with a map, its targets; for a bare mission file, the waypoints that
 hold (NAV_WAYPOINT with param1 > 0), or every NAV_WAYPOINT when none holds,
@@ -27,10 +36,23 @@ from mavsurv.atomic import write_text, write_with
 from mavsurv.errors import LinkError, LinkTimeout
 from mavsurv.link import LinkParams, VehicleLink
 from mavsurv.mission import MavCmd, Mission
-from mavsurv.timelag import TargetVisits, TrackPoint, normalise_track, time_lags, track_distance_m
+from mavsurv.timelag import (
+    TargetVisits,
+    TrackPoint,
+    horizontal_distance_m,
+    normalise_track,
+    time_lags,
+    track_distance_m,
+)
 
 StatusFn = Callable[[str], None]
 DEFAULT_ACCEPTANCE_RADIUS_M = 2.0
+#: Above this height (m) or ground speed (m/s) the vehicle counts as flying.
+_AIRBORNE_ALT_M = 0.05
+_MOVING_M_S = 0.05
+
+_Sample = tuple[float, float, float, float, float]
+"""(t_s, lat_deg, lon_deg, rel_alt_m, ground_speed_m_s) from one GLOBAL_POSITION_INT."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -140,13 +162,14 @@ def fly(
     tgt = dict(targets) if targets is not None else mission_targets(mission)
     radius = acceptance_radius_m if acceptance_radius_m is not None else mission_acceptance_radius_m(mission)
     home = (mission.home_lat_deg, mission.home_lon_deg, mission.home_alt_m)
-    samples: list[TrackPoint] = []
+    samples: list[_Sample] = []
     reached: list[int] = []
 
     def listen(msg: Any) -> None:
         kind = msg.get_type()
         if kind == "GLOBAL_POSITION_INT":
-            samples.append((msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1000.0))
+            samples.append((msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1000.0,
+                            math.hypot(msg.vx, msg.vy) / 100.0))
         elif kind == "MISSION_ITEM_REACHED" and (not reached or reached[-1] != msg.seq):
             reached.append(msg.seq)  # (a repeat of the last seq is a duplicated packet, not an arrival)
 
@@ -155,7 +178,10 @@ def fly(
             VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10.0, params=LinkParams()) as link:
         res = link.upload(mission, fence=bool(mission.fence or mission.rally), verify=True)
         say(f"uploaded {res.summary()}")
+        if emu.effective_speedup < speedup:
+            say(f"speed-up {speedup:g} limited to {emu.effective_speedup:g} by the emulator's position telemetry")
         link.add_listener(listen)
+        pre_start = len(samples)
         link.start(arm_timeout_s=30.0, status=say)
         say("armed and started")
         start_index = len(samples)
@@ -184,8 +210,13 @@ def fly(
         link.remove_listener(listen)
     if t_start is None:
         raise LinkError("the emulator sent no position telemetry")
-    flown = [s for s in samples if s[0] >= t_start]
-    track = normalise_track(flown, t0_s=t_start)
+    flown = flight_window(samples[pre_start:], landed=landed)
+    if flown:
+        check_sampling(flown, radius)
+        t_start = flown[0][0]
+    else:
+        flown = [s for s in samples if s[0] >= t_start]
+    track = normalise_track([s[:4] for s in flown], t0_s=t_start)
     visits = time_lags(track, tgt, radius)
     return FlightReport(
         flight_time_s=track[-1][0] if track else 0.0,
@@ -197,6 +228,49 @@ def fly(
         acceptance_radius_m=radius,
         landed=landed,
     )
+
+
+def flight_window(samples: list[_Sample], *, landed: bool) -> list[_Sample]:
+    """The samples of the flight proper, sorted, repeats dropped ([] if the vehicle never flew).
+
+    From the last sample on the ground before the first airborne or moving one;
+    when ``landed``, up to the first sample at rest on the ground after the last
+    airborne or moving one (the time the emulator keeps reporting the parked
+    vehicle depends on the speed-up, not on the flight).
+    """
+    ordered: list[_Sample] = []
+    for smp in sorted(samples, key=lambda x: x[0]):
+        if not ordered or smp[0] != ordered[-1][0]:
+            ordered.append(smp)
+    flying = [i for i, smp in enumerate(ordered) if smp[3] > _AIRBORNE_ALT_M or smp[4] > _MOVING_M_S]
+    if not flying:
+        return []
+    first = max(flying[0] - 1, 0)
+    last = min(flying[-1] + 1, len(ordered) - 1) if landed else len(ordered) - 1
+    return ordered[first:last + 1]
+
+
+def check_sampling(samples: list[_Sample], acceptance_radius_m: float) -> None:
+    """Raise if consecutive position samples are too far apart to see every pass through the acceptance circle.
+
+    Between two samples the track is taken as straight; that is sound only while
+    the vehicle moves less than the acceptance radius from one sample to the next
+    (a gap longer than radius / speed, with the speed reported at either end or
+    implied by the chord).
+
+    Raises:
+        LinkError: the first gap that is too long.
+    """
+    for a, b in zip(samples, samples[1:], strict=False):
+        dt = b[0] - a[0]
+        chord_m = horizontal_distance_m(a[1], a[2], b[1], b[2])
+        reach_m = max(dt * max(a[4], b[4]), chord_m)
+        if reach_m > acceptance_radius_m:
+            raise LinkError(
+                f"position telemetry too sparse to measure visits: {dt:.2f} s (sim) between GLOBAL_POSITION_INT "
+                f"samples at t={a[0]:.2f} s covers {reach_m:.1f} m, more than the {acceptance_radius_m:g} m "
+                "acceptance radius (samples lost or too slow a stream)"
+            )
 
 
 # -- outputs ---------------------------------------------------------------------

@@ -1,10 +1,18 @@
 """Telemetry messages built from the navigator's state (pymavlink message objects).
 
-The stream scheduler lives here too: message rates are given in SIMULATED
-time (a 5 Hz position stream is 5 messages per simulated second) but capped in
-real time, so at 100x a client is not flooded with 500 messages a second.
-HEARTBEAT is the exception: it goes out once per REAL second whatever the
-speed-up, because clients time the link out on it.
+The stream scheduler lives here too.  Message rates are given in SIMULATED
+time (a 5 Hz position stream is 5 messages per simulated second).
+
+* Position-bearing streams (:data:`POSITION_STREAMS`) are sampled in simulated
+  time: the emulator sends one after the physics step that reaches each
+  sample instant, so a client sees the same track at every speed-up.  They
+  are never thinned; instead their real-time ceiling
+  (:data:`POSITION_MAX_REAL_HZ`) bounds the speed-up (:meth:`Telemetry.max_speedup`)
+  and the emulator slows its simulated clock to it.
+* The other streams (status, attitude, mode) are scheduled in real time and
+  capped there, so at 1000x a client is not flooded with 1000 SYS_STATUS a second.
+* HEARTBEAT goes out once per REAL second whatever the speed-up, because
+  clients time the link out on it.
 """
 
 from __future__ import annotations
@@ -36,8 +44,15 @@ DEFAULT_RATES_HZ = {
     MSG_MISSION_CURRENT: 1.0,
     MSG_HOME_POSITION: 0.5,
 }
-#: Real-time caps in Hz.
-MAX_REAL_HZ = {MSG_GLOBAL_POSITION_INT: 25.0, MSG_ATTITUDE: 10.0}
+#: Streams that carry the position: sampled in simulated time, never thinned.
+POSITION_STREAMS = frozenset({MSG_GLOBAL_POSITION_INT})
+#: Real-time ceiling of one position stream in Hz: what a Python client (and the emulator
+#: sharing its process, as in ``mavsurv fly``) digests without starving the mission
+#: protocol.  5 Hz simulated then allows 200x;
+#: beyond it the simulated clock is slowed (see :meth:`Telemetry.max_speedup`).
+POSITION_MAX_REAL_HZ = 1000.0
+#: Real-time caps in Hz of the other streams.
+MAX_REAL_HZ = {MSG_ATTITUDE: 10.0}
 DEFAULT_MAX_REAL_HZ = 10.0
 HEARTBEAT_REAL_S = 1.0
 
@@ -53,11 +68,21 @@ _SENSORS = 1 | 2 | 4 | 8 | 32 | 0x8000
 
 @dataclass(slots=True)
 class Stream:
-    """One periodic message: its simulated-time rate and the real-time cap."""
+    """One periodic message: its simulated-time rate and its next due time.
+
+    Position streams use ``next_sim_s`` (simulated time), the others
+    ``next_real_s`` (real time, capped).
+    """
 
     msg_id: int
     rate_hz: float
     next_real_s: float = 0.0
+    next_sim_s: float = 0.0
+
+    @property
+    def in_sim_time(self) -> bool:
+        """Whether this stream is sampled in simulated time (a position stream)."""
+        return self.msg_id in POSITION_STREAMS
 
     def real_interval_s(self, speedup: float) -> float:
         """Real seconds between two messages at this speed-up (inf when off)."""
@@ -72,7 +97,8 @@ class Telemetry:
 
     Args:
         nav: the navigator whose state is reported.
-        speedup: simulated seconds per real second (for the stream scheduler).
+        speedup: the effective simulated seconds per real second (for the real-time caps);
+            the emulator keeps it up to date.
     """
 
     def __init__(self, nav: Navigator, speedup: float) -> None:
@@ -94,22 +120,45 @@ class Telemetry:
         st = self.streams.setdefault(msg_id, Stream(msg_id, hz))
         st.rate_hz = hz
         st.next_real_s = 0.0
+        st.next_sim_s = 0.0
+
+    def max_speedup(self) -> float:
+        """The largest speed-up at which every position stream fits its real-time ceiling (inf if none runs)."""
+        rates = [st.rate_hz for st in self.streams.values() if st.in_sim_time and st.rate_hz > 0]
+        return POSITION_MAX_REAL_HZ / max(rates) if rates else math.inf
+
+    def position_real_hz(self) -> float:
+        """Position messages per real second at the current speed-up (all position streams)."""
+        return sum(st.rate_hz for st in self.streams.values() if st.in_sim_time and st.rate_hz > 0) * self.speedup
 
     def due(self, now_s: float) -> list[int]:
-        """Message ids due at real time ``now_s`` (and reschedule them)."""
+        """Real-time-scheduled message ids due at real time ``now_s`` (and reschedule them)."""
         out: list[int] = []
         if now_s >= self.next_heartbeat_s:
             out.append(MSG_HEARTBEAT)
             self.next_heartbeat_s = now_s + HEARTBEAT_REAL_S
         for st in self.streams.values():
-            if now_s >= st.next_real_s and st.rate_hz > 0:
+            if not st.in_sim_time and now_s >= st.next_real_s and st.rate_hz > 0:
                 out.append(st.msg_id)
                 st.next_real_s = now_s + st.real_interval_s(self.speedup)
         return out
 
+    def due_sim(self, sim_s: float) -> list[int]:
+        """Position stream ids whose sample instant ``sim_s`` (simulated time) has reached (and reschedule them)."""
+        out: list[int] = []
+        for st in self.streams.values():
+            # (the epsilon absorbs float rounding of the step grid, not a whole step)
+            if st.in_sim_time and st.rate_hz > 0 and sim_s + 1e-9 >= st.next_sim_s:
+                out.append(st.msg_id)
+                # The next instant on the grid of whole intervals since boot: the same
+                # instants whatever the speed-up or when a client set the rate.
+                interval = 1.0 / st.rate_hz
+                st.next_sim_s = (math.floor(sim_s / interval + 1e-9) + 1) * interval
+        return out
+
     def next_due_s(self) -> float:
-        """Real time of the next scheduled message."""
-        times = [st.next_real_s for st in self.streams.values() if st.rate_hz > 0]
+        """Real time of the next real-time-scheduled message."""
+        times = [st.next_real_s for st in self.streams.values() if st.rate_hz > 0 and not st.in_sim_time]
         return min([self.next_heartbeat_s, *times])
 
     # ------------------------------------------------------------ builders

@@ -4,7 +4,10 @@ One background thread owns the socket, the simulated clock, the navigator and
 the mission server.  It receives datagrams (through the optional fault line),
 parses them with pymavlink's robust parser (garbage and bad CRCs are skipped,
 never raised), dispatches them, steps the physics in fixed ``dt_s`` steps of
-simulated time, sends due telemetry and the queued events.  Public methods
+simulated time, sends due telemetry and the queued events.  Position telemetry
+is sampled inside the step loop at its simulated-time instants; when its
+real-time ceiling would be exceeded, the clock runs at the lower
+:attr:`Emulator.effective_speedup` instead of thinning the samples.  Public methods
 (:meth:`Emulator.snapshot`, :meth:`Emulator.mission`) read under a lock.
 """
 
@@ -30,7 +33,13 @@ from mavsurv.emulator.commands import CommandHandler, Params
 from mavsurv.emulator.dynamics import Geo, Limits
 from mavsurv.emulator.faults import FaultLine
 from mavsurv.emulator.handlers import Dispatcher
-from mavsurv.emulator.navigator import CurrentChanged, FlightParams, Navigator, Reached, StateChanged
+from mavsurv.emulator.navigator import (
+    CurrentChanged,
+    FlightParams,
+    Navigator,
+    Reached,
+    StateChanged,
+)
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission import AUTOPILOTS, MavFrame, MissionItem, deg_to_e7
 
@@ -39,7 +48,12 @@ logger = logging.getLogger(__name__)
 #: Default home: PX4 SITL's Zurich airfield.
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
 _MAX_STEPS_PER_LOOP = 4000
+#: Most position messages sent in one burst: more would overrun a client's UDP receive buffer.
+_MAX_POSITION_BURST = 200
+#: Position messages per wake-up at full rate: the loop wakes often enough to keep bursts this small.
+_POSITION_PER_WAKE = 16
 _IDLE_WAIT_S = 0.01
+_MIN_WAIT_S = 0.001
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -58,6 +72,9 @@ class VehicleState:
     mission_state: int
     ground_speed_m_s: float
     mission_finished: bool
+    speedup: float = 1.0
+    """The effective speed-up (simulated s per real s) the clock runs at now: the
+    requested one, or lower when position telemetry would exceed its real-time ceiling."""
 
 
 class Emulator:
@@ -162,7 +179,11 @@ class Emulator:
         self._log: IO[str] | None = None
         self._t0_real = 0.0
         self._steps = 0
-        self._sim_base_s = 0.0
+        # The simulated clock: target sim time = _clock_sim_s + (now - _clock_real_s) * effective_speedup.
+        self._clock_real_s = 0.0
+        self._clock_sim_s = 0.0
+        self.effective_speedup = min(self.speedup, self.telemetry.max_speedup())
+        self.telemetry.speedup = self.effective_speedup
         self.errors = 0
         self.frames_in = 0
         self.frames_out = 0
@@ -201,12 +222,18 @@ class Emulator:
         self._sock = sock
         self._log = log
         self._t0_real = time.monotonic()
+        self._clock_real_s = self._t0_real
+        self._clock_sim_s = self._steps * self.dt_s
         self.server.busy_until_s = self._t0_real + self._busy_s
         self.dispatcher = Dispatcher(self)
         if self.remote is not None:
             self.dispatcher.add_peer(self.remote)
             self.dispatcher.keep.add(self.remote)
-        self.log_event("start", autopilot=self.autopilot, address=self.address, speedup=self.speedup)
+        self.log_event("start", autopilot=self.autopilot, address=self.address, speedup=self.speedup,
+                       effective_speedup=self.effective_speedup)
+        if self.effective_speedup < self.speedup:
+            logger.info("speed-up %g limited to %g by the position telemetry ceiling",
+                        self.speedup, self.effective_speedup)
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name=f"emulator-{self.port}", daemon=True)
         self._thread.start()
@@ -270,6 +297,7 @@ class Emulator:
                 mission_state=nav.mission_state,
                 ground_speed_m_s=nav.body.ground_speed_m_s,
                 mission_finished=nav.finished,
+                speedup=self.effective_speedup,
             )
 
     def wait_until(self, predicate: Callable[[VehicleState], bool], timeout_s: float) -> VehicleState:
@@ -337,18 +365,21 @@ class Emulator:
                 self.errors += 1
                 logger.exception("emulator loop error")
                 self.log_event("error", detail="loop")
+            # Wake often enough that position samples go out in small bursts.
+            pos_hz = self.telemetry.position_real_hz()
+            idle_s = max(_MIN_WAIT_S, min(_IDLE_WAIT_S, _POSITION_PER_WAKE / pos_hz)) if pos_hz > 0 else _IDLE_WAIT_S
             wait = (
                 min(
                     self.telemetry.next_due_s(),
                     self.faults_in.next_release_s(),
                     self.faults_out.next_release_s(),
-                    now + _IDLE_WAIT_S,
+                    now + idle_s,
                 )
                 - time.monotonic()
             )
             if wait > 0:
                 try:
-                    select.select([sock], [], [], min(wait, _IDLE_WAIT_S))
+                    select.select([sock], [], [], min(wait, idle_s))
                 except (OSError, ValueError):
                     return  # socket closed under us by stop()
 
@@ -378,19 +409,40 @@ class Emulator:
                     self.send(msg)
         self._flush(time.monotonic())
 
+    def _update_speedup(self, now: float) -> None:
+        """Follow the position streams' ceiling (a client may change their rates): rebase the clock."""
+        eff = min(self.speedup, self.telemetry.max_speedup())
+        if eff == self.effective_speedup:
+            return
+        self._clock_sim_s += (now - self._clock_real_s) * self.effective_speedup
+        self._clock_real_s = now
+        self.effective_speedup = eff
+        self.telemetry.speedup = eff
+        self.log_event("speedup", requested=self.speedup, effective=eff)
+
     def _advance_sim(self, now: float) -> None:
-        target_s = self._sim_base_s + (now - self._t0_real) * self.speedup
+        self._update_speedup(now)
+        target_s = self._clock_sim_s + (now - self._clock_real_s) * self.effective_speedup
         n = int((target_s - self._steps * self.dt_s) / self.dt_s)
-        if n > _MAX_STEPS_PER_LOOP:
-            # Falling behind: let the simulated clock slip rather than spiral.
-            self._sim_base_s -= (n - _MAX_STEPS_PER_LOOP) * self.dt_s
-            n = _MAX_STEPS_PER_LOOP
+        pos_per_step = self.telemetry.position_real_hz() / self.effective_speedup * self.dt_s
+        max_steps = _MAX_STEPS_PER_LOOP
+        if pos_per_step > 0:
+            max_steps = max(1, min(max_steps, int(_MAX_POSITION_BURST / pos_per_step)))
+        if n > max_steps:
+            # Falling behind: let the simulated clock slip rather than spiral or burst.
+            self._clock_sim_s -= (n - max_steps) * self.dt_s
+            n = max_steps
         for _ in range(n):
             self._steps += 1
             self.nav.step(self.dt_s)
             self.nav.sim_time_s = self._steps * self.dt_s  # no float drift
             if self.nav.events:
                 self.drain_events()
+            # Position samples at their simulated instants, built from this very step's state.
+            for msg_id in self.telemetry.due_sim(self.nav.sim_time_s):
+                msg = self.telemetry.build(msg_id)
+                if msg is not None:
+                    self.send(msg)
 
     def drain_events(self) -> None:
         """Send what the navigator queued: reached, current, state changes, status texts."""

@@ -10,7 +10,12 @@ from pathlib import Path
 import mavsurv.emulator
 from mavsurv.emulator.dynamics import Geo
 from mavsurv.emulator.navigator import Navigator
-from mavsurv.emulator.telemetry import HEARTBEAT_REAL_S, Telemetry
+from mavsurv.emulator.telemetry import (
+    HEARTBEAT_REAL_S,
+    MAX_REAL_HZ,
+    POSITION_MAX_REAL_HZ,
+    Telemetry,
+)
 
 PKG = Path(mavsurv.emulator.__file__).parent
 ALLOWED_MAVSURV = {"mavsurv.mission", "mavsurv._mavlink", "mavsurv.errors", "mavsurv.atomic"}
@@ -54,7 +59,7 @@ def test_pure_modules_run_without_pymavlink():
 
 def test_stream_scheduler_keeps_heartbeat_real_time_and_caps_other_rates():
     nav = Navigator(flavour="px4", geo=Geo(lat_deg=47.0, lon_deg=8.0))
-    for speedup, gpi_real_s in ((1.0, 0.2), (100.0, 1 / 25.0)):
+    for speedup, att_real_s in ((1.0, 0.5), (100.0, 1 / MAX_REAL_HZ[30])):
         tel = Telemetry(nav, speedup)
         due: dict[int, list[float]] = {}
         t = 0.0
@@ -64,14 +69,31 @@ def test_stream_scheduler_keeps_heartbeat_real_time_and_caps_other_rates():
             t = round(t + 0.001, 6)
         hb = due[0]
         assert all(abs((b - a) - HEARTBEAT_REAL_S) < 0.0015 for a, b in zip(hb, hb[1:], strict=False))
-        gpi = due[33]
-        gaps = [b - a for a, b in zip(gpi, gpi[1:], strict=False)]
-        assert min(gaps) >= gpi_real_s - 0.0015 and max(gaps) <= gpi_real_s + 0.0015
+        att = due[30]  # ATTITUDE: 2 Hz simulated, capped in real time
+        gaps = [b - a for a, b in zip(att, att[1:], strict=False)]
+        assert min(gaps) >= att_real_s - 0.0015 and max(gaps) <= att_real_s + 0.0015
+        assert 33 not in due  # GLOBAL_POSITION_INT is sampled in simulated time, never here
     tel = Telemetry(nav, 1.0)
     tel.set_interval(33, -1)
-    assert 33 not in tel.due(100.0)
+    assert 33 not in tel.due_sim(100.0)
     tel.set_interval(33, 0)
-    assert 33 in tel.due(200.0)
+    assert 33 in tel.due_sim(200.0)
+
+
+def test_position_stream_is_sampled_on_a_simulated_time_grid_and_bounds_the_speedup():
+    nav = Navigator(flavour="px4", geo=Geo(lat_deg=47.0, lon_deg=8.0))
+    tel = Telemetry(nav, 1000.0)
+    assert tel.max_speedup() == POSITION_MAX_REAL_HZ / 5.0
+    sent = [k * 0.05 for k in range(1, 401) if 33 in tel.due_sim(k * 0.05)]
+    # one at the first step, then every 0.2 s of simulated time since boot, none dropped
+    assert sent[0] == 0.05 and len(sent) == 101
+    assert all(abs(t - 0.2 * (i + 1)) < 1e-9 for i, t in enumerate(sent[1:]))
+    tel.set_interval(33, 1e5)  # a client asks for 10 Hz: same grid, halves the reachable speed-up
+    assert tel.max_speedup() == POSITION_MAX_REAL_HZ / 10.0
+    later = [k * 0.05 for k in range(401, 441) if 33 in tel.due_sim(k * 0.05)]
+    # one at once, then on the 0.1 s grid since boot
+    assert later[0] == 20.05 and len(later) == 21
+    assert all(abs(t / 0.1 - round(t / 0.1)) < 1e-6 for t in later[1:])
 
 
 def test_emulator_rejects_bad_arguments_before_binding():
