@@ -183,7 +183,9 @@ def emulate(
         raise LinkError(f"cannot bind {host}:{port}: {exc.strerror or exc}") from None
     if not how:
         how = f"listening on {emu.address} (connect with udpout:{emu.address})"
-    click.echo(f"mavsurv emulate: {autopilot} vehicle sysid 1 {how}, speedup {speedup:g}x; Ctrl-C stops", err=True)
+    eff = emu.effective_speedup
+    pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
+    click.echo(f"mavsurv emulate: {autopilot} vehicle sysid 1 {how}, {pace}; Ctrl-C stops", err=True)
     try:
         deadline = math.inf if duration_s is None else time.monotonic() + duration_s
         while time.monotonic() < deadline:
