@@ -105,23 +105,7 @@ def upload_pymavlink(address: str, items: list[MissionItem]) -> float:
                 raise RuntimeError(f"NACK {m.type}")
             break
         it = items[m.seq]
-        conn.mav.mission_item_int_send(
-            1,
-            1,
-            it.seq,
-            it.frame,
-            it.command,
-            it.current,
-            it.autocontinue,
-            it.param1,
-            it.param2,
-            it.param3,
-            it.param4,
-            it.x,
-            it.y,
-            it.z,
-            0,
-        )
+        conn.mav.mission_item_int_send(1, 1, **it.wire_fields())
     dt = time.perf_counter() - t0
     conn.close()
     return dt
@@ -133,21 +117,7 @@ def upload_mavsdk(address: str, items: list[MissionItem]) -> float:
     from mavsdk.plugins.mission_raw import MissionRaw
 
     raw = [
-        RawItem(
-            it.seq,
-            it.frame,
-            it.command,
-            int(i == 0),
-            it.autocontinue,
-            it.param1,
-            it.param2,
-            it.param3,
-            it.param4,
-            it.x,
-            it.y,
-            it.z,
-            0,
-        )
+        RawItem(**{**it.wire_fields(), "current": int(i == 0)})
         for i, it in enumerate(items)
     ]
     with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as drone:

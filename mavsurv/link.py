@@ -129,11 +129,9 @@ def item_from_msg(msg: Any) -> MissionItem:
         else:
             x, y = round(x), round(y)
     try:
-        return MissionItem(
-            seq=msg.seq, frame=msg.frame, command=msg.command, current=min(int(msg.current), 1),
-            autocontinue=min(int(msg.autocontinue), 1), param1=msg.param1, param2=msg.param2,
-            param3=msg.param3, param4=msg.param4, x=int(x), y=int(y), z=msg.z,
-            mission_type=msg.mission_type,
+        return MissionItem.from_wire(
+            msg, current=min(int(msg.current), 1), autocontinue=min(int(msg.autocontinue), 1),
+            x=int(x), y=int(y),
         )
     except ValueError as exc:
         raise LinkError(f"vehicle sent an unusable item {msg.seq}: {exc}") from None
@@ -222,11 +220,7 @@ class VehicleLink(MessagePump):
             return
 
     def _encode_item(self, it: MissionItem) -> Any:
-        return self._conn.mav.mission_item_int_encode(
-            **self._ids(), seq=it.seq, frame=it.frame, command=it.command, current=it.current,
-            autocontinue=it.autocontinue, param1=it.param1, param2=it.param2, param3=it.param3,
-            param4=it.param4, x=it.x, y=it.y, z=it.z, mission_type=it.mission_type,
-        )
+        return self._conn.mav.mission_item_int_encode(**self._ids(), **it.wire_fields())
 
     def _upload_items(
         self, items: Sequence[MissionItem], mission_type: int, progress: Callable[[int], None]

@@ -71,11 +71,7 @@ def mavsdk_url(address: Address) -> str:
 
 
 def _to_raw(mod: Any, it: MissionItem) -> Any:
-    return mod.MissionItem(
-        seq=it.seq, frame=it.frame, command=it.command, current=it.current, autocontinue=it.autocontinue,
-        param1=it.param1, param2=it.param2, param3=it.param3, param4=it.param4,
-        x=it.x, y=it.y, z=it.z, mission_type=it.mission_type,
-    )
+    return mod.MissionItem(**it.wire_fields())
 
 
 def _raw_items(mod: Any, items: Sequence[MissionItem]) -> list[Any]:
@@ -101,10 +97,8 @@ def _quiet_mavsdk_log(mavsdk: Any) -> None:
 
 def _from_raw(r: Any) -> MissionItem:
     try:
-        return MissionItem(
-            seq=r.seq, frame=r.frame, command=r.command, current=min(int(r.current), 1),
-            autocontinue=min(int(r.autocontinue), 1), param1=r.param1, param2=r.param2, param3=r.param3,
-            param4=r.param4, x=int(r.x), y=int(r.y), z=r.z, mission_type=r.mission_type,
+        return MissionItem.from_wire(
+            r, current=min(int(r.current), 1), autocontinue=min(int(r.autocontinue), 1), x=int(r.x), y=int(r.y)
         )
     except ValueError as exc:
         raise LinkError(f"vehicle sent an unusable item {r.seq}: {exc}") from None

@@ -246,6 +246,31 @@ class MissionItem:
         """A copy with another sequence number."""
         return replace(self, seq=seq)
 
+    def wire_fields(self) -> dict[str, int | float]:
+        """The MISSION_ITEM_INT fields (without target ids) as keyword arguments.
+
+        Fits pymavlink's ``mission_item_int_send/_encode``, its message classes and
+        MAVSDK's ``mission_raw.MissionItem``, whose field names are the same.
+        """
+        return {name: getattr(self, name) for name in WIRE_FIELDS}
+
+    @classmethod
+    def from_wire(cls, msg: object, **overrides: int | float) -> MissionItem:
+        """An item from any object with the MISSION_ITEM_INT field attributes.
+
+        ``overrides`` replace single fields (e.g. a clamped ``current``).
+        """
+        fields: dict[str, int | float] = {name: getattr(msg, name) for name in WIRE_FIELDS}
+        fields.update(overrides)
+        return cls(**fields)  # type: ignore[arg-type]
+
+
+#: The MISSION_ITEM_INT fields of a :class:`MissionItem`, in message order.
+WIRE_FIELDS = (
+    "seq", "frame", "command", "current", "autocontinue",
+    "param1", "param2", "param3", "param4", "x", "y", "z", "mission_type",
+)
+
 
 _FLOAT_FIELDS = ("param1", "param2", "param3", "param4", "z")
 

@@ -177,22 +177,10 @@ class Dispatcher:
                 )
             else:
                 it = r.item
+                fields = it.wire_fields()
+                fields["current"] = 1 if (it.mission_type == 0 and it.seq == emu.nav.current_seq) else 0
                 msg = mavlink.MAVLink_mission_item_int_message(
-                    target_system=sysid,
-                    target_component=compid,
-                    seq=it.seq,
-                    frame=it.frame,
-                    command=it.command,
-                    current=1 if (it.mission_type == 0 and it.seq == emu.nav.current_seq) else 0,
-                    autocontinue=it.autocontinue,
-                    param1=it.param1,
-                    param2=it.param2,
-                    param3=it.param3,
-                    param4=it.param4,
-                    x=it.x,
-                    y=it.y,
-                    z=it.z,
-                    mission_type=it.mission_type,
+                    target_system=sysid, target_component=compid, **fields
                 )
             self.send_to(msg, addr)
 

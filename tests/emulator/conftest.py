@@ -108,23 +108,12 @@ class Gcs:
 
     # ----------------------------------------------------------- mission
     def send_item(self, it: MissionItem, seq: int | None = None, mission_type: int | None = None) -> None:
-        self.mav.mission_item_int_send(
-            1,
-            1,
-            it.seq if seq is None else seq,
-            it.frame,
-            it.command,
-            it.current,
-            it.autocontinue,
-            it.param1,
-            it.param2,
-            it.param3,
-            it.param4,
-            it.x,
-            it.y,
-            it.z,
-            it.mission_type if mission_type is None else mission_type,
-        )
+        fields = it.wire_fields()
+        if seq is not None:
+            fields["seq"] = seq
+        if mission_type is not None:
+            fields["mission_type"] = mission_type
+        self.mav.mission_item_int_send(1, 1, **fields)
 
     def upload(self, items: list[MissionItem], mission_type: int = 0, retries: int = 10, timeout_s: float = 1.5) -> int:
         """Upload; returns the MISSION_ACK result.  Re-sends MISSION_COUNT if no request comes."""
@@ -168,23 +157,7 @@ class Gcs:
                     break
             else:
                 raise TimeoutError(f"download: item {seq}")
-            out.append(
-                MissionItem(
-                    seq=it.seq,
-                    frame=it.frame,
-                    command=it.command,
-                    current=it.current,
-                    autocontinue=it.autocontinue,
-                    param1=it.param1,
-                    param2=it.param2,
-                    param3=it.param3,
-                    param4=it.param4,
-                    x=it.x,
-                    y=it.y,
-                    z=it.z,
-                    mission_type=it.mission_type,
-                )
-            )
+            out.append(MissionItem.from_wire(it))
         self.mav.mission_ack_send(1, 1, 0, mission_type)
         return out
 

@@ -17,21 +17,7 @@ pytestmark = pytest.mark.timeout(90)
 
 
 def to_raw(it, current: int) -> RawItem:
-    return RawItem(
-        it.seq,
-        it.frame,
-        it.command,
-        current,
-        it.autocontinue,
-        it.param1,
-        it.param2,
-        it.param3,
-        it.param4,
-        it.x,
-        it.y,
-        it.z,
-        it.mission_type,
-    )
+    return RawItem(**{**it.wire_fields(), "current": current})
 
 
 def raw_fields(r: RawItem) -> tuple:
