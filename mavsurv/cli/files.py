@@ -20,7 +20,7 @@ from mavsurv.cli.common import FiniteFloat
 
 AUTOPILOT_CHOICE = click.Choice(["px4", "ardupilot"])
 FORMAT_CHOICE = click.Choice(["plan", "wpl", "geojson", "kml"])
-_BUILDER_KEYS = (
+BUILDER_KEYS = (
     "hold_s", "cell_hold_s", "acceptance_radius_m", "speed_m_s", "altitude_m",
     "finish", "loop", "simplify", "no_fence", "fence_margin_m",
 )
@@ -94,7 +94,7 @@ def options_from_flags(autopilot: str, **flags: Any) -> Any:
 
 
 def _given_builder_flags(flags: dict[str, Any]) -> list[str]:
-    return ["--" + k.replace("_", "-") for k in _BUILDER_KEYS if flags.get(k) not in (None, False)]
+    return ["--" + k.replace("_", "-") for k in BUILDER_KEYS if flags.get(k) not in (None, False)]
 
 
 def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any:

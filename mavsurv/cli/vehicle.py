@@ -16,11 +16,12 @@ from click.core import ParameterSource
 
 from mavsurv.cli import main
 from mavsurv.cli.common import FiniteFloat, Progress, echo_json
+from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
+from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
     from mavsurv.mission import Autopilot
 
-METHOD_NAMES = ("improved", "paper", "scheduled", "exact")
 
 
 def _address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -47,31 +48,23 @@ def _params(timeout_s: float, retries: int) -> Any:
 
 
 def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """The planner flags plus the mission-builder flags of ``export``/``plan`` (all with --grid only)."""
+    fn = builder_flags(fn)
     fn = click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")(fn)
-    fn = click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
-                      help="Planner method (with --grid).")(fn)
-    fn = click.option("--hold-s", type=FiniteFloat(min=0), default=None,
-                      help="Hover time at targets (with --grid; default of the mission builder).")(fn)
-    return click.option("--loop", type=click.IntRange(min=-1), default=None,
-                        help="Fly the patrol N more times (DO_JUMP); -1 forever (ArduPilot).")(fn)
+    return click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
+                        help="Planner method (with --grid).")(fn)
 
 
-def _planned_mission(grid: str, autopilot: str, loop: int | None, hold_s: float | None,
-                     method: str, seed: int) -> tuple[Any, Any]:
-    """(mission, survey map) planned over a map with the default planner and builder options."""
-    from mavsurv.mission_builder import MissionOptions, build_mission
+def _planned_route(grid: str, method: str, seed: int) -> Any:
+    """The route the planner learns over a map (``route.survey_map`` is the map)."""
     from mavsurv.planner import plan
     from mavsurv.survey_map import SurveyMap
 
-    smap = SurveyMap.from_yaml(grid)
-    route = plan(smap, method=method, seed=seed).route
-    kw: dict[str, Any] = {"autopilot": autopilot, "loop": loop}
-    if hold_s is not None:
-        kw["hold_s"] = hold_s
-    return build_mission(route, MissionOptions(**kw)), (smap, route)
+    return plan(SurveyMap.from_yaml(grid), method=method, seed=seed).route
 
 
-_GRID_ONLY = ("loop", "hold_s", "method", "seed")
+# Named in this order in the refusal message (the commonest first).
+_GRID_ONLY = ("loop", "hold_s", "method", "seed", *(k for k in BUILDER_KEYS if k not in ("loop", "hold_s")))
 _GIVEN = (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
 
 
@@ -104,19 +97,24 @@ def _source(mission_file: str | None, grid: str | None) -> None:
 @_builder_options
 @_link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
-               autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, loop: int | None,
-               hold_s: float | None, method: str, seed: int, timeout_s: float, retries: int, quiet: bool) -> None:
+               autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, method: str, seed: int,
+               timeout_s: float, retries: int, quiet: bool, **flags: Any) -> None:
     """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
 
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
     """
+    from dataclasses import replace
+
     from mavsurv.address import from_options
-    from mavsurv.mission_builder import convert_autopilot
+    from mavsurv.mission_builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
     addr = from_options(udp, udpin, tcp)
+    route = None
     if grid is not None:
-        mission, _ = _planned_mission(grid, "px4", loop, hold_s, method, seed)
+        # Check the builder flags before learning; the numbering follows the vehicle once connected.
+        options = options_from_flags("ardupilot" if autopilot == "auto" else autopilot, **flags)
+        route = _planned_route(grid, method, seed)
     else:
         from mavsurv import formats
 
@@ -132,7 +130,10 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         link = VehicleLink.connect(addr, timeout_s=timeout_s, params=params)
     with link:
         flavour = link.autopilot if autopilot == "auto" else autopilot
-        if flavour in ("px4", "ardupilot"):
+        if route is not None:
+            numbering = flavour if flavour in ("px4", "ardupilot") else "px4"
+            mission = build_mission(route, replace(options, autopilot=numbering))
+        elif flavour in ("px4", "ardupilot"):
             mission = convert_autopilot(mission, cast("Autopilot", flavour))
         n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
         with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
@@ -200,22 +201,24 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
 @_builder_options
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
-            out_dir: str | None, max_sim_s: float, loop: int | None, hold_s: float | None, method: str,
-            seed: int, quiet: bool) -> None:
+            out_dir: str | None, max_sim_s: float, method: str, seed: int, quiet: bool, **flags: Any) -> None:
     """Fly a mission (or a plan over --grid MAP) on the bundled emulator; report flight time and time lag.
 
     Targets are the map's (with --grid); for a MISSION_FILE the waypoints that
     hold (param1 > 0), or every waypoint when none holds, named wp<seq>.
     """
     from mavsurv.fly import fly, mission_targets, write_flight_outputs
-    from mavsurv.mission_builder import convert_autopilot
+    from mavsurv.mission_builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
-    if loop == -1:
+    if flags.get("loop") == -1:
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
     targets = None
     if grid is not None:
-        mission, (smap, _route) = _planned_mission(grid, autopilot or "px4", loop, hold_s, method, seed)
+        options = options_from_flags(autopilot or "px4", **flags)
+        route = _planned_route(grid, method, seed)
+        mission = build_mission(route, options)
+        smap = route.survey_map
         targets = {t.name: smap.grid.cell_to_latlon(t.cell) for t in smap.targets}
     else:
         from mavsurv import formats

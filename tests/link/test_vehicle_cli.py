@@ -194,3 +194,20 @@ def test_upload_grid_flags_still_apply_with_grid(emulator) -> None:
         assert res.exit_code == 0, res.stderr
         jumps = [it for it in emu.mission(0) if it.command == 177]
         assert len(jumps) == 1 and jumps[0].param2 == 2.0
+
+
+def test_upload_grid_builds_for_the_detected_autopilot(emulator) -> None:
+    # 'forever' exists only on ArduPilot: the mission is built once the vehicle's flavour is known.
+    with emulator(autopilot="ardupilot") as emu:
+        res = _invoke("upload", "--grid", str(PAPER), "--udp", emu.address, "--method", "exact",
+                      "--loop", "forever", "--speed-m-s", "7.5", "-q")
+        assert res.exit_code == 0, res.stderr
+        stored = emu.mission(0)
+        jumps = [it for it in stored if it.command == 177]
+        assert len(jumps) == 1 and jumps[0].param2 == -1.0
+        assert [it.param2 for it in stored if it.command == 178] == [7.5]
+    with emulator(autopilot="px4") as emu:
+        res = _invoke("upload", "--grid", str(PAPER), "--udp", emu.address, "--method", "exact",
+                      "--loop", "forever", "-q")
+        assert res.exit_code == 2 and "cannot be expressed for PX4" in res.stderr
+        assert emu.mission(0) == ()
