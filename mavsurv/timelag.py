@@ -1,4 +1,4 @@
-"""Visits and time lag of surveillance targets from a flown track (pure: stdlib only).
+"""Visits and time lag of surveillance targets from a flown track (pure: no I/O).
 
 The paper's *time lag* of a target is how long it stays unobserved between
 two passes of the drone.  Here a **visit** is an entry event: the track comes
@@ -12,9 +12,9 @@ and the worst revisit interval (``max_revisit_s``: the largest time between two
 consecutive entries, ``None`` with fewer than two visits) — the worst time lag
 over a patrol loop.
 
-Distances use a local tangent plane at the target with the WGS-84 meridional
-and prime-vertical radii of curvature: centimetre-accurate over the few hundred
-metres of a survey cell's surroundings.
+Distances are taken on the WGS-84 local tangent plane (pymap3d ENU, as in
+:mod:`mavsurv.grid`) at the target, or at the first point of a pair:
+millimetre-accurate over a survey area's few kilometres.
 """
 
 from __future__ import annotations
@@ -23,8 +23,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
-_A_M = 6378137.0  # WGS-84 semi-major axis
-_E2 = 6.69437999014e-3  # WGS-84 first eccentricity squared
+import pymap3d
 
 TrackPoint = tuple[float, float, float, float]
 """(t_s, lat_deg, lon_deg, rel_alt_m)."""
@@ -55,13 +54,10 @@ class TargetVisits:
         return {"first_visit_s": self.first_visit_s, "visits": self.visits, "max_revisit_s": self.max_revisit_s}
 
 
-def _local_scale(lat_deg: float) -> tuple[float, float]:
-    """Metres per degree (north, east) at a latitude, from the WGS-84 radii of curvature."""
-    phi = math.radians(lat_deg)
-    w = math.sqrt(1.0 - _E2 * math.sin(phi) ** 2)
-    meridional_m = _A_M * (1.0 - _E2) / w**3
-    prime_vertical_m = _A_M / w
-    return math.radians(meridional_m), math.radians(prime_vertical_m * math.cos(phi))
+def _enu_m(lat_deg: float, lon_deg: float, lat0_deg: float, lon0_deg: float) -> tuple[float, float]:
+    """(east, north) metres of a point on the WGS-84 tangent plane at (lat0, lon0), by pymap3d."""
+    e, n, _u = pymap3d.geodetic2enu(lat_deg, lon_deg, 0.0, lat0_deg, lon0_deg, 0.0)
+    return float(e), float(n)
 
 
 def horizontal_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float) -> float:
@@ -70,8 +66,7 @@ def horizontal_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon
     >>> round(horizontal_distance_m(47.0, 8.0, 47.001, 8.0), 1)
     111.2
     """
-    k_n, k_e = _local_scale((lat1_deg + lat2_deg) / 2.0)
-    return math.hypot((lat2_deg - lat1_deg) * k_n, (lon2_deg - lon1_deg) * k_e)
+    return math.hypot(*_enu_m(lat2_deg, lon2_deg, lat1_deg, lon1_deg))
 
 
 def track_distance_m(track: Sequence[TrackPoint]) -> float:
@@ -114,8 +109,7 @@ def target_visits(
     """
     if not acceptance_radius_m > 0:
         raise ValueError(f"acceptance_radius_m={acceptance_radius_m} not understood.")
-    k_n, k_e = _local_scale(lat_deg)
-    pts = [(t, ((lo - lon_deg) * k_e, (la - lat_deg) * k_n)) for t, la, lo, _alt in track]
+    pts = [(t, _enu_m(la, lo, lat_deg, lon_deg)) for t, la, lo, _alt in track]
     for (t0, _), (t1, _) in zip(pts, pts[1:], strict=False):
         if t1 < t0:
             raise ValueError(f"track time goes backwards ({t0} -> {t1}) not understood.")
