@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mavsurv.learners.params import LearnerParams, improved_params, paper_params
-from mavsurv.learners.random_maps import random_map
-from mavsurv.mdp import PatrolMDP, RewardParams, optimum
-from mavsurv.reproduce import run_trials, trial_seed
-from mavsurv.survey_map import SurveyMap
+from mavsurv.planning.learners.params import LearnerParams, improved_params, paper_params
+from mavsurv.survey.random_maps import random_map
+from mavsurv.planning.mdp import PatrolMDP, RewardParams, optimum
+from mavsurv.planning.trials import run_trials, trial_seed
+from mavsurv.survey.survey_map import SurveyMap
 
 ROOT = Path(__file__).resolve().parents[1]
 BUNDLED = ("paper-6x6", "nofly-6x6", "harbour-8x8", "campus-10x10")

@@ -31,7 +31,7 @@ from pathlib import Path
 
 from mavsurv.emulator import Emulator
 from mavsurv.emulator.dynamics import Geo
-from mavsurv.mission import MavCmd, MavFrame, MissionItem, deg_to_e7
+from mavsurv.mission.items import MavCmd, MavFrame, MissionItem, deg_to_e7
 
 HOME = (47.397742, 8.545594, 488.0)
 
@@ -58,7 +58,7 @@ def mission(n_items: int, autopilot: str = "px4", spacing_m: float = 30.0) -> li
 # ------------------------------------------------------------------ speed-up
 def bench_speedup(speedup: float, window_s: float) -> tuple[float, float]:
     """(achieved sim s per real s, CPU % of one core) while flying a long mission."""
-    from mavsurv._mavlink import mavutil
+    from mavsurv.wire.dialect import mavutil
 
     with Emulator(autopilot="px4", speedup=speedup, home=HOME) as emu:
         conn = mavutil.mavlink_connection(f"udpout:{emu.address}", source_system=255)
@@ -89,7 +89,7 @@ def bench_speedup(speedup: float, window_s: float) -> tuple[float, float]:
 
 # ------------------------------------------------------------------- uploads
 def upload_pymavlink(address: str, items: list[MissionItem]) -> float:
-    from mavsurv._mavlink import mavutil
+    from mavsurv.wire.dialect import mavutil
 
     conn = mavutil.mavlink_connection(f"udpout:{address}", source_system=255, source_component=190)
     conn.mav.heartbeat_send(6, 8, 0, 0, 0)

@@ -29,11 +29,11 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     import numpy as np
 
-    from mavsurv.learners import improved_params, learn, paper_params, scheduled_params
-    from mavsurv.learners.python_ref import learn_python
-    from mavsurv.learners.rng import seed_state
-    from mavsurv.mdp import PatrolMDP
-    from mavsurv.survey_map import SurveyMap
+    from mavsurv.planning.learners import improved_params, learn, paper_params, scheduled_params
+    from mavsurv.planning.learners.python_ref import learn_python
+    from mavsurv.planning.learners.rng import seed_state
+    from mavsurv.planning.mdp import PatrolMDP
+    from mavsurv.survey.survey_map import SurveyMap
 
     m = SurveyMap.from_yaml(ROOT / "missions" / "paper-6x6.yaml")
     mdp = PatrolMDP.from_map(m)

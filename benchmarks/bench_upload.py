@@ -29,10 +29,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from mavsurv import formats
+from mavsurv.mission import formats
 from mavsurv.emulator import Emulator
-from mavsurv.link import VehicleLink
-from mavsurv.mission import MavCmd, Mission, MissionItem, deg_to_e7
+from mavsurv.link.vehicle_link import VehicleLink
+from mavsurv.mission.items import MavCmd, Mission, MissionItem, deg_to_e7
 
 
 def big_mission(n_items: int) -> Mission:
@@ -128,7 +128,7 @@ def main() -> int:
     ap.add_argument("--mavproxy-repeats", type=int, default=3)
     ap.add_argument("--no-mavproxy", action="store_true")
     args = ap.parse_args()
-    from mavsurv.link_mavsdk import MavsdkLink
+    from mavsurv.link.mavsdk_backend import MavsdkLink
 
     mission = big_mission(args.items)
     wall: dict[str, list[float]] = {"mavsurv": [], "mavsdk": [], "mavproxy": []}

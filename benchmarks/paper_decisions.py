@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mavsurv.learners.params import (
+from mavsurv.planning.learners.params import (
     PAPER_INITIAL_C_AVG,
     PAPER_INITIAL_C_LR,
     PAPER_INITIAL_C_LR_TEXT,
@@ -27,9 +27,9 @@ from mavsurv.learners.params import (
     paper_params,
     scheduled_params,
 )
-from mavsurv.mdp import PatrolMDP, RewardParams, optimum
-from mavsurv.reproduce import run_trials, trial_seed
-from mavsurv.survey_map import SurveyMap
+from mavsurv.planning.mdp import PatrolMDP, RewardParams, optimum
+from mavsurv.planning.trials import run_trials, trial_seed
+from mavsurv.survey.survey_map import SurveyMap
 
 ROOT = Path(__file__).resolve().parents[1]
 CAP = 6_000_000

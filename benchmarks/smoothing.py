@@ -1,7 +1,7 @@
 """Measured effect of route smoothing (docs/paper-decisions.md, "Route tie-breaking for flight").
 
 Plans every bundled map (missions/*.yaml) and ``--random`` seeded random maps
-(mavsurv.learners.random_maps, half 6x6 with 3 targets, half 10x10 with 5) with
+(mavsurv.survey.random_maps, half 6x6 with 3 targets, half 10x10 with 5) with
 each method and ``--seeds`` seeds, once with ``smooth=False`` and once with
 ``smooth=True``, and prints a Markdown table of the mean flown metres and
 direction changes before and after.  Stops with an error if any smoothed route
@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from mavsurv.learners.random_maps import random_map
-from mavsurv.mdp import PatrolMDP
-from mavsurv.planner import METHODS, plan
-from mavsurv.route_smoothing import cells_to_actions, count_turns, length_cells
-from mavsurv.survey_map import SurveyMap
+from mavsurv.survey.random_maps import random_map
+from mavsurv.planning.mdp import PatrolMDP
+from mavsurv.planning.planner import METHODS, plan
+from mavsurv.planning.smoothing import cells_to_actions, count_turns, length_cells
+from mavsurv.survey.survey_map import SurveyMap
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -19,6 +19,6 @@ def paper_map_path() -> Path:
 @pytest.fixture(scope="session")
 def paper_map(paper_map_path: Path):
     """The paper's 6x6 map, loaded."""
-    from mavsurv.survey_map import SurveyMap
+    from mavsurv.survey.survey_map import SurveyMap
 
     return SurveyMap.from_yaml(paper_map_path)

@@ -121,7 +121,7 @@ def emulate(
     duration_s: float | None,
 ) -> None:
     """Run an emulated PX4 or ArduPilot quadcopter (sysid 1, compid 1) speaking MAVLink 2 over UDP."""
-    from mavsurv.address import parse_address
+    from mavsurv.link.address import parse_address
     from mavsurv.emulator import Emulator
 
     if udpin is not None and udp is not None:

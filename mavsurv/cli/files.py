@@ -76,7 +76,7 @@ def builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
 
 def options_from_flags(autopilot: str, **flags: Any) -> Any:
     """A MissionOptions from :func:`builder_flags` values (None = default)."""
-    from mavsurv.mission_builder import MissionOptions
+    from mavsurv.mission.builder import MissionOptions
 
     kw: dict[str, Any] = {"autopilot": autopilot}
     for key in ("hold_s", "cell_hold_s", "acceptance_radius_m", "speed_m_s", "altitude_m",
@@ -99,9 +99,9 @@ def _given_builder_flags(flags: dict[str, Any]) -> list[str]:
 
 def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any:
     """A route.json (built with the flags) or a mission file (flags refused) as a Mission."""
-    from mavsurv import formats
-    from mavsurv.mission_builder import build_mission
-    from mavsurv.route import Route
+    from mavsurv.mission import formats
+    from mavsurv.mission.builder import build_mission
+    from mavsurv.planning.route import Route
 
     if Path(path).suffix.lower() == ".json":
         return build_mission(Route.read(path), options_from_flags(autopilot or "px4", **flags))
@@ -125,7 +125,7 @@ def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | N
     A route.json is built into a mission with the builder options below; a
     mission file is converted item for item (--autopilot renumbers it).
     """
-    from mavsurv import formats
+    from mavsurv.mission import formats
 
     mission = load_mission(input_path, autopilot, flags)
     text = formats.dumps(mission, fmt)
@@ -147,7 +147,7 @@ def _num(v: float, fmt: str = "{:g}") -> str:
 
 def item_table(items: Any, title: str) -> list[str]:
     """Rows of a fixed-width table of mission items."""
-    from mavsurv.formats._common import GLOBAL_FRAME_INTS, command_name
+    from mavsurv.mission.formats._common import GLOBAL_FRAME_INTS, command_name
 
     items = list(items)
     w = max([34] + [len(f"{command_name(it.command)} ({it.command})") for it in items])
@@ -188,7 +188,7 @@ def show_cmd(mission_path: str, autopilot: str | None, png_path: str | None) -> 
         out += ["", *item_table(mission.rally, "rally:")]
     click.echo("\n".join(out))
     if png_path:
-        from mavsurv.mission_plot import write_png
+        from mavsurv.mission.plot import write_png
 
         write_png(png_path, mission)
         click.echo(f"wrote {png_path}", err=True)

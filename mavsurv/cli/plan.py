@@ -13,9 +13,9 @@ from mavsurv import atomic
 from mavsurv.cli import main
 from mavsurv.cli.common import Progress, echo_json
 from mavsurv.cli.files import builder_flags, options_from_flags
-from mavsurv.survey_map import SurveyMap
+from mavsurv.survey.survey_map import SurveyMap
 
-#: The planner's methods (checked against mavsurv.planner.METHODS by a test); kept
+#: The planner's methods (checked against mavsurv.planning.planner.METHODS by a test); kept
 #: literal so that ``--help`` does not import the learners.
 METHOD_NAMES = ("improved", "paper", "scheduled", "exact")
 
@@ -54,7 +54,7 @@ def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopi
     history with phase boundaries) and the mission as <name>.plan,
     <name>.waypoints, <name>.geojson and <name>.kml.
     """
-    from mavsurv.planner import plan
+    from mavsurv.planning.planner import plan
 
     smap = _load_map(grid_path)
     options = options_from_flags(autopilot, **flags)  # checked before learning, not after
@@ -90,8 +90,8 @@ def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopi
 
 def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
     """Build everything that can fail first, then write each file atomically."""
-    from mavsurv import formats
-    from mavsurv.mission_builder import build_mission
+    from mavsurv.mission import formats
+    from mavsurv.mission.builder import build_mission
 
     route = result.route
     smap = route.survey_map
@@ -101,7 +101,7 @@ def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
     atomic.write_text(out / "route.json", route_text)
     written = [out / "route.json", *formats.export_all(mission, out, smap.name)]
 
-    from mavsurv.plots import plot_history, plot_route
+    from mavsurv.planning.plots import plot_history, plot_route
 
     plot_route(smap, route.cells, out / "route.png",
                title=f"{smap.name}: {route.method} (seed {route.seed})", reward=route.reward)
@@ -127,7 +127,7 @@ def reproduce_cmd(grid_path: str, trials: int, seed: int, tune: bool, workers: i
     """Reproduce the paper's Table II (proposed vs scheduled) on a map."""
     import json
 
-    from mavsurv.reproduce import reproduce
+    from mavsurv.planning.reproduce import reproduce
 
     smap = _load_map(grid_path)
     with Progress("reproducing", trials, quiet or as_json) as bar:

@@ -1,7 +1,7 @@
 """``mavsurv upload``, ``download``, ``clear`` and ``fly``: missions on real vehicles and on the emulator.
 
-Thin: options are parsed here, the work is done by :mod:`mavsurv.link`
-(or :mod:`mavsurv.link_mavsdk`) and :mod:`mavsurv.fly`; library errors become one
+Thin: options are parsed here, the work is done by :mod:`mavsurv.link.vehicle_link`
+(or :mod:`mavsurv.link.mavsdk_backend`) and :mod:`mavsurv.flight.fly`; library errors become one
 line and an exit code in :mod:`mavsurv.cli`.
 """
 
@@ -20,7 +20,7 @@ from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
 from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
-    from mavsurv.mission import Autopilot
+    from mavsurv.mission.items import Autopilot
 
 
 
@@ -42,7 +42,7 @@ def _link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _params(timeout_s: float, retries: int) -> Any:
-    from mavsurv.link import LinkParams
+    from mavsurv.link.records import LinkParams
 
     return LinkParams(retries=retries, ready_timeout_s=min(timeout_s, 10.0))
 
@@ -57,8 +57,8 @@ def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 def _planned_route(grid: str, method: str, seed: int) -> Any:
     """The route the planner learns over a map (``route.survey_map`` is the map)."""
-    from mavsurv.planner import plan
-    from mavsurv.survey_map import SurveyMap
+    from mavsurv.planning.planner import plan
+    from mavsurv.survey.survey_map import SurveyMap
 
     return plan(SurveyMap.from_yaml(grid), method=method, seed=seed).route
 
@@ -105,8 +105,8 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     """
     from dataclasses import replace
 
-    from mavsurv.address import from_options
-    from mavsurv.mission_builder import build_mission, convert_autopilot
+    from mavsurv.link.address import from_options
+    from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
     addr = from_options(udp, udpin, tcp)
@@ -116,16 +116,16 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         options = options_from_flags("ardupilot" if autopilot == "auto" else autopilot, **flags)
         route = _planned_route(grid, method, seed)
     else:
-        from mavsurv import formats
+        from mavsurv.mission import formats
 
         mission = formats.read(str(mission_file))
     params = _params(timeout_s, retries)
     if backend == "mavsdk":
-        from mavsurv.link_mavsdk import MavsdkLink
+        from mavsurv.link.mavsdk_backend import MavsdkLink
 
         link: Any = MavsdkLink.connect(addr, timeout_s=timeout_s, params=params)
     else:
-        from mavsurv.link import VehicleLink
+        from mavsurv.link.vehicle_link import VehicleLink
 
         link = VehicleLink.connect(addr, timeout_s=timeout_s, params=params)
     with link:
@@ -156,9 +156,9 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
     """Download the vehicle's mission into a file (written atomically)."""
     from dataclasses import replace
 
-    from mavsurv import formats
-    from mavsurv.address import from_options
-    from mavsurv.link import VehicleLink
+    from mavsurv.mission import formats
+    from mavsurv.link.address import from_options
+    from mavsurv.link.vehicle_link import VehicleLink
 
     addr = from_options(udp, udpin, tcp)
     with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link, \
@@ -176,8 +176,8 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
 def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: float, retries: int,
               quiet: bool) -> None:
     """Clear the vehicle's mission, geofence and rally points."""
-    from mavsurv.address import from_options
-    from mavsurv.link import VehicleLink
+    from mavsurv.link.address import from_options
+    from mavsurv.link.vehicle_link import VehicleLink
 
     del quiet
     addr = from_options(udp, udpin, tcp)
@@ -207,8 +207,8 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     Targets are the map's (with --grid); for a MISSION_FILE the waypoints that
     hold (param1 > 0), or every waypoint when none holds, named wp<seq>.
     """
-    from mavsurv.fly import fly, mission_targets, write_flight_outputs
-    from mavsurv.mission_builder import build_mission, convert_autopilot
+    from mavsurv.flight.fly import fly, mission_targets, write_flight_outputs
+    from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
     if flags.get("loop") == -1:
@@ -221,7 +221,7 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
         smap = route.survey_map
         targets = {t.name: smap.grid.cell_to_latlon(t.cell) for t in smap.targets}
     else:
-        from mavsurv import formats
+        from mavsurv.mission import formats
 
         mission = formats.read(str(mission_file))
         if autopilot is not None:

@@ -12,7 +12,8 @@ import math
 from dataclasses import dataclass, replace
 
 from mavsurv.emulator.modes import mode_from_custom
-from mavsurv.emulator.navigator import ACCEPTED, DENIED, FAILED, UNSUPPORTED, Navigator
+from mavsurv.emulator.nav_state import ACCEPTED, DENIED, FAILED, UNSUPPORTED
+from mavsurv.emulator.navigator import Navigator
 
 # MAV_CMD ids handled here (common.xml).
 CMD_NAV_RETURN_TO_LAUNCH = 20

@@ -1,6 +1,6 @@
 """Mission execution: what the current item asks of the vehicle, one simulated step at a time.
 
-Pure functions over a :class:`~mavsurv.emulator.navigator.Navigator` (split out
+Pure functions over a :class:`~mavsurv.emulator.nav_state.MissionCursor` (the navigator) (split out
 of it to keep one concept per module): DO items run at once (DO_JUMP with its
 counters, DO_CHANGE_SPEED, others as no-ops), NAV items yield a target until
 they are reached, then hold for their hold time.
@@ -9,12 +9,9 @@ they are reached, then hold for their hold time.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
-from mavsurv.mission import MavCmd, MissionItem
-
-if TYPE_CHECKING:
-    from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.nav_state import MissionCursor
+from mavsurv.mission.items import MavCmd, MissionItem
 
 #: Vertical acceptance (m) for waypoints, and for the RTL climb in the navigator.
 ALT_ACCEPT_M = 1.0
@@ -23,7 +20,7 @@ _MAX_INSTANT_ITEMS = 64  # per step: guards against DO_JUMP loops without a NAV 
 _NAV_COMMANDS = frozenset({16, 17, 18, 19, 20, 21, 22, 82, 93})
 
 
-def mission_target(nav: Navigator) -> tuple[float, float, float] | None:
+def mission_target(nav: MissionCursor) -> tuple[float, float, float] | None:
     """Where the mission wants the vehicle now; runs DO items on the way (at most a few per step)."""
     if nav.finished or not nav.items:
         return nav.hold_target()
@@ -49,7 +46,7 @@ def is_instant(it: MissionItem) -> bool:
     return it.command not in _NAV_COMMANDS
 
 
-def _do_instant(nav: Navigator, it: MissionItem) -> None:
+def _do_instant(nav: MissionCursor, it: MissionItem) -> None:
     seq = it.seq
     nav.mark_reached(seq)
     if it.command == MavCmd.DO_JUMP:
@@ -70,7 +67,7 @@ def _do_instant(nav: Navigator, it: MissionItem) -> None:
     nav.advance()
 
 
-def _nav_target(nav: Navigator, it: MissionItem) -> tuple[float, float, float] | None:
+def _nav_target(nav: MissionCursor, it: MissionItem) -> tuple[float, float, float] | None:
     leg = nav.leg
     cmd = it.command
     on_ground_ok = (MavCmd.NAV_TAKEOFF, MavCmd.NAV_LAND, MavCmd.NAV_RETURN_TO_LAUNCH)
@@ -138,7 +135,7 @@ def _nav_target(nav: Navigator, it: MissionItem) -> tuple[float, float, float] |
     return leg.target
 
 
-def _hold_time_s(nav: Navigator, it: MissionItem) -> float:
+def _hold_time_s(nav: MissionCursor, it: MissionItem) -> float:
     p1 = it.param1 if math.isfinite(it.param1) else 0.0
     if it.command in (MavCmd.NAV_WAYPOINT, 82, MavCmd.NAV_LOITER_TIME):
         return max(0.0, p1)

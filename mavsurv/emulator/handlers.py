@@ -12,16 +12,15 @@ import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
-from mavsurv._mavlink import mavlink
 from mavsurv.emulator import protocol as proto
-from mavsurv.emulator.commands import CMD_DO_SET_MISSION_CURRENT
-from mavsurv.emulator.navigator import TEMPORARILY_REJECTED
-from mavsurv.mission import GLOBAL_FRAMES, deg_to_e7
-
-if TYPE_CHECKING:
-    from mavsurv.emulator.vehicle import Emulator
+from mavsurv.emulator.commands import CMD_DO_SET_MISSION_CURRENT, CommandHandler, Params
+from mavsurv.emulator.nav_state import TEMPORARILY_REJECTED
+from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.telemetry import Telemetry
+from mavsurv.mission.items import GLOBAL_FRAMES, deg_to_e7
+from mavsurv.wire.dialect import mavlink
 
 SYSID = 1
 COMPID = 1
@@ -52,10 +51,28 @@ def _new_parser() -> Any:
     return p
 
 
-class Dispatcher:
-    """Parses datagrams and routes messages for one :class:`~mavsurv.emulator.vehicle.Emulator`."""
+class VehicleHost(Protocol):
+    """The parts of the emulator (:class:`~mavsurv.emulator.vehicle.Emulator`) the dispatcher drives."""
 
-    def __init__(self, emu: Emulator) -> None:
+    commands: CommandHandler
+    errors: int
+    nav: Navigator
+    params: Params
+    server: proto.MissionServer
+    telemetry: Telemetry
+
+    @property
+    def prearm_ok(self) -> bool: ...
+
+    def drain_events(self) -> None: ...
+    def log_event(self, event: str, **data: Any) -> None: ...
+    def send(self, msg: Any, addr: tuple[str, int] | None = None) -> None: ...
+
+
+class Dispatcher:
+    """Parses datagrams and routes messages for one vehicle (a :class:`VehicleHost`)."""
+
+    def __init__(self, emu: VehicleHost) -> None:
         self.emu = emu
         self.peers: dict[Addr, Peer] = {}
         self._packer = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)

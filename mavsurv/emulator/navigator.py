@@ -28,63 +28,29 @@ from dataclasses import dataclass, field, replace
 from mavsurv.emulator.dynamics import Body, Geo, Limits, step
 from mavsurv.emulator.execution import ALT_ACCEPT_M, mission_target
 from mavsurv.emulator.modes import BOOT_MODE, MODE_FOR, Behaviour, behaviour_of
+from mavsurv.emulator.nav_state import (
+    ACCEPTED,
+    ACTIVE,
+    COMPLETE,
+    DENIED,
+    FAILED,
+    IN_AIR,
+    LANDING,
+    MAX_REACHED_KEPT,
+    NO_MISSION,
+    NOT_STARTED,
+    ON_GROUND,
+    PAUSED,
+    TAKING_OFF,
+    CurrentChanged,
+    Event,
+    FlightParams,
+    Leg,
+    Reached,
+    StateChanged,
+)
 from mavsurv.emulator.protocol import Note
-from mavsurv.mission import MavCmd, MavFrame, MissionItem
-
-#: MAV_RESULT values (common.xml).
-ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
-#: MAV_LANDED_STATE values.
-ON_GROUND, IN_AIR, TAKING_OFF, LANDING = 1, 2, 3, 4
-#: MISSION_STATE values (MISSION_CURRENT.mission_state).
-NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE = 1, 2, 3, 4, 5
-
-#: Length of the reached-items history kept for snapshots.
-MAX_REACHED_KEPT = 10_000
-
-
-@dataclass(slots=True)
-class FlightParams:
-    """Tunables behind the PARAM interface (SI units; the param layer converts)."""
-
-    cruise_speed_m_s: float = 10.0
-    acceptance_radius_m: float = 2.0
-    takeoff_alt_m: float = 10.0
-    rtl_alt_m: float = 30.0
-    land_speed_m_s: float = 1.5
-
-
-@dataclass(frozen=True, slots=True)
-class Reached:
-    """MISSION_ITEM_REACHED for ``seq``."""
-
-    seq: int
-
-
-@dataclass(frozen=True, slots=True)
-class CurrentChanged:
-    """The current mission item (or mission state) changed: send MISSION_CURRENT."""
-
-    seq: int
-
-
-@dataclass(frozen=True, slots=True)
-class StateChanged:
-    """Armed, mode or landed state changed: send HEARTBEAT / EXTENDED_SYS_STATE now."""
-
-    what: str
-    value: str
-
-
-Event = Reached | CurrentChanged | StateChanged | Note
-
-
-@dataclass(slots=True)
-class Leg:
-    """Progress through the current item (or the current RTL/land/takeoff manoeuvre)."""
-
-    phase: str = "start"
-    hold_until_s: float = math.inf
-    target: tuple[float, float, float] | None = None
+from mavsurv.mission.items import MavCmd, MavFrame, MissionItem
 
 
 @dataclass(slots=True)

@@ -31,7 +31,14 @@ import math
 from collections.abc import Hashable, Mapping
 from dataclasses import dataclass, field, replace
 
-from mavsurv.mission import GLOBAL_FRAMES, MavCmd, MavFrame, MavMissionResult, MissionItem, MissionType
+from mavsurv.mission.items import (
+    GLOBAL_FRAMES,
+    MavCmd,
+    MavFrame,
+    MavMissionResult,
+    MissionItem,
+    MissionType,
+)
 
 R = MavMissionResult
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mavsurv._mavlink import mavlink
 from mavsurv.emulator.commands import (
     MSG_ATTITUDE,
     MSG_AUTOPILOT_VERSION,
@@ -33,7 +32,8 @@ from mavsurv.emulator.commands import (
 )
 from mavsurv.emulator.modes import Behaviour, custom_mode_of
 from mavsurv.emulator.navigator import Navigator
-from mavsurv.mission import deg_to_e7
+from mavsurv.mission.items import deg_to_e7
+from mavsurv.wire.dialect import mavlink
 
 #: Default stream rates in Hz of simulated time.
 DEFAULT_RATES_HZ = {

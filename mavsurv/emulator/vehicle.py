@@ -15,33 +15,32 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 import select
 import socket
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
-from mavsurv._mavlink import mavlink
 from mavsurv.emulator import protocol as proto
 from mavsurv.emulator.commands import CommandHandler, Params
 from mavsurv.emulator.dynamics import Geo, Limits
 from mavsurv.emulator.faults import FaultLine
 from mavsurv.emulator.handlers import Dispatcher
-from mavsurv.emulator.navigator import (
+from mavsurv.emulator.nav_state import (
     CurrentChanged,
     FlightParams,
-    Navigator,
     Reached,
     StateChanged,
 )
+from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state
 from mavsurv.emulator.telemetry import Telemetry
-from mavsurv.mission import AUTOPILOTS, MavFrame, MissionItem, deg_to_e7
+from mavsurv.mission.items import MavFrame, MissionItem, deg_to_e7
+from mavsurv.wire.dialect import mavlink
 
 logger = logging.getLogger(__name__)
 
@@ -54,27 +53,6 @@ _MAX_POSITION_BURST = 200
 _POSITION_PER_WAKE = 16
 _IDLE_WAIT_S = 0.01
 _MIN_WAIT_S = 0.001
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class VehicleState:
-    """A consistent snapshot of the emulated vehicle."""
-
-    armed: bool
-    mode: str
-    lat_deg: float
-    lon_deg: float
-    rel_alt_m: float
-    current_seq: int
-    reached_seqs: tuple[int, ...]
-    sim_time_s: float
-    landed: bool
-    mission_state: int
-    ground_speed_m_s: float
-    mission_finished: bool
-    speedup: float = 1.0
-    """The effective speed-up (simulated s per real s) the clock runs at now: the
-    requested one, or lower when position telemetry would exceed its real-time ceiling."""
 
 
 class Emulator:
@@ -132,18 +110,8 @@ class Emulator:
         limits: Limits | None = None,
         flight: FlightParams | None = None,
     ) -> None:
-        if autopilot not in AUTOPILOTS:
-            raise ValueError(f"autopilot={autopilot!r} not understood (px4 or ardupilot).")
-        if not (math.isfinite(speedup) and 0.1 <= speedup <= 10000):
-            raise ValueError(f"speedup={speedup} not understood (0.1 .. 10000).")
-        if not (math.isfinite(dt_s) and 0.001 <= dt_s <= 1.0):
-            raise ValueError(f"dt_s={dt_s} not understood.")
-        if fault_direction not in ("both", "in", "out"):
-            raise ValueError(f"fault_direction={fault_direction!r} not understood.")
-        if len(home) != 3:
-            raise ValueError(f"home={home!r} not understood (lat_deg, lon_deg, alt_m).")
-        if not 0 <= port <= 65535:
-            raise ValueError(f"port={port} not understood.")
+        check_arguments(autopilot=autopilot, speedup=speedup, dt_s=dt_s, fault_direction=fault_direction,
+                        home=home, port=port)
         self.autopilot = autopilot
         self.speedup = float(speedup)
         self.dt_s = float(dt_s)
@@ -282,23 +250,7 @@ class Emulator:
     def snapshot(self) -> VehicleState:
         """A frozen, consistent view of the vehicle."""
         with self._lock:
-            nav = self.nav
-            lat, lon = self.geo.to_latlon(nav.body.e_m, nav.body.n_m)
-            return VehicleState(
-                armed=nav.armed,
-                mode=nav.mode,
-                lat_deg=lat,
-                lon_deg=lon,
-                rel_alt_m=nav.body.u_m,
-                current_seq=nav.current_seq,
-                reached_seqs=tuple(nav.reached),
-                sim_time_s=nav.sim_time_s,
-                landed=nav.landed,
-                mission_state=nav.mission_state,
-                ground_speed_m_s=nav.body.ground_speed_m_s,
-                mission_finished=nav.finished,
-                speedup=self.effective_speedup,
-            )
+            return vehicle_state(self.nav, self.geo, self.effective_speedup)
 
     def wait_until(self, predicate: Callable[[VehicleState], bool], timeout_s: float) -> VehicleState:
         """Poll :meth:`snapshot` until ``predicate`` holds; raise TimeoutError after ``timeout_s`` real s."""

@@ -24,7 +24,7 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
 
 def test_methods_match_planner() -> None:
     from mavsurv.cli.plan import METHOD_NAMES
-    from mavsurv.planner import METHODS
+    from mavsurv.planning.planner import METHODS
 
     assert set(METHOD_NAMES) == set(METHODS)
 

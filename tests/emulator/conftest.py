@@ -1,6 +1,6 @@
 """Fixtures for emulator tests: emulators on ephemeral ports and a small pymavlink ground station.
 
-The ground station here is deliberately independent of ``mavsurv.link`` (written
+The ground station here is deliberately independent of ``mavsurv.link.vehicle_link`` (written
 by another part of the project): it is a plain pymavlink client with the
 devguide's retry rules, so the emulator is checked against a second,
 separate implementation of the protocol.
@@ -15,7 +15,7 @@ from typing import Any
 
 import pytest
 
-from mavsurv.mission import MavCmd, MavFrame, MissionItem, deg_to_e7
+from mavsurv.mission.items import MavCmd, MavFrame, MissionItem, deg_to_e7
 
 HOME = (47.397742, 8.545594, 488.0)
 
@@ -71,10 +71,10 @@ def same_item(a: MissionItem, b: MissionItem, *, ignore_current: bool = True) ->
 
 
 class Gcs:
-    """A minimal pymavlink ground station with devguide retries (independent of mavsurv.link)."""
+    """A minimal pymavlink ground station with devguide retries (independent of mavsurv.link.vehicle_link)."""
 
     def __init__(self, address: str, source_system: int = 255, timeout_s: float = 5.0) -> None:
-        from mavsurv._mavlink import mavutil
+        from mavsurv.wire.dialect import mavutil
 
         self.conn = mavutil.mavlink_connection(f"udpout:{address}", source_system=source_system, source_component=190)
         self.mav = self.conn.mav

@@ -14,7 +14,7 @@ import time
 import pytest
 from click.testing import CliRunner
 
-from mavsurv._mavlink import mavlink
+from mavsurv.wire.dialect import mavlink
 from mavsurv.cli import main
 
 pytestmark = pytest.mark.timeout(60)

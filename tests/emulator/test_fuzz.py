@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from mavsurv._mavlink import mavlink
+from mavsurv.wire.dialect import mavlink
 
 pytestmark = pytest.mark.timeout(120)
 

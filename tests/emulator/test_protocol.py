@@ -8,7 +8,7 @@ from dataclasses import asdict
 import pytest
 
 from mavsurv.emulator.protocol import Ack, Changed, Count, Item, MissionServer, Note, Request, item_from_fields
-from mavsurv.mission import MavCmd, MavFrame, MavMissionResult, MissionItem, deg_to_e7
+from mavsurv.mission.items import MavCmd, MavFrame, MavMissionResult, MissionItem, deg_to_e7
 
 R = MavMissionResult
 GCS = ("gcs", 255, 190)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import time
 
-from mavsurv._mavlink import mavutil
+from mavsurv.wire.dialect import mavutil
 from mavsurv.emulator import Emulator
 from mavsurv.emulator.telemetry import POSITION_MAX_REAL_HZ
 

@@ -18,7 +18,7 @@ from mavsurv.emulator.telemetry import (
 )
 
 PKG = Path(mavsurv.emulator.__file__).parent
-ALLOWED_MAVSURV = {"mavsurv.mission", "mavsurv._mavlink", "mavsurv.errors", "mavsurv.atomic"}
+ALLOWED_MAVSURV = {"mavsurv.mission.items", "mavsurv.wire.dialect", "mavsurv.errors", "mavsurv.atomic"}
 PURE = ("dynamics", "protocol", "modes", "navigator", "execution", "commands", "faults")
 
 
@@ -46,7 +46,7 @@ def test_pure_modules_run_without_pymavlink():
         f"for m in {PURE!r}:\n"
         "    __import__('mavsurv.emulator.' + m)\n"
         "assert 'pymavlink' not in sys.modules, 'pymavlink imported'\n"
-        "assert not {'mavsurv.mdp', 'mavsurv.planner', 'mavsurv.learners'} & set(sys.modules)\n"
+        "assert not {'mavsurv.planning.mdp', 'mavsurv.planning.planner', 'mavsurv.planning.learners'} & set(sys.modules)\n"
     )
     # Import the pure modules by file so the package __init__ (which pulls in vehicle.py) stays out.
     loader = (

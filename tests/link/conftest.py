@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from mavsurv.mission import MavCmd, MavFrame, Mission, MissionItem, MissionType, deg_to_e7
+from mavsurv.mission.items import MavCmd, MavFrame, Mission, MissionItem, MissionType, deg_to_e7
 
 HOME = (47.397742, 8.545594, 488.0)
 

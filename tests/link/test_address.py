@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from mavsurv.address import Address, from_options, parse_address, parse_url
+from mavsurv.link.address import Address, from_options, parse_address, parse_url
 from mavsurv.errors import AddressError
 
 
@@ -64,7 +64,7 @@ def test_str_names_kind_and_endpoint() -> None:
 
 
 def test_unresolvable_host_is_an_address_error() -> None:
-    from mavsurv.address import from_options
+    from mavsurv.link.address import from_options
     from mavsurv.errors import AddressError
 
     with pytest.raises(AddressError, match="does not resolve"):

@@ -6,8 +6,8 @@ import pytest
 
 from mavsurv.errors import CommandRejected, MissionRejected
 from mavsurv.link import LinkParams
-from mavsurv.link_mavsdk import MavsdkLink
-from mavsurv.link_verify import mission_differences
+from mavsurv.link.mavsdk_backend import MavsdkLink
+from mavsurv.link.verify import mission_differences
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])

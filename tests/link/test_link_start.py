@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from mavsurv.errors import CommandRejected
-from mavsurv.link import VehicleLink
+from mavsurv.link.vehicle_link import VehicleLink
 
 
 @pytest.mark.parametrize(("autopilot", "mode"), [("px4", "MISSION"), ("ardupilot", "AUTO")])

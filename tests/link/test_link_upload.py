@@ -13,8 +13,8 @@ import pytest
 
 from mavsurv.errors import LinkTimeout, MissionRejected
 from mavsurv.link import LinkParams, VehicleLink
-from mavsurv.link_verify import mission_differences
-from mavsurv.mission import MavFrame, MissionType
+from mavsurv.link.verify import mission_differences
+from mavsurv.mission.items import MavFrame, MissionType
 
 
 def _same_items(sent, got, home_slot: bool) -> None:
@@ -120,7 +120,7 @@ def test_no_space_while_booting_is_retried(emulator, make_mission) -> None:
 
 
 def test_second_uploader_is_denied(emulator, make_mission) -> None:
-    from mavsurv._mavlink import mavutil
+    from mavsurv.wire.dialect import mavutil
 
     mission = make_mission("px4")
     with emulator(autopilot="px4") as emu:

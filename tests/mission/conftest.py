@@ -15,7 +15,9 @@ MAP_PATHS = sorted((ROOT / "missions").glob("*.yaml")) + sorted(DATA.glob("*.yam
 
 
 def king_path(smap, a, b):
-    """A shortest king-move path a -> b avoiding no-fly cells (BFS), both ends included."""
+    """A shortest legal king-move path a -> b (BFS), both ends included."""
+    from mavsurv.survey.grid import move_allowed
+
     prev = {a: None}
     queue = deque([a])
     while queue:
@@ -24,7 +26,7 @@ def king_path(smap, a, b):
             break
         for dr, dc in itertools.product((-1, 0, 1), repeat=2):
             nxt = (cur[0] + dr, cur[1] + dc)
-            if (dr or dc) and smap.grid.contains(nxt) and nxt not in smap.no_fly and nxt not in prev:
+            if (dr or dc) and nxt not in prev and move_allowed(smap.grid, smap.no_fly, cur, (dr, dc)):
                 prev[nxt] = cur
                 queue.append(nxt)
     path = [b]
@@ -35,7 +37,7 @@ def king_path(smap, a, b):
 
 def tour_route(smap):
     """A planner-free route: start -> every target in file order -> end, by shortest king paths."""
-    from mavsurv.route import Route
+    from mavsurv.planning.route import Route
 
     stops = [smap.start, *smap.target_cells, smap.end]
     cells = [smap.start]
@@ -47,7 +49,7 @@ def tour_route(smap):
 @pytest.fixture(scope="session")
 def maps():
     """Every bundled map plus the test maps, by name."""
-    from mavsurv.survey_map import SurveyMap
+    from mavsurv.survey.survey_map import SurveyMap
 
     return {p.stem: SurveyMap.from_yaml(p) for p in MAP_PATHS}
 
@@ -55,8 +57,8 @@ def maps():
 @pytest.fixture(scope="session")
 def routes(maps):
     """A route per map: the exact optimum for the paper map, a target tour for the others."""
-    from mavsurv.mdp import PatrolMDP, optimum
-    from mavsurv.route import Route
+    from mavsurv.planning.mdp import PatrolMDP, optimum
+    from mavsurv.planning.route import Route
 
     out = {}
     for name, smap in maps.items():
@@ -76,7 +78,7 @@ def paper_route(routes):
 @pytest.fixture(scope="session")
 def option_sets():
     """Builder options exercised by the round-trip and interop tests (both autopilots)."""
-    from mavsurv.mission_builder import MissionOptions
+    from mavsurv.mission.builder import MissionOptions
 
     sets = []
     for ap in ("px4", "ardupilot"):
@@ -93,7 +95,7 @@ def option_sets():
 def missions(routes, option_sets):
     """(label, Mission) for every map x option set (loops skipped where the straight leg is unsafe)."""
     from mavsurv.errors import InputError
-    from mavsurv.mission_builder import build_mission
+    from mavsurv.mission.builder import build_mission
 
     out = []
     for name, route in routes.items():

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from mavsurv import formats
+from mavsurv.mission import formats
 from mavsurv.cli import main
-from mavsurv.mission_builder import MissionOptions, build_mission
+from mavsurv.mission.builder import MissionOptions, build_mission
 
 DATA = Path(__file__).resolve().parent / "data"
 

@@ -9,7 +9,7 @@ import pytest
 
 
 @pytest.mark.parametrize(
-    "name", ["mavsurv.mission", "mavsurv.mission_builder", "mavsurv.fence", "mavsurv.formats._common"]
+    "name", ["mavsurv.mission.items", "mavsurv.mission.builder", "mavsurv.mission.fence", "mavsurv.mission.formats._common"]
 )
 def test_doctests(name):
     mod = importlib.import_module(name)

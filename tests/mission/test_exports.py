@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 import xml.etree.ElementTree as ET
 
-from mavsurv import formats
-from mavsurv.mission import MavCmd
-from mavsurv.mission_builder import MissionOptions, build_mission
+from mavsurv.mission import formats
+from mavsurv.mission.items import MavCmd
+from mavsurv.mission.builder import MissionOptions, build_mission
 
 KML = "{http://www.opengis.net/kml/2.2}"
 
@@ -65,7 +65,7 @@ def test_kml_path_and_placemarks(paper_route):
 
 
 def test_png_render(paper_route, tmp_path):
-    from mavsurv.mission_plot import write_png
+    from mavsurv.mission.plot import write_png
 
     m = build_mission(paper_route, MissionOptions(loop=2))
     out = tmp_path / "m.png"

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from mavsurv.fence import fence_items, fence_polygons, no_fly_regions, region_outlines, split_polygons
-from mavsurv.mission import MavCmd, MavFrame, MissionType
-from mavsurv.mission_builder import MissionOptions, build_mission
+from mavsurv.mission.fence import fence_items, fence_polygons, no_fly_regions, region_outlines, split_polygons
+from mavsurv.mission.items import MavCmd, MavFrame, MissionType
+from mavsurv.mission.builder import MissionOptions, build_mission
 
 
 def _dist_m(grid, a, b):
@@ -87,7 +87,7 @@ def test_fence_items(maps):
 
 
 def build_route(smap):
-    from mavsurv.route import Route
+    from mavsurv.planning.route import Route
 
     return Route(survey_map=smap, cells=(smap.start, (1, 0)))
 

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from mavsurv import formats
+from mavsurv.mission import formats
 from mavsurv.errors import PlanFormatError
-from mavsurv.mission import MavCmd, MavFrame, MissionType
+from mavsurv.mission.items import MavCmd, MavFrame, MissionType
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -37,7 +37,7 @@ def test_plan_wpl_plan_round_trip_is_exact(missions):
 
 
 def test_plan_layout(paper_route):
-    from mavsurv.mission_builder import MissionOptions, build_mission
+    from mavsurv.mission.builder import MissionOptions, build_mission
 
     for ap, fw, first_id in (("px4", 12, 0), ("ardupilot", 3, 1)):
         m = build_mission(paper_route, MissionOptions(autopilot=ap, loop=2))
@@ -63,7 +63,7 @@ def test_plan_layout(paper_route):
 
 
 def test_wpl_layout(paper_route):
-    from mavsurv.mission_builder import MissionOptions, build_mission
+    from mavsurv.mission.builder import MissionOptions, build_mission
 
     m = build_mission(paper_route, MissionOptions(autopilot="px4", loop=2))
     lines = formats.dumps(m, "wpl").splitlines()
@@ -100,7 +100,7 @@ def test_reads_a_plan_laid_out_like_qgroundcontrol():
 
 
 def _plan_doc(paper_route, **kw):
-    from mavsurv.mission_builder import MissionOptions, build_mission
+    from mavsurv.mission.builder import MissionOptions, build_mission
 
     return json.loads(formats.dumps(build_mission(paper_route, MissionOptions(loop=1, **kw)), "plan"))
 
@@ -140,7 +140,7 @@ def _bad_plans(route):
 
 
 def _bad_wpls(route):
-    from mavsurv.mission_builder import MissionOptions, build_mission
+    from mavsurv.mission.builder import MissionOptions, build_mission
 
     good = formats.dumps(build_mission(route, MissionOptions(loop=1)), "wpl")
     lines = good.splitlines()
@@ -200,8 +200,8 @@ def test_case_counts_match(paper_route):
 
 def test_jump_to_home_is_refused():
     from mavsurv.errors import InputError
-    from mavsurv.mission import Mission, MissionItem
-    from mavsurv.mission_builder import convert_autopilot, home_item
+    from mavsurv.mission.items import Mission, MissionItem
+    from mavsurv.mission.builder import convert_autopilot, home_item
 
     text = "QGC WPL 110\n0\t0\t0\t16\t0\t0\t0\t0\t47.1\t8.1\t400\t1\n1\t0\t2\t177\t0\t2\t0\t0\t0\t0\t0\t1\n"
     with pytest.raises(PlanFormatError, match="DO_JUMP to row 0 \\(home\\) not supported"):
@@ -216,7 +216,7 @@ def test_writes_are_atomic(missions, tmp_path, monkeypatch):
     label, m = missions[0]
     target = tmp_path / "keep.plan"
     target.write_text("old", encoding="utf-8")
-    import mavsurv.formats as fm
+    import mavsurv.mission.formats as fm
 
     def boom(*_a, **_k):
         raise RuntimeError("disk full")
@@ -238,7 +238,7 @@ def test_export_all(missions, tmp_path):
 
 
 def test_read_route_json_builds_with_defaults(paper_route, tmp_path):
-    from mavsurv.mission_builder import MissionOptions, build_mission
+    from mavsurv.mission.builder import MissionOptions, build_mission
 
     p = tmp_path / "route.json"
     p.write_text(paper_route.to_json(), encoding="utf-8")

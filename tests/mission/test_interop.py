@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from mavsurv import formats
-from mavsurv.mission import MavCmd, same_frame
+from mavsurv.mission import formats
+from mavsurv.mission.items import MavCmd, same_frame
 
 
 def _f32(v: float) -> float:
@@ -95,7 +95,7 @@ def test_mavsdk_reads_the_qgc_layout_fixture(mavsdk_link):
 
 
 def test_pymavlink_mavwp_loads_every_waypoints_file(missions, tmp_path):
-    from mavsurv._mavlink import mavutil  # sets MAVLINK20 before pymavlink is imported
+    from mavsurv.wire.dialect import mavutil  # sets MAVLINK20 before pymavlink is imported
     from pymavlink import mavwp
 
     assert mavutil is not None

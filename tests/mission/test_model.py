@@ -6,11 +6,11 @@ import math
 
 import pytest
 
-from mavsurv.mission import MavCmd, MavFrame, MavMissionResult, MissionItem, MissionType, deg_to_e7, e7_to_deg
+from mavsurv.mission.items import MavCmd, MavFrame, MavMissionResult, MissionItem, MissionType, deg_to_e7, e7_to_deg
 
 
 def test_enum_values_match_pymavlink():
-    from mavsurv._mavlink import mavlink
+    from mavsurv.wire.dialect import mavlink
 
     for cmd in MavCmd:
         assert getattr(mavlink, f"MAV_CMD_{cmd.name}") == cmd.value, cmd

@@ -1,0 +1,70 @@
+"""The emulator's public view of itself: :class:`VehicleState` snapshots, and the
+checks on its constructor arguments."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mavsurv.emulator.dynamics import Geo
+from mavsurv.emulator.navigator import Navigator
+from mavsurv.mission.items import AUTOPILOTS
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class VehicleState:
+    """A consistent snapshot of the emulated vehicle."""
+
+    armed: bool
+    mode: str
+    lat_deg: float
+    lon_deg: float
+    rel_alt_m: float
+    current_seq: int
+    reached_seqs: tuple[int, ...]
+    sim_time_s: float
+    landed: bool
+    mission_state: int
+    ground_speed_m_s: float
+    mission_finished: bool
+    speedup: float = 1.0
+    """The effective speed-up (simulated s per real s) the clock runs at now: the
+    requested one, or lower when position telemetry would exceed its real-time ceiling."""
+
+
+def vehicle_state(nav: Navigator, geo: Geo, speedup: float) -> VehicleState:
+    """A frozen view of the navigator (the caller holds the emulator's lock)."""
+    lat, lon = geo.to_latlon(nav.body.e_m, nav.body.n_m)
+    return VehicleState(
+        armed=nav.armed,
+        mode=nav.mode,
+        lat_deg=lat,
+        lon_deg=lon,
+        rel_alt_m=nav.body.u_m,
+        current_seq=nav.current_seq,
+        reached_seqs=tuple(nav.reached),
+        sim_time_s=nav.sim_time_s,
+        landed=nav.landed,
+        mission_state=nav.mission_state,
+        ground_speed_m_s=nav.body.ground_speed_m_s,
+        mission_finished=nav.finished,
+        speedup=speedup,
+    )
+
+
+def check_arguments(
+    *, autopilot: str, speedup: float, dt_s: float, fault_direction: str, home: tuple[float, ...], port: int
+) -> None:
+    """Raise ValueError naming the first constructor argument that is not understood."""
+    if autopilot not in AUTOPILOTS:
+        raise ValueError(f"autopilot={autopilot!r} not understood (px4 or ardupilot).")
+    if not (math.isfinite(speedup) and 0.1 <= speedup <= 10000):
+        raise ValueError(f"speedup={speedup} not understood (0.1 .. 10000).")
+    if not (math.isfinite(dt_s) and 0.001 <= dt_s <= 1.0):
+        raise ValueError(f"dt_s={dt_s} not understood.")
+    if fault_direction not in ("both", "in", "out"):
+        raise ValueError(f"fault_direction={fault_direction!r} not understood.")
+    if len(home) != 3:
+        raise ValueError(f"home={home!r} not understood (lat_deg, lon_deg, alt_m).")
+    if not 0 <= port <= 65535:
+        raise ValueError(f"port={port} not understood.")

@@ -1,0 +1,250 @@
+"""The message pump under :class:`mavsurv.link.vehicle_link.VehicleLink`: one connection, our heartbeat, a filtered inbox.
+
+It reads the pymavlink connection itself instead of ``recv_match``: over UDP one
+blocking read per datagram, ended by the kernel after a short slice
+(SO_RCVTIMEO), so deadlines hold to within :data:`READ_SLICE_S`; an item
+request of an upload is recognised without pymavlink's parser
+(:mod:`mavsurv.wire.frames`).  Every message from the vehicle updates the
+vehicle state kept here (armed, custom mode, STATUSTEXT lines, the latest
+message of each type) and goes to the registered listeners.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import socket
+import struct
+import time
+from collections import deque
+from collections.abc import Callable, Iterable
+from typing import Any
+
+from mavsurv.errors import LinkError
+from mavsurv.wire import frames
+from mavsurv.wire.dialect import mavlink, mavutil
+
+
+class MessagePump:
+    """A pymavlink connection to one vehicle with our GCS heartbeat and a filtered inbox.
+
+    Attributes:
+        address: the peer, for messages ("udp 127.0.0.1:14540").
+        target_system: the vehicle's sysid (0 until its HEARTBEAT was heard).
+        target_component: the vehicle's compid.
+        armed: the vehicle's last HEARTBEAT said armed.
+        custom_mode: the vehicle's last HEARTBEAT custom_mode.
+        statustexts: the vehicle's latest STATUSTEXT lines.
+    """
+
+    def __init__(self, conn: Any, address: str, heartbeat_period_s: float = 1.0) -> None:
+        self._conn = conn
+        self.address = address
+        self.heartbeat_period_s = heartbeat_period_s
+        self.target_system = 0
+        self.target_component = 0
+        self.vehicle_type = 0
+        self.armed = False
+        self.custom_mode = 0
+        self.statustexts: deque[str] = deque(maxlen=20)
+        self._last_hb_sent = -math.inf
+        self._listeners: list[Callable[[Any], None]] = []
+        self._queue: deque[Any] = deque()
+        self._latest: dict[str, Any] = {}
+        # Hand-framed requests/items only over datagram links without MAVLink signing.
+        self._udp = isinstance(conn, mavutil.mavudp) and not getattr(conn, "broadcast", False)
+        self._fast = self._udp and not conn.mav.signing.sign_outgoing
+        self._slice_s = READ_SLICE_S if self._udp and _set_read_slice(conn.port, READ_SLICE_S) else 0.0
+        self._framer = frames.Framer(conn.mav)
+
+    def close(self) -> None:
+        """Close the connection."""
+        with contextlib.suppress(OSError):  # closing a socket the OS already dropped is harmless
+            self._conn.close()
+
+    # -- message pump -----------------------------------------------------------
+    def add_listener(self, fn: Callable[[Any], None]) -> None:
+        """Call ``fn(msg)`` for every message from the vehicle (e.g. to collect telemetry)."""
+        self._listeners.append(fn)
+
+    def remove_listener(self, fn: Callable[[Any], None]) -> None:
+        """Stop calling ``fn``."""
+        self._listeners.remove(fn)
+
+    def _heartbeat_tick(self, now: float) -> None:
+        if now - self._last_hb_sent >= self.heartbeat_period_s:
+            self._last_hb_sent = now
+            self._conn.mav.heartbeat_send(
+                type=mavlink.MAV_TYPE_GCS, autopilot=mavlink.MAV_AUTOPILOT_INVALID,
+                base_mode=0, custom_mode=0, system_status=mavlink.MAV_STATE_ACTIVE,
+            )
+
+    def _note_heartbeat(self, msg: Any) -> None:
+        self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        self.custom_mode = msg.custom_mode
+
+    def _accept(self, msg: Any) -> bool:
+        """Whether a message is from our vehicle (before connecting: any) and meant for us."""
+        if msg.get_type() == "BAD_DATA":
+            return False
+        if self.target_system and (
+            msg.get_srcSystem() != self.target_system or msg.get_srcComponent() != self.target_component
+        ):
+            return False
+        ts = getattr(msg, "target_system", 0)
+        if ts not in (0, self._conn.source_system):
+            return False
+        if self.target_system:
+            kind = msg.get_type()
+            self._latest[kind] = msg
+            if kind == "HEARTBEAT":
+                self._note_heartbeat(msg)
+            elif kind == "STATUSTEXT":
+                self.statustexts.append(str(msg.text).rstrip("\x00"))
+            for fn in self._listeners:
+                fn(msg)
+        return True
+
+    def _read(self, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` for data and parse what came into the queue; False if nothing came.
+
+        A thin pump instead of pymavlink's ``recv_match``: over UDP one datagram per
+        call straight from the socket (one wait + one read in C), a vehicle's item
+        request recognised without pymavlink's parser (see :mod:`mavsurv.wire.frames`)
+        — this is what keeps a 500-item upload quick.  Other links use pymavlink's
+        ``select`` + ``recv`` + ``parse_buffer``.
+        """
+        conn = self._conn
+        if self._udp:
+            sock = conn.port
+            try:
+                if timeout_s <= 0:
+                    data, addr = sock.recvfrom(65535, socket.MSG_DONTWAIT)
+                elif self._slice_s:
+                    # a blocking read that the kernel ends after one slice: one system call
+                    data, addr = sock.recvfrom(65535)
+                else:
+                    sock.settimeout(timeout_s)
+                    data, addr = sock.recvfrom(65535)
+            except (TimeoutError, BlockingIOError, InterruptedError):
+                return False
+            except ConnectionRefusedError:  # ICMP port unreachable from an earlier send
+                return False
+            if conn.udp_server:  # keep pymavlink's peer list, so replies go to whoever spoke
+                conn.clients.add(addr)
+                conn.clients_last_alive[addr] = time.time()
+            mav = conn.mav
+            fast = frames.parse_request(data) if self._fast and mav.buf_len() == 0 else None
+            if fast is not None:
+                self._queue.append(fast)
+                return True
+            msgs = mav.parse_buffer(data)
+            if msgs:
+                self._queue.extend(msgs)
+            return True
+        if not conn.select(max(timeout_s, 0.0)):
+            return False
+        data = conn.recv()
+        if not data:
+            return False
+        if conn.first_byte:
+            conn.auto_mavlink_version(data)
+        msgs = conn.mav.parse_buffer(data)
+        if msgs:
+            self._queue.extend(msgs)
+        return True
+
+    def _recv(self, deadline: float, types: frozenset[str] | None) -> Any:
+        """The next accepted message of one of ``types`` before ``deadline`` (monotonic), else None."""
+        queue = self._queue
+        while True:
+            while queue:
+                msg = queue.popleft()
+                if self._accept(msg) and (types is None or msg.get_type() in types):
+                    return msg
+            now = time.monotonic()
+            self._heartbeat_tick(now)
+            remaining = deadline - now
+            if remaining <= 0:
+                return None
+            try:
+                self._read(min(remaining, 0.2))
+            except (OSError, ConnectionError) as exc:
+                raise LinkError(f"link to {self.address} failed: {exc}") from None
+
+    def _next_request_fast(self, deadline: float, types: frozenset[str]) -> Any:
+        """:meth:`_recv` for the upload loop over UDP: an item request straight off the socket.
+
+        Everything that is not a request from our vehicle to us goes through the
+        general path (:meth:`_accept`, listeners, the queue) as before.
+        """
+        conn = self._conn
+        sock = conn.port
+        mav = conn.mav
+        vehicle = (self.target_system, self.target_component)
+        ours = (0, conn.source_system)
+        while True:
+            if self._queue:
+                return self._recv(deadline, types)
+            now = time.monotonic()
+            if now - self._last_hb_sent >= self.heartbeat_period_s:
+                self._heartbeat_tick(now)
+            if now >= deadline:
+                return None
+            try:
+                data, addr = sock.recvfrom(65535)
+            except (TimeoutError, BlockingIOError, InterruptedError, ConnectionRefusedError):
+                continue
+            except OSError as exc:
+                raise LinkError(f"link to {self.address} failed: {exc}") from None
+            if conn.udp_server:
+                conn.clients.add(addr)
+                conn.clients_last_alive[addr] = time.time()
+            req = frames.parse_request(data) if mav.buf_len() == 0 else None
+            if req is not None and (req.src_system, req.src_component) == vehicle and req.target_system in ours:
+                for fn in self._listeners:
+                    fn(req)
+                return req
+            if req is not None:
+                continue  # a request meant for someone else
+            msgs = mav.parse_buffer(data)
+            if msgs:
+                self._queue.extend(msgs)
+
+    def recv(self, types: Iterable[str] | None = None, timeout_s: float = 1.0) -> Any:
+        """The next message from the vehicle of one of ``types`` (all when None), or None after ``timeout_s``."""
+        return self._recv(time.monotonic() + timeout_s, frozenset(types) if types is not None else None)
+
+    def _drain(self) -> None:
+        """Consume what is already queued, so stale replies of an earlier transaction are not taken as answers."""
+        for _ in range(10000):  # bounded: a vehicle flooding us cannot stall the caller
+            while self._queue:
+                self._accept(self._queue.popleft())
+            if not self._read(0.0):
+                return
+
+    def latest(self, msg_type: str) -> Any:
+        """The last message of a type heard from the vehicle, or None."""
+        return self._latest.get(msg_type)
+
+    def _ids(self) -> dict[str, int]:
+        return {"target_system": self.target_system, "target_component": self.target_component}
+
+    # -- mission protocol -------------------------------------------------------
+
+
+READ_SLICE_S = 0.02
+"""Longest single blocking read on a UDP link: deadlines are met to within this."""
+
+
+def _set_read_slice(sock: socket.socket, slice_s: float) -> bool:
+    """Make ``sock`` blocking with a kernel receive timeout (SO_RCVTIMEO); False where unsupported."""
+    try:
+        sec = int(slice_s)
+        usec = int(round((slice_s - sec) * 1e6))
+        sock.setblocking(True)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", sec, usec))
+    except (OSError, struct.error):
+        sock.setblocking(False)
+        return False
+    return True

@@ -1,0 +1,375 @@
+"""A synchronous MAVLink mission link to one vehicle (pymavlink, MAVLink 2).
+
+``VehicleLink.connect(url)`` waits for the vehicle's HEARTBEAT; then
+:meth:`~VehicleLink.upload`, :meth:`~VehicleLink.download`, :meth:`~VehicleLink.clear`
+and :meth:`~VehicleLink.start` speak the MAVLink mission and command protocols:
+
+* every mission message carries ``mission_type`` (mission 0, fence 1, rally 2);
+* items go out as MISSION_ITEM_INT, whether the vehicle asks with
+  MISSION_REQUEST_INT or the legacy MISSION_REQUEST (ArduPilot asks with the latter);
+* timeouts and retries follow the devguide: 1.5 s for a transaction step, 250 ms per
+  item, 5 retries (:class:`LinkParams`); the retry budget restarts whenever the
+  transfer makes progress, and running out of it raises :class:`~mavsurv.errors.LinkTimeout`
+  — a link lost mid-upload is never reported as success;
+* MAV_MISSION_NO_SPACE in answer to MISSION_COUNT is retried for ``ready_timeout_s``
+  (ArduPilot SITL answers it while its storage is not ready in its first seconds),
+  then raised as :class:`~mavsurv.errors.MissionRejected` naming the result.
+
+We are a ground station (sysid 255, MAV_COMP_ID_MISSIONPLANNER 190) and send our
+own HEARTBEAT once a second, which also makes a ``udpout:`` peer learn our address.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from mavsurv.errors import LinkError, LinkTimeout, MissionRejected, VerifyError
+from mavsurv.link.address import Address, parse_url
+from mavsurv.link.commands import HOME_TIMEOUT_S, CommandLink
+from mavsurv.link.records import (
+    AUTOPILOT_NAMES,
+    GCS_COMPONENT_ID,
+    GCS_SYSTEM_ID,
+    LinkParams,
+    ProgressFn,
+    UploadResult,
+    item_from_msg,
+    result_name,
+    uses_home_slot,
+)
+from mavsurv.link.verify import mission_differences
+from mavsurv.mission.items import MavMissionResult, Mission, MissionItem, MissionType
+from mavsurv.wire import frames
+from mavsurv.wire.dialect import mavlink, mavutil
+
+log = logging.getLogger(__name__)
+
+_TYPE_LABEL = {0: "mission", 1: "fence", 2: "rally", 255: "all"}
+_REQUESTS = frozenset({"MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"})
+
+
+class VehicleLink(CommandLink):
+    """A connected vehicle.  Use :meth:`connect`; close with :meth:`close` or ``with``.
+
+    Besides the :class:`~mavsurv.link.pump.MessagePump` attributes (address,
+    target_system/component, armed, statustexts, ...):
+
+    Attributes:
+        autopilot: "px4", "ardupilot" or "generic" (from HEARTBEAT.autopilot).
+        params: protocol timeouts and retries.
+    """
+
+    # -- connection -------------------------------------------------------------
+    @classmethod
+    def connect(
+        cls,
+        url: str | Address,
+        *,
+        timeout_s: float = 10.0,
+        params: LinkParams | None = None,
+        source_system: int = GCS_SYSTEM_ID,
+        source_component: int = GCS_COMPONENT_ID,
+    ) -> VehicleLink:
+        """Open the link and wait for the vehicle's HEARTBEAT.
+
+        Args:
+            url: ``udpout:HOST:PORT``, ``udpin:HOST:PORT``, ``tcp:HOST:PORT`` or an :class:`Address`.
+            timeout_s: how long to wait for a vehicle HEARTBEAT.
+            params: protocol timeouts and retries.
+            source_system: our sysid.
+            source_component: our compid.
+
+        Raises:
+            AddressError: the URL is malformed.
+            LinkError: the port cannot be opened or connected.
+            LinkTimeout: no vehicle HEARTBEAT within ``timeout_s`` (message names the address).
+        """
+        addr = url if isinstance(url, Address) else parse_url(url)
+        try:
+            conn = mavutil.mavlink_connection(
+                addr.url, source_system=source_system, source_component=source_component,
+                retries=1, autoreconnect=False,
+            )
+        except OSError as exc:
+            raise LinkError(f"cannot open {addr}: {exc.strerror or exc}") from None
+        link = cls(conn, str(addr), params or LinkParams())
+        try:
+            link._wait_vehicle(timeout_s)
+        except BaseException:
+            link.close()
+            raise
+        return link
+
+    def __enter__(self) -> VehicleLink:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _wait_vehicle(self, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            msg = self._recv(deadline, frozenset({"HEARTBEAT"}))
+            if msg is None:
+                raise LinkTimeout("heartbeat", self.address, detail=f"no vehicle HEARTBEAT in {timeout_s:g} s")
+            # Skip other ground stations, cameras etc.: only an autopilot carries a mission.
+            if msg.type == mavlink.MAV_TYPE_GCS or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
+                continue
+            self.target_system = msg.get_srcSystem()
+            self.target_component = msg.get_srcComponent()
+            self.autopilot_id = msg.autopilot
+            self.autopilot = AUTOPILOT_NAMES.get(msg.autopilot, "generic")
+            self._note_heartbeat(msg)
+            self._conn.target_system = self.target_system
+            self._conn.target_component = self.target_component
+            return
+
+    def _encode_item(self, it: MissionItem) -> Any:
+        return self._conn.mav.mission_item_int_encode(**self._ids(), **it.wire_fields())
+
+    def _upload_items(
+        self, items: Sequence[MissionItem], mission_type: int, progress: Callable[[int], None]
+    ) -> bool:
+        """One upload transaction; returns whether the final ACK arrived (False: all items sent, ACK lost)."""
+        p = self.params
+        op = f"{_TYPE_LABEL[mission_type]} upload"
+        count = len(items)
+        # Encoded up front, so answering a request is one frame + one send.
+        if self._fast:
+            payloads = [frames.item_payload(it, self.target_system, self.target_component) for it in items]
+            framer, write = self._framer, self._conn.write
+
+            def send_item(seq: int) -> None:
+                write(framer.frame(frames.MSG_MISSION_ITEM_INT, payloads[seq]))
+        else:
+            encoded = [self._encode_item(it) for it in items]
+
+            def send_item(seq: int) -> None:
+                self._conn.mav.send(encoded[seq])
+        self._drain()
+        began = time.monotonic()
+
+        def send_count() -> None:
+            self._conn.mav.mission_count_send(**self._ids(), count=count, mission_type=mission_type)
+
+        send_count()
+        requested: int | None = None  # the seq last asked for
+        highest = -1  # the highest seq sent
+        retries = p.retries
+        deadline = time.monotonic() + p.timeout_s
+        next_reply = self._next_request_fast if self._fast and self._slice_s else self._recv
+        while True:
+            msg = next_reply(deadline, _REQUESTS)
+            now = time.monotonic()
+            if msg is None:
+                if retries == 0:
+                    if count and highest == count - 1:
+                        return False
+                    raise LinkTimeout(op, self.address, seq=requested,
+                                      detail="the vehicle stopped answering" if requested is not None
+                                      else "no item request after MISSION_COUNT")
+                retries -= 1
+                log.debug("%s: timeout waiting after item %s; re-sending", op, requested)
+                if requested is None:
+                    send_count()
+                    deadline = now + p.timeout_s
+                else:
+                    send_item(requested)
+                    deadline = now + (p.timeout_s if requested == count - 1 else p.item_timeout_s)
+                continue
+            if msg.mission_type != mission_type:
+                continue
+            if msg.get_type() == "MISSION_ACK":
+                if msg.type == MavMissionResult.MAV_MISSION_ACCEPTED:
+                    if count == 0 or highest == count - 1:
+                        return True
+                    continue  # a stale ACK of an earlier transaction
+                if (msg.type == MavMissionResult.MAV_MISSION_NO_SPACE and requested is None
+                        and now - began < p.ready_timeout_s):
+                    # ArduPilot SITL is not ready for missions in its first seconds: wait, ask again.
+                    self._recv(now + 0.5, frozenset())
+                    self._drain()
+                    send_count()
+                    retries = p.retries
+                    deadline = time.monotonic() + p.timeout_s
+                    continue
+                raise MissionRejected(result_name(msg.type), op,
+                                      detail=f"at item {requested}" if requested is not None else "")
+            seq = msg.seq
+            if not 0 <= seq < count:
+                continue  # a request left over from an earlier, longer upload
+            send_item(seq)
+            requested = seq
+            if seq > highest:
+                highest = seq
+                progress(seq + 1)
+            retries = p.retries
+            deadline = now + (p.timeout_s if seq == count - 1 else p.item_timeout_s)
+
+    def _download_items(self, mission_type: int, progress: Callable[[int, int], None] | None) -> list[MissionItem]:
+        p = self.params
+        op = f"{_TYPE_LABEL[mission_type]} download"
+        self._drain()
+        retries = p.retries
+        self._conn.mav.mission_request_list_send(**self._ids(), mission_type=mission_type)
+        deadline = time.monotonic() + p.timeout_s
+        while True:
+            msg = self._recv(deadline, frozenset({"MISSION_COUNT", "MISSION_ACK"}))
+            if msg is None:
+                if retries == 0:
+                    raise LinkTimeout(op, self.address, detail="no MISSION_COUNT")
+                retries -= 1
+                log.debug("%s: timeout waiting for MISSION_COUNT; re-sending the request", op)
+                self._conn.mav.mission_request_list_send(**self._ids(), mission_type=mission_type)
+                deadline = time.monotonic() + p.timeout_s
+                continue
+            if msg.mission_type != mission_type:
+                continue
+            if msg.get_type() == "MISSION_ACK":
+                if msg.type != MavMissionResult.MAV_MISSION_ACCEPTED:
+                    raise MissionRejected(result_name(msg.type), op)
+                continue
+            count = msg.count
+            break
+        items: list[MissionItem] = []
+        want = frozenset({"MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"})
+        while len(items) < count:
+            seq = len(items)
+            retries = p.retries
+            self._conn.mav.mission_request_int_send(**self._ids(), seq=seq, mission_type=mission_type)
+            deadline = time.monotonic() + p.item_timeout_s
+            while True:
+                msg = self._recv(deadline, want)
+                if msg is None:
+                    if retries == 0:
+                        raise LinkTimeout(op, self.address, seq=seq, detail="the vehicle stopped answering")
+                    retries -= 1
+                    log.debug("%s: timeout waiting for item %d; re-requesting", op, seq)
+                    self._conn.mav.mission_request_int_send(**self._ids(), seq=seq, mission_type=mission_type)
+                    deadline = time.monotonic() + p.item_timeout_s
+                    continue
+                if msg.mission_type != mission_type:
+                    continue
+                if msg.get_type() == "MISSION_ACK":
+                    if msg.type != MavMissionResult.MAV_MISSION_ACCEPTED:
+                        raise MissionRejected(result_name(msg.type), op, detail=f"at item {seq}")
+                    continue
+                if msg.seq == seq:
+                    items.append(item_from_msg(msg))
+                    if progress is not None:
+                        progress(len(items), count)
+                    break
+        self._conn.mav.mission_ack_send(
+            **self._ids(), type=MavMissionResult.MAV_MISSION_ACCEPTED, mission_type=mission_type
+        )
+        return items
+
+    def upload(
+        self,
+        mission: Mission,
+        *,
+        fence: bool = False,
+        verify: bool = True,
+        progress: ProgressFn | None = None,
+    ) -> UploadResult:
+        """Upload a mission (and its fence and rally points when ``fence``), then verify it by download.
+
+        Args:
+            mission: items in the vehicle's numbering (ArduPilot: home slot at seq 0).
+            fence: also upload ``mission.fence`` and ``mission.rally``.
+            verify: download and compare; without it, success means the vehicle ACKed.
+            progress: ``progress(done, total)`` over all items sent (and read back).
+
+        Raises:
+            LinkTimeout: the vehicle stopped answering (never a silent success).
+            MissionRejected: the vehicle answered with an error MAV_MISSION_RESULT.
+            VerifyError: the read-back differs.
+        """
+        t0 = time.monotonic()
+        parts: list[tuple[int, Sequence[MissionItem]]] = [(MissionType.MISSION, mission.items)]
+        if fence:
+            parts += [(MissionType.FENCE, mission.fence), (MissionType.RALLY, mission.rally)]
+            parts = [parts[0]] + [(t, its) for t, its in parts[1:] if its]
+        total = sum(len(its) for _, its in parts) * (2 if verify else 1)
+        done = 0
+
+        def report(n: int) -> None:
+            if progress is not None:
+                progress(done + n, total)
+
+        def report_down(n: int, _count: int) -> None:
+            report(n)
+
+        acked = True
+        for mtype, its in parts:
+            acked &= self._upload_items(its, mtype, report)
+            done += len(its)
+        if not acked and not verify:
+            raise LinkTimeout("upload", self.address, detail="all items sent but no MISSION_ACK; not verified")
+        if verify:
+            ardupilot = uses_home_slot(self.autopilot, mission)
+            for mtype, its in parts:
+                got = self._download_items(mtype, report_down)
+                diffs = mission_differences(its, got, home_slot=ardupilot and mtype == MissionType.MISSION,
+                                            ardupilot=ardupilot)
+                if diffs:
+                    more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
+                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} differs: {diffs[0]}{more}")
+                done += len(its)
+        return UploadResult(
+            counts={_TYPE_LABEL[t]: len(its) for t, its in parts}, verified=verify,
+            acknowledged=acked, elapsed_s=time.monotonic() - t0,
+        )
+
+    def download_items(self, mission_type: int = MissionType.MISSION,
+                       progress: ProgressFn | None = None) -> tuple[MissionItem, ...]:
+        """Download the items of one mission type as the vehicle numbers them."""
+        return tuple(self._download_items(int(mission_type), progress))
+
+    def download(self, *, fence: bool = False, progress: ProgressFn | None = None,
+                 home_timeout_s: float = HOME_TIMEOUT_S) -> Mission:
+        """Download the mission (and fence and rally points when ``fence``) as a :class:`Mission`.
+
+        The home position is a HOME_POSITION the vehicle sends now (asked for, see
+        :meth:`home_position`); without one, ArduPilot's home item at seq 0.
+
+        Raises:
+            LinkError: the vehicle gave no home position and the mission has no home item
+                (rather than recording a made-up home).
+        """
+        items = self.download_items(MissionType.MISSION, progress)
+        fence_items: tuple[MissionItem, ...] = ()
+        rally_items: tuple[MissionItem, ...] = ()
+        if fence:
+            fence_items = self.download_items(MissionType.FENCE)
+            rally_items = self.download_items(MissionType.RALLY)
+        autopilot = "ardupilot" if self.autopilot == "ardupilot" else "px4"
+        home = self.home_position(timeout_s=home_timeout_s)
+        if home is None and autopilot == "ardupilot" and items and items[0].has_position:
+            home = (items[0].lat_deg, items[0].lon_deg, items[0].z)
+        if home is None:
+            raise LinkTimeout("home position", self.address, detail=(
+                f"the vehicle sent no HOME_POSITION in {home_timeout_s:g} s (asked with MAV_CMD_REQUEST_MESSAGE "
+                "and MAV_CMD_GET_HOME_POSITION; has it a GPS fix?), so its home is unknown"))
+        return Mission(items=items, fence=fence_items, rally=rally_items, home_lat_deg=home[0],
+                       home_lon_deg=home[1], home_alt_m=home[2], autopilot=autopilot)  # type: ignore[arg-type]
+
+    def clear(self, mission_type: int = MissionType.ALL) -> None:
+        """Clear the vehicle's mission (MISSION_CLEAR_ALL; default: mission, fence and rally)."""
+        p = self.params
+        op = f"{_TYPE_LABEL[int(mission_type)]} clear"
+        self._drain()
+        for _attempt in range(p.retries + 1):
+            self._conn.mav.mission_clear_all_send(**self._ids(), mission_type=int(mission_type))
+            deadline = time.monotonic() + p.timeout_s
+            while (msg := self._recv(deadline, frozenset({"MISSION_ACK"}))) is not None:
+                if msg.mission_type not in (int(mission_type), 0) and int(mission_type) != 255:
+                    continue
+                if msg.type == MavMissionResult.MAV_MISSION_ACCEPTED:
+                    return
+                raise MissionRejected(result_name(msg.type), op)
+        raise LinkTimeout(op, self.address, detail="no MISSION_ACK")
+

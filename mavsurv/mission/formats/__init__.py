@@ -1,0 +1,121 @@
+"""Mission files: QGC ``.plan``, ``QGC WPL 110`` (``.waypoints``), GeoJSON and KML.
+
+Every format is a pure text transform (``dumps``/``loads``); :func:`write` and
+:func:`read` add the file, chosen by suffix, and every write is atomic.
+``.plan`` and ``.waypoints`` read back; GeoJSON and KML are exports.
+``read`` also takes a ``route.json``, built into a mission with default
+:class:`~mavsurv.mission.builder.MissionOptions`.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from mavsurv.atomic import write_text
+from mavsurv.errors import InputError, PlanFormatError
+from mavsurv.mission.items import AUTOPILOTS, Autopilot, Mission
+
+from . import geojson, kml, qgc_plan, wpl
+
+FORMATS: dict[str, str] = {"plan": ".plan", "wpl": ".waypoints", "geojson": ".geojson", "kml": ".kml"}
+"""Format name -> file suffix written."""
+READABLE = ("plan", "wpl")
+_SUFFIX_FORMAT = {".plan": "plan", ".waypoints": "wpl", ".txt": "wpl", ".geojson": "geojson", ".kml": "kml"}
+
+
+def format_for(path: str | os.PathLike[str]) -> str:
+    """The format of a file name by its suffix.
+
+    Raises:
+        InputError: for a suffix mavsurv does not write.
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in _SUFFIX_FORMAT:
+        known = ", ".join(sorted(_SUFFIX_FORMAT))
+        raise InputError(f"{os.fspath(path)}: unknown mission file suffix {suffix!r} (one of {known})")
+    return _SUFFIX_FORMAT[suffix]
+
+
+def dumps(mission: Mission, fmt: str) -> str:
+    """``mission`` as text in ``fmt`` ("plan", "wpl", "geojson", "kml")."""
+    if fmt == "plan":
+        return qgc_plan.dumps(mission)
+    if fmt == "wpl":
+        return wpl.dumps(mission)
+    if fmt == "geojson":
+        return geojson.dumps(mission)
+    if fmt == "kml":
+        return kml.dumps(mission)
+    raise InputError(f"format {fmt!r} not supported (one of {', '.join(FORMATS)})")
+
+
+def loads(text: str, fmt: str, path: str = "<string>", autopilot: Autopilot | None = None) -> Mission:
+    """Parse ``text`` in ``fmt`` ("plan" or "wpl").
+
+    Args:
+        text: the file's text.
+        fmt: "plan" or "wpl".
+        path: the file name, for messages.
+        autopilot: numbering of the result; None keeps a .plan's own firmware and
+            reads a .waypoints as ArduPilot (home at seq 0, as in the file).
+
+    Raises:
+        PlanFormatError: for a file that cannot be read.
+    """
+    if autopilot is not None and autopilot not in AUTOPILOTS:
+        raise InputError(f"autopilot {autopilot!r} not supported (px4 or ardupilot)")
+    if fmt == "plan":
+        mission = qgc_plan.loads(text, path=path)
+        if autopilot is not None:
+            from mavsurv.mission.builder import convert_autopilot
+
+            mission = convert_autopilot(mission, autopilot)
+        return mission
+    if fmt == "wpl":
+        return wpl.loads(text, path=path, autopilot=autopilot or "ardupilot")
+    raise InputError(f"{path}: format {fmt!r} cannot be read back (only .plan and .waypoints)")
+
+
+def write(path: str | os.PathLike[str], mission: Mission, fmt: str | None = None) -> Path:
+    """Write ``mission`` to ``path`` atomically, in ``fmt`` or the format of its suffix."""
+    text = dumps(mission, fmt or format_for(path))
+    write_text(path, text)
+    return Path(path)
+
+
+def read(path: str | os.PathLike[str], autopilot: Autopilot | None = None) -> Mission:
+    """Read a .plan, .waypoints (or .txt) or ``route.json`` file into a mission.
+
+    Raises:
+        PlanFormatError: for a file that cannot be read.
+    """
+    p = os.fspath(path)
+    if Path(p).suffix.lower() == ".json":
+        from mavsurv.mission.builder import MissionOptions, build_mission
+        from mavsurv.planning.route import Route
+
+        return build_mission(Route.read(p), MissionOptions(autopilot=autopilot or "px4"))
+    fmt = format_for(p)
+    try:
+        with open(p, encoding="utf-8") as fh:
+            text = fh.read()
+    except UnicodeDecodeError:
+        raise PlanFormatError(p, "not UTF-8 text (corrupt?)") from None
+    except OSError as exc:
+        raise PlanFormatError(p, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        return loads(text, fmt, path=p, autopilot=autopilot)
+    except PlanFormatError:
+        raise
+    except InputError as exc:  # e.g. a renumbering the target autopilot cannot express
+        raise PlanFormatError(p, str(exc)) from None
+
+
+def export_all(mission: Mission, out_dir: str | os.PathLike[str], name: str) -> list[Path]:
+    """Write ``<name>.plan``, ``.waypoints``, ``.geojson`` and ``.kml`` into ``out_dir``; return the paths."""
+    out = Path(out_dir)
+    return [write(out / f"{name}{suffix}", mission, fmt) for fmt, suffix in FORMATS.items()]
+
+
+__all__ = ["FORMATS", "READABLE", "dumps", "export_all", "format_for", "loads", "read", "write"]

@@ -1,0 +1,73 @@
+"""GeoJSON export (RFC 7946): the flight path, a point per waypoint, the fence polygons.
+
+Positions are ``[longitude, latitude, altitude]`` with altitudes above mean sea
+level (relative items get the home altitude added), as QGC's GeoJSON export
+does.  Every feature has a ``featureType`` property: ``flightPath``, ``home``,
+``waypoint``, ``fence`` (polygons: closed counter-clockwise rings; circles:
+a point with ``radius_m``), ``fenceReturn`` or ``rally``.  Export only.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from mavsurv.mission.items import Mission
+
+from ._common import command_name
+from ._geo import amsl_m, ccw_ring, fence_shapes, flight_path, waypoint_items
+
+
+def _n(v: float) -> float | None:
+    return None if math.isnan(v) else v
+
+
+def _feature(geometry: dict[str, Any], **props: Any) -> dict[str, Any]:
+    return {"type": "Feature", "geometry": geometry, "properties": props}
+
+
+def to_dict(mission: Mission) -> dict[str, Any]:
+    """The FeatureCollection as a plain mapping."""
+    features = [
+        _feature(
+            {"type": "LineString", "coordinates": [[p.lon_deg, p.lat_deg, p.alt_amsl_m] for p in flight_path(mission)]},
+            featureType="flightPath", name=mission.name, autopilot=mission.autopilot,
+        ),
+        _feature(
+            {"type": "Point", "coordinates": [mission.home_lon_deg, mission.home_lat_deg, mission.home_alt_m]},
+            featureType="home", altitude_amsl_m=mission.home_alt_m,
+        ),
+    ]
+    for it in waypoint_items(mission):
+        features.append(
+            _feature(
+                {"type": "Point", "coordinates": [it.lon_deg, it.lat_deg, amsl_m(mission, it)]},
+                featureType="waypoint", seq=it.seq, command=it.command, command_name=command_name(it.command),
+                frame=it.frame, altitude_m=_n(it.z), altitude_amsl_m=_n(amsl_m(mission, it)),
+                param1=_n(it.param1), param2=_n(it.param2),
+            )
+        )
+    for kind, inclusion, group in fence_shapes(mission):
+        if kind == "polygon":
+            ring = ccw_ring([(g.lon_deg, g.lat_deg) for g in group])
+            geom = {"type": "Polygon", "coordinates": [[list(p) for p in ring]]}
+            features.append(_feature(geom, featureType="fence", inclusion=inclusion, first_seq=group[0].seq))
+        elif kind == "circle":
+            g = group[0]
+            geom = {"type": "Point", "coordinates": [g.lon_deg, g.lat_deg]}
+            features.append(_feature(geom, featureType="fence", inclusion=inclusion, radius_m=g.param1, first_seq=g.seq))
+        else:
+            g = group[0]
+            features.append(_feature({"type": "Point", "coordinates": [g.lon_deg, g.lat_deg]}, featureType="fenceReturn"))
+    for r in mission.rally:
+        features.append(
+            _feature({"type": "Point", "coordinates": [r.lon_deg, r.lat_deg, mission.home_alt_m + r.z]},
+                     featureType="rally", seq=r.seq)
+        )
+    return {"type": "FeatureCollection", "features": features}
+
+
+def dumps(mission: Mission) -> str:
+    """GeoJSON text of ``mission``."""
+    return json.dumps(to_dict(mission), indent=2, allow_nan=False) + "\n"

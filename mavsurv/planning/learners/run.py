@@ -1,0 +1,106 @@
+"""One learning trial: prepare the kernel's arrays, run it, wrap the result."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from mavsurv.planning.convergence import LearnHistory
+from mavsurv.planning.learners import kernel as K
+from mavsurv.planning.learners.bounds import initial_values
+from mavsurv.planning.learners.params import LearnerParams
+from mavsurv.planning.learners.rng import seed_state
+from mavsurv.planning.mdp import PatrolMDP
+
+_ALPHA = {"power": K.ALPHA_POWER, "harmonic": K.ALPHA_HARMONIC, "one": K.ALPHA_ONE}
+_CRIT = {"dv": K.CRIT_DV, "fixed": K.CRIT_FIXED, "residual": K.CRIT_RESIDUAL}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LearnOutcome:
+    """The result of one trial.
+
+    Attributes:
+        values: the learned state-value table.
+        steps: environment steps taken (the paper's "iterations").
+        actions: the greedy route's actions (from the converged check episode for
+            the "residual" criterion, else the greedy rollout, ties to the lowest action).
+        reward: undiscounted paper reward of that route.
+        phases_run: ε phases started.
+        capped: the run stopped at ``max_steps`` instead of by its criterion.
+        history: ΔV history, or None when ``record_history`` is off.
+    """
+
+    values: npt.NDArray[np.float64]
+    steps: int
+    actions: tuple[int, ...]
+    reward: float
+    phases_run: int
+    capped: bool
+    history: LearnHistory | None
+
+
+def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
+    """Run one learning trial of ``params`` on ``mdp`` with ``seed``."""
+    if mdp.rewards.invalid_move != params.invalid_move:
+        raise ValueError(
+            f"params.invalid_move={params.invalid_move!r} but the MDP was built with "
+            f"{mdp.rewards.invalid_move!r}."
+        )
+    if mdp.n_actions != 8:
+        raise ValueError(f"the kernel needs the 8 king moves, got {mdp.n_actions} actions.")
+    values = np.append(initial_values(mdp, params.init), 0.0)  # + the terminal sentinel
+    visits = np.zeros(mdp.n_states, dtype=np.int64)
+    probs = np.asarray(params.greedy_probs, dtype=np.float64)
+    phase_steps = np.asarray(params.phase_steps or (0,) * probs.size, dtype=np.int64)[: probs.size]
+    n_hist = params.max_steps // params.n_u + 1 if params.record_history else 0
+    hist_iter = np.zeros(n_hist, dtype=np.int64)
+    hist_dv = np.zeros(n_hist, dtype=np.float64)
+    hist_avg = np.zeros(n_hist, dtype=np.float64)
+    hist_std = np.zeros(n_hist, dtype=np.float64)
+    phase_start = np.zeros(probs.size, dtype=np.int64)
+    route = np.zeros(mdp.horizon, dtype=np.int64)
+    out = np.zeros(K.OUT_SIZE, dtype=np.int64)
+    rng = seed_state(seed)
+    K.learn_kernel(
+        mdp.next_state_or_terminal, mdp.reward, np.int64(mdp.initial_state), values, visits,
+        np.empty(mdp.n_states, dtype=np.float64), float(params.c_lr),
+        params.backup == "max", np.int64(_ALPHA[params.alpha]), float(params.gamma),
+        params.greedy == "v", params.tie_break == "random",
+        np.int64(params.n_random), bool(params.learn_random_steps), probs,
+        np.int64(_CRIT[params.phase_criterion]), phase_steps,
+        np.int64(params.n_u), np.int64(params.n_c_window), float(params.c_avg), float(params.c_std),
+        bool(params.std_square), params.dv_max_over == "phase", params.dv_mode == "update_sum",
+        bool(params.reset_visits_each_phase), np.int64(params.visits_from), float(params.residual_tol),
+        np.int64(params.max_steps), rng, bool(params.record_history),
+        hist_iter, hist_dv, hist_avg, hist_std, phase_start, route, out,
+    )
+    steps, n_h, n_ph = int(out[K.OUT_STEPS]), int(out[K.OUT_HIST]), int(out[K.OUT_PHASES])
+    route_len = int(out[K.OUT_ROUTE_LEN])
+    if route_len > 0:
+        actions = tuple(int(a) for a in route[:route_len])
+        reward = mdp.evaluate_actions(list(actions))
+    else:
+        buf = np.zeros(mdp.horizon, dtype=np.int64)
+        n, _ = K.greedy_route(mdp.next_state_or_terminal, mdp.reward, np.int64(mdp.initial_state),
+                              values, float(params.gamma), params.greedy == "v", buf)
+        actions = tuple(int(a) for a in buf[:n])
+        reward = mdp.evaluate_actions(list(actions))
+    history = None
+    if params.record_history:
+        has_criteria = params.phase_criterion == "dv"
+        history = LearnHistory(
+            dv_iterations=hist_iter[:n_h].copy(), dv=hist_dv[:n_h].copy(),
+            avg_pct=hist_avg[:n_h].copy(), std_pct=hist_std[:n_h].copy(),
+            phase_starts=[(int(phase_start[i]), float(params.phases[i])) for i in range(n_ph)],
+            c_avg=params.c_avg if has_criteria else math.nan,
+            c_std=params.c_std if has_criteria else math.nan,
+            n_random=params.n_random,
+        )
+    return LearnOutcome(
+        values=values[:-1], steps=steps, actions=actions, reward=reward, phases_run=n_ph,
+        capped=bool(out[K.OUT_CAPPED]), history=history,
+    )

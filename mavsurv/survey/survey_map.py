@@ -1,0 +1,312 @@
+"""The surveillance map: a geo-referenced grid with start, end, targets and no-fly cells.
+
+``SurveyMap.from_yaml(path)`` reads and validates a ``map.yaml`` (format in
+``docs/map-format.md``); every problem raises :class:`~mavsurv.errors.MapError`
+naming the field.  ``to_dict()`` gives back a plain mapping (the form embedded
+in ``route.json``) that ``from_dict`` reads again.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+from mavsurv.errors import MapError
+from mavsurv.survey.grid import Cell, GeoGrid, king_distances
+
+DEFAULT_HORIZON = 30
+"""The paper's N_TS (Table I)."""
+
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Target:
+    """A surveillance target snapped to a grid cell."""
+
+    name: str
+    cell: Cell
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise ValueError("target name '' not understood.")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SurveyMap:
+    """A validated surveillance map.
+
+    Args:
+        name: short name, used for output file names.
+        grid: the geo-referenced grid.
+        altitude_m: flight altitude above home.
+        start: the start cell (take-off).
+        end: the destination cell (landing).
+        targets: targets in file order; the paper's visited mask has bit i for targets[i].
+        no_fly: cells the drone may not enter.
+        horizon: the episode length N_TS in actions.
+    """
+
+    name: str
+    grid: GeoGrid
+    altitude_m: float
+    start: Cell
+    end: Cell
+    targets: tuple[Target, ...]
+    no_fly: frozenset[Cell] = field(default_factory=frozenset)
+    horizon: int = DEFAULT_HORIZON
+
+    def __post_init__(self) -> None:
+        _validate(self, None)
+
+    # -- derived ---------------------------------------------------------------
+    @property
+    def n_targets(self) -> int:
+        """Number of targets (the paper's N_T)."""
+        return len(self.targets)
+
+    @property
+    def target_cells(self) -> tuple[Cell, ...]:
+        """Target cells in file order."""
+        return tuple(t.cell for t in self.targets)
+
+    def target_at(self, cell: Cell) -> Target | None:
+        """The target on ``cell``, if any."""
+        for t in self.targets:
+            if t.cell == cell:
+                return t
+        return None
+
+    # -- (de)serialisation ---------------------------------------------------------
+    @classmethod
+    def from_yaml(cls, path: str | os.PathLike[str]) -> SurveyMap:
+        """Read and validate a ``map.yaml``."""
+        p = os.fspath(path)
+        try:
+            with open(p, encoding="utf-8") as fh:
+                text = fh.read()
+        except OSError as exc:
+            raise MapError("file", f"cannot read: {exc.strerror or exc}", p) from None
+        return cls.from_yaml_text(text, path=p)
+
+    @classmethod
+    def from_yaml_text(cls, text: str, path: str | None = None) -> SurveyMap:
+        """Parse and validate map YAML text."""
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            where = f" at line {mark.line + 1}" if mark is not None else ""
+            raise MapError("yaml", f"malformed YAML{where}", path) from None
+        return cls.from_dict(data, path=path)
+
+    @classmethod
+    def from_dict(cls, data: Any, path: str | None = None) -> SurveyMap:
+        """Build a map from the mapping form of ``map.yaml``."""
+        if not isinstance(data, Mapping):
+            raise MapError("(top level)", "expected a mapping of fields", path)
+        known = {
+            "name", "origin", "cell_size_m", "rows", "cols", "rotation_deg", "altitude_m",
+            "start", "end", "targets", "no_fly", "horizon", "description",
+        }
+        unknown = sorted(set(map(str, data)) - known)
+        if unknown:
+            raise MapError(unknown[0], "unknown field", path)
+
+        name = _get(data, "name", str, path)
+        origin = data.get("origin")
+        if not isinstance(origin, Mapping):
+            raise MapError("origin", "missing or not a mapping {lat_deg, lon_deg, alt_m}", path)
+        lat = _num(origin, "lat_deg", path, prefix="origin.")
+        lon = _num(origin, "lon_deg", path, prefix="origin.")
+        alt = _num(origin, "alt_m", path, prefix="origin.", default=0.0)
+        if not -90.0 < lat < 90.0:
+            raise MapError("origin.lat_deg", f"{lat} is not a latitude in (-90, 90)", path)
+        if not -180.0 <= lon <= 180.0:
+            raise MapError("origin.lon_deg", f"{lon} is not a longitude in [-180, 180]", path)
+        cell_size = _num(data, "cell_size_m", path)
+        if cell_size <= 0:
+            raise MapError("cell_size_m", f"must be positive, got {cell_size}", path)
+        rows = _int(data, "rows", path)
+        cols = _int(data, "cols", path)
+        for key, val in (("rows", rows), ("cols", cols)):
+            if val <= 0:
+                raise MapError(key, f"must be positive, got {val}", path)
+        if rows * cols < 2:
+            raise MapError("rows", "the grid needs at least 2 cells", path)
+        rotation = _num(data, "rotation_deg", path, default=0.0)
+        altitude = _num(data, "altitude_m", path)
+        if altitude <= 0:
+            raise MapError("altitude_m", f"must be positive, got {altitude}", path)
+        horizon = _int(data, "horizon", path, default=DEFAULT_HORIZON)
+        if horizon <= 0:
+            raise MapError("horizon", f"must be positive, got {horizon}", path)
+        grid = GeoGrid(
+            lat_deg=lat, lon_deg=lon, alt_m=alt, cell_size_m=cell_size,
+            rows=rows, cols=cols, rotation_deg=rotation,
+        )
+        start = _cell(data.get("start"), "start", grid, path)
+        end = _cell(data.get("end"), "end", grid, path)
+
+        raw_targets = data.get("targets")
+        if not isinstance(raw_targets, list) or not raw_targets:
+            raise MapError("targets", "missing or empty list", path)
+        targets: list[Target] = []
+        for i, t in enumerate(raw_targets):
+            key = f"targets[{i}]"
+            if not isinstance(t, Mapping):
+                raise MapError(key, "expected {name, cell} or {name, lat_deg, lon_deg}", path)
+            tname = t.get("name", f"T{i + 1}")
+            if not isinstance(tname, str) or not tname:
+                raise MapError(f"{key}.name", "must be a non-empty string", path)
+            if "cell" in t:
+                tcell = _cell(t["cell"], f"{key}.cell", grid, path)
+            elif "lat_deg" in t or "lon_deg" in t:
+                tlat = _num(t, "lat_deg", path, prefix=f"{key}.")
+                tlon = _num(t, "lon_deg", path, prefix=f"{key}.")
+                try:
+                    tcell = grid.latlon_to_cell(tlat, tlon)
+                except ValueError as exc:
+                    raise MapError(key, str(exc).rstrip("."), path) from None
+            else:
+                raise MapError(key, "needs 'cell' or 'lat_deg'/'lon_deg'", path)
+            targets.append(Target(name=tname, cell=tcell))
+
+        raw_nofly = data.get("no_fly", []) or []
+        if not isinstance(raw_nofly, list):
+            raise MapError("no_fly", "expected a list of [row, col]", path)
+        no_fly = frozenset(_cell(c, f"no_fly[{i}]", grid, path) for i, c in enumerate(raw_nofly))
+
+        try:
+            return cls(
+                name=name, grid=grid, altitude_m=altitude, start=start, end=end,
+                targets=tuple(targets), no_fly=no_fly, horizon=horizon,
+            )
+        except MapError as exc:
+            raise MapError(exc.field, exc.message, path) from None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The mapping form (as in ``map.yaml``, targets given by cell)."""
+        g = self.grid
+        return {
+            "name": self.name,
+            "origin": {"lat_deg": g.lat_deg, "lon_deg": g.lon_deg, "alt_m": g.alt_m},
+            "cell_size_m": g.cell_size_m,
+            "rows": g.rows,
+            "cols": g.cols,
+            "rotation_deg": g.rotation_deg,
+            "altitude_m": self.altitude_m,
+            "start": list(self.start),
+            "end": list(self.end),
+            "targets": [{"name": t.name, "cell": list(t.cell)} for t in self.targets],
+            "no_fly": [list(c) for c in sorted(self.no_fly)],
+            "horizon": self.horizon,
+        }
+
+
+# -- validation helpers ----------------------------------------------------------------
+def _validate(m: SurveyMap, path: str | None) -> None:
+    grid = m.grid
+    if not _NAME_RE.fullmatch(m.name):
+        raise MapError("name", f"'{m.name}' is not a usable name (letters, digits, '.', '-', '_')", path)
+    if not (math.isfinite(m.altitude_m) and m.altitude_m > 0):
+        raise MapError("altitude_m", f"must be positive, got {m.altitude_m}", path)
+    if m.horizon <= 0:
+        raise MapError("horizon", f"must be positive, got {m.horizon}", path)
+    for key, cell in (("start", m.start), ("end", m.end)):
+        if not grid.contains(cell):
+            raise MapError(key, f"cell {list(cell)} is outside the {grid.rows}x{grid.cols} grid", path)
+        if cell in m.no_fly:
+            raise MapError(key, f"cell {list(cell)} is a no-fly cell", path)
+    if m.start == m.end:
+        raise MapError("end", f"start and end are the same cell {list(m.start)}", path)
+    if not m.targets:
+        raise MapError("targets", "at least one target is needed", path)
+    if len(m.targets) > 16:
+        raise MapError("targets", f"{len(m.targets)} targets; at most 16 are supported", path)
+    seen_cells: dict[Cell, int] = {}
+    seen_names: set[str] = set()
+    for i, t in enumerate(m.targets):
+        key = f"targets[{i}]"
+        if not grid.contains(t.cell):
+            raise MapError(key, f"cell {list(t.cell)} is outside the {grid.rows}x{grid.cols} grid", path)
+        if t.cell in m.no_fly:
+            raise MapError(key, f"'{t.name}' at {list(t.cell)} is on a no-fly cell", path)
+        if t.cell in (m.start, m.end):
+            raise MapError(key, f"'{t.name}' at {list(t.cell)} is on the start or end cell", path)
+        if t.cell in seen_cells:
+            raise MapError(key, f"'{t.name}' shares cell {list(t.cell)} with targets[{seen_cells[t.cell]}]", path)
+        if t.name in seen_names:
+            raise MapError(f"{key}.name", f"duplicate target name '{t.name}'", path)
+        seen_cells[t.cell] = i
+        seen_names.add(t.name)
+    for i, c in enumerate(sorted(m.no_fly)):
+        if not grid.contains(c):
+            raise MapError(f"no_fly[{i}]", f"cell {list(c)} is outside the grid", path)
+
+    dist = king_distances(grid, m.start, m.no_fly)
+    for i, t in enumerate(m.targets):
+        if t.cell not in dist:
+            raise MapError(f"targets[{i}]", f"'{t.name}' at {list(t.cell)} is unreachable from the start", path)
+    if m.end not in dist:
+        raise MapError("end", f"cell {list(m.end)} is unreachable from the start", path)
+    if dist[m.end] > m.horizon:
+        raise MapError(
+            "horizon",
+            f"{m.horizon} actions cannot reach the end (it needs at least {dist[m.end]})",
+            path,
+        )
+
+
+def _get(data: Mapping[str, Any], key: str, typ: type, path: str | None) -> Any:
+    if key not in data or data[key] is None:
+        raise MapError(key, "missing", path)
+    val = data[key]
+    if not isinstance(val, typ):
+        raise MapError(key, f"expected {typ.__name__}, got {val!r}", path)
+    return val
+
+
+def _num(
+    data: Mapping[str, Any], key: str, path: str | None, *, prefix: str = "", default: float | None = None
+) -> float:
+    if key not in data or data[key] is None:
+        if default is not None:
+            return default
+        raise MapError(prefix + key, "missing", path)
+    val = data[key]
+    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+        raise MapError(prefix + key, f"expected a finite number, got {val!r}", path)
+    return float(val)
+
+
+def _int(data: Mapping[str, Any], key: str, path: str | None, *, default: int | None = None) -> int:
+    if key not in data or data[key] is None:
+        if default is not None:
+            return default
+        raise MapError(key, "missing", path)
+    val = data[key]
+    if isinstance(val, bool) or not isinstance(val, int):
+        raise MapError(key, f"expected a whole number, got {val!r}", path)
+    return val
+
+
+def _cell(val: Any, key: str, grid: GeoGrid, path: str | None) -> Cell:
+    if val is None:
+        raise MapError(key, "missing", path)
+    if (
+        not isinstance(val, (list, tuple))
+        or len(val) != 2
+        or not all(isinstance(v, int) and not isinstance(v, bool) for v in val)
+    ):
+        raise MapError(key, f"expected [row, col], got {val!r}", path)
+    cell = (int(val[0]), int(val[1]))
+    if not grid.contains(cell):
+        raise MapError(key, f"cell {list(cell)} is outside the {grid.rows}x{grid.cols} grid", path)
+    return cell

@@ -1,0 +1,72 @@
+"""plan(): the API the CLI calls, and the improved method's quality on unseen maps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mavsurv.survey.random_maps import random_map
+from mavsurv.planning.planner import METHODS, PlanResult, plan
+from mavsurv.survey.survey_map import SurveyMap
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_plan_every_method_on_the_paper_map(paper_map: SurveyMap, method: str) -> None:
+    res = plan(paper_map, method=method, seed=1)
+    assert isinstance(res, PlanResult)
+    r = res.route
+    assert r.method == method and r.seed == 1
+    assert r.optimal_reward == pytest.approx(42.0)
+    assert r.cells[0] == paper_map.start
+    assert 0.0 < r.reward <= 42.0 + 1e-9
+    if method == "exact":
+        assert res.history is None and r.iterations == 0 and r.reward == pytest.approx(42.0)
+    else:
+        assert res.history is not None and r.iterations > 0
+        assert len(res.history.dv) == len(res.history.dv_iterations) == len(res.history.avg_pct)
+    if method == "improved":
+        assert r.reward == pytest.approx(42.0) and r.reaches_end
+        assert r.targets_visited == ("gate", "yard", "tower")
+
+
+def test_plan_reports_progress_and_rejects_bad_input(paper_map: SurveyMap) -> None:
+    calls: list[tuple[int, int]] = []
+    plan(paper_map, method="improved", progress=lambda d, t: calls.append((d, t)))
+    assert calls == [(0, 1), (1, 1)]
+    with pytest.raises(ValueError, match="method"):
+        plan(paper_map, method="sarsa")
+    with pytest.raises(ValueError, match="params"):
+        plan(paper_map, params={"c_lr": 0.9})
+
+
+def test_route_json_roundtrip(paper_map: SurveyMap) -> None:
+    from mavsurv.planning.route import Route
+
+    r = plan(paper_map, seed=0).route
+    back = Route.from_json(r.to_json())
+    assert back.cells == r.cells and back.reward == r.reward and back.iterations == r.iterations
+
+
+def _quality(m: SurveyMap, seeds: range) -> tuple[float, float]:
+    rewards = [plan(m, method="improved", seed=s).route for s in seeds]
+    opt = rewards[0].optimal_reward
+    vals = np.array([r.reward for r in rewards])
+    return float(vals.mean() / opt), float(vals.std())
+
+
+@pytest.mark.parametrize("name", ["paper-6x6", "nofly-6x6", "harbour-8x8", "campus-10x10"])
+def test_improved_reaches_99_percent_on_bundled_maps(bundled_maps: dict[str, SurveyMap], name: str) -> None:
+    share, std = _quality(bundled_maps[name], range(4))
+    assert share >= 0.99 and std <= 1.0
+
+
+def test_improved_reaches_99_percent_on_unseen_random_maps() -> None:
+    for map_seed in range(2000, 2012):  # never used while designing the method
+        share, std = _quality(random_map(map_seed), range(3))
+        assert share >= 0.99 and std <= 1.0, map_seed
+
+
+def test_improved_on_a_random_10x10_map_with_5_targets() -> None:
+    m = random_map(77, rows=10, cols=10, n_targets=5, max_no_fly=8, horizon=40)
+    share, std = _quality(m, range(2))
+    assert share >= 0.99 and std <= 1.0
