@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from mavsurv.planning.learners.params import LearnerParams, improved_params, paper_params
-from mavsurv.survey.random_maps import random_map
 from mavsurv.planning.mdp import PatrolMDP, RewardParams, optimum
 from mavsurv.planning.trials import run_trials, trial_seed
+from mavsurv.survey.random_maps import random_map
 from mavsurv.survey.survey_map import SurveyMap
 
 ROOT = Path(__file__).resolve().parents[1]

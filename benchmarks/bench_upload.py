@@ -29,9 +29,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from mavsurv.mission import formats
 from mavsurv.emulator import Emulator
 from mavsurv.link.vehicle_link import VehicleLink
+from mavsurv.mission import formats
 from mavsurv.mission.items import MavCmd, Mission, MissionItem, deg_to_e7
 
 
@@ -150,7 +150,7 @@ def main() -> int:
             wpl = Path(tmp) / "bench.waypoints"
             # A .waypoints file carries a home row at seq 0 that MAVProxy uploads too: write
             # one item fewer so that MAVProxy also sends exactly ``--items`` items.
-            short = Mission(items=mission.items[:-2] + (mission.items[-1].with_seq(len(mission.items) - 2),),
+            short = Mission(items=(*mission.items[:-2], mission.items[-1].with_seq(len(mission.items) - 2)),
                             home_lat_deg=mission.home_lat_deg, home_lon_deg=mission.home_lon_deg,
                             home_alt_m=mission.home_alt_m, autopilot="px4", name="bench")
             formats.write(wpl, short)

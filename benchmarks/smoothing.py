@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from mavsurv.survey.random_maps import random_map
 from mavsurv.planning.mdp import PatrolMDP
 from mavsurv.planning.planner import METHODS, plan
 from mavsurv.planning.smoothing import cells_to_actions, count_turns, length_cells
+from mavsurv.survey.random_maps import random_map
 from mavsurv.survey.survey_map import SurveyMap
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -23,10 +23,11 @@ class _Group(click.Group):
     """
 
     def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:
+        run: Any = super().main  # click's overloads cannot be matched through *args
         if not standalone_mode:
-            return super().main(*args, standalone_mode=False, **kwargs)
+            return run(*args, standalone_mode=False, **kwargs)
         try:
-            rv = super().main(*args, standalone_mode=False, **kwargs)
+            rv = run(*args, standalone_mode=False, **kwargs)
         except click.ClickException as exc:
             click.echo(f"mavsurv: error: {exc.format_message()}", err=True)
             sys.exit(exc.exit_code)

@@ -29,6 +29,7 @@ class Progress:
             self._bar.__enter__()
 
     def __call__(self, done: int, total: int | None = None) -> None:
+        """Show ``done`` of ``total`` (a new total resizes the bar)."""
         if self._bar is None:
             return
         if total is not None and total != self._bar.length:
@@ -39,6 +40,7 @@ class Progress:
             self._bar.update(step)
 
     def close(self) -> None:
+        """Finish the bar (idempotent)."""
         if self._bar is not None:
             self._bar.__exit__(None, None, None)
             self._bar = None
@@ -57,6 +59,7 @@ class FiniteFloat(click.FloatRange):
     """A FloatRange that also refuses NaN and infinities (click lets them through)."""
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        """Parse as click's FloatRange does, then refuse NaN and infinities."""
         rv = super().convert(value, param, ctx)
         if not math.isfinite(rv):
             self.fail(f"{value!r} is not a finite number", param, ctx)

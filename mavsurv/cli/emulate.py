@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from pathlib import Path
 
@@ -10,6 +12,9 @@ import click
 
 from mavsurv.cli import main
 from mavsurv.errors import InputError, LinkError
+
+#: Signals that stop ``mavsurv emulate`` cleanly (the ``stopped`` line and a ``stop`` log event).
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 #: Where the emulator listens by default: PX4 SITL binds its API link here too.
 DEFAULT_UDPIN = "127.0.0.1:14580"
@@ -121,8 +126,8 @@ def emulate(
     duration_s: float | None,
 ) -> None:
     """Run an emulated PX4 or ArduPilot quadcopter (sysid 1, compid 1) speaking MAVLink 2 over UDP."""
-    from mavsurv.link.address import parse_address
     from mavsurv.emulator import Emulator
+    from mavsurv.link.address import parse_address
 
     if udpin is not None and udp is not None:
         raise InputError("give --udpin or --udp, not both")
@@ -175,23 +180,29 @@ def emulate(
     )
     if log_path is not None and Path(log_path).is_dir():
         raise InputError(f"--log {log_path}: is a directory")
+    # SIGINT (Ctrl-C) and SIGTERM stop the vehicle cleanly from the moment it starts:
+    # the handlers are in place before the start-up line tells anyone to press Ctrl-C.
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda _sig, _frame: stop.set()) for sig in _STOP_SIGNALS}
     try:
-        emu.start()
-    except OSError as exc:
-        if exc.filename is not None:  # the log file
-            raise InputError(f"--log {log_path}: {exc.strerror or exc}") from None
-        raise LinkError(f"cannot bind {host}:{port}: {exc.strerror or exc}") from None
-    if not how:
-        how = f"listening on {emu.address} (connect with udpout:{emu.address})"
-    eff = emu.effective_speedup
-    pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
-    click.echo(f"mavsurv emulate: {autopilot} vehicle sysid 1 {how}, {pace}; Ctrl-C stops", err=True)
-    try:
-        deadline = math.inf if duration_s is None else time.monotonic() + duration_s
-        while time.monotonic() < deadline:
-            time.sleep(min(0.2, max(0.0, deadline - time.monotonic())))
-    except KeyboardInterrupt:
-        pass
+        try:
+            emu.start()
+        except OSError as exc:
+            if exc.filename is not None:  # the log file
+                raise InputError(f"--log {log_path}: {exc.strerror or exc}") from None
+            raise LinkError(f"cannot bind {host}:{port}: {exc.strerror or exc}") from None
+        try:
+            if not how:
+                how = f"listening on {emu.address} (connect with udpout:{emu.address})"
+            eff = emu.effective_speedup
+            pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
+            click.echo(f"mavsurv emulate: {autopilot} vehicle sysid 1 {how}, {pace}; Ctrl-C stops", err=True)
+            deadline = math.inf if duration_s is None else time.monotonic() + duration_s
+            while not stop.is_set() and time.monotonic() < deadline:
+                stop.wait(min(0.2, max(0.0, deadline - time.monotonic())))
+        finally:
+            emu.stop()
     finally:
-        emu.stop()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     click.echo(f"mavsurv emulate: stopped after {emu.nav.sim_time_s:.1f} s simulated", err=True)

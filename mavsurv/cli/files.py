@@ -26,12 +26,13 @@ BUILDER_KEYS = (
 )
 
 
-class LoopParam(click.ParamType):
+class LoopParam(click.ParamType):  # type: ignore[type-arg]  # generic only in click's stubs
     """``--loop N`` (repeats after the first pass, N >= 0) or ``--loop forever`` (-1)."""
 
     name = "N|forever"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> int:
+        """``forever``/``-1``/``inf`` -> -1, else a non-negative integer."""
         if isinstance(value, int):
             return value
         text = str(value).strip().lower()

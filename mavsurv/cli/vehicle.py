@@ -156,9 +156,9 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
     """Download the vehicle's mission into a file (written atomically)."""
     from dataclasses import replace
 
-    from mavsurv.mission import formats
     from mavsurv.link.address import from_options
     from mavsurv.link.vehicle_link import VehicleLink
+    from mavsurv.mission import formats
 
     addr = from_options(udp, udpin, tcp)
     with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link, \

@@ -9,6 +9,7 @@ Nothing here imports the planner.
 
 from __future__ import annotations
 
-from mavsurv.emulator.vehicle import DEFAULT_HOME, Emulator, VehicleState
+from mavsurv.emulator.state import VehicleState
+from mavsurv.emulator.vehicle import DEFAULT_HOME, Emulator
 
 __all__ = ["DEFAULT_HOME", "Emulator", "VehicleState"]

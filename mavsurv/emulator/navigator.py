@@ -26,7 +26,8 @@ import math
 from dataclasses import dataclass, field, replace
 
 from mavsurv.emulator.dynamics import Body, Geo, Limits, step
-from mavsurv.emulator.execution import ALT_ACCEPT_M, mission_target
+from mavsurv.emulator.execution import mission_target
+from mavsurv.emulator.manoeuvres import Manoeuvres
 from mavsurv.emulator.modes import BOOT_MODE, MODE_FOR, Behaviour, behaviour_of
 from mavsurv.emulator.nav_state import (
     ACCEPTED,
@@ -54,7 +55,7 @@ from mavsurv.mission.items import MavCmd, MavFrame, MissionItem
 
 
 @dataclass(slots=True)
-class Navigator:
+class Navigator(Manoeuvres):
     """The emulated autopilot: modes, arming, mission execution, point-mass flight.
 
     Args:
@@ -351,65 +352,6 @@ class Navigator:
         else:
             e, n = self.geo.to_enu(it.lat_deg, it.lon_deg)
         return e, n, self.alt_of(it)
-
-    def hold_target(self) -> tuple[float, float, float] | None:
-        """Hover where the vehicle is (None on the ground: stay parked)."""
-        if self.landed and self.body.vu_m_s <= 0:
-            return None
-        if self._hold_at is None:
-            self._hold_at = (self.body.e_m, self.body.n_m, self.body.u_m)
-        return self._hold_at
-
-    def _takeoff_target(self) -> tuple[float, float, float] | None:
-        """Climb after NAV_TAKEOFF (the command); then hold (PX4: LOITER, ArduCopter: GUIDED)."""
-        alt = self._takeoff_to if self._takeoff_to is not None else self.params.takeoff_alt_m
-        target = (self.body.e_m, self.body.n_m, alt)
-        if self.body.u_m >= alt - 0.5:
-            self._takeoff_to = None
-            self.note("Takeoff complete", 6, "takeoff_done")
-            if self.flavour == "px4":
-                self._enter_mode("LOITER")
-            self._hold_at = target
-        return target
-
-    def rtl_target(self) -> tuple[float, float, float] | None:
-        """Climb to the RTL altitude, fly home, land."""
-        leg = self.leg
-        if self.landed and leg.phase in ("start", "descend"):
-            if self.armed and self.behaviour is Behaviour.MISSION:
-                self.touchdown()  # an RTL item reached on the ground: done
-            elif self.armed and self.behaviour is Behaviour.RTL:
-                self._set_armed(False)
-            return None
-        if leg.phase == "start":
-            far = self.body.horizontal_distance_m(0.0, 0.0) > self.params.acceptance_radius_m
-            leg.phase = "climb" if far else "descend"
-            leg.target = (self.body.e_m, self.body.n_m, max(self.body.u_m, self.params.rtl_alt_m))
-            self.note("Returning to launch", 6, "rtl")
-        if leg.phase == "climb":
-            assert leg.target is not None
-            if self.body.u_m >= leg.target[2] - ALT_ACCEPT_M:
-                leg.phase = "home"
-                leg.target = (0.0, 0.0, leg.target[2])
-        if leg.phase == "home":
-            assert leg.target is not None
-            if self.body.horizontal_distance_m(0.0, 0.0) <= 0.5:
-                leg.phase = "descend"
-        if leg.phase == "descend":
-            return (
-                (0.0, 0.0, -1.0)
-                if self.body.horizontal_distance_m(0, 0) < 1.0
-                else (self.body.e_m, self.body.n_m, -1.0)
-            )
-        return leg.target
-
-    def _land_target(self) -> tuple[float, float, float] | None:
-        if self.landed:
-            if self.armed:
-                self._set_armed(False)  # LAND on the ground: disarm, as both autopilots do
-            return None
-        self.leg.phase = "land"
-        return (self.body.e_m, self.body.n_m, -1.0)
 
     def touchdown(self) -> None:
         """Landed at the end of LAND/RTL: disarm, and finish the mission item if it was one."""

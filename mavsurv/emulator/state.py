@@ -1,5 +1,6 @@
 """The emulator's public view of itself: :class:`VehicleState` snapshots, and the
-checks on its constructor arguments."""
+checks on its constructor arguments.
+"""
 
 from __future__ import annotations
 

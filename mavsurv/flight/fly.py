@@ -34,8 +34,6 @@ from typing import Any
 
 from mavsurv.atomic import write_text, write_with
 from mavsurv.errors import LinkError, LinkTimeout
-from mavsurv.link import LinkParams, VehicleLink
-from mavsurv.mission.items import MavCmd, Mission
 from mavsurv.flight.timelag import (
     TargetVisits,
     TrackPoint,
@@ -44,6 +42,8 @@ from mavsurv.flight.timelag import (
     time_lags,
     track_distance_m,
 )
+from mavsurv.link import LinkParams, VehicleLink
+from mavsurv.mission.items import MavCmd, Mission
 
 StatusFn = Callable[[str], None]
 DEFAULT_ACCEPTANCE_RADIUS_M = 2.0

@@ -1,5 +1,6 @@
 """Commands to a vehicle over the pump: COMMAND_LONG with retries, arming, starting the
-mission the way each autopilot needs it, and the vehicle's home position."""
+mission the way each autopilot needs it, and the vehicle's home position.
+"""
 
 from __future__ import annotations
 

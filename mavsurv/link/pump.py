@@ -1,4 +1,5 @@
-"""The message pump under :class:`mavsurv.link.vehicle_link.VehicleLink`: one connection, our heartbeat, a filtered inbox.
+"""The message pump under :class:`~mavsurv.link.vehicle_link.VehicleLink`: one connection, our heartbeat,
+a filtered inbox.
 
 It reads the pymavlink connection itself instead of ``recv_match``: over UDP one
 blocking read per datagram, ended by the kernel after a short slice
@@ -241,7 +242,7 @@ def _set_read_slice(sock: socket.socket, slice_s: float) -> bool:
     """Make ``sock`` blocking with a kernel receive timeout (SO_RCVTIMEO); False where unsupported."""
     try:
         sec = int(slice_s)
-        usec = int(round((slice_s - sec) * 1e6))
+        usec = round((slice_s - sec) * 1e6)
         sock.setblocking(True)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", sec, usec))
     except (OSError, struct.error):

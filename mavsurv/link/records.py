@@ -1,5 +1,6 @@
 """Records and names of the ground-station link: protocol timeouts (:class:`LinkParams`),
-what an upload did (:class:`UploadResult`), result-code names and item conversion."""
+what an upload did (:class:`UploadResult`), result-code names and item conversion.
+"""
 
 from __future__ import annotations
 
@@ -116,6 +117,7 @@ def uses_home_slot(vehicle_autopilot: str, mission: Mission) -> bool:
 
 
 def command_label(command: int) -> str:
+    """MAV_CMD code -> name (``MISSION_START``), for messages."""
     try:
         return MavCmd(command).name
     except ValueError:

@@ -26,7 +26,6 @@ from typing import Literal
 
 from mavsurv.errors import InputError
 from mavsurv.mission.fence import fence_items
-from mavsurv.survey.grid import Cell
 from mavsurv.mission.items import (
     AUTOPILOTS,
     Autopilot,
@@ -38,6 +37,7 @@ from mavsurv.mission.items import (
     deg_to_e7,
 )
 from mavsurv.planning.route import Route
+from mavsurv.survey.grid import Cell
 
 Finish = Literal["land", "rtl"]
 LOOP_FOREVER = -1

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
-from mavsurv.survey.grid import Cell, GeoGrid
 from mavsurv.mission.items import MavCmd, MavFrame, MissionItem, MissionType, deg_to_e7
+from mavsurv.survey.grid import Cell, GeoGrid
 from mavsurv.survey.survey_map import SurveyMap
 
 Polygon = list[tuple[float, float]]

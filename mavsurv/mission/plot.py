@@ -50,7 +50,8 @@ def render_png(mission: Mission, *, title: str | None = None, dpi: int = 120) ->
     ax.plot(mission.home_lon_deg, mission.home_lat_deg, marker="H", ms=10, color="black")
     jumps = [it for it in mission.items if it.command == MavCmd.DO_JUMP]
     note = ", ".join(f"DO_JUMP -> {int(j.param1)} x{int(j.param2)}" for j in jumps)
-    ax.set_title(title or f"{mission.name} ({mission.autopilot}, {len(mission.items)} items){'; ' + note if note else ''}",
+    default_title = f"{mission.name} ({mission.autopilot}, {len(mission.items)} items)"
+    ax.set_title(title or default_title + (f"; {note}" if note else ""),
                  fontsize=9)
     ax.set_xlabel("longitude [deg]")
     ax.set_ylabel("latitude [deg]")

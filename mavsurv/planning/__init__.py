@@ -45,7 +45,23 @@ _EXPORTS = {
     "tune": "tune",
 }
 
-__all__ = sorted(_EXPORTS)
+__all__ = [
+    "METHODS",
+    "LearnHistory",
+    "LearnerParams",
+    "PatrolEnv",
+    "PatrolMDP",
+    "PlanResult",
+    "ReproduceResult",
+    "RewardParams",
+    "Route",
+    "TuneResult",
+    "learn",
+    "optimum",
+    "plan",
+    "reproduce",
+    "tune",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -12,8 +12,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from mavsurv.survey.grid import KING_MOVES, move_allowed
 from mavsurv.planning.mdp import PatrolMDP, RewardParams
+from mavsurv.survey.grid import KING_MOVES, move_allowed
 from mavsurv.survey.survey_map import SurveyMap
 
 
@@ -49,7 +49,7 @@ class PatrolEnv(gym.Env[int, int]):
     None or "ansi" (a text picture of the grid).
     """
 
-    metadata = {"render_modes": ["ansi"], "render_fps": 4}
+    metadata: dict[str, Any] = {"render_modes": ["ansi"], "render_fps": 4}  # noqa: RUF012  # as gym.Env declares it
 
     def __init__(self, survey_map: SurveyMap, rewards: RewardParams | None = None,
                  render_mode: str | None = None) -> None:
@@ -59,8 +59,9 @@ class PatrolEnv(gym.Env[int, int]):
         self.survey_map = survey_map
         self.render_mode = render_mode
         self.terminal_state = self.mdp.n_states
-        self.observation_space = spaces.Discrete(self.mdp.n_states + 1)
-        self.action_space = spaces.Discrete(self.mdp.n_actions)
+        # gymnasium types Discrete as Space[np.int64]; the ints this env uses are its members too.
+        self.observation_space = spaces.Discrete(self.mdp.n_states + 1)  # type: ignore[assignment]
+        self.action_space = spaces.Discrete(self.mdp.n_actions)  # type: ignore[assignment]
         self.s = self.mdp.initial_state
         self._last_reason = ""
         self._final: tuple[tuple[int, int], int] = (survey_map.start, 0)  # drone cell, mask at the end

@@ -192,7 +192,8 @@ class PatrolMDP:
         """One-step look-ahead ``r(s, a) + gamma * V(s')`` for every action."""
         nxt = self.next_state[state]
         v = np.where(nxt >= 0, values[np.maximum(nxt, 0)], 0.0)
-        return self.reward[state] + gamma * v
+        q: npt.NDArray[np.float64] = self.reward[state] + gamma * v
+        return q
 
     def rollout(
         self, values: npt.NDArray[np.float64], gamma: float = 0.99, *, greedy: str = "q"

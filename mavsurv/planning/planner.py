@@ -29,15 +29,15 @@ from dataclasses import dataclass
 from typing import Any
 
 from mavsurv.planning.convergence import LearnHistory
-from mavsurv.survey.grid import KING_MOVES, Cell, move_allowed
 from mavsurv.planning.learners.params import LearnerParams, improved_params, paper_params, scheduled_params
 from mavsurv.planning.learners.run import learn
 from mavsurv.planning.mdp import PatrolMDP, RewardParams, optimum
 from mavsurv.planning.route import Route
 from mavsurv.planning.smoothing import cells_to_actions, dedupe_stays, smooth_cells, timed_cells
+from mavsurv.survey.grid import KING_MOVES, Cell, move_allowed
 from mavsurv.survey.survey_map import SurveyMap
 
-__all__ = ["METHODS", "LearnHistory", "PlanResult", "default_params", "plan", "actions_to_cells"]
+__all__ = ["METHODS", "LearnHistory", "PlanResult", "actions_to_cells", "default_params", "plan"]
 
 METHODS: tuple[str, ...] = ("improved", "paper", "scheduled", "exact")
 

@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 
-from mavsurv.planning.learners.params import LearnerParams
 from mavsurv.planning.mdp import PatrolMDP, RewardParams, optimum
 from mavsurv.planning.planner import default_params
 from mavsurv.planning.trials import run_trials, trial_seed, worker_count

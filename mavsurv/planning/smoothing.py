@@ -105,7 +105,7 @@ def _dir(a: Cell, b: Cell) -> int:
 
 
 def _last_dir(path: Sequence[Cell]) -> int:
-    for a, b in zip(reversed(path[:-1]), reversed(path[1:])):
+    for a, b in zip(reversed(path[:-1]), reversed(path[1:]), strict=False):
         if a != b:
             return _dir(a, b)
     return _NO_DIR
@@ -117,7 +117,7 @@ def _path_cost(path: Sequence[Cell], prev_dir: int) -> _Cost:
     for a, b in pairwise(path):
         d = _dir(a, b)
         diag += KING_MOVES[d][0] != 0 and KING_MOVES[d][1] != 0
-        turns += d_prev != _NO_DIR and d != d_prev
+        turns += d_prev not in (_NO_DIR, d)
         d_prev = d
     return diag, turns
 
@@ -152,7 +152,7 @@ def _best_path(
                     continue
                 if not move_allowed(g, no_fly, (r, c), (dr, dc)):
                     continue  # off the grid, into a no-fly cell, or clipping a no-fly corner
-                c2 = (cost[0] + (dr != 0 and dc != 0), cost[1] + (d_in != _NO_DIR and d != d_in))
+                c2 = (cost[0] + (dr != 0 and dc != 0), cost[1] + (d_in not in (_NO_DIR, d)))
                 nk = (new, d)
                 if nk not in layer or c2 < layer[nk][0]:
                     layer[nk] = (c2, key)

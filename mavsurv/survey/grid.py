@@ -178,7 +178,7 @@ class GeoGrid:
                 from the outermost centres).
         """
         r, c = self.latlon_to_grid(lat_deg, lon_deg)
-        cell = (int(round(r)), int(round(c)))
+        cell = (round(r), round(c))
         if not self.contains(cell):
             raise ValueError(
                 f"point ({lat_deg:.7f}, {lon_deg:.7f}) lies outside the {self.rows}x{self.cols} grid."

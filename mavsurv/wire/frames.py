@@ -59,8 +59,15 @@ class RequestFrame:
     A plain slotted class rather than a frozen dataclass: one is built per item in the upload loop.
     """
 
-    __slots__ = ("msg_type", "seq", "target_system", "target_component", "mission_type", "src_system",
-                 "src_component")
+    __slots__ = (
+        "mission_type",
+        "msg_type",
+        "seq",
+        "src_component",
+        "src_system",
+        "target_component",
+        "target_system",
+    )
 
     def __init__(self, msg_type: str, seq: int, target_system: int, target_component: int, mission_type: int,
                  src_system: int, src_component: int) -> None:
@@ -76,11 +83,11 @@ class RequestFrame:
         """pymavlink-style type name."""
         return self.msg_type
 
-    def get_srcSystem(self) -> int:  # noqa: N802 - pymavlink's spelling
+    def get_srcSystem(self) -> int:
         """Sender's sysid."""
         return self.src_system
 
-    def get_srcComponent(self) -> int:  # noqa: N802 - pymavlink's spelling
+    def get_srcComponent(self) -> int:
         """Sender's compid."""
         return self.src_component
 

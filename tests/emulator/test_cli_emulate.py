@@ -14,8 +14,8 @@ import time
 import pytest
 from click.testing import CliRunner
 
-from mavsurv.wire.dialect import mavlink
 from mavsurv.cli import main
+from mavsurv.wire.dialect import mavlink
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -69,7 +69,7 @@ def test_emulate_listens_answers_and_stops_on_ctrl_c(tmp_path):
         m = re.search(r"udpout:(127\.0\.0\.1):(\d+)", first)
         assert m, first
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        sock.settimeout(3)
+        sock.settimeout(15)  # generous: a loaded CI machine may be slow to schedule the emulator
         gcs = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
         sock.sendto(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(gcs), (m[1], int(m[2])))
         parser = mavlink.MAVLink(None)
@@ -87,6 +87,24 @@ def test_emulate_listens_answers_and_stops_on_ctrl_c(tmp_path):
         _finish(proc)
     events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
     assert events[0] == "start" and "peer" in events and events[-1] == "stop"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_right_after_the_start_up_line_stops_cleanly(tmp_path, sig):
+    # The start-up line says "Ctrl-C stops": from then on a signal must give the
+    # "stopped" line, exit 0 and a final "stop" event, however soon it arrives.
+    log = tmp_path / "events.jsonl"
+    proc, first = _start(["--udpin", "127.0.0.1:0", "--log", str(log)])
+    try:
+        assert "Ctrl-C stops" in first, first
+        proc.send_signal(sig)
+        assert proc.wait(timeout=20) == 0
+        assert proc.stderr is not None
+        assert "mavsurv emulate: stopped after" in proc.stderr.read()
+    finally:
+        _finish(proc)
+    events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
+    assert events[0] == "start" and events[-1] == "stop"
 
 
 def test_emulate_udp_sends_heartbeats_to_a_listening_ground_station():

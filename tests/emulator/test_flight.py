@@ -186,7 +186,7 @@ def test_ardupilot_auto_needs_a_takeoff_item_on_the_ground():
 
 
 def test_land_item_lands_at_its_position_and_disarms():
-    land = MissionItem(seq=0, command=MavCmd.NAV_LAND, **{k: v for k, v in (("x", at(30, 30).x), ("y", at(30, 30).y))})
+    land = MissionItem(seq=0, command=MavCmd.NAV_LAND, x=at(30, 30).x, y=at(30, 30).y)
     nav = px4([takeoff(), land])
     nav.start_mission(NAN, NAN)
     assert fly(nav) == [0, 1]

@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from mavsurv.wire.dialect import mavlink, mavutil
 from mavsurv.mission.items import MavCmd, MavFrame, MissionItem, deg_to_e7
+from mavsurv.wire.dialect import mavlink, mavutil
 
 pytestmark = pytest.mark.timeout(60)
 HOME_LAT, HOME_LON = 47.397742, 8.545594

@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 import time
 
-from mavsurv.wire.dialect import mavutil
 from mavsurv.emulator import Emulator
 from mavsurv.emulator.telemetry import POSITION_MAX_REAL_HZ
+from mavsurv.wire.dialect import mavutil
 
 
 def _positions(emu: Emulator, real_s: float) -> list[int]:

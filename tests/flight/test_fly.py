@@ -7,9 +7,9 @@ import json
 import pytest
 
 from mavsurv.flight.fly import FlightReport, fly, mission_acceptance_radius_m, mission_targets, write_flight_outputs
+from mavsurv.flight.timelag import visit_order
 from mavsurv.mission.builder import MissionOptions, build_mission
 from mavsurv.planning.planner import plan
-from mavsurv.flight.timelag import visit_order
 
 
 @pytest.fixture(scope="module")

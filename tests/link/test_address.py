@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from mavsurv.link.address import Address, from_options, parse_address, parse_url
 from mavsurv.errors import AddressError
+from mavsurv.link.address import Address, from_options, parse_address, parse_url
 
 
 @pytest.mark.parametrize(
@@ -64,8 +64,8 @@ def test_str_names_kind_and_endpoint() -> None:
 
 
 def test_unresolvable_host_is_an_address_error() -> None:
-    from mavsurv.link.address import from_options
     from mavsurv.errors import AddressError
+    from mavsurv.link.address import from_options
 
     with pytest.raises(AddressError, match="does not resolve"):
         from_options("nosuchhost.invalid:14550", None, None)

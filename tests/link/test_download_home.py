@@ -12,10 +12,10 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from mavsurv.mission import formats
-from mavsurv.wire.dialect import mavlink, mavutil
 from mavsurv.cli import main
+from mavsurv.mission import formats
 from mavsurv.mission.items import MavCmd, MavFrame, deg_to_e7
+from mavsurv.wire.dialect import mavlink, mavutil
 
 # Away from the missions' own positions (conftest.HOME), so a home taken from an item would show.
 EMU_HOME = (-35.3632621, 149.1652374, 584.19)

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
+from mavsurv.mission.items import MavCmd, MavFrame, MissionItem
 from mavsurv.wire import frames
 from mavsurv.wire.dialect import mavlink
-from mavsurv.mission.items import MavCmd, MavFrame, MissionItem
 
 
 def _mav(seq: int = 0):

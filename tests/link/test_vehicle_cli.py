@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from mavsurv.mission import formats
 from mavsurv.cli import main
 from mavsurv.link.verify import mission_differences
+from mavsurv.mission import formats
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "missions" / "paper-6x6.yaml"

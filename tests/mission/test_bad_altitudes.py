@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from mavsurv.mission import formats
 from mavsurv.errors import PlanFormatError
+from mavsurv.mission import formats
 
 HOME = "0\t0\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n"
 

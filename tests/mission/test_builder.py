@@ -7,8 +7,8 @@ import math
 import pytest
 
 from mavsurv.errors import InputError
-from mavsurv.mission.items import MavCmd, MavFrame, deg_to_e7
 from mavsurv.mission.builder import MissionOptions, build_mission, convert_autopilot, simplify_cells
+from mavsurv.mission.items import MavCmd, MavFrame, deg_to_e7
 
 
 def _cmds(m):

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from mavsurv.mission import formats
 from mavsurv.cli import main
+from mavsurv.mission import formats
 from mavsurv.mission.builder import MissionOptions, build_mission
 
 DATA = Path(__file__).resolve().parent / "data"

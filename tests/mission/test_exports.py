@@ -6,8 +6,8 @@ import json
 import xml.etree.ElementTree as ET
 
 from mavsurv.mission import formats
-from mavsurv.mission.items import MavCmd
 from mavsurv.mission.builder import MissionOptions, build_mission
+from mavsurv.mission.items import MavCmd
 
 KML = "{http://www.opengis.net/kml/2.2}"
 

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
+from mavsurv.mission.builder import MissionOptions, build_mission
 from mavsurv.mission.fence import fence_items, fence_polygons, no_fly_regions, region_outlines, split_polygons
 from mavsurv.mission.items import MavCmd, MavFrame, MissionType
-from mavsurv.mission.builder import MissionOptions, build_mission
 
 
 def _dist_m(grid, a, b):

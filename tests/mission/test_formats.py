@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from mavsurv.mission import formats
 from mavsurv.errors import PlanFormatError
+from mavsurv.mission import formats
 from mavsurv.mission.items import MavCmd, MavFrame, MissionType
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -200,8 +200,8 @@ def test_case_counts_match(paper_route):
 
 def test_jump_to_home_is_refused():
     from mavsurv.errors import InputError
-    from mavsurv.mission.items import Mission, MissionItem
     from mavsurv.mission.builder import convert_autopilot, home_item
+    from mavsurv.mission.items import Mission, MissionItem
 
     text = "QGC WPL 110\n0\t0\t0\t16\t0\t0\t0\t0\t47.1\t8.1\t400\t1\n1\t0\t2\t177\t0\t2\t0\t0\t0\t0\t0\t1\n"
     with pytest.raises(PlanFormatError, match="DO_JUMP to row 0 \\(home\\) not supported"):
@@ -213,7 +213,7 @@ def test_jump_to_home_is_refused():
 
 
 def test_writes_are_atomic(missions, tmp_path, monkeypatch):
-    label, m = missions[0]
+    _label, m = missions[0]
     target = tmp_path / "keep.plan"
     target.write_text("old", encoding="utf-8")
     import mavsurv.mission.formats as fm

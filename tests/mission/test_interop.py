@@ -95,8 +95,9 @@ def test_mavsdk_reads_the_qgc_layout_fixture(mavsdk_link):
 
 
 def test_pymavlink_mavwp_loads_every_waypoints_file(missions, tmp_path):
-    from mavsurv.wire.dialect import mavutil  # sets MAVLINK20 before pymavlink is imported
     from pymavlink import mavwp
+
+    from mavsurv.wire.dialect import mavutil  # sets MAVLINK20 before pymavlink is imported
 
     assert mavutil is not None
     for label, m in missions:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mavsurv.planning.learners.bounds import initial_values
-from mavsurv.survey.random_maps import random_map
 from mavsurv.planning.mdp import PatrolMDP, solve_exact
+from mavsurv.survey.random_maps import random_map
 from mavsurv.survey.survey_map import SurveyMap
 
 

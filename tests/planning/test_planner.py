@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mavsurv.survey.random_maps import random_map
 from mavsurv.planning.planner import METHODS, PlanResult, plan
+from mavsurv.survey.random_maps import random_map
 from mavsurv.survey.survey_map import SurveyMap
 
 

@@ -7,8 +7,8 @@ import math
 
 from mavsurv.planning.reproduce import reproduce
 from mavsurv.planning.trials import trial_seed
-from mavsurv.survey.survey_map import SurveyMap
 from mavsurv.planning.tune import tune
+from mavsurv.survey.survey_map import SurveyMap
 
 
 def test_reproduce_small_table(paper_map: SurveyMap) -> None:

@@ -10,7 +10,6 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from mavsurv.survey.random_maps import random_map
 from mavsurv.planning.mdp import PatrolMDP, RewardParams
 from mavsurv.planning.planner import default_params, plan
 from mavsurv.planning.smoothing import (
@@ -21,6 +20,7 @@ from mavsurv.planning.smoothing import (
     smooth_cells,
     timed_cells,
 )
+from mavsurv.survey.random_maps import random_map
 from mavsurv.survey.survey_map import SurveyMap
 
 Cell = tuple[int, int]

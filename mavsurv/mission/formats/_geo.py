@@ -45,7 +45,9 @@ def waypoint_items(mission: Mission) -> list[MissionItem]:
 
 def flight_path(mission: Mission) -> list[PathPoint]:
     """Home, then every positional item in seq order (jumps not unrolled), then home again after an RTL."""
-    home = PathPoint(lat_deg=mission.home_lat_deg, lon_deg=mission.home_lon_deg, alt_amsl_m=mission.home_alt_m, item=None)
+    home = PathPoint(
+        lat_deg=mission.home_lat_deg, lon_deg=mission.home_lon_deg, alt_amsl_m=mission.home_alt_m, item=None
+    )
     pts = [home]
     for it in mission_body(mission):
         if it.command in PATH_COMMANDS and it.has_position:

@@ -51,15 +51,18 @@ def to_dict(mission: Mission) -> dict[str, Any]:
     for kind, inclusion, group in fence_shapes(mission):
         if kind == "polygon":
             ring = ccw_ring([(g.lon_deg, g.lat_deg) for g in group])
-            geom = {"type": "Polygon", "coordinates": [[list(p) for p in ring]]}
+            geom: dict[str, Any] = {"type": "Polygon", "coordinates": [[list(p) for p in ring]]}
             features.append(_feature(geom, featureType="fence", inclusion=inclusion, first_seq=group[0].seq))
         elif kind == "circle":
             g = group[0]
             geom = {"type": "Point", "coordinates": [g.lon_deg, g.lat_deg]}
-            features.append(_feature(geom, featureType="fence", inclusion=inclusion, radius_m=g.param1, first_seq=g.seq))
+            features.append(
+                _feature(geom, featureType="fence", inclusion=inclusion, radius_m=g.param1, first_seq=g.seq)
+            )
         else:
             g = group[0]
-            features.append(_feature({"type": "Point", "coordinates": [g.lon_deg, g.lat_deg]}, featureType="fenceReturn"))
+            point = {"type": "Point", "coordinates": [g.lon_deg, g.lat_deg]}
+            features.append(_feature(point, featureType="fenceReturn"))
     for r in mission.rally:
         features.append(
             _feature({"type": "Point", "coordinates": [r.lon_deg, r.lat_deg, mission.home_alt_m + r.z]},

@@ -29,9 +29,18 @@ from pathlib import PurePath
 from typing import Any
 
 from mavsurv.errors import PlanFormatError
-from mavsurv.mission.fence import split_polygons
-from mavsurv.mission.items import POSITION_COMMANDS, MavCmd, MavFrame, Mission, MissionItem, MissionType, deg_to_e7, e7_to_deg
 from mavsurv.mission.builder import home_item
+from mavsurv.mission.fence import split_polygons
+from mavsurv.mission.items import (
+    POSITION_COMMANDS,
+    MavCmd,
+    MavFrame,
+    Mission,
+    MissionItem,
+    MissionType,
+    deg_to_e7,
+    e7_to_deg,
+)
 
 from ._common import GLOBAL_FRAME_INTS, canonical_frame, check_command_frame, check_latlon, file_frame
 
@@ -239,7 +248,8 @@ def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
         pts = poly.get("polygon") if isinstance(poly, dict) else None
         if not isinstance(pts, list) or len(pts) < 3 or not isinstance(poly.get("inclusion"), bool):
             raise PlanFormatError(path, "a polygon needs 'inclusion' true/false and 3 or more [lat, lon]", label)
-        cmd = MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION if poly["inclusion"] else MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+        inclusion = poly["inclusion"]
+        cmd = MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION if inclusion else MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION
         for p in pts:
             if not (isinstance(p, list) and len(p) >= 2):
                 raise PlanFormatError(path, f"vertex {p!r} is not [lat, lon]", label)
@@ -249,12 +259,12 @@ def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
         c = circ.get("circle") if isinstance(circ, dict) else None
         centre = c.get("center") if isinstance(c, dict) else None
         radius = c.get("radius") if isinstance(c, dict) else None
-        if not (isinstance(centre, list) and len(centre) >= 2 and _is_num(radius) and radius > 0):
+        if not (isinstance(centre, list) and len(centre) >= 2 and _is_num(radius) and float(radius) > 0):  # type: ignore[arg-type]
             raise PlanFormatError(path, "a circle needs 'center' [lat, lon] and a positive 'radius'", label)
         if not isinstance(circ.get("inclusion"), bool):
             raise PlanFormatError(path, "a circle needs 'inclusion' true/false", label)
         cmd = MavCmd.NAV_FENCE_CIRCLE_INCLUSION if circ["inclusion"] else MavCmd.NAV_FENCE_CIRCLE_EXCLUSION
-        add(cmd, centre[0], centre[1], label, float(radius))
+        add(cmd, centre[0], centre[1], label, float(radius))  # type: ignore[arg-type]  # _is_num checked it
     ret = fence.get("breachReturn")
     if ret is not None:
         if not (isinstance(ret, list) and len(ret) == 3 and all(_is_num(v) for v in ret)):

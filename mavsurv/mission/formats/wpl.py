@@ -21,10 +21,18 @@ import math
 from pathlib import PurePath
 
 from mavsurv.errors import PlanFormatError
-from mavsurv.mission.items import AUTOPILOTS, Autopilot, MavCmd, Mission, MissionItem
 from mavsurv.mission.builder import convert_autopilot
+from mavsurv.mission.items import AUTOPILOTS, Autopilot, MavCmd, Mission, MissionItem
 
-from ._common import GLOBAL_FRAME_INTS, canonical_frame, check_command_frame, check_latlon, e7_text, file_frame, float_text
+from ._common import (
+    GLOBAL_FRAME_INTS,
+    canonical_frame,
+    check_command_frame,
+    check_latlon,
+    e7_text,
+    file_frame,
+    float_text,
+)
 
 HEADER = "QGC WPL 110"
 N_COLUMNS = 12

@@ -80,8 +80,7 @@ def _look_ahead_v(next_state, reward, values, s, gamma, offset):
         if v > best_score:
             best_score = v
             best_a = a
-        if q > q_max:
-            q_max = q
+        q_max = max(q_max, q)
     return best_a, q_max
 
 
@@ -245,8 +244,7 @@ def learn_kernel(
                 win_pos += 1
                 if win_pos == n_c:
                     win_pos = 0
-                if dv > phase_max:
-                    phase_max = dv
+                phase_max = max(phase_max, dv)
                 if win_n == n_c:
                     m = phase_max if max_over_phase else np.max(ring)
                     mu = win_sum / n_c
@@ -254,8 +252,7 @@ def learn_kernel(
                         var = (win_sq - win_sum * mu) / (n_c - 1)
                     else:  # eq. 5 as printed: the deviations are not squared
                         var = (win_sum - n_c * mu) / (n_c - 1)
-                    if var < 0.0:
-                        var = 0.0
+                    var = max(var, 0.0)
                     if m > 0.0:
                         avg = mu / m * 100.0
                         sd = math.sqrt(var) / m * 100.0

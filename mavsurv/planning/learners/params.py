@@ -183,7 +183,8 @@ def scheduled_params(**overrides: Any) -> LearnerParams:
 
 def improved_params(**overrides: Any) -> LearnerParams:
     """The default planner: greedy trials with Bellman-optimality backups from an
-    admissible upper bound, stopped by a residual-free greedy trial (RTDP-like)."""
+    admissible upper bound, stopped by a residual-free greedy trial (RTDP-like).
+    """
     base = LearnerParams(
         gamma=1.0, n_random=0, phases=(1.0,), backup="max", alpha="one", init="bound",
         phase_criterion="residual", tie_break="random",

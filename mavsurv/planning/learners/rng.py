@@ -14,7 +14,7 @@ from numba import int64, njit, uint64
 
 def seed_state(seed: int) -> npt.NDArray[np.uint64]:
     """The 4-word xoshiro256** state of ``seed`` (never all zero)."""
-    state = np.random.SeedSequence(int(seed)).generate_state(4, dtype=np.uint64)
+    state = np.asarray(np.random.SeedSequence(int(seed)).generate_state(4, dtype=np.uint64), dtype=np.uint64)
     if not state.any():  # the one forbidden state of xoshiro; SeedSequence practically never gives it
         state[0] = np.uint64(0x9E3779B97F4A7C15)
     return state
@@ -49,4 +49,4 @@ def uniform(s: npt.NDArray[np.uint64]) -> float:
 def below(s: npt.NDArray[np.uint64], n: int) -> int:
     """An integer in [0, n) by Lemire's multiply-shift on the top 32 bits (n < 2**32)."""
     hi = next_u64(s) >> uint64(32)
-    return int64((hi * uint64(n)) >> uint64(32))
+    return int(int64((hi * uint64(n)) >> uint64(32)))
