@@ -15,6 +15,7 @@ import click
 from click.core import ParameterSource
 
 from mavsurv.cli import main
+from mavsurv.cli.check import echo_notes, offline_preflight, pop_preflight, preflight, preflight_flags
 from mavsurv.cli.common import FiniteFloat, Progress, echo_json
 from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
 from mavsurv.cli.plan import METHOD_NAMES
@@ -95,6 +96,7 @@ def _source(mission_file: str | None, grid: str | None) -> None:
 @click.option("--no-verify", is_flag=True, help="Do not read the mission back (success = the vehicle's ACK).")
 @click.option("--backend", type=click.Choice(["pymavlink", "mavsdk"]), default="pymavlink", show_default=True)
 @_builder_options
+@preflight_flags
 @_link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
                autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, method: str, seed: int,
@@ -109,6 +111,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
+    pre = pop_preflight(flags)
     addr = from_options(udp, udpin, tcp)
     route = None
     if grid is not None:
@@ -135,11 +138,14 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             mission = build_mission(route, replace(options, autopilot=numbering))
         elif flavour in ("px4", "ardupilot"):
             mission = convert_autopilot(mission, cast("Autopilot", flavour))
+        echo_notes(mission)
+        preflight(link, mission, "upload", pre)  # exits 1 before anything is uploaded
         n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
         with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
         started = ""
         if start:
+            preflight(link, mission, "start", pre)  # again: home or state may have changed meanwhile
             link.start(arm_timeout_s=timeout_s, status=lambda m: click.echo(f"mavsurv: {m}", err=True))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{started}")
@@ -172,9 +178,10 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
 
 @main.command("clear")
 @_address_options
+@click.option("--force", is_flag=True, help="Clear even an armed or flying vehicle's mission.")
 @_link_options
 def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: float, retries: int,
-              quiet: bool) -> None:
+              quiet: bool, force: bool = False) -> None:
     """Clear the vehicle's mission, geofence and rally points."""
     from mavsurv.link.address import from_options
     from mavsurv.link.vehicle_link import VehicleLink
@@ -182,6 +189,7 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
     del quiet
     addr = from_options(udp, udpin, tcp)
     with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link:
+        preflight(link, None, "clear", {"force": force})
         link.clear()
     click.echo(f"cleared mission, fence and rally points at {addr}")
 
@@ -199,6 +207,7 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
 @click.option("--max-sim-s", default=3600.0, show_default=True, type=FiniteFloat(1, 1e6),
               help="Stop following the flight after this many simulated seconds.")
 @_builder_options
+@preflight_flags
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, quiet: bool, **flags: Any) -> None:
@@ -211,6 +220,7 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
+    pre = pop_preflight(flags)
     if flags.get("loop") == -1:
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
     targets = None
@@ -227,6 +237,9 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
         if autopilot is not None:
             mission = convert_autopilot(mission, cast("Autopilot", autopilot))
         targets = mission_targets(mission)
+    if not as_json:
+        echo_notes(mission)
+    offline_preflight(mission, pre)  # the emulator's home is the mission's planned home
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say)
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []

@@ -16,6 +16,12 @@ last  NAV_LAND (21)       end cell, or NAV_RETURN_TO_LAUNCH (20)
 ====  ==================  ==========================================================
 
 Positions use frame GLOBAL_RELATIVE_ALT_INT (6), DO commands frame MISSION (2).
+
+Margins (``docs/safety.md``, :mod:`mavsurv.mission.margins`): every straight leg
+(loop and return-to-launch legs included) must keep the map's ``no_fly_margin_m``
+from every no-fly cell, and each waypoint's acceptance radius is capped so that
+cutting the corner from anywhere inside its acceptance circle keeps it too; the
+mission's ``notes`` say when a radius was capped.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from typing import Literal
 
 from mavsurv.errors import InputError
 from mavsurv.mission.fence import fence_items
+from mavsurv.mission.margins import cap_acceptance, cap_note, check_legs, to_grid_m
 from mavsurv.mission.items import (
     AUTOPILOTS,
     Autopilot,
@@ -59,7 +66,7 @@ class MissionOptions:
         loop: None or 0 = fly once; N > 0 = DO_JUMP back N more times; -1 = forever (ArduPilot only).
         simplify: drop waypoints in the middle of straight runs (targets, start and end are kept).
         fence: add the geofence (inclusion around the grid, exclusion per no-fly region).
-        fence_margin_m: inclusion-fence distance beyond the grid edge; None = one cell.
+        fence_margin_m: inclusion-fence distance beyond the grid edge; None = the map's ``no_fly_margin_m``.
     """
 
     autopilot: Autopilot = "px4"
@@ -209,9 +216,11 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
         add(command=MavCmd.NAV_RETURN_TO_LAUNCH, frame=MavFrame.MISSION)
 
     home_lat, home_lon = grid.cell_to_latlon(smap.start)
-    margin = opts.fence_margin_m if opts.fence_margin_m is not None else grid.cell_size_m
+    safe_items, notes = _keep_margin(route, items)
+    margin = opts.fence_margin_m if opts.fence_margin_m is not None else smap.no_fly_margin_m
     mission = Mission(
-        items=tuple(items),
+        items=safe_items,
+        notes=notes,
         fence=fence_items(smap, margin) if opts.fence else (),
         home_lat_deg=home_lat,
         home_lon_deg=home_lon,
@@ -222,6 +231,17 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
         target_seqs=target_seqs,
     )
     return convert_autopilot(mission, opts.autopilot)
+
+
+def _keep_margin(route: Route, items: list[MissionItem]) -> tuple[tuple[MissionItem, ...], tuple[str, ...]]:
+    """Refuse legs that break the no-fly margin; cap acceptance radii so corner cutting keeps it."""
+    smap = route.survey_map
+    margin_m = smap.no_fly_margin_m
+    home = to_grid_m(smap, *smap.grid.cell_to_latlon(smap.start))
+    check_legs(smap, items, margin_m, home)
+    capped_items, capped = cap_acceptance(smap, items, margin_m, home)
+    note = cap_note(capped, margin_m)
+    return capped_items, ((note,) if note else ())
 
 
 def convert_autopilot(mission: Mission, autopilot: Autopilot) -> Mission:

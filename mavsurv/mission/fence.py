@@ -13,6 +13,14 @@ a corner inside it) is fenced cell by cell instead, which keeps every polygon
 simple (MAVLink requires non-self-intersecting polygons) and never fences off
 a free cell.  Corners are converted with the grid's own geodesy, so rotated
 grids need nothing special.
+
+Margins (``docs/safety.md``): each exclusion outline is grown outward by the
+map's ``no_fly_margin_m`` with square (mitred) corners, which is exactly the
+union of its cells each grown by the margin; the inclusion polygon is the grid's
+cell area grown by the same margin unless another margin is asked for.  A route
+keeps the margin from every no-fly cell, so it stays outside the grown
+exclusions and inside the grown inclusion, and a vehicle with its fence enabled
+does not breach it by flying the plan.
 """
 
 from __future__ import annotations
@@ -107,27 +115,63 @@ def _drop_collinear(loop: list[_Corner]) -> list[_Corner]:
     return out
 
 
-def corner_latlon(grid: GeoGrid, corner: _Corner) -> tuple[float, float]:
-    """A cell corner (integer corner coordinates) as (lat_deg, lon_deg)."""
+def corner_latlon(grid: GeoGrid, corner: tuple[float, float]) -> tuple[float, float]:
+    """A cell corner (corner coordinates, possibly offset) as (lat_deg, lon_deg)."""
     return grid.grid_to_latlon(corner[0] - 0.5, corner[1] - 0.5)
 
 
-def fence_polygons(survey_map: SurveyMap, margin_m: float) -> tuple[Polygon, list[Polygon]]:
-    """The inclusion polygon (grid edge + ``margin_m``) and the exclusion polygons.
+def grow_loop(loop: Sequence[_Corner], by_cells: float) -> list[tuple[float, float]]:
+    """A counter-clockwise rectilinear loop offset outward by ``by_cells`` with mitred corners.
+
+    Each vertex moves by the sum of the outward unit normals of its two edges (an
+    edge heading (d_row, d_col) has its outward normal (-d_col, d_row) on a loop
+    that is counter-clockwise with col = x, row = y).
+
+    >>> grow_loop([(0, 0), (0, 1), (1, 1), (1, 0)], 0.25)
+    [(-0.25, -0.25), (-0.25, 1.25), (1.25, 1.25), (1.25, -0.25)]
+    """
+    n = len(loop)
+    out: list[tuple[float, float]] = []
+    for i in range(n):
+        a, b, c = loop[i - 1], loop[i], loop[(i + 1) % n]
+        nr = nc = 0.0
+        for (r0, c0), (r1, c1) in ((a, b), (b, c)):
+            dr, dc = _sign(r1 - r0), _sign(c1 - c0)
+            nr, nc = nr - dc, nc + dr
+        out.append((b[0] + by_cells * nr, b[1] + by_cells * nc))
+    return out
+
+
+def _sign(v: int) -> int:
+    return (v > 0) - (v < 0)
+
+
+def fence_polygons(
+    survey_map: SurveyMap, margin_m: float | None = None, *, no_fly_margin_m: float | None = None
+) -> tuple[Polygon, list[Polygon]]:
+    """The inclusion polygon (grid edge + ``margin_m``) and the exclusion polygons (no-fly outlines + margin).
 
     Args:
         survey_map: the map.
-        margin_m: distance from the grid's outer cell edges to the inclusion fence, >= 0.
+        margin_m: distance from the grid's outer cell edges to the inclusion fence, >= 0;
+            None = the map's ``no_fly_margin_m``.
+        no_fly_margin_m: how far the exclusion polygons lie outside the no-fly cells;
+            None = the map's ``no_fly_margin_m``.
 
     Returns:
         ``(inclusion, exclusions)``, vertices as (lat_deg, lon_deg).
     """
-    if not margin_m >= 0:
+    nf_margin = survey_map.no_fly_margin_m if no_fly_margin_m is None else no_fly_margin_m
+    inc_margin = survey_map.no_fly_margin_m if margin_m is None else margin_m
+    if not inc_margin >= 0:
         raise ValueError(f"fence margin_m={margin_m} not understood.")
+    if not 0 <= nf_margin < survey_map.grid.cell_size_m / 2:
+        raise ValueError(f"fence no_fly_margin_m={no_fly_margin_m} not understood.")
     grid = survey_map.grid
-    inclusion = grid.corners_latlon(margin_m)
+    inclusion = grid.corners_latlon(inc_margin)
+    by_cells = nf_margin / grid.cell_size_m
     exclusions = [
-        [corner_latlon(grid, k) for k in loop]
+        [corner_latlon(grid, k) for k in grow_loop(loop, by_cells)]
         for region in no_fly_regions(survey_map.no_fly)
         for loop in region_outlines(region)
     ]
@@ -163,8 +207,12 @@ def polygon_items(polygons: Iterable[tuple[bool, Polygon]], start_seq: int = 0) 
     return items
 
 
-def fence_items(survey_map: SurveyMap, margin_m: float) -> tuple[MissionItem, ...]:
-    """The map's whole fence as MAV_MISSION_TYPE_FENCE items: inclusion first, then exclusions."""
+def fence_items(survey_map: SurveyMap, margin_m: float | None = None) -> tuple[MissionItem, ...]:
+    """The map's whole fence as MAV_MISSION_TYPE_FENCE items: inclusion first, then exclusions.
+
+    ``margin_m`` is the inclusion margin (None = the map's ``no_fly_margin_m``);
+    exclusions are grown by the map's ``no_fly_margin_m``.
+    """
     inclusion, exclusions = fence_polygons(survey_map, margin_m)
     return tuple(polygon_items([(True, inclusion)] + [(False, p) for p in exclusions]))
 

@@ -336,6 +336,8 @@ class Mission:
     name: str = "mission"
     target_seqs: dict[str, int] = field(default_factory=dict, compare=False)
     """Optional: target name -> seq of its waypoint (filled by the route builder)."""
+    notes: tuple[str, ...] = field(default=(), compare=False)
+    """Optional: what the builder changed to keep the mission safe (e.g. capped acceptance radii), one line each."""
 
     def __post_init__(self) -> None:
         if self.autopilot not in AUTOPILOTS:

@@ -22,6 +22,8 @@ from mavsurv.survey.grid import Cell, GeoGrid, king_distances
 
 DEFAULT_HORIZON = 30
 """The paper's N_TS (Table I)."""
+DEFAULT_NO_FLY_MARGIN_M = 2.0
+"""How far every flown segment stays outside every no-fly cell (``no_fly_margin_m``), metres."""
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
@@ -51,6 +53,8 @@ class SurveyMap:
         targets: targets in file order; the paper's visited mask has bit i for targets[i].
         no_fly: cells the drone may not enter.
         horizon: the episode length N_TS in actions.
+        no_fly_margin_m: distance every flown segment keeps from every no-fly cell
+            (and inside the grid edge), >= 0 and below half a cell.
     """
 
     name: str
@@ -61,6 +65,7 @@ class SurveyMap:
     targets: tuple[Target, ...]
     no_fly: frozenset[Cell] = field(default_factory=frozenset)
     horizon: int = DEFAULT_HORIZON
+    no_fly_margin_m: float = DEFAULT_NO_FLY_MARGIN_M
 
     def __post_init__(self) -> None:
         _validate(self, None)
@@ -114,6 +119,7 @@ class SurveyMap:
         known = {
             "name", "origin", "cell_size_m", "rows", "cols", "rotation_deg", "altitude_m",
             "start", "end", "targets", "no_fly", "horizon", "description",
+            "no_fly_margin_m",
         }
         unknown = sorted(set(map(str, data)) - known)
         if unknown:
@@ -147,6 +153,7 @@ class SurveyMap:
         horizon = _int(data, "horizon", path, default=DEFAULT_HORIZON)
         if horizon <= 0:
             raise MapError("horizon", f"must be positive, got {horizon}", path)
+        margin = _num(data, "no_fly_margin_m", path, default=DEFAULT_NO_FLY_MARGIN_M)
         grid = GeoGrid(
             lat_deg=lat, lon_deg=lon, alt_m=alt, cell_size_m=cell_size,
             rows=rows, cols=cols, rotation_deg=rotation,
@@ -187,6 +194,7 @@ class SurveyMap:
             return cls(
                 name=name, grid=grid, altitude_m=altitude, start=start, end=end,
                 targets=tuple(targets), no_fly=no_fly, horizon=horizon,
+                no_fly_margin_m=margin,
             )
         except MapError as exc:
             raise MapError(exc.field, exc.message, path) from None
@@ -207,6 +215,7 @@ class SurveyMap:
             "targets": [{"name": t.name, "cell": list(t.cell)} for t in self.targets],
             "no_fly": [list(c) for c in sorted(self.no_fly)],
             "horizon": self.horizon,
+            "no_fly_margin_m": self.no_fly_margin_m,
         }
 
 
@@ -219,6 +228,12 @@ def _validate(m: SurveyMap, path: str | None) -> None:
         raise MapError("altitude_m", f"must be positive, got {m.altitude_m}", path)
     if m.horizon <= 0:
         raise MapError("horizon", f"must be positive, got {m.horizon}", path)
+    half_cell_m = grid.cell_size_m / 2
+    if not (math.isfinite(m.no_fly_margin_m) and 0 <= m.no_fly_margin_m < half_cell_m):
+        # A leg between cell centres passes half a cell from the cells beside it
+        # (docs/safety.md), so a margin of half a cell or more cannot be kept.
+        raise MapError("no_fly_margin_m", f"{m.no_fly_margin_m:g} m must be >= 0 and below half a cell "
+                       f"({half_cell_m:g} m)", path)
     for key, cell in (("start", m.start), ("end", m.end)):
         if not grid.contains(cell):
             raise MapError(key, f"cell {list(cell)} is outside the {grid.rows}x{grid.cols} grid", path)

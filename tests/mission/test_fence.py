@@ -44,11 +44,14 @@ def test_fence_on_a_rotated_grid(maps):
     assert (r, c) == pytest.approx((-1.5, -1.5), abs=1e-6)
     side_m = _dist_m(g, inclusion[0], inclusion[1])
     assert side_m == pytest.approx((g.rows + 2) * g.cell_size_m, abs=1e-3)
-    # the single no-fly cell is its own 4 corners, the L region a hexagon
+    # the single no-fly cell is its own 4 corners grown by the map's 2 m margin, the L region a hexagon
     assert sorted(len(p) for p in exclusions) == [4, 6]
     square = next(p for p in exclusions if len(p) == 4)
     corners = sorted(tuple(round(v, 6) for v in g.latlon_to_grid(*p)) for p in square)
-    assert corners == [(0.5, 3.5), (0.5, 4.5), (1.5, 3.5), (1.5, 4.5)]
+    m = round(smap.no_fly_margin_m / g.cell_size_m, 6)
+    assert m > 0
+    assert corners == [(round(a, 6), round(b, 6)) for a, b in
+                       [(0.5 - m, 3.5 - m), (0.5 - m, 4.5 + m), (1.5 + m, 3.5 - m), (1.5 + m, 4.5 + m)]]
     # every route cell centre lies outside every exclusion polygon and inside the inclusion polygon
     for cell in g.cells():
         if cell in smap.no_fly:
@@ -92,9 +95,27 @@ def build_route(smap):
     return Route(survey_map=smap, cells=(smap.start, (1, 0)))
 
 
-def test_default_margin_is_one_cell(paper_route):
+def test_default_inclusion_margin_is_the_no_fly_margin(paper_route):
     m = build_mission(paper_route)
-    g = paper_route.survey_map.grid
+    smap = paper_route.survey_map
+    g = smap.grid
+    k = smap.no_fly_margin_m / g.cell_size_m
     corners = [g.latlon_to_grid(it.lat_deg, it.lon_deg) for it in m.fence]
-    assert corners[0] == pytest.approx((-1.5, -1.5), abs=1e-3)  # degE7 = 1.1 cm
-    assert corners[2] == pytest.approx((g.rows + 0.5, g.cols + 0.5), abs=1e-3)
+    assert corners[0] == pytest.approx((-0.5 - k, -0.5 - k), abs=1e-3)  # degE7 = 1.1 cm
+    assert corners[2] == pytest.approx((g.rows - 0.5 + k, g.cols - 0.5 + k), abs=1e-3)
+
+
+def test_exclusions_are_the_cells_grown_by_the_margin(maps):
+    """The union of the exclusion polygons equals the union of the no-fly cells each grown by the margin."""
+    from shapely.geometry import Polygon, box
+    from shapely.ops import unary_union
+
+    for name in ("rotated-nofly", "nofly-6x6", "harbour-8x8", "diagonal-gap"):
+        smap = maps[name]
+        g = smap.grid
+        _inc, exclusions = fence_polygons(smap)
+        polys = [Polygon([g.latlon_to_grid(*v) for v in p]) for p in exclusions]
+        assert all(p.is_valid for p in polys)
+        k = smap.no_fly_margin_m / g.cell_size_m
+        grown = unary_union([box(r - 0.5 - k, c - 0.5 - k, r + 0.5 + k, c + 0.5 + k) for r, c in smap.no_fly])
+        assert unary_union(polys).symmetric_difference(grown).area < 1e-9, name
