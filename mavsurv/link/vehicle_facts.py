@@ -31,11 +31,11 @@ FACT_PARAMS: dict[str, tuple[str, ...]] = {
 
 def read_param(link: CommandLink, name: str, *, timeout_s: float = 1.0, retries: int = 2) -> float | None:
     """One parameter's value (as a float, wire units) by name, or None if the vehicle does not answer."""
-    conn = link._conn  # noqa: SLF001  (the link package's own connection)
+    conn = link._conn
     for _ in range(retries + 1):
         conn.mav.param_request_read_send(link.target_system, link.target_component, name.encode(), -1)
         deadline = time.monotonic() + timeout_s
-        while (msg := link._recv(deadline, frozenset({"PARAM_VALUE"}))) is not None:  # noqa: SLF001
+        while (msg := link._recv(deadline, frozenset({"PARAM_VALUE"}))) is not None:
             pid = msg.param_id
             pid = pid.decode(errors="replace") if isinstance(pid, bytes) else str(pid)
             if pid.rstrip("\x00") == name:
@@ -46,13 +46,13 @@ def read_param(link: CommandLink, name: str, *, timeout_s: float = 1.0, retries:
 def in_air(link: CommandLink, *, timeout_s: float = 1.5) -> bool | None:
     """Whether EXTENDED_SYS_STATE says the vehicle is in the air; None if it sends none."""
     before = link.latest("EXTENDED_SYS_STATE")
-    link._send_command(MavCmd.REQUEST_MESSAGE, [float(_MSG_EXTENDED_SYS_STATE)])  # noqa: SLF001
+    link._send_command(MavCmd.REQUEST_MESSAGE, [float(_MSG_EXTENDED_SYS_STATE)])
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         got = link.latest("EXTENDED_SYS_STATE")
         if got is not None and got is not before:
             return int(got.landed_state) in _FLYING_STATES
-        link._recv(min(deadline, time.monotonic() + 0.1), frozenset({"EXTENDED_SYS_STATE"}))  # noqa: SLF001
+        link._recv(min(deadline, time.monotonic() + 0.1), frozenset({"EXTENDED_SYS_STATE"}))
     last = link.latest("EXTENDED_SYS_STATE")
     return None if last is None else int(last.landed_state) in _FLYING_STATES
 

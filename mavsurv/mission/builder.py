@@ -32,7 +32,6 @@ from typing import Literal
 
 from mavsurv.errors import InputError
 from mavsurv.mission.fence import fence_items
-from mavsurv.mission.margins import cap_acceptance, cap_note, check_legs, to_grid_m
 from mavsurv.mission.items import (
     AUTOPILOTS,
     Autopilot,
@@ -43,6 +42,7 @@ from mavsurv.mission.items import (
     MissionType,
     deg_to_e7,
 )
+from mavsurv.mission.margins import cap_acceptance, cap_note, check_legs, to_grid_m
 from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
 

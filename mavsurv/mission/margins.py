@@ -81,7 +81,9 @@ def depth_inside(p: Point, box: Box) -> float:
 
 def segment_box_distance(p: Point, q: Point, box: Box) -> float:
     """Smallest distance from the segment p-q to a box (0 if they meet)."""
-    from shapely.geometry import LineString, Point as SPoint, box as sbox
+    from shapely.geometry import LineString
+    from shapely.geometry import Point as SPoint
+    from shapely.geometry import box as sbox
 
     geom = SPoint(p) if p == q else LineString([p, q])
     return float(geom.distance(sbox(*box)))

@@ -193,7 +193,7 @@ def _first_waypoint(flown: list[MissionItem], home: tuple[float, float, float], 
     name = "first waypoint"
     if not flown:
         return [Finding(check=name, severity="error", message="the mission has no position to fly to")]
-    first = flown[0]
+    first = flown[0]  # as PX4: the first item with a position, a takeoff included
     d = _distance_m((home[0], home[1]), (first.lat_deg, first.lon_deg))
     if d > lim.max_first_wp_m:
         return [Finding(check=name, severity="error", message=(
