@@ -10,8 +10,10 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterable
+from typing import Any
 
 from mavsurv.link.commands import CommandLink
 from mavsurv.mission.items import MavCmd
@@ -57,9 +59,30 @@ def in_air(link: CommandLink, *, timeout_s: float = 1.5) -> bool | None:
     return None if last is None else int(last.landed_state) in _FLYING_STATES
 
 
-def fetch_vehicle_facts(link: CommandLink, *, params: Iterable[str] | None = None,
+def _mavsdk_facts(link: Any, timeout_s: float) -> VehicleFacts:
+    """Facts through the MAVSDK backend's telemetry plugin (home, armed, in the air; no parameters)."""
+    telemetry = link._telemetry
+    home = None
+    deadline = time.monotonic() + timeout_s
+    while home is None and time.monotonic() < deadline:
+        hp = telemetry.home()
+        if all(math.isfinite(v) for v in (hp.latitude_deg, hp.longitude_deg, hp.absolute_altitude_m)):
+            home = (float(hp.latitude_deg), float(hp.longitude_deg), float(hp.absolute_altitude_m))
+        else:
+            time.sleep(0.05)
+    return VehicleFacts(home=home, params={}, armed=bool(telemetry.armed()), in_air=bool(telemetry.in_air()),
+                        autopilot=link.autopilot, source=link.address)
+
+
+def fetch_vehicle_facts(link: Any, *, params: Iterable[str] | None = None,
                         timeout_s: float = 2.0) -> VehicleFacts:
-    """Home, parameters (default :data:`FACT_PARAMS` for the autopilot), armed and in-air state of the vehicle."""
+    """Home, parameters (default :data:`FACT_PARAMS` for the autopilot), armed and in-air state of the vehicle.
+
+    ``link`` is a :class:`~mavsurv.link.vehicle_link.VehicleLink` or the MAVSDK backend's link (which
+    reads no parameters: the speed limit then falls back to ``--max-speed-m-s``).
+    """
+    if not isinstance(link, CommandLink):
+        return _mavsdk_facts(link, timeout_s)
     names = tuple(params) if params is not None else FACT_PARAMS.get(link.autopilot, ())
     values: dict[str, float] = {}
     for name in names:

@@ -37,7 +37,8 @@ def test_plan_home_is_the_vehicles_home_with_and_without_a_mission(emulator, mak
     formats.write(src, make_mission(autopilot))
     # speedup 1: HOME_POSITION streams only every 2 s, so it has to be asked for
     with emulator(autopilot=autopilot, home=EMU_HOME) as emu:
-        res = CliRunner().invoke(main, ["upload", str(src), "--udp", emu.address, "-q"])
+        # the vehicle is deliberately 16,500 km from the mission: lift the first-waypoint check
+        res = CliRunner().invoke(main, ["upload", str(src), "--udp", emu.address, "-q", "--max-first-wp-m", "2e7"])
         assert res.exit_code == 0, res.stderr
         homes = []
         for name in ("with-mission", "after-clear"):
