@@ -54,10 +54,12 @@ def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopi
     history with phase boundaries) and the mission as <name>.plan,
     <name>.waypoints, <name>.geojson and <name>.kml.
     """
+    from mavsurv.planning.mdp import check_size
     from mavsurv.planning.planner import plan
 
     smap = _load_map(grid_path)
     options = options_from_flags(autopilot, **flags)  # checked before learning, not after
+    check_size(smap)  # a map too large for the route tables is refused before any output
     with Progress(f"learning ({method})", 0 if method == "exact" else 1, quiet or as_json) as bar:
         result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar,
                       smooth=not no_smooth)

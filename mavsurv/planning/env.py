@@ -82,8 +82,7 @@ class PatrolEnv(gym.Env[int, int]):
         if not 0 <= a < self.mdp.n_actions:
             raise ValueError(f"action={action!r} not understood.")
         s = self.s
-        r = float(self.mdp.reward[s, a])
-        done = bool(self.mdp.done[s, a])
+        nxt, r, done = self.mdp.step(s, a)
         info: dict[str, Any]
         if done:
             cell, mask, _ = self.mdp.decode(s)
@@ -103,7 +102,7 @@ class PatrolEnv(gym.Env[int, int]):
             self.s = self.terminal_state
             info = {"reason": reason}
         else:
-            self.s = int(self.mdp.next_state[s, a])
+            self.s = nxt
             info = self._info(self.s)
             reason = ""
         self._last_reason = reason

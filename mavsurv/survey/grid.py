@@ -18,13 +18,13 @@ Conventions (see ``docs/map-format.md``):
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Container, Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 import pymap3d
+from scipy import ndimage
 
 Cell = tuple[int, int]
 """A grid cell as ``(row, col)``."""
@@ -261,20 +261,67 @@ def move_table(grid: GeoGrid, blocked: Iterable[Cell]) -> npt.NDArray[np.int64]:
     return table
 
 
-def king_distances(grid: GeoGrid, source: Cell, blocked: Iterable[Cell] = ()) -> dict[Cell, int]:
-    """Breadth-first king-move distance from ``source`` to every reachable cell.
+def king_distance_grid(
+    grid: GeoGrid, source: Cell, blocked: Iterable[Cell] = (), *, max_distance: int | None = None
+) -> npt.NDArray[np.int32]:
+    """Breadth-first king-move distance from ``source`` to every cell, ``(rows, cols)``, -1 where unreachable.
 
     Only legal moves (:func:`move_allowed`) are taken: no-fly cells are never
-    entered and their corners never cut.
+    entered and their corners never cut.  Vectorised level by level over the
+    frontier; ``max_distance`` stops the search after that many moves (farther
+    cells stay -1), so a bounded question costs ``max_distance`` levels on any grid.
     """
-    banned = set(blocked)
-    dist = {source: 0}
-    queue = deque([source])
-    while queue:
-        cur = queue.popleft()
-        for move in KING_MOVES:
-            nxt = (cur[0] + move[0], cur[1] + move[1])
-            if nxt not in dist and move_allowed(grid, banned, cur, move):
-                dist[nxt] = dist[cur] + 1
-                queue.append(nxt)
+    rows, cols = grid.rows, grid.cols
+    free = np.ones((rows, cols), dtype=bool)
+    for r, c in blocked:
+        free[r, c] = False
+    dist = np.full((rows, cols), -1, dtype=np.int32)
+    if not (grid.contains(source) and free[source]):
+        return dist
+    dist[source] = 0
+    fr = np.array([source[0]], dtype=np.int64)
+    fc = np.array([source[1]], dtype=np.int64)
+    level = 0
+    while fr.size and (max_distance is None or level < max_distance):
+        level += 1
+        nr_parts, nc_parts = [], []
+        for dr, dc in KING_MOVES:
+            nr, nc = fr + dr, fc + dc
+            ok = (nr >= 0) & (nr < rows) & (nc >= 0) & (nc < cols)
+            nr, nc, r0, c0 = nr[ok], nc[ok], fr[ok], fc[ok]
+            ok = free[nr, nc] & (dist[nr, nc] < 0)
+            if dr and dc:  # both orthogonal cells passed between must be flyable
+                ok &= free[r0 + dr, c0] & free[r0, c0 + dc]
+            nr_parts.append(nr[ok])
+            nc_parts.append(nc[ok])
+        nr = np.concatenate(nr_parts)
+        nc = np.concatenate(nc_parts)
+        dist[nr, nc] = level  # duplicates write the same level
+        flat = np.unique(nr * cols + nc)
+        fr, fc = flat // cols, flat % cols
     return dist
+
+
+def reachable(grid: GeoGrid, source: Cell, blocked: Iterable[Cell] = ()) -> npt.NDArray[np.bool_]:
+    """``(rows, cols)``: the cells some sequence of legal king moves reaches from ``source``.
+
+    Under :func:`move_allowed` a diagonal move is legal only where both orthogonal
+    cells it passes are flyable, so it can always be replaced by two orthogonal
+    moves: reachability is exactly 4-connectivity of the flyable cells, which
+    ``scipy.ndimage.label`` computes in C in well under a second on 3000 x 3000.
+    """
+    free = np.ones((grid.rows, grid.cols), dtype=bool)
+    for r, c in blocked:
+        free[r, c] = False
+    if not (grid.contains(source) and free[source]):
+        return np.zeros_like(free)
+    labels, _n = ndimage.label(free, structure=np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]]))
+    out: npt.NDArray[np.bool_] = labels == labels[source]
+    return out
+
+
+def king_distances(grid: GeoGrid, source: Cell, blocked: Iterable[Cell] = ()) -> dict[Cell, int]:
+    """:func:`king_distance_grid` as a dict of the reachable cells (for small grids)."""
+    dist = king_distance_grid(grid, source, blocked)
+    rr, cc = np.nonzero(dist >= 0)
+    return {(int(r), int(c)): int(dist[r, c]) for r, c in zip(rr, cc, strict=True)}

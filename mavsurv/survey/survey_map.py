@@ -18,7 +18,7 @@ from typing import Any
 import yaml
 
 from mavsurv.errors import MapError
-from mavsurv.survey.grid import Cell, GeoGrid, king_distances
+from mavsurv.survey.grid import Cell, GeoGrid, king_distance_grid, reachable
 
 DEFAULT_HORIZON = 30
 """The paper's N_TS (Table I)."""
@@ -61,6 +61,8 @@ class SurveyMap:
     targets: tuple[Target, ...]
     no_fly: frozenset[Cell] = field(default_factory=frozenset)
     horizon: int = DEFAULT_HORIZON
+    source: str | None = field(default=None, compare=False)
+    """The file it was read from, for error messages (None when built in code)."""
 
     def __post_init__(self) -> None:
         _validate(self, None)
@@ -186,7 +188,7 @@ class SurveyMap:
         try:
             return cls(
                 name=name, grid=grid, altitude_m=altitude, start=start, end=end,
-                targets=tuple(targets), no_fly=no_fly, horizon=horizon,
+                targets=tuple(targets), no_fly=no_fly, horizon=horizon, source=path,
             )
         except MapError as exc:
             raise MapError(exc.field, exc.message, path) from None
@@ -250,16 +252,19 @@ def _validate(m: SurveyMap, path: str | None) -> None:
         if not grid.contains(c):
             raise MapError(f"no_fly[{i}]", f"cell {list(c)} is outside the grid", path)
 
-    dist = king_distances(grid, m.start, m.no_fly)
+    reach = reachable(grid, m.start, m.no_fly)  # fast on any grid size
     for i, t in enumerate(m.targets):
-        if t.cell not in dist:
+        if not reach[t.cell]:
             raise MapError(f"targets[{i}]", f"'{t.name}' at {list(t.cell)} is unreachable from the start", path)
-    if m.end not in dist:
+    if not reach[m.end]:
         raise MapError("end", f"cell {list(m.end)} is unreachable from the start", path)
-    if dist[m.end] > m.horizon:
+    # Bounded search: at most `horizon` levels, so a huge grid costs no more than a small one.
+    if king_distance_grid(grid, m.start, m.no_fly, max_distance=m.horizon)[m.end] < 0:
+        need = king_distance_grid(grid, m.start, m.no_fly)[m.end] if grid.n_cells <= 1_000_000 else None
         raise MapError(
             "horizon",
-            f"{m.horizon} actions cannot reach the end (it needs at least {dist[m.end]})",
+            f"{m.horizon} actions cannot reach the end (it needs "
+            + (f"at least {need})" if need is not None else f"more than {m.horizon})"),
             path,
         )
 

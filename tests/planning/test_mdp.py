@@ -70,6 +70,6 @@ def test_too_many_states_is_a_map_error() -> None:
     from mavsurv.survey.random_maps import random_map
 
     m = random_map(3, rows=30, cols=30, n_targets=12, max_no_fly=0, horizon=60)
-    with pytest.raises(MapError, match="exceed the planner's limit") as exc:
+    with pytest.raises(MapError, match="over its limit of") as exc:
         PatrolMDP.from_map(m)
     assert exc.value.field == "targets" and exc.value.exit_code == 2

@@ -3,12 +3,14 @@ baseline and the improved planner, selected by flags (see :mod:`.params`).
 
 Design notes (why it looks like this):
 
-* The MDP is deterministic and tabular, so one environment step is two array
-  reads (``next_state``, ``reward``/``done``); the kernel keeps the value table,
-  the visit counts and everything it records in preallocated arrays.
-* Episode ends are a sentinel state ``n_states`` whose value stays 0
-  (:attr:`mavsurv.planning.mdp.PatrolMDP.next_state_or_terminal`), so the look-ahead
-  ``r + γV(s')`` has no branch; ``values`` has ``n_states + 1`` entries.
+* The MDP is deterministic and tabular.  Its transitions are computed, not
+  stored: :func:`successors` derives the 8 next states and rewards of a state from
+  the per-cell move table and target bits (:attr:`mavsurv.planning.mdp.PatrolMDP.kernel_model`),
+  so memory is the value table alone (8 bytes a state) and 10 M-state maps fit.
+  The kernel keeps the value table, the visit counts and everything it records in
+  preallocated arrays.
+* Episode ends are a sentinel state ``n_states`` whose value stays 0, so the
+  look-ahead ``r + γV(s')`` has no branch; ``values`` has ``n_states + 1`` entries.
 * ΔV is computed per N_u batch from the states touched in that batch only
   (their value at first touch is saved), so it costs O(N_u), never O(n_states).
 * Criteria (4) and (5) use running sums over a ring buffer of the last N_c
@@ -25,6 +27,7 @@ import numpy as np
 from numba import int64, njit, uint64
 
 from mavsurv.planning.learners.rng import next_u64
+from mavsurv.planning.transitions import successor, successors
 
 ALPHA_POWER, ALPHA_HARMONIC, ALPHA_ONE = 0, 1, 2
 CRIT_DV, CRIT_FIXED, CRIT_RESIDUAL = 0, 1, 2
@@ -86,7 +89,7 @@ def _look_ahead_v(next_state, reward, values, s, gamma, offset):
 
 @njit(cache=True, nogil=True)
 def learn_kernel(
-    next_state, reward, s0, values, visits, alpha_now, c_lr,
+    dense, next_state, reward, move, target_bit, popcount, model_i, model_f, s0, values, visits, alpha_now, c_lr,
     backup_max, alpha_mode, gamma, greedy_v, tie_random,
     n_random, learn_random, greedy_probs, criterion, phase_steps,
     n_u, n_c, c_avg, c_std, std_square, max_over_phase, dv_update_sum,
@@ -99,7 +102,10 @@ def learn_kernel(
     route length); ``route_actions`` the converged check episode's actions
     ("residual" criterion only).  Arguments mirror :class:`.params.LearnerParams`.
     """
-    n_states, n_a = next_state.shape
+    n_states = model_i[5]
+    n_a = 8
+    ns8 = np.empty((1, 8), dtype=np.int32)
+    r8 = np.empty((1, 8), dtype=np.float64)
     n_term = values.shape[0] - 1
     n_phases = greedy_probs.shape[0]
     alpha_first = c_lr**visits_from
@@ -131,6 +137,10 @@ def learn_kernel(
     ep_res = 0.0
     ep_len = 0
     s = s0
+    pos0 = s0 % model_i[0]  # t = 0, mask = 0 at the start
+    pos = pos0
+    mask = int64(0)
+    t_now = int64(0)
     step = 0
     to_batch = n_u  # steps left in the current ΔV batch (no modulo in the loop)
     while True:
@@ -151,13 +161,26 @@ def learn_kernel(
         a_g = 0
         q_max = 0.0
         if is_greedy or (backup_max and learn):
+            if dense:  # small maps: the (n_states, 8) tables, one cached load per action
+                tab_ns, tab_r, row = next_state, reward, s
+            else:
+                successors(move, target_bit, popcount, model_i, model_f, pos, mask, t_now, ns8, r8)
+                tab_ns, tab_r, row = ns8, r8, int64(0)
             off = pick if tie_random else 0
             if greedy_v:
-                a_g, q_max = _look_ahead_v(next_state, reward, values, s, gamma, off)
+                a_g, q_max = _look_ahead_v(tab_ns, tab_r, values, row, gamma, off)
             else:
-                a_g, q_max = _look_ahead(next_state, reward, values, s, gamma, off)
+                a_g, q_max = _look_ahead(tab_ns, tab_r, values, row, gamma, off)
         a = a_g if is_greedy else pick
-        ns = next_state[s, a]
+        if dense:
+            ns = int64(next_state[s, a])
+            r_a = reward[s, a]
+            pos_next = pos
+            mask_next = mask
+        else:
+            ns, r_a, pos_next, mask_next = successor(
+                move, target_bit, popcount, model_i, model_f, pos, mask, t_now, a
+            )
         d = ns == n_term
         # -- learn ----------------------------------------------------------------
         if learn:
@@ -167,7 +190,7 @@ def learn_kernel(
                 # bit for bit; reusing it takes a dependent load off the step
                 target = q_max
             else:
-                target = reward[s, a] + gamma * values[ns]
+                target = r_a + gamma * values[ns]
             if alpha_mode == ALPHA_ONE:
                 new = target
             else:
@@ -204,6 +227,9 @@ def learn_kernel(
         # -- episode end ----------------------------------------------------------
         if d:
             s = s0
+            pos = pos0
+            mask = int64(0)
+            t_now = int64(0)
             if criterion == CRIT_RESIDUAL and p >= 0:
                 if check_ep and ep_res <= residual_tol:
                     phase_done = True
@@ -216,6 +242,9 @@ def learn_kernel(
             ep_len = 0
         else:
             s = ns
+            pos = pos_next
+            mask = mask_next
+            t_now += 1
         # -- ΔV batch -------------------------------------------------------------
         to_batch -= 1
         if to_batch == 0:
@@ -303,20 +332,26 @@ def learn_kernel(
 
 
 @njit(cache=True, nogil=True)
-def greedy_route(next_state, reward, s0, values, gamma, greedy_v, actions_out):
+def greedy_route(move, target_bit, popcount, model_i, model_f, s0, values, gamma, greedy_v, actions_out):
     """Greedy rollout from ``s0`` (ties to the lowest action); returns (length, reward)."""
-    s = s0
+    ns8 = np.empty((1, 8), dtype=np.int32)
+    r8 = np.empty((1, 8), dtype=np.float64)
+    pos = s0 % model_i[0]
+    mask = int64(0)
+    t = int64(0)
     total = 0.0
     n = 0
     for _ in range(actions_out.shape[0]):
+        successors(move, target_bit, popcount, model_i, model_f, pos, mask, t, ns8, r8)
         if greedy_v:
-            a, _q = _look_ahead_v(next_state, reward, values, s, gamma, 0)
+            a, _q = _look_ahead_v(ns8, r8, values, 0, gamma, 0)
         else:
-            a, _q = _look_ahead(next_state, reward, values, s, gamma, 0)
+            a, _q = _look_ahead(ns8, r8, values, 0, gamma, 0)
         actions_out[n] = a
         n += 1
-        total += reward[s, a]
-        if next_state[s, a] == values.shape[0] - 1:
+        total += r8[0, a]
+        if ns8[0, a] == values.shape[0] - 1:
             break
-        s = next_state[s, a]
+        _ns, _r, pos, mask = successor(move, target_bit, popcount, model_i, model_f, pos, mask, t, a)
+        t += 1
     return n, total

@@ -15,6 +15,9 @@ from mavsurv.planning.learners.params import LearnerParams
 from mavsurv.planning.learners.rng import seed_state
 from mavsurv.planning.mdp import PatrolMDP
 
+#: Up to this many states the kernel reads the dense (n_states, 8) tables (136 bytes a
+#: state, ~3x faster while they fit the caches); above it, it computes transitions.
+DENSE_KERNEL_STATES = 1_000_000
 _ALPHA = {"power": K.ALPHA_POWER, "harmonic": K.ALPHA_HARMONIC, "one": K.ALPHA_ONE}
 _CRIT = {"dv": K.CRIT_DV, "fixed": K.CRIT_FIXED, "residual": K.CRIT_RESIDUAL}
 
@@ -43,8 +46,13 @@ class LearnOutcome:
     history: LearnHistory | None
 
 
-def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
-    """Run one learning trial of ``params`` on ``mdp`` with ``seed``."""
+def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | None = None) -> LearnOutcome:
+    """Run one learning trial of ``params`` on ``mdp`` with ``seed``.
+
+    ``dense`` chooses how the kernel reads the model: the dense tables (fast on
+    small maps) or transitions computed from the move table (any size); None picks
+    by size (:data:`DENSE_KERNEL_STATES`).  Both give bit-identical results.
+    """
     if mdp.rewards.invalid_move != params.invalid_move:
         raise ValueError(
             f"params.invalid_move={params.invalid_move!r} but the MDP was built with "
@@ -52,8 +60,10 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
         )
     if mdp.n_actions != 8:
         raise ValueError(f"the kernel needs the 8 king moves, got {mdp.n_actions} actions.")
-    values = np.append(initial_values(mdp, params.init), 0.0)  # + the terminal sentinel
-    visits = np.zeros(mdp.n_states, dtype=np.int64)
+    values = initial_values(mdp, params.init, extra=1)  # + the terminal sentinel, value 0
+    # Per-state learning rates or visit counts only where the rule needs them (8 bytes a state each).
+    visits = np.zeros(mdp.n_states if params.alpha == "harmonic" else 1, dtype=np.int64)
+    alpha_now = np.empty(mdp.n_states if params.alpha == "power" else 1, dtype=np.float64)
     probs = np.asarray(params.greedy_probs, dtype=np.float64)
     phase_steps = np.asarray(params.phase_steps or (0,) * probs.size, dtype=np.int64)[: probs.size]
     n_hist = params.max_steps // params.n_u + 1 if params.record_history else 0
@@ -65,9 +75,16 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
     route = np.zeros(mdp.horizon, dtype=np.int64)
     out = np.zeros(K.OUT_SIZE, dtype=np.int64)
     rng = seed_state(seed)
+    model_i, model_f = mdp.kernel_model
+    if dense is None:
+        dense = mdp.n_states <= DENSE_KERNEL_STATES
+    if dense:
+        tab_ns, tab_r = mdp.next_state_or_terminal, mdp.reward
+    else:
+        tab_ns, tab_r = np.zeros((1, 8), dtype=np.int32), np.zeros((1, 8), dtype=np.float64)
     K.learn_kernel(
-        mdp.next_state_or_terminal, mdp.reward, np.int64(mdp.initial_state), values, visits,
-        np.empty(mdp.n_states, dtype=np.float64), float(params.c_lr),
+        dense, tab_ns, tab_r, mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f,
+        np.int64(mdp.initial_state), values, visits, alpha_now, float(params.c_lr),
         params.backup == "max", np.int64(_ALPHA[params.alpha]), float(params.gamma),
         params.greedy == "v", params.tie_break == "random",
         np.int64(params.n_random), bool(params.learn_random_steps), probs,
@@ -85,8 +102,8 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int) -> LearnOutcome:
         reward = mdp.evaluate_actions(list(actions))
     else:
         buf = np.zeros(mdp.horizon, dtype=np.int64)
-        n, _ = K.greedy_route(mdp.next_state_or_terminal, mdp.reward, np.int64(mdp.initial_state),
-                              values, float(params.gamma), params.greedy == "v", buf)
+        n, _ = K.greedy_route(mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f,
+                              np.int64(mdp.initial_state), values, float(params.gamma), params.greedy == "v", buf)
         actions = tuple(int(a) for a in buf[:n])
         reward = mdp.evaluate_actions(list(actions))
     history = None
