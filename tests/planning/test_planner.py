@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from mavsurv.planning.planner import METHODS, PlanResult, plan
@@ -47,26 +46,34 @@ def test_route_json_roundtrip(paper_map: SurveyMap) -> None:
     assert back.cells == r.cells and back.reward == r.reward and back.iterations == r.iterations
 
 
-def _quality(m: SurveyMap, seeds: range) -> tuple[float, float]:
-    rewards = [plan(m, method="improved", seed=s).route for s in seeds]
-    opt = rewards[0].optimal_reward
-    vals = np.array([r.reward for r in rewards])
-    return float(vals.mean() / opt), float(vals.std())
+# The docs (README, docs/reproduction.md, docs/ablation.md) say the default method reaches
+# the exact optimum in every trial (std 0), so these assert equality with the DP optimum.
+# Rewards are sums of multiples of 0.1 (5.0 - k/10, 10 n - k/10), so two routes differ by at
+# least 0.1; the 1e-9 allows only the float rounding of summing the same terms in another
+# order (42.599999999999994 vs 42.6), never a worse route.
+EXACT = 1e-9
+
+
+def _assert_optimal(m: SurveyMap, seeds: range, label: object) -> None:
+    for seed in seeds:
+        r = plan(m, method="improved", seed=seed).route
+        assert abs(r.reward - r.optimal_reward) <= EXACT, (label, seed, r.reward, r.optimal_reward)
 
 
 @pytest.mark.parametrize("name", ["paper-6x6", "nofly-6x6", "harbour-8x8", "campus-10x10"])
-def test_improved_reaches_99_percent_on_bundled_maps(bundled_maps: dict[str, SurveyMap], name: str) -> None:
-    share, std = _quality(bundled_maps[name], range(4))
-    assert share >= 0.99 and std <= 1.0
+def test_improved_reaches_the_exact_optimum_on_bundled_maps(bundled_maps: dict[str, SurveyMap], name: str) -> None:
+    _assert_optimal(bundled_maps[name], range(5), name)
 
 
-def test_improved_reaches_99_percent_on_unseen_random_maps() -> None:
-    for map_seed in range(2000, 2012):  # never used while designing the method
-        share, std = _quality(random_map(map_seed), range(3))
-        assert share >= 0.99 and std <= 1.0, map_seed
+def test_every_bundled_map_is_checked(bundled_maps: dict[str, SurveyMap]) -> None:
+    assert set(bundled_maps) == {"paper-6x6", "nofly-6x6", "harbour-8x8", "campus-10x10"}
 
 
-def test_improved_on_a_random_10x10_map_with_5_targets() -> None:
+def test_improved_reaches_the_exact_optimum_on_60_unseen_random_maps() -> None:
+    for map_seed in range(2000, 2060):  # 2000-2011 were never used while designing the method
+        _assert_optimal(random_map(map_seed), range(3), map_seed)
+
+
+def test_improved_reaches_the_exact_optimum_on_a_random_10x10_map_with_5_targets() -> None:
     m = random_map(77, rows=10, cols=10, n_targets=5, max_no_fly=8, horizon=40)
-    share, std = _quality(m, range(2))
-    assert share >= 0.99 and std <= 1.0
+    _assert_optimal(m, range(2), "random 10x10")
