@@ -50,7 +50,13 @@ class MethodStats:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ReproduceResult:
-    """Our Table II beside the paper's."""
+    """Our Table II beside the paper's.
+
+    ``seeds`` are the evaluation trials' seeds (trial ``i`` of every method uses
+    ``seeds[i]``); ``tune_seeds`` those of every Nelder-Mead evaluation (empty
+    without tuning).  ``tune_converged`` is None without tuning, else whether
+    Nelder-Mead met its tolerances before its budget of ``tune_max_evaluations``.
+    """
 
     map_name: str
     trials: int
@@ -61,7 +67,28 @@ class ReproduceResult:
     tune_evaluations: int
     wall_s: float
     workers: int
+    tune_converged: bool | None = None
+    tune_max_evaluations: int = 0
+    tune_trials_per_eval: int = 0
+    seeds: tuple[int, ...] = field(default=(), repr=False)
+    tune_seeds: tuple[int, ...] = field(default=(), repr=False)
     paper: dict[str, dict[str, float]] = field(default_factory=lambda: PAPER_TABLE_II)
+
+    @property
+    def tune_seeds_disjoint(self) -> bool:
+        """No tuning trial shares a seed with an evaluation trial."""
+        return not set(self.seeds) & set(self.tune_seeds)
+
+    def tune_summary(self) -> str | None:
+        """One sentence on the tuning run, or None without tuning."""
+        if self.tuned is None:
+            return None
+        how = ("converged within its tolerances (0.001)" if self.tune_converged
+               else f"stopped at its budget of {self.tune_max_evaluations} evaluations without converging")
+        seeds = ("disjoint from" if self.tune_seeds_disjoint else "SHARED with")
+        return (f"C_lr, C_avg, C_std tuned by Nelder-Mead: {self.tune_evaluations} evaluations of "
+                f"{self.tune_trials_per_eval} trials; {how}; its {len(self.tune_seeds)} trial seeds are "
+                f"{seeds} the {len(self.seeds)} evaluation seeds.")
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able dict (no per-trial lists)."""
@@ -70,6 +97,11 @@ class ReproduceResult:
             "wall_s": self.wall_s, "workers": self.workers,
             "tuned": None if self.tuned is None else dict(zip(("c_lr", "c_avg", "c_std"), self.tuned, strict=True)),
             "tune_evaluations": self.tune_evaluations,
+            "tune": None if self.tuned is None else {
+                "converged": self.tune_converged, "evaluations": self.tune_evaluations,
+                "max_evaluations": self.tune_max_evaluations, "trials_per_eval": self.tune_trials_per_eval,
+                "seeds_disjoint_from_evaluation": self.tune_seeds_disjoint,
+            },
             "methods": {
                 k: {"mean_reward": v.mean_reward, "std_reward": _nan_none(v.std_reward),
                     "mean_iterations": v.mean_iterations, "std_iterations": _nan_none(v.std_iterations),
@@ -120,8 +152,9 @@ class ReproduceResult:
             row("Standard deviation of iterations", "~21,000", "std_iterations", "0", ",.0f"),
             row("Share of trials at the optimum", "-", "share_optimal", "-", ".1%"),
         ]
-        if self.tuned is not None:
-            lines += ["", f"C_lr, C_avg, C_std tuned by Nelder-Mead ({self.tune_evaluations} evaluations)."]
+        summary = self.tune_summary()
+        if summary is not None:
+            lines += ["", summary]
         lines += ["", f"Wall time {self.wall_s:.1f} s on {self.workers} worker thread(s)."]
         return "\n".join(lines) + "\n"
 
@@ -168,10 +201,12 @@ def reproduce(
 
     tuned: tuple[float, float, float] | None = None
     n_evals = 0
+    converged: bool | None = None
+    tune_seeds: tuple[int, ...] = ()
     if tune:
         tr = run_tune(survey_map, trials_per_eval=tune_trials_per_eval, seed=seed, workers=workers,
                       max_evaluations=tune_max_evaluations, progress=lambda d, t: tick())
-        tuned, n_evals = tr.x, tr.n_evaluations
+        tuned, n_evals, converged, tune_seeds = tr.x, tr.n_evaluations, tr.converged, tr.seeds
         done = tune_max_evaluations  # the budget may not be used up
     seeds = [trial_seed(seed, i) for i in range(trials)]
     stats: dict[str, MethodStats] = {}
@@ -196,6 +231,8 @@ def reproduce(
     return ReproduceResult(
         map_name=survey_map.name, trials=trials, seed=seed, optimum=best, methods=stats, tuned=tuned,
         tune_evaluations=n_evals, wall_s=time.perf_counter() - t0, workers=worker_count(workers),
+        tune_converged=converged, tune_max_evaluations=tune_max_evaluations if tune else 0,
+        tune_trials_per_eval=tune_trials_per_eval if tune else 0, seeds=tuple(seeds), tune_seeds=tune_seeds,
     )
 
 

@@ -54,6 +54,7 @@ class TuneResult:
         history: every evaluation in order.
         x0: the start point.
         converged: scipy reported convergence within the tolerances (not just the budget).
+        seeds: the trial seeds every evaluation used (the "tune" stream of ``trial_seed``).
     """
 
     x: tuple[float, float, float]
@@ -62,6 +63,7 @@ class TuneResult:
     history: tuple[TuneEvaluation, ...]
     x0: tuple[float, float, float]
     converged: bool
+    seeds: tuple[int, ...] = ()
 
 
 def tune(
@@ -128,4 +130,4 @@ def tune(
         raise RuntimeError("Nelder-Mead returned non-finite parameters")
     return TuneResult(x=x_best, objective=best.mean_reward, n_evaluations=len(history),
                       history=tuple(history), x0=tuple(float(c) for c in x0),  # type: ignore[arg-type]
-                      converged=bool(res.success))
+                      converged=bool(res.success), seeds=tuple(seeds))
