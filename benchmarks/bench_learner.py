@@ -1,17 +1,20 @@
 """Learner kernel speed: numba kernel vs a pure-Python loop of the same algorithm.
 
-Both run the paper's method (TD(0), α = C_lr^N_s, ε phases, ΔV criteria) on
-the paper map with the same seed and the same step budget, and must produce
-bit-identical value tables; the ratio is measured in the same run, so machine
-noise affects both.  Also times a full paper trial, the scheduled baseline,
-the improved planner and the first (cache-loading) call.
+Both run one whole trial of the paper's method (TD(0), α = C_lr^N_s, every ε
+phase from 0 to 1, ΔV criteria) on the paper map with the same seed, and must
+produce bit-identical value tables and step counts; each is timed as the
+median of several runs in the same process, so the ratio is a median over a
+median and machine noise affects both.  Also times full paper trials over
+other seeds, the scheduled baseline, the improved planner and the first
+(cache-loading) call.
 
-    python benchmarks/bench_learner.py [--steps 300000] [--repeats 15]
+    python benchmarks/bench_learner.py [--repeats 7] [--py-repeats 3] [--steps N]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 import time
@@ -22,10 +25,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=300_000, help="step budget of the like-for-like run")
-    ap.add_argument("--repeats", type=int, default=15, help="kernel repeats (median taken)")
+    ap.add_argument("--steps", type=int, default=None,
+                    help="cap the like-for-like run (default: none, a whole trial through every ε phase)")
+    ap.add_argument("--repeats", type=int, default=7, help="kernel runs of the like-for-like trial (median)")
+    ap.add_argument("--py-repeats", type=int, default=3, help="pure-Python runs of it (median)")
     args = ap.parse_args(argv)
 
+    load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
     import numpy as np
 
@@ -38,21 +44,27 @@ def main(argv: list[str] | None = None) -> int:
     m = SurveyMap.from_yaml(ROOT / "missions" / "paper-6x6.yaml")
     mdp = PatrolMDP.from_map(m)
     t_import = time.perf_counter() - t0
-    capped = paper_params(record_history=False, max_steps=args.steps)
+    like = paper_params(record_history=False)
+    if args.steps is not None:
+        like = paper_params(record_history=False, max_steps=args.steps)
     t0 = time.perf_counter()
-    learn(mdp, capped, 0)
+    learn(mdp, like, 0)
     t_first = time.perf_counter() - t0
 
-    times = []
+    k_times = []
     for _ in range(args.repeats):
         t0 = time.perf_counter()
-        out = learn(mdp, capped, 1)
-        times.append(time.perf_counter() - t0)
-    k_rate = out.steps / statistics.median(times)
-    t0 = time.perf_counter()
-    ref_values, ref_steps = learn_python(mdp, capped, seed_state(1))
-    p_rate = ref_steps / (time.perf_counter() - t0)
+        out = learn(mdp, like, 1)
+        k_times.append(time.perf_counter() - t0)
+    p_times = []
+    for _ in range(args.py_repeats):
+        t0 = time.perf_counter()
+        ref_values, ref_steps = learn_python(mdp, like, seed_state(1))
+        p_times.append(time.perf_counter() - t0)
+    k_rate = out.steps / statistics.median(k_times)
+    p_rate = ref_steps / statistics.median(p_times)
     same = ref_steps == out.steps and np.array_equal(np.asarray(ref_values), out.values)
+    all_phases = out.phases_run == len(like.phases) and not out.capped
 
     def full(params, seeds):
         n = 0
@@ -61,16 +73,18 @@ def main(argv: list[str] | None = None) -> int:
             n += learn(mdp, params, s).steps
         return n / (time.perf_counter() - t0), n / len(seeds)
 
-    paper_rate, paper_steps = full(paper_params(record_history=False), range(10))
+    paper_rate, paper_steps = full(paper_params(record_history=False), range(2, 12))
     sched_rate, _ = full(scheduled_params(record_history=False), range(10))
     imp_rate, imp_steps = full(improved_params(record_history=False), range(50))
 
-    print(f"machine: {platform.machine()}, {platform.python_version()}, {platform.processor() or 'cpu'}")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; "
+          f"load average at start {load0:.1f} (other jobs share the cores when it is above ~0.5)")
     print(f"import + map: {t_import:.2f} s; first kernel call (numba cache load or compile): {t_first:.2f} s")
-    print(f"like-for-like, paper method, {out.steps:,} steps, one core:")
-    print(f"  numba kernel : {k_rate / 1e6:8.2f} M steps/s (median of {args.repeats})")
-    print(f"  pure Python  : {p_rate / 1e6:8.3f} M steps/s")
-    print(f"  ratio        : {k_rate / p_rate:8.0f} x   (value tables bit-identical: {same})")
+    print(f"like-for-like, paper method, seed 1, {out.steps:,} steps, {out.phases_run} of "
+          f"{len(like.phases)} ε phases{'' if all_phases else ' (CAPPED: not every phase)'}, one core:")
+    print(f"  numba kernel : {k_rate / 1e6:8.2f} M steps/s (median of {args.repeats} runs)")
+    print(f"  pure Python  : {p_rate / 1e6:8.3f} M steps/s (median of {args.py_repeats} runs)")
+    print(f"  ratio        : {k_rate / p_rate:8.0f} x   (median / median; value tables bit-identical: {same})")
     print(f"full paper trial   : {paper_rate / 1e6:6.2f} M steps/s, {paper_steps:,.0f} steps/trial")
     print(f"scheduled baseline : {sched_rate / 1e6:6.2f} M steps/s (320,000 steps/trial)")
     print(f"improved planner   : {imp_rate / 1e6:6.2f} M steps/s incl. per-trial setup, {imp_steps:,.0f} steps/trial")
