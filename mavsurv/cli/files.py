@@ -68,7 +68,7 @@ def builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
                      help="Merge straight runs of cells (targets, start and end are kept)."),
         click.option("--no-fence", is_flag=True, default=None, help="No geofence."),
         click.option("--fence-margin-m", type=FiniteFloat(min=0), default=None,
-                     help="Inclusion fence distance beyond the grid edge [m] (default one cell)."),
+                     help="Inclusion fence distance beyond the grid edge [m] (default the map's no_fly_margin_m)."),
     ]
     for o in reversed(opts):
         f = o(f)

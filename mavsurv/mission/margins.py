@@ -29,8 +29,6 @@ import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 
-from scipy.optimize import minimize_scalar
-
 from mavsurv.errors import InputError
 from mavsurv.mission.items import MavCmd, MissionItem
 from mavsurv.survey.grid import Cell
@@ -96,12 +94,20 @@ def cone_radius_limit(p: Point, q: Point, box: Box) -> float:
     if p == q:
         return point_box_distance(p, box)
 
+    from scipy.optimize import minimize_scalar
+
     def ratio(t: float) -> float:
         c = (p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]))
         return point_box_distance(c, box) / (1.0 - t)
 
     res = minimize_scalar(ratio, bounds=(0.0, 1.0 - 1e-9), method="bounded", options={"xatol": 1e-10})
     return float(min(res.fun, ratio(0.0)))
+
+
+def _near(p: Point, q: Point, box: Box, reach_m: float) -> bool:
+    """Whether ``box`` comes within ``reach_m`` of the bounding box of p-q (a cheap pre-filter)."""
+    return not (box[0] > max(p[0], q[0]) + reach_m or box[2] < min(p[0], q[0]) - reach_m
+                or box[1] > max(p[1], q[1]) + reach_m or box[3] < min(p[1], q[1]) - reach_m)
 
 
 def area_radius_limit(p: Point, q: Point, area: Box) -> float:
@@ -184,7 +190,7 @@ def check_legs(survey_map: SurveyMap, items: Sequence[MissionItem], margin_m: fl
             q = _position(survey_map, items[j], home)
             what = "the return to launch" if items[j].command == MavCmd.NAV_RETURN_TO_LAUNCH else f"item {j}"
             for cell, box in zip(cells, boxes, strict=True):
-                if segment_box_distance(p, q, box) <= 0.0:
+                if _near(p, q, box, 0.0) and segment_box_distance(p, q, box) <= 0.0:
                     raise InputError(
                         f"the straight leg from item {i} to {what} passes within the {margin_m:g} m "
                         f"no-fly margin of cell {list(cell)}"
@@ -216,7 +222,10 @@ def cap_acceptance(survey_map: SurveyMap, items: Sequence[MissionItem], margin_m
         limit = math.inf
         for j in list(successors(items, i)) or [i]:
             q = _position(survey_map, items[j], home)
-            limit = min(limit, area_radius_limit(p, q, area), *(cone_radius_limit(p, q, b) for b in boxes))
+            # A box farther than the asked radius from the leg cannot lower it (the ratio is at least
+            # the distance to the leg): only nearby boxes are searched.
+            near = [b for b in boxes if _near(p, q, b, it.param2)]
+            limit = min(limit, area_radius_limit(p, q, area), *(cone_radius_limit(p, q, b) for b in near))
         limit -= _SLACK_M
         if it.param2 > limit:
             radius = max(math.floor(limit / RADIUS_STEP_M) * RADIUS_STEP_M, RADIUS_STEP_M)
