@@ -103,6 +103,24 @@ def echo_notes(mission: Any) -> None:
         click.echo(f"mavsurv: note: {note}", err=True)
 
 
+def _check_mission(source: Any, method: str, seed: int, options: Any, autopilot: str | None) -> Any:
+    """The mission to check (``source`` a SurveyMap to plan over, or a Mission), in the vehicle's numbering."""
+    from dataclasses import replace
+
+    from mavsurv.mission.builder import build_mission, convert_autopilot
+    from mavsurv.mission.items import Mission
+
+    numbering = autopilot if autopilot in ("px4", "ardupilot") else None
+    if isinstance(source, Mission):
+        return convert_autopilot(source, numbering) if numbering else source  # type: ignore[arg-type]
+    from mavsurv.planning.planner import plan
+
+    mission = build_mission(plan(source, method=method, seed=seed).route,
+                            replace(options, autopilot=numbering or "px4"))
+    echo_notes(mission)
+    return mission
+
+
 def _builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
     from mavsurv.cli.files import builder_flags
 
@@ -140,30 +158,26 @@ def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int
     """
     from mavsurv.cli.files import BUILDER_KEYS, options_from_flags
     from mavsurv.mission import preflight as pf
-    from mavsurv.mission.builder import build_mission
 
     if (mission_file is None) == (grid is None):
         raise click.UsageError("give either a MISSION_FILE or --grid MAP (exactly one)")
     if mission_file is not None and any(flags.get(k) not in (None, False) for k in BUILDER_KEYS):
         raise click.UsageError(f"mission-builder options only apply to --grid, not to {mission_file}")
     limits = limits_from_flags(flags)
-    options = options_from_flags(flags.get("autopilot") or "px4", **flags)
+    options = options_from_flags("px4", **flags)
     addr = _vehicle_address(vehicle) if vehicle is not None else None
+    # Read the input before asking the vehicle anything: a bad file is exit 2 at once.
     if grid is not None:
-        from mavsurv.planning.planner import plan
         from mavsurv.survey.survey_map import SurveyMap
 
-        mission = build_mission(plan(SurveyMap.from_yaml(grid), method=method, seed=seed).route, options)
-        echo_notes(mission)
-        label = grid
+        source: Any = SurveyMap.from_yaml(grid)
     else:
         from mavsurv.mission import formats
 
-        mission = formats.read(str(mission_file))
-        label = str(mission_file)
+        source = formats.read(str(mission_file))
     if addr is None:
-        facts = pf.VehicleFacts.offline(mission)
-        findings = pf.check_mission(mission, facts, limits)
+        mission = _check_mission(source, method, seed, options, None)
+        findings = pf.check_mission(mission, pf.VehicleFacts.offline(mission), limits)
     else:
         from mavsurv.link.records import LinkParams
         from mavsurv.link.vehicle_facts import fetch_vehicle_facts
@@ -171,8 +185,10 @@ def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int
 
         with VehicleLink.connect(addr, timeout_s=timeout_s, params=LinkParams()) as link:
             facts = fetch_vehicle_facts(link)
+        mission = _check_mission(source, method, seed, options, facts.autopilot)
         findings = pf.check_mission(mission, facts, limits) + pf.check_vehicle_state(
             facts, "upload", force=bool(flags.get("force")))
+    label = grid if grid is not None else str(mission_file)
     where = "its planned home" if addr is None else f"the vehicle at {addr}"
     click.echo(f"pre-flight check of {label} ({mission.autopilot}, {len(mission.items)} items) against {where}:")
     for f in findings:

@@ -105,7 +105,11 @@ def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any
     from mavsurv.planning.route import Route
 
     if Path(path).suffix.lower() == ".json":
-        return build_mission(Route.read(path), options_from_flags(autopilot or "px4", **flags))
+        from mavsurv.cli.check import echo_notes
+
+        mission = build_mission(Route.read(path), options_from_flags(autopilot or "px4", **flags))
+        echo_notes(mission)  # e.g. acceptance radii capped to keep the no-fly margin
+        return mission
     given = _given_builder_flags(flags)
     if given:
         raise click.UsageError(f"{', '.join(given)} only apply to a route.json input, not to {path}")

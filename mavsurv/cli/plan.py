@@ -98,6 +98,9 @@ def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
     route = result.route
     smap = route.survey_map
     mission = build_mission(route, options)
+    from mavsurv.cli.check import echo_notes
+
+    echo_notes(mission)  # e.g. acceptance radii capped to keep the no-fly margin
     route_text = route.to_json()
     out.mkdir(parents=True, exist_ok=True)
     atomic.write_text(out / "route.json", route_text)

@@ -184,6 +184,7 @@ def check_mission(mission: Mission, facts: VehicleFacts, limits: Limits | None =
     out += _legs(mission, flown, home, lim)
     out += _altitudes(flown, home, lim)
     out += _speed(mission, facts, lim)
+    out += _acceptance(mission, facts)
     out += _holds(mission, lim)
     out += _flight_time(mission, home, lim)
     return out
@@ -271,6 +272,26 @@ def _speed(mission: Mission, facts: VehicleFacts, lim: Limits) -> list[Finding]:
             f"cruise speed {mission.cruise_speed_m_s:g} m/s is above {limit:g} m/s ({source})")))
     fastest = max([v for _, v in speeds] or [mission.cruise_speed_m_s])
     return bad or [Finding(check=name, severity="ok", message=f"{fastest:g} m/s (limit {limit:g} m/s from {source})")]
+
+
+def _acceptance(mission: Mission, facts: VehicleFacts) -> list[Finding]:
+    """ArduCopter ignores waypoint param2 and switches at its WPNAV_RADIUS (facts file 1.6a): it must not be
+    wider than the smallest radius the mission asks for (the builder caps radii to keep the no-fly margin).
+    """
+    name = "acceptance radius"
+    radius_cm = facts.params.get("WPNAV_RADIUS") if facts.autopilot == "ardupilot" else None
+    asked = [(it.seq, it.param2) for it in mission.items
+             if it.command == MavCmd.NAV_WAYPOINT and math.isfinite(it.param2) and it.param2 > 0]
+    if radius_cm is None or not math.isfinite(radius_cm) or not asked:
+        return []
+    seq, smallest = min(asked, key=lambda a: a[1])
+    vehicle_m = radius_cm / 100.0
+    if vehicle_m > smallest + 1e-6:
+        return [Finding(check=name, severity="error", message=(
+            f"the vehicle's WPNAV_RADIUS {vehicle_m:g} m is wider than the {smallest:g} m item {seq} asks for "
+            f"(ArduCopter ignores param2: set WPNAV_RADIUS to {smallest * 100:.0f} cm or less)"))]
+    return [Finding(check=name, severity="ok",
+                    message=f"the vehicle's WPNAV_RADIUS {vehicle_m:g} m is within the mission's {smallest:g} m")]
 
 
 def _hold_of(it: MissionItem) -> float | None:

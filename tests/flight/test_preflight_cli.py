@@ -123,6 +123,32 @@ def test_ardupilot_speed_limit_comes_from_wpnav_speed(emulator):
         assert emu.mission(0) == before  # check never uploads
 
 
+def test_ardupilot_wpnav_radius_wider_than_the_capped_radius_is_refused(emulator):
+    """ArduCopter switches at WPNAV_RADIUS whatever param2 says: wider than the mission's radius is refused."""
+    from pymavlink import mavutil
+
+    with emulator(autopilot="ardupilot") as emu:
+        before = emu.mission(0)
+
+        def set_radius(cm: float) -> None:
+            with VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10.0, params=LinkParams()) as link:
+                link._conn.mav.param_set_send(link.target_system, link.target_component, b"WPNAV_RADIUS", cm,
+                                              mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+                assert link.recv(["PARAM_VALUE"], timeout_s=5.0).param_value == cm
+
+        set_radius(900.0)
+        res = _invoke("upload", "--grid", str(NOFLY), "--method", "exact", "--udp", emu.address, "-q")
+        _refused(res, "acceptance radius: the vehicle's WPNAV_RADIUS 9 m is wider than the 5 m item 3 asks for "
+                      "(ArduCopter ignores param2: set WPNAV_RADIUS to 500 cm or less)")
+        assert emu.mission(0) == before
+        set_radius(500.0)
+        res = _invoke("check", "--grid", str(NOFLY), "--vehicle", emu.address)
+        assert res.exit_code == 0, res.stdout
+        assert "  ok     acceptance radius: the vehicle's WPNAV_RADIUS 5 m is within the mission's 5 m" \
+            in res.stdout.splitlines(), res.stdout
+        assert res.stdout.startswith(f"pre-flight check of {NOFLY} (ardupilot, 19 items) against the vehicle")
+
+
 def _flying(emu) -> Mission:
     """Upload a long mission to ``emu`` and start it; return once the vehicle is armed and above 5 m."""
     mission = _mission(n=6, hold_s=30.0)
