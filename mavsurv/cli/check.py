@@ -15,7 +15,7 @@ from typing import Any
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import FiniteFloat
+from mavsurv.cli.common import FiniteFloat, echo_notes
 
 PREFLIGHT_KEYS = ("max_first_wp_m", "max_leg_m", "min_alt_m", "max_alt_m", "max_speed_m_s", "max_hold_s",
                   "max_flight_s")
@@ -95,12 +95,6 @@ def offline_preflight(mission: Any, pre: dict[str, Any]) -> None:
     failed = pf.errors(pf.check_mission(mission, pf.VehicleFacts.offline(mission), limits_from_flags(pre)))
     if failed:
         refuse(failed)
-
-
-def echo_notes(mission: Any) -> None:
-    """The builder's notes (e.g. capped acceptance radii) as ``mavsurv: note: ...`` lines on stderr."""
-    for note in getattr(mission, "notes", ()):
-        click.echo(f"mavsurv: note: {note}", err=True)
 
 
 def _check_mission(source: Any, method: str, seed: int, options: Any, autopilot: str | None) -> Any:

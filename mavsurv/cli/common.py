@@ -16,6 +16,12 @@ def echo_json(obj: Any) -> None:
     click.echo(json.dumps(obj, indent=2, allow_nan=False))
 
 
+def echo_notes(mission: Any) -> None:
+    """The builder's notes (e.g. capped acceptance radii) as ``mavsurv: note: ...`` lines on stderr."""
+    for note in getattr(mission, "notes", ()):
+        click.echo(f"mavsurv: note: {note}", err=True)
+
+
 class Progress:
     """A progress bar on stderr, silent when ``quiet``; usable as a callback ``update(done, total)``."""
 

@@ -105,7 +105,7 @@ def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any
     from mavsurv.planning.route import Route
 
     if Path(path).suffix.lower() == ".json":
-        from mavsurv.cli.check import echo_notes
+        from mavsurv.cli.common import echo_notes
 
         mission = build_mission(Route.read(path), options_from_flags(autopilot or "px4", **flags))
         echo_notes(mission)  # e.g. acceptance radii capped to keep the no-fly margin

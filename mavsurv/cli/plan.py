@@ -98,7 +98,7 @@ def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
     route = result.route
     smap = route.survey_map
     mission = build_mission(route, options)
-    from mavsurv.cli.check import echo_notes
+    from mavsurv.cli.common import echo_notes
 
     echo_notes(mission)  # e.g. acceptance radii capped to keep the no-fly margin
     route_text = route.to_json()

@@ -15,8 +15,8 @@ import click
 from click.core import ParameterSource
 
 from mavsurv.cli import main
-from mavsurv.cli.check import echo_notes, offline_preflight, pop_preflight, preflight, preflight_flags
-from mavsurv.cli.common import FiniteFloat, Progress, echo_json
+from mavsurv.cli.check import offline_preflight, pop_preflight, preflight, preflight_flags
+from mavsurv.cli.common import FiniteFloat, Progress, echo_json, echo_notes
 from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
 from mavsurv.cli.plan import METHOD_NAMES
 
