@@ -212,3 +212,26 @@ def test_frame_amsl_altitudes_are_relative_to_home(tmp_path):
     res = _invoke("check", str(path))
     assert res.exit_code == 0, res.stdout
     assert "  ok     altitude: 20..20 m relative to home (limits 2..120 m)" in res.stdout.splitlines()
+
+
+def test_leg_length_limit(tmp_path):
+    path = tmp_path / "m.plan"
+    formats.write(path, _mission(n=3))  # waypoints 2e-4 deg (15 m) apart
+    res = _invoke("check", str(path), "--max-leg-m", "10")
+    assert res.exit_code == 1
+    assert any(ln == "  ERROR  leg length: items 0 -> 1 are 15 m apart, more than 10 m (--max-leg-m) (and 2 more legs)"
+               for ln in res.stdout.splitlines()), res.stdout
+
+
+def test_fly_runs_the_checks_before_starting_the_emulator():
+    res = _invoke("fly", "--grid", str(NOFLY), "--method", "exact", "--speed-m-s", "500", "-q")
+    failed = _refused(res, "speed: item 1 asks for 500 m/s, above 20 m/s (--max-speed-m-s)")
+    assert len(failed) == 1 and "flight time" not in res.stdout
+
+
+@pytest.mark.parametrize("args", [["--min-alt-m", "200"], ["--max-first-wp-m", "0"], ["--max-hold-s", "nan"]])
+def test_nonsense_limits_are_usage_errors(args):
+    res = _invoke("check", "--grid", str(NOFLY), *args)
+    assert res.exit_code == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mavsurv: error: "), lines
