@@ -13,9 +13,9 @@ Convention for a fenced ```console block (the README's "Documentation" section s
   terminal; on a pipe click prints just the bar's label (``learning (improved)``,
   ``uploading``), so a block shows that label where the command has a bar.
 * ``...`` on a line of its own matches any number of lines (also none); ``...`` inside a
-  line matches any text on that line (in a run of dots the last three are the wildcard, so
-  ``183.... s`` is ``183.`` followed by any text and `` s``).  Use it for numbers that depend on machine speed
-  (wall times, steps/s) and say so in the prose.  Trailing spaces and trailing blank lines
+  line matches any text on that line (in a run of dots the last three are the wildcard,
+  so ``183.... s`` is ``183.`` followed by any text and `` s``).  Use it for what depends
+  on machine speed or timing (wall times, steps/s) and say so in the prose.  Trailing spaces and trailing blank lines
   are ignored; everything else must match exactly.
 * A command that exits non-zero must show ``[exit N]`` as its last output line; a
   command that exits 0 must not.
@@ -34,7 +34,6 @@ import re
 import signal
 import subprocess
 import sys
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -172,11 +171,6 @@ class ConsoleCodeBlockParser(CodeBlockParser):
 
 #: The Sybil that the doc tests use; ``parse(path)`` gives a document whose examples run in order.
 DOCS_SYBIL = Sybil(parsers=[ConsoleCodeBlockParser()], patterns=["*.md"])
-
-
-def doc_examples(path: Path) -> Iterator[Example]:
-    """The console examples of one Markdown file, in document order."""
-    yield from DOCS_SYBIL.parse(path).examples()
 
 
 @pytest.fixture(scope="session")
