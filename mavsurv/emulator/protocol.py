@@ -23,6 +23,10 @@ Behaviour (MAVLink devguide, services/mission):
   uploads, INVALID for a count of 65535.
 * ArduPilot flavour (``home_slot``): seq 0 of an uploaded mission is replaced
   by the home position, and downloads return home at seq 0.
+* Storage (``storage``): every mission item is kept as the autopilot keeps it
+  (:mod:`mavsurv.mission.storage`: ArduPilot's lossy 15-byte records, facts §1.6a;
+  PX4's MISSION_ITEM_INT, §1.6b), so downloads return what a real vehicle returns;
+  ArduPilot refuses NaN params it cannot take (``INVALID_PARAMn``).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import math
 from collections.abc import Hashable, Mapping
 from dataclasses import dataclass, field, replace
 
+from mavsurv.mission import storage as store
 from mavsurv.mission.items import (
     GLOBAL_FRAMES,
     MavCmd,
@@ -180,6 +185,7 @@ class MissionServer:
         retry_s: re-request a missing item after this long.
         retries: re-requests before the upload is cancelled.
         busy_until_s: answer uploads with NO_SPACE until this time (ArduPilot's start-up).
+        storage: whose item storage to play: "ardupilot" (lossy packing) or "px4".
     """
 
     def __init__(
@@ -191,6 +197,7 @@ class MissionServer:
         retry_s: float = 0.25,
         retries: int = 5,
         busy_until_s: float = 0.0,
+        storage: str = "px4",
     ) -> None:
         if not 1 <= capacity < UINT16_MAX:
             raise ValueError(f"capacity={capacity} not understood.")
@@ -200,6 +207,9 @@ class MissionServer:
         self.retry_s = retry_s
         self.retries = retries
         self.busy_until_s = busy_until_s
+        self.storage = storage
+        #: Real seconds (``now_s`` clock) at which the mission was last replaced by an upload.
+        self.mission_stored_s = -math.inf
         self._plans: dict[int, tuple[MissionItem, ...]] = {0: (), 1: (), 2: ()}
         self._upload: _Upload | None = None
         # (peer, mission_type, count) of the last accepted upload: a repeated last
@@ -217,7 +227,11 @@ class MissionServer:
 
     def set_home(self, item: MissionItem) -> None:
         """The home item returned at seq 0 in ArduPilot flavour."""
-        self._home = replace(item, seq=0, mission_type=0, current=0)
+        self._home = store.stored_item(replace(item, seq=0, mission_type=0, current=0), self.storage)
+
+    def tamper(self, mission_type: int, items: tuple[MissionItem, ...]) -> None:
+        """Replace the stored items behind the protocol's back (a fault hook: corrupted storage)."""
+        self._plans[mission_type] = tuple(items)
 
     @property
     def uploading(self) -> bool:
@@ -279,6 +293,8 @@ class MissionServer:
             got: MissionItem | MavMissionResult = self._home  # overwritten by home, as ArduPilot does
         else:
             got = item_from_fields(fields, mission_type)
+            if isinstance(got, MissionItem):
+                got = store.check_item(got, self.storage) or store.stored_item(got, self.storage)
         if isinstance(got, MavMissionResult):
             self._upload = None
             return [
@@ -293,6 +309,8 @@ class MissionServer:
         self._plans[mission_type] = tuple(up.items)
         self._upload = None
         self._last_done = (peer, mission_type, up.count)
+        if mission_type == 0:
+            self.mission_stored_s = now_s
         return [
             Ack(peer, R.MAV_MISSION_ACCEPTED, mission_type),
             Changed(mission_type),

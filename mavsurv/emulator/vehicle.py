@@ -124,7 +124,7 @@ class Emulator:
             flavour=autopilot, geo=self.geo, limits=limits or Limits(), params=flight or FlightParams()
         )
         self.server = proto.MissionServer(
-            capacity=capacity, legacy_requests=legacy_requests, home_slot=autopilot == "ardupilot"
+            capacity=capacity, legacy_requests=legacy_requests, home_slot=autopilot == "ardupilot", storage=autopilot
         )
         self.server.set_home(
             MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]), z=float(home[2]))

@@ -1,93 +1,86 @@
-"""Compare a mission read back from a vehicle with the one uploaded (pure: no pymavlink).
+"""Compare a mission read back from a vehicle with the one uploaded, as a ground station must (pure).
 
-Shared by the pymavlink link and the MAVSDK backend.  Real autopilots do not
-echo items bit for bit, so the comparison tolerates what they are known to change:
+Shared by the pymavlink link and the MAVSDK backend.  Real autopilots do not echo
+items bit for bit, so the comparison follows what the target keeps
+(:mod:`mavsurv.mission.storage`, facts §1.6a/§1.6b):
 
-* the frame: a vehicle may report ``GLOBAL_RELATIVE_ALT_INT`` (6) as
-  ``GLOBAL_RELATIVE_ALT`` (3) — same meaning, x/y still degE7 (QGC and MAVProxy do this);
-  frames of items that carry no position are not compared at all;
-* ArduPilot's seq 0: the vehicle overwrites it with its home position;
-* float rounding: params and altitude are float32 on the wire and ArduPilot
-  packs several into integers (hold time in whole seconds, radii in metres),
-  so numbers match within ``abs_tol + rel_tol * |value|`` and, for ArduPilot,
-  within 1 for param1..4; ArduPilot also returns 0 for params it does not store (NaN sent);
-* lat/lon: within 1 degE7 (1 cm).
+* each command is compared on exactly the fields the autopilot keeps
+  (:func:`~mavsurv.mission.storage.compared_fields`), against what it would give
+  back for the item sent (:func:`~mavsurv.mission.storage.stored_item`): on
+  ArduCopter a waypoint's hold time as whole seconds, its acceptance radius not at all;
+  a NAV_LAND's param4 as its sign; altitudes in whole centimetres;
+* the frame by meaning: ``GLOBAL_RELATIVE_ALT_INT`` (6) read back as
+  ``GLOBAL_RELATIVE_ALT`` (3) is the same frame (x/y still degE7);
+* ArduPilot's seq 0 is the vehicle's home and is not compared;
+* numbers ArduPilot keeps must match its stored value exactly (as float32; NaN only
+  with NaN); PX4's within float rounding (1e-3 + 1e-6 x |value|: it converts yaw to
+  radians and back, inferred from ``mission_block``/``mavlink_mission.cpp``); lat/lon in
+  degE7 exactly on ArduPilot (stored as int32), within 1 degE7 (1 cm) on PX4, which
+  keeps them as double degrees; ArduPilot's altitude within its 1 cm storage step.
+
+What is still caught: a changed coordinate, command, altitude, hold time, jump
+target or repeat count, speed, and a lost or extra item.
 """
 
 from __future__ import annotations
 
 import math
-import struct
 from collections.abc import Sequence
 
-from mavsurv.mission.items import (
-    GLOBAL_FRAMES,
-    POSITION_COMMANDS,
-    MissionItem,
-    same_frame,
-)
-
-_PARAM_NAMES = ("param1", "param2", "param3", "param4")
+from mavsurv.mission.items import MissionItem, same_frame
+from mavsurv.mission.storage import compared_fields, f32, stored_item
 
 
-def _f32(v: float) -> float:
-    """The value as the wire's float32 carries it."""
-    if not math.isfinite(v):
-        return v
-    try:
-        return float(struct.unpack("<f", struct.pack("<f", v))[0])
-    except OverflowError:
-        return v
-
-
-def _close(a: float, b: float, *, loose: bool, ardupilot: bool) -> bool:
+def _same_number(a: float, b: float, *, exact: bool) -> bool:
     if math.isnan(a) or math.isnan(b):
-        if math.isnan(a) and math.isnan(b):
-            return True
-        # ArduPilot keeps no storage for some params and answers 0 for a NaN sent.
-        other = b if math.isnan(a) else a
-        return ardupilot and other == 0.0
-    fa, fb = _f32(a), _f32(b)
-    tol = 1e-3 + 1e-6 * max(abs(fa), abs(fb))
-    if loose:
-        tol = max(tol, 1.0)
-    return abs(fa - fb) <= tol
+        return math.isnan(a) and math.isnan(b)
+    fa, fb = f32(a), f32(b)
+    if exact:
+        return fa == fb
+    # PX4 converts some params on the way (yaw to radians and back): float rounding only.
+    return abs(fa - fb) <= 1e-3 + 1e-6 * max(abs(fa), abs(fb))
 
 
 def item_differences(sent: MissionItem, got: MissionItem, *, ardupilot: bool) -> list[str]:
-    """What differs between an uploaded item and its read-back, beyond the tolerated changes.
+    """What differs between an uploaded item and its read-back, on the fields the autopilot keeps.
 
     Args:
         sent: the item uploaded.
         got: the item read back.
-        ardupilot: apply ArduPilot's known packing of params.
+        ardupilot: the target is ArduPilot (its storage rules); otherwise PX4's.
 
     Returns:
-        Human-readable differences, empty when the items match.
+        Human-readable differences ("param1 5.0 -> 4.0"), empty when the items match.
     """
-    diffs: list[str] = []
+    autopilot = "ardupilot" if ardupilot else "px4"
     if sent.command != got.command:
-        diffs.append(f"command {sent.command} -> {got.command}")
-        return diffs
-    positioned = sent.frame in GLOBAL_FRAMES or sent.command in POSITION_COMMANDS
-    if positioned and not same_frame(sent.frame, got.frame):
-        diffs.append(f"frame {sent.frame} -> {got.frame}")
-    if sent.autocontinue != got.autocontinue:
-        diffs.append(f"autocontinue {sent.autocontinue} -> {got.autocontinue}")
+        return [f"command {sent.command} -> {got.command}"]
+    want = stored_item(sent, autopilot)
+    diffs: list[str] = []
+    fields = compared_fields(sent, autopilot)
+    for name in fields:
+        a, b, w = getattr(sent, name), getattr(got, name), getattr(want, name)
+        if name == "command":
+            continue
+        if name == "frame":
+            if not same_frame(w, b):
+                diffs.append(f"frame {a} -> {b}")
+        elif name in ("x", "y") and "frame" in fields:
+            continue  # a position: compared together below
+        elif name == "z" and "frame" in fields and ardupilot:
+            if not (math.isfinite(b) and abs(w - b) <= 0.0101):  # whole centimetres, float32 read-back
+                diffs.append(f"z {a!r} -> {b!r}")
+        elif name in ("autocontinue", "x", "y"):
+            if w != b:
+                diffs.append(f"{name} {a!r} -> {b!r}")
+        elif not _same_number(w, b, exact=ardupilot):
+            diffs.append(f"{name} {a!r} -> {b!r}")
+    if "frame" in fields and "x" in fields:
+        tol = 0 if ardupilot else 1
+        if abs(want.x - got.x) > tol or abs(want.y - got.y) > tol:
+            diffs.append(f"lat/lon {sent.x},{sent.y} -> {got.x},{got.y} (degE7)")
     if sent.mission_type != got.mission_type:
         diffs.append(f"mission_type {sent.mission_type} -> {got.mission_type}")
-    for name in _PARAM_NAMES:
-        a, b = getattr(sent, name), getattr(got, name)
-        if not _close(a, b, loose=ardupilot, ardupilot=ardupilot):
-            diffs.append(f"{name} {a!r} -> {b!r}")
-    if sent.frame in GLOBAL_FRAMES:
-        if abs(sent.x - got.x) > 1 or abs(sent.y - got.y) > 1:
-            diffs.append(f"lat/lon {sent.x},{sent.y} -> {got.x},{got.y} (degE7)")
-    elif not (_close(float(sent.x), float(got.x), loose=ardupilot, ardupilot=ardupilot)
-              and _close(float(sent.y), float(got.y), loose=ardupilot, ardupilot=ardupilot)):
-        diffs.append(f"x/y {sent.x},{sent.y} -> {got.x},{got.y}")
-    if not _close(sent.z, got.z, loose=False, ardupilot=ardupilot):
-        diffs.append(f"z {sent.z!r} -> {got.z!r}")
     return diffs
 
 
@@ -100,7 +93,7 @@ def mission_differences(
         sent: items uploaded (one mission type).
         got: items read back.
         home_slot: seq 0 is the vehicle's home (ArduPilot missions) and is not compared.
-        ardupilot: apply ArduPilot's known packing of params.
+        ardupilot: compare by ArduPilot's storage rules (else PX4's).
 
     Returns:
         One line per difference ("count 5 -> 4", "item 3: z 30.0 -> 25.0"), empty when they match.

@@ -7,6 +7,8 @@ import time
 
 import pytest
 
+from mavsurv.mission.storage import stored_item
+
 mavsdk = pytest.importorskip("mavsdk")
 from mavsdk import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.plugins.action import Action  # noqa: E402
@@ -49,7 +51,9 @@ def test_mavsdk_connects_uploads_downloads_and_flies_the_mission(autopilot, emul
         back = mission.download_mission()
         assert len(back) == len(raw)
         first = 1 if autopilot == "ardupilot" else 0
-        assert [raw_fields(r) for r in back[first:]] == [raw_fields(r) for r in raw[first:]]
+        # what the autopilot keeps of each item (ArduPilot: lossy packing, facts 1.6a; PX4: as sent)
+        kept = [to_raw(stored_item(it, autopilot), 0) for it in items]
+        assert [raw_fields(r) for r in back[first:]] == [raw_fields(r) for r in kept[first:]]
         if autopilot == "ardupilot":  # home replaces seq 0, as ArduPilot does
             assert back[0].x == stored[0].x and back[0].frame == 0
         progress: list[tuple[int, int]] = []

@@ -8,6 +8,7 @@ import time
 import pytest
 
 from mavsurv.mission.items import MavCmd, MavFrame, MissionItem, deg_to_e7
+from mavsurv.mission.storage import stored_item
 from mavsurv.wire.dialect import mavlink, mavutil
 
 pytestmark = pytest.mark.timeout(60)
@@ -26,7 +27,9 @@ def test_upload_download_and_fly_to_the_end(autopilot, emulator, gcs, square, sa
     back = g.download()
     assert len(back) == len(items) == len(stored)
     first = 1 if autopilot == "ardupilot" else 0
-    assert all(same(a, b) for a, b in zip(items[first:], back[first:], strict=True))
+    # what the autopilot keeps of each item: ArduPilot packs them lossily (facts 1.6a), PX4 keeps them (1.6b)
+    kept = [stored_item(it, autopilot) for it in items]
+    assert all(same(a, b) for a, b in zip(kept[first:], back[first:], strict=True))
     if autopilot == "ardupilot":
         assert back[0].command == MavCmd.NAV_WAYPOINT and back[0].x == deg_to_e7(HOME_LAT)
     # MISSION_CURRENT.total excludes ArduPilot's home slot.
@@ -130,7 +133,8 @@ def test_legacy_requests_option_and_legacy_download(emulator, gcs, square, same)
     assert req.get_type() == "MISSION_REQUEST"
     assert g.upload(items) == 0
     back = g.download(legacy=True)
-    assert all(same(a, b) for a, b in zip(items[1:], back[1:], strict=True))
+    kept = [stored_item(it, "ardupilot") for it in items]
+    assert all(same(a, b) for a, b in zip(kept[1:], back[1:], strict=True))
 
 
 def test_legacy_mission_item_with_float_degrees_is_accepted(emulator, gcs):

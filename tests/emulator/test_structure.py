@@ -18,7 +18,8 @@ from mavsurv.emulator.telemetry import (
 )
 
 PKG = Path(mavsurv.emulator.__file__).parent
-ALLOWED_MAVSURV = {"mavsurv.mission.items", "mavsurv.wire.dialect", "mavsurv.errors", "mavsurv.atomic"}
+ALLOWED_MAVSURV = {"mavsurv.mission.items", "mavsurv.mission.storage", "mavsurv.mission", "mavsurv.wire.dialect",
+                   "mavsurv.errors", "mavsurv.atomic"}
 PURE = ("dynamics", "protocol", "modes", "navigator", "execution", "commands", "faults")
 
 

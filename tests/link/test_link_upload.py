@@ -14,7 +14,7 @@ import pytest
 from mavsurv.errors import LinkTimeout, MissionRejected
 from mavsurv.link import LinkParams, VehicleLink
 from mavsurv.link.verify import mission_differences
-from mavsurv.mission.items import MavFrame, MissionType
+from mavsurv.mission.items import MavCmd, MavFrame, MissionType
 
 
 def _same_items(sent, got, home_slot: bool) -> None:
@@ -86,10 +86,12 @@ def test_frame_3_readback_and_rounding_are_tolerated(make_mission) -> None:
     assert mission_differences(m.items, bad, home_slot=False, ardupilot=False) == [
         f"item 2: z {m.items[2].z!r} -> {bad[2].z!r}"
     ]
-    # ArduPilot: seq 0 is home (not compared), params rounded to whole units, NaN stored as 0
+    # ArduPilot (facts 1.6a): seq 0 is home (not compared); a Copter waypoint keeps its hold as whole
+    # seconds and no acceptance radius; a NAV_LAND's NaN param4 comes back as +1, other NaNs as 0
     a = make_mission("ardupilot", hold_s=2.5)
     back = [replace(a.items[0], x=0, y=0)] + [
-        replace(it, param1=float(int(it.param1)), param4=0.0 if math.isnan(it.param4) else it.param4)
+        replace(it, frame=MavFrame.GLOBAL_RELATIVE_ALT, param1=float(int(it.param1)), param2=0.0,
+                param4=(1.0 if it.command == MavCmd.NAV_LAND else 0.0) if math.isnan(it.param4) else it.param4)
         for it in a.items[1:]
     ]
     assert mission_differences(a.items, back, home_slot=True, ardupilot=True) == []

@@ -21,6 +21,7 @@ import pytest
 
 from mavsurv.mission import formats
 from mavsurv.mission.items import MavCmd, same_frame
+from mavsurv.mission.storage import stored_item
 
 
 def _f32(v: float) -> float:
@@ -194,7 +195,8 @@ def test_mavproxy_wp_load_uploads_every_waypoints_file(autopilot, missions, tmp_
                 # there; on PX4 row 0 becomes a real item (see docs/mission-files.md).
                 assert len(stored) == len(rows), label
                 first = 1 if autopilot == "ardupilot" else 0
-                for ours, theirs in zip(rows[first:], stored[first:], strict=True):
+                for sent, theirs in zip(rows[first:], stored[first:], strict=True):
+                    ours = stored_item(sent, autopilot)  # what the autopilot keeps (facts 1.6a/1.6b)
                     where = f"{label} seq {ours.seq}"
                     assert (theirs.seq, theirs.command) == (ours.seq, ours.command), where
                     assert same_frame(theirs.frame, ours.frame), where
