@@ -32,7 +32,7 @@ Behaviour (MAVLink devguide, services/mission):
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, field, replace
 
 from mavsurv.mission import storage as store
@@ -210,6 +210,8 @@ class MissionServer:
         self.storage = storage
         #: Real seconds (``now_s`` clock) at which the mission was last replaced by an upload.
         self.mission_stored_s = -math.inf
+        #: A fault hook: applied to every uploaded item list before it is stored (see emulator/storage.py).
+        self.store_fault: Callable[[tuple[MissionItem, ...]], tuple[MissionItem, ...]] | None = None
         self._plans: dict[int, tuple[MissionItem, ...]] = {0: (), 1: (), 2: ()}
         self._upload: _Upload | None = None
         # (peer, mission_type, count) of the last accepted upload: a repeated last
@@ -306,7 +308,10 @@ class MissionServer:
         up.last_request_s = now_s
         if len(up.items) < up.count:
             return [self._request(len(up.items))]
-        self._plans[mission_type] = tuple(up.items)
+        stored = tuple(up.items)
+        if self.store_fault is not None and mission_type == 0:
+            stored = tuple(replace(it, seq=i) for i, it in enumerate(self.store_fault(stored)))
+        self._plans[mission_type] = stored
         self._upload = None
         self._last_done = (peer, mission_type, up.count)
         if mission_type == 0:

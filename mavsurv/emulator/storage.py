@@ -30,6 +30,15 @@ def corrupt_mission(emu: Any, corruption: Corruption, mission_type: int = 0) -> 
         server.tamper(mission_type, tuple(replace(it, seq=i) for i, it in enumerate(changed)))
 
 
+def corrupt_on_store(emu: Any, corruption: Corruption | None) -> None:
+    """Make ``emu`` apply ``corruption`` to every item list it stores from now on (None: stop).
+
+    The upload is still acknowledged: only a read-back can tell.
+    """
+    with emu._lock:
+        emu.server.store_fault = corruption
+
+
 def change_item(seq: int, **fields: Any) -> Corruption:
     """A corruption that changes fields of the item at ``seq`` (e.g. ``x=...``, ``param1=...``)."""
     def apply(items: tuple[MissionItem, ...]) -> tuple[MissionItem, ...]:
@@ -44,4 +53,4 @@ def drop_item(seq: int) -> Corruption:
     return apply
 
 
-__all__ = ["Corruption", "change_item", "corrupt_mission", "drop_item"]
+__all__ = ["Corruption", "change_item", "corrupt_mission", "corrupt_on_store", "drop_item"]

@@ -1,0 +1,77 @@
+"""Read-back verification as a real ground station does it: what the autopilot keeps passes, corruption fails.
+
+Missions are the planner's (paper-6x6, exact method) built for each autopilot;
+corruptions are injected into the emulator's stored copy (emulator/storage.py),
+so the whole path runs: upload -> the vehicle's ACK -> download -> compare.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from mavsurv.emulator.storage import change_item, corrupt_on_store, drop_item
+from mavsurv.errors import VerifyError
+from mavsurv.link.vehicle_link import VehicleLink
+from mavsurv.mission.builder import MissionOptions, build_mission
+from mavsurv.mission.items import MavCmd
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "missions" / "paper-6x6.yaml"
+
+
+@pytest.fixture(scope="module")
+def route():
+    from mavsurv.planning.planner import plan
+    from mavsurv.survey.survey_map import SurveyMap
+
+    return plan(SurveyMap.from_yaml(PAPER), method="exact", seed=0).route
+
+
+def _mission(route, autopilot: str):
+    # acceptance radius 3.75 m and 2.5 s holds: what ArduCopter cannot keep exactly (facts 1.6a)
+    return build_mission(route, MissionOptions(autopilot=autopilot, loop=2, hold_s=2.5, acceptance_radius_m=3.75))
+
+
+def _first(mission, command: int, *, held: bool = False) -> int:
+    return next(it.seq for it in mission.items[1:] if it.command == command and (not held or it.param1 > 0))
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_correct_upload_verifies(emulator, route, autopilot: str) -> None:
+    mission = _mission(route, autopilot)
+    with emulator(autopilot=autopilot) as emu, VehicleLink.connect(f"udpout:{emu.address}", timeout_s=5) as link:
+        assert link.upload(mission).verified
+        stored = emu.mission()
+    wp = _first(mission, MavCmd.NAV_WAYPOINT, held=True)
+    if autopilot == "ardupilot":  # what ArduCopter gives back: the lossy record (facts 1.6a)
+        assert (stored[wp].param1, stored[wp].param2, stored[wp].frame) == (2.0, 0.0, 3)
+        assert stored[-1].command == MavCmd.NAV_LAND and stored[-1].param4 == 1.0
+    else:
+        assert (stored[wp].param1, stored[wp].param2, stored[wp].frame) == (2.5, 3.75, 6)
+
+
+def _corruptions(mission):
+    wp = _first(mission, MavCmd.NAV_WAYPOINT, held=True)
+    jump = _first(mission, MavCmd.DO_JUMP)
+    it = mission.items[wp]
+    return {
+        "coordinate": (change_item(wp, x=it.x + 50), f"item {wp}: lat/lon"),
+        "command": (change_item(wp, command=int(MavCmd.NAV_LOITER_UNLIM)), f"item {wp}: command 16 -> 17"),
+        "lost item": (drop_item(wp), f"count {len(mission.items)} -> {len(mission.items) - 1}"),
+        "jump target": (change_item(jump, param1=mission.items[jump].param1 + 1), f"item {jump}: param1"),
+        "hold time": (change_item(wp, param1=9.0), f"item {wp}: param1 2.5 -> 9.0"),
+    }
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+@pytest.mark.parametrize("kind", ["coordinate", "command", "lost item", "jump target", "hold time"])
+def test_a_corrupted_mission_fails_verification(emulator, route, autopilot: str, kind: str) -> None:
+    mission = _mission(route, autopilot)
+    corruption, expected = _corruptions(mission)[kind]
+    with emulator(autopilot=autopilot) as emu, VehicleLink.connect(f"udpout:{emu.address}", timeout_s=5) as link:
+        corrupt_on_store(emu, corruption)
+        with pytest.raises(VerifyError) as info:
+            link.upload(mission)
+        assert f"mission read back from udp {emu.address} differs: {expected}" in str(info.value)
