@@ -101,7 +101,14 @@ class _OneLineCommand(click.Command):
     type=float,
     default=0.0,
     show_default=True,
-    help="Refuse arming for this long after start (real seconds).",
+    help="Refuse arming for this long after start (real seconds), as a booting autopilot does (PX4 ~35 s).",
+)
+@click.option(
+    "--mission-settle-s",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="PX4: refuse to start a new mission for this long after its upload (real PX4: ~0.1 s).",
 )
 @click.option(
     "--log", "log_path", type=click.Path(dir_okay=False), default=None, help="Append a JSON-lines event log here."
@@ -122,6 +129,7 @@ def emulate(
     capacity: int,
     busy_s: float,
     prearm_s: float,
+    mission_settle_s: float,
     log_path: str | None,
     duration_s: float | None,
 ) -> None:
@@ -135,7 +143,7 @@ def emulate(
         raise InputError(f"--speedup {speedup}: expected 0.1 .. 10000")
     if not (math.isfinite(delay_s) and 0 <= delay_s <= 10):
         raise InputError(f"--delay-s {delay_s}: expected 0 .. 10 seconds")
-    for name, value in (("busy-s", busy_s), ("prearm-s", prearm_s)):
+    for name, value in (("busy-s", busy_s), ("prearm-s", prearm_s), ("mission-settle-s", mission_settle_s)):
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"--{name} {value}: expected a duration >= 0")
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
@@ -177,6 +185,7 @@ def emulate(
         remote=remote,
         busy_s=busy_s,
         prearm_s=prearm_s,
+        mission_settle_s=mission_settle_s,
     )
     if log_path is not None and Path(log_path).is_dir():
         raise InputError(f"--log {log_path}: is a directory")

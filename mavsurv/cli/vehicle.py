@@ -94,11 +94,17 @@ def _source(mission_file: str | None, grid: str | None) -> None:
 @click.option("--start", is_flag=True, help="Arm and start the mission after the upload.")
 @click.option("--no-verify", is_flag=True, help="Do not read the mission back (success = the vehicle's ACK).")
 @click.option("--backend", type=click.Choice(["pymavlink", "mavsdk"]), default="pymavlink", show_default=True)
+@click.option("--ready-timeout-s", default=120.0, show_default=True, type=FiniteFloat(0.0, 3600),
+              help="With --start: wait this long for the vehicle to be ready to arm (a fresh PX4 needs ~35 s).")
+@click.option("--set-param", "set_params", multiple=True, metavar="NAME=VALUE",
+              help="Set a vehicle parameter before the upload, checked by read-back (repeatable), "
+                   "e.g. WPNAV_RADIUS=375 (ArduCopter's waypoint radius, cm).")
 @_builder_options
 @_link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
                autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, method: str, seed: int,
-               timeout_s: float, retries: int, quiet: bool, **flags: Any) -> None:
+               timeout_s: float, retries: int, quiet: bool, ready_timeout_s: float, set_params: tuple[str, ...],
+               **flags: Any) -> None:
     """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
 
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
@@ -110,6 +116,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
 
     _source(mission_file, grid)
     addr = from_options(udp, udpin, tcp)
+    param_values = _parse_set_params(set_params)
     route = None
     if grid is not None:
         # Check the builder flags before learning; the numbering follows the vehicle once connected.
@@ -135,14 +142,59 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             mission = build_mission(route, replace(options, autopilot=numbering))
         elif flavour in ("px4", "ardupilot"):
             mission = convert_autopilot(mission, cast("Autopilot", flavour))
+        for name, value in param_values:
+            got = link.set_param(name, value)
+            click.echo(f"mavsurv: set {name} = {got:g} (read back)", err=True)
+        mission = _keepable(mission, flavour, {name for name, _ in param_values})
         n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
         with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
         started = ""
         if start:
-            link.start(arm_timeout_s=timeout_s, status=lambda m: click.echo(f"mavsurv: {m}", err=True))
+            link.start(arm_timeout_s=ready_timeout_s, status=lambda m: click.echo(f"mavsurv: {m}", err=True))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{started}")
+
+
+def _parse_set_params(given: tuple[str, ...]) -> list[tuple[str, float]]:
+    """``NAME=VALUE`` options -> (name, value), checked before connecting."""
+    import math
+
+    out: list[tuple[str, float]] = []
+    for text in given:
+        name, sep, raw = text.partition("=")
+        name = name.strip()
+        try:
+            value = float(raw)
+        except ValueError:
+            value = math.nan
+        if not sep or not name or not math.isfinite(value) or len(name) > 16 or not name.isascii():
+            raise click.BadParameter(f"{text!r}: expected NAME=VALUE (a name of up to 16 characters, a finite number)",
+                                     param_hint="--set-param")
+        out.append((name, value))
+    return out
+
+
+def _keepable(mission: Any, flavour: str, params_set: set[str]) -> Any:
+    """Leave out what the autopilot cannot keep (ArduCopter: a waypoint's acceptance radius), with a note."""
+    from dataclasses import replace
+
+    from mavsurv.mission.storage import dropped_fields, without_dropped
+
+    dropped = dropped_fields(mission.items, flavour)
+    if not dropped:
+        return mission
+    radius = [d for d in dropped if d.command == 16 and d.field == "param2"]
+    if radius and "WPNAV_RADIUS" not in params_set:
+        cm = round(radius[0].value * 100)
+        click.echo(f"mavsurv: note: ArduCopter keeps no acceptance radius per waypoint (param2 of {len(radius)} "
+                   f"waypoints not sent); its WPNAV_RADIUS parameter governs it: --set-param WPNAV_RADIUS={cm} "
+                   f"for {radius[0].value:g} m", err=True)
+    others = sorted({(d.command, d.field) for d in dropped if d not in radius})
+    if others:
+        what = ", ".join(f"{field} of command {cmd}" for cmd, field in others)
+        click.echo(f"mavsurv: note: ArduPilot does not keep {what}; not sent", err=True)
+    return replace(mission, items=tuple(without_dropped(it, flavour) for it in mission.items))
 
 
 @main.command("download")

@@ -16,8 +16,8 @@ from typing import Any, Protocol
 
 from mavsurv.emulator import protocol as proto
 from mavsurv.emulator.commands import CMD_DO_SET_MISSION_CURRENT, CommandHandler, Params
-from mavsurv.emulator.nav_state import TEMPORARILY_REJECTED
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.readiness import Readiness, statustext_messages
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission.items import GLOBAL_FRAMES, deg_to_e7
 from mavsurv.wire.dialect import mavlink
@@ -61,8 +61,7 @@ class VehicleHost(Protocol):
     server: proto.MissionServer
     telemetry: Telemetry
 
-    @property
-    def prearm_ok(self) -> bool: ...
+    readiness: Readiness
 
     def drain_events(self) -> None: ...
     def log_event(self, event: str, **data: Any) -> None: ...
@@ -129,6 +128,7 @@ class Dispatcher:
     def datagram(self, data: bytes, addr: Addr, now_s: float) -> None:
         """Parse one datagram and dispatch its messages; nothing in it can raise out of here."""
         peer = self.add_peer(addr)
+        self.emu.readiness.heard(addr)
         try:
             msgs = peer.parser.parse_buffer(data) or []
         except Exception:  # pymavlink raises assorted errors on hostile input
@@ -159,8 +159,9 @@ class Dispatcher:
         self.emu.send(msg, addr)
 
     def statustext(self, text: str, severity: int = 6) -> None:
-        """STATUSTEXT to every peer."""
-        self.emu.send(mavlink.MAVLink_statustext_message(severity=severity, text=text.encode()[:50]))
+        """STATUSTEXT to every peer, in 50-character chunks sharing one id when longer."""
+        for m in statustext_messages(text, severity, self.emu.readiness.next_text_id()):
+            self.emu.send(m)
 
     def replies(self, replies: Iterable[proto.Reply]) -> None:
         """Turn mission-server replies into messages."""
@@ -276,9 +277,10 @@ class Dispatcher:
         else:
             p7 = (*p, msg.param5, msg.param6, msg.param7)
         cmd = msg.command
-        if cmd == 400 and p7[0] == 1.0 and not emu.prearm_ok:
-            emu.nav.note("PreArm: system not ready", 4)
-            self._ack(cmd, TEMPORARILY_REJECTED, msg, addr)
+        refused = emu.readiness.refusal(cmd, p7, now_s=now_s, mission_stored_s=emu.server.mission_stored_s)
+        if refused is not None:  # a vehicle still booting, or a mission not yet valid (readiness.py)
+            emu.nav.note(refused[1], 4)
+            self._ack(cmd, refused[0], msg, addr)
             emu.drain_events()
             return
         out = emu.commands.handle(cmd, p7)

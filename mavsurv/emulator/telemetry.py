@@ -18,6 +18,7 @@ time (a 5 Hz position stream is 5 messages per simulated second).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from mavsurv.emulator.commands import (
@@ -64,6 +65,8 @@ _CAP_PARAM_BYTEWISE = 16
 _CAP_PARAM_C_CAST = 131072
 #: Sensors reported present, enabled and healthy: gyro, accel, mag, baro, GPS, motors.
 _SENSORS = 1 | 2 | 4 | 8 | 32 | 0x8000
+#: MAV_SYS_STATUS_PREARM_CHECK: healthy when the vehicle would arm (PX4 and ArduPilot send it, facts §1.6b).
+_PREARM_CHECK = 0x10000000
 
 
 @dataclass(slots=True)
@@ -104,6 +107,8 @@ class Telemetry:
     def __init__(self, nav: Navigator, speedup: float) -> None:
         self.nav = nav
         self.speedup = speedup
+        #: Whether the pre-arm checks pass (set by the emulator from its readiness).
+        self.prearm_ok: Callable[[], bool] = lambda: True
         self.streams = {mid: Stream(mid, hz) for mid, hz in DEFAULT_RATES_HZ.items()}
         self.next_heartbeat_s = 0.0
 
@@ -197,9 +202,9 @@ class Telemetry:
     def sys_status(self) -> mavlink.MAVLink_message:
         """SYS_STATUS with healthy sensors and a full battery."""
         return mavlink.MAVLink_sys_status_message(
-            onboard_control_sensors_present=_SENSORS,
-            onboard_control_sensors_enabled=_SENSORS,
-            onboard_control_sensors_health=_SENSORS,
+            onboard_control_sensors_present=_SENSORS | _PREARM_CHECK,
+            onboard_control_sensors_enabled=_SENSORS | _PREARM_CHECK,
+            onboard_control_sensors_health=_SENSORS | (_PREARM_CHECK if self.prearm_ok() else 0),
             load=100,
             voltage_battery=12600,
             current_battery=-1,

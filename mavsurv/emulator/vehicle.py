@@ -30,13 +30,9 @@ from mavsurv.emulator.commands import CommandHandler, Params
 from mavsurv.emulator.dynamics import Geo, Limits
 from mavsurv.emulator.faults import FaultLine
 from mavsurv.emulator.handlers import Dispatcher
-from mavsurv.emulator.nav_state import (
-    CurrentChanged,
-    FlightParams,
-    Reached,
-    StateChanged,
-)
+from mavsurv.emulator.nav_state import CurrentChanged, FlightParams, Reached, StateChanged
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.readiness import Readiness
 from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission.items import MavFrame, MissionItem, deg_to_e7
@@ -81,7 +77,10 @@ class Emulator:
         dt_s: physics step in simulated seconds.
         fault_direction: "both", "in" (received) or "out" (sent) datagrams get the faults.
         busy_s: answer uploads with NO_SPACE for this long after start (ArduPilot boot).
-        prearm_s: refuse arming (TEMPORARILY_REJECTED) for this long after start, real seconds.
+        prearm_s: refuse arming (TEMPORARILY_REJECTED) for this long after start, real seconds
+            (SYS_STATUS pre-arm check unhealthy meanwhile; see :mod:`~mavsurv.emulator.readiness`).
+        mission_settle_s: PX4: a new mission cannot be started for this long after its final ACK.
+        udp_lock: send only to the first peer ever heard (None: PX4 with ``remote``, as PX4 SITL).
         limits: kinematic limits.
         flight: flight parameters (speed, acceptance radius, takeoff/RTL altitude).
     """
@@ -107,6 +106,8 @@ class Emulator:
         fault_direction: str = "both",
         busy_s: float = 0.0,
         prearm_s: float = 0.0,
+        mission_settle_s: float = 0.0,
+        udp_lock: bool | None = None,
         limits: Limits | None = None,
         flight: FlightParams | None = None,
     ) -> None:
@@ -139,7 +140,9 @@ class Emulator:
         self.faults_in = FaultLine(rng=rng, **(faults if fault_direction in ("both", "in") else none))
         self.faults_out = FaultLine(rng=rng, **(faults if fault_direction in ("both", "out") else none))
         self._busy_s = busy_s
-        self._prearm_s = prearm_s
+        lock = autopilot == "px4" and remote is not None if udp_lock is None else udp_lock
+        self.readiness = Readiness(autopilot, prearm_s, mission_settle_s, lock)
+        self.telemetry.prearm_ok = self.readiness.prearm_ok
         self._lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -190,6 +193,7 @@ class Emulator:
         self._sock = sock
         self._log = log
         self._t0_real = time.monotonic()
+        self.readiness.start(self._t0_real)
         self._clock_real_s = self._t0_real
         self._clock_sim_s = self._steps * self.dt_s
         self.server.busy_until_s = self._t0_real + self._busy_s
@@ -271,7 +275,7 @@ class Emulator:
     @property
     def prearm_ok(self) -> bool:
         """Whether the optional pre-arm delay has passed."""
-        return self.real_elapsed_s >= self._prearm_s
+        return self.readiness.prearm_ok()
 
     # --------------------------------------------------------------- logging
     def log_event(self, event: str, **data: Any) -> None:
@@ -288,7 +292,7 @@ class Emulator:
         """Queue ``msg`` to one peer, or to every peer when ``addr`` is None."""
         assert self.dispatcher is not None
         data = self.dispatcher.pack(msg)
-        targets = [addr] if addr is not None else list(self.dispatcher.peers)
+        targets = self.readiness.targets(addr, self.dispatcher.peers)
         now = time.monotonic()
         for a in targets:
             self.faults_out.push(data, a, now)
@@ -320,15 +324,8 @@ class Emulator:
             # Wake often enough that position samples go out in small bursts.
             pos_hz = self.telemetry.position_real_hz()
             idle_s = max(_MIN_WAIT_S, min(_IDLE_WAIT_S, _POSITION_PER_WAKE / pos_hz)) if pos_hz > 0 else _IDLE_WAIT_S
-            wait = (
-                min(
-                    self.telemetry.next_due_s(),
-                    self.faults_in.next_release_s(),
-                    self.faults_out.next_release_s(),
-                    now + idle_s,
-                )
-                - time.monotonic()
-            )
+            wait = min(self.telemetry.next_due_s(), self.faults_in.next_release_s(),
+                       self.faults_out.next_release_s(), now + idle_s) - time.monotonic()
             if wait > 0:
                 try:
                     select.select([sock], [], [], min(wait, idle_s))

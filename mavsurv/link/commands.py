@@ -4,20 +4,36 @@ mission the way each autopilot needs it, and the vehicle's home position.
 
 from __future__ import annotations
 
+import math
+import struct
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
-from mavsurv.errors import CommandRejected, LinkTimeout
+from mavsurv.errors import CommandRejected, InputError, LinkError, LinkTimeout, VerifyError
 from mavsurv.link.pump import MessagePump
 from mavsurv.link.records import LinkParams, StatusFn, command_label, mav_result_name
 from mavsurv.mission.items import MavCmd
+from mavsurv.mission.storage import f32
 from mavsurv.wire.dialect import mavlink
 
 _COPTER_GUIDED = 4
 _PX4_AUTO, _PX4_AUTO_MISSION = 4, 4
 _MSG_HOME_POSITION = 242
 _CMD_GET_HOME_POSITION = 410  # MAV_CMD_GET_HOME_POSITION, deprecated for REQUEST_MESSAGE(242) but still answered
+_MSG_SYS_STATUS = 1
+_PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK (common.xml)
+_RETRYABLE = frozenset({mavlink.MAV_RESULT_DENIED, mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
+                        mavlink.MAV_RESULT_FAILED})
+READY_TIMEOUT_S = 120.0
+"""Default wait for a vehicle to become ready to arm (PX4 ~35-38 s, ArduCopter ~40-45 s after boot, facts §1.6b)."""
+ARM_RETRY_S = 2.0
+"""Spacing of arm attempts where the vehicle does not report its pre-arm check."""
+START_RETRY_S = 5.0
+"""How long a refused mission start is retried (PX4 needs ~0.1 s after a fresh upload, facts §1.6b)."""
+_PARAM_REAL32 = 9  # MAV_PARAM_TYPE_REAL32
+#: MAV_PARAM_TYPE integer types -> struct format (UINT8, INT8, UINT16, INT16, UINT32, INT32).
+_INT_FORMATS = {1: "<B", 2: "<b", 3: "<H", 4: "<h", 5: "<I", 6: "<i"}
 HOME_TIMEOUT_S = 2.0
 """How long :meth:`CommandLink.home_position` waits for the vehicle's HOME_POSITION."""
 
@@ -105,51 +121,186 @@ class CommandLink(MessagePump):
     def _last_status(self) -> str:
         return self.statustexts[-1] if self.statustexts else ""
 
-    def arm(self, *, timeout_s: float = 60.0, status: StatusFn | None = None) -> None:
-        """Arm, retrying while the vehicle refuses (pre-arm checks not passed yet) until ``timeout_s``.
+    def _label(self) -> str:
+        name = {"px4": "PX4", "ardupilot": "ArduPilot"}.get(self.autopilot, "the vehicle")
+        return f"{name} at {self.address}"
 
-        Each refusal reports the vehicle's latest STATUSTEXT through ``status``.
+    def prearm_healthy(self) -> bool | None:
+        """SYS_STATUS's pre-arm check (MAV_SYS_STATUS_PREARM_CHECK): passed, not passed, or None if not reported."""
+        st = self._latest.get("SYS_STATUS")
+        if st is None or not st.onboard_control_sensors_present & _PREARM_CHECK:
+            return None
+        return bool(st.onboard_control_sensors_health & _PREARM_CHECK)
+
+    def arm(self, *, timeout_s: float = READY_TIMEOUT_S, status: StatusFn | None = None) -> bool:
+        """Arm once the vehicle is ready to, waiting up to ``timeout_s`` (a fresh autopilot needs ~40 s).
+
+        A first attempt learns the vehicle's reason; then, where the vehicle reports its
+        pre-arm check in SYS_STATUS (PX4, ArduPilot), we wait for it to pass before asking
+        again; otherwise attempts are spaced :data:`ARM_RETRY_S` apart.  Meanwhile ``status``
+        gets "waiting for VEHICLE to be ready to arm (REASON)…" with the vehicle's latest
+        (joined) STATUSTEXT, when the reason changes and every 10 s.
+
+        Returns:
+            True if we armed it, False if it was armed already.
 
         Raises:
             CommandRejected: still refused at the deadline (with the vehicle's last reason).
         """
+        if self.armed:
+            return False
         deadline = time.monotonic() + timeout_s
         self.statustexts.clear()
+        self._send_command(MavCmd.REQUEST_MESSAGE, [float(_MSG_SYS_STATUS)])  # a first SYS_STATUS now
+        self._recv(time.monotonic() + 0.3, frozenset({"SYS_STATUS"}))
+        shown: tuple[str, float] = ("", -math.inf)
+
+        def waiting(reason: str) -> None:
+            nonlocal shown
+            now = time.monotonic()
+            if status is not None and (reason != shown[0] or now - shown[1] >= 10.0):
+                status(f"waiting for {self._label()} to be ready to arm ({reason})…")
+                shown = (reason, now)
+
         while True:
+            tried = time.monotonic()
             res = self.command(MavCmd.COMPONENT_ARM_DISARM, [1.0])
             if res == mavlink.MAV_RESULT_ACCEPTED:
-                return
-            retry = res in (mavlink.MAV_RESULT_DENIED, mavlink.MAV_RESULT_TEMPORARILY_REJECTED,
-                            mavlink.MAV_RESULT_FAILED) and time.monotonic() + 1.0 <= deadline
+                return True
+            retry = res in _RETRYABLE and tried + ARM_RETRY_S <= deadline
             # The vehicle's STATUSTEXT with the reason usually follows its COMMAND_ACK.
-            self._recv(time.monotonic() + (1.0 if retry else 0.3), frozenset())
+            self._recv(time.monotonic() + 0.3, frozenset())
             reason = self._last_status()
             if not retry:
-                raise CommandRejected("arm", mav_result_name(res), reason or f"gave up after {timeout_s:g} s")
-            if status is not None:
-                status(f"arming refused ({mav_result_name(res)}){': ' + reason if reason else ''}; retrying")
+                raise CommandRejected("arm", mav_result_name(res),
+                                      f"{reason} (not ready after {timeout_s:g} s)" if reason
+                                      else f"gave up after {timeout_s:g} s")
+            waiting(reason or mav_result_name(res))
+            if self.prearm_healthy() is False:
+                # Ask again only once the vehicle reports its pre-arm check passed (or at the deadline).
+                while self.prearm_healthy() is False and time.monotonic() < deadline:
+                    self._recv(min(deadline, time.monotonic() + 0.5), frozenset())
+                    waiting(reason or "pre-arm checks not passed")
+            else:
+                self._recv(tried + ARM_RETRY_S, frozenset())  # spaced out: a booting vehicle needs tens of seconds
 
-    def start(self, *, arm_timeout_s: float = 60.0, status: StatusFn | None = None) -> None:
+    def disarm(self) -> bool:
+        """Disarm (no force); True if the vehicle accepted."""
+        return bool(self.command(MavCmd.COMPONENT_ARM_DISARM, [0.0]) == mavlink.MAV_RESULT_ACCEPTED)
+
+    def start(self, *, arm_timeout_s: float = READY_TIMEOUT_S, status: StatusFn | None = None,
+              start_retry_s: float = START_RETRY_S) -> None:
         """Arm and start the uploaded mission the way the autopilot needs it.
 
         ArduCopter: GUIDED, arm, MISSION_START (which switches to AUTO).
         PX4: arm, MISSION_START; if that is refused, DO_SET_MODE AUTO/MISSION (4/4).
+        A refused start is retried for ``start_retry_s`` (PX4 marks a fresh upload valid
+        only ~0.1 s after its final ACK, facts §1.6b); if it finally fails, the vehicle
+        we armed is disarmed again before the error is raised.
+
+        Raises:
+            CommandRejected: arming or starting refused (the message says if we disarmed).
         """
         flag = float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
         if self.autopilot == "ardupilot":
             self._command_ok(MavCmd.DO_SET_MODE, [flag, float(_COPTER_GUIDED)], "set mode GUIDED")
-            self.arm(timeout_s=arm_timeout_s, status=status)
-            self._command_ok(MavCmd.MISSION_START, [0.0, 0.0], "MISSION_START")
-            return
-        self.arm(timeout_s=arm_timeout_s, status=status)
-        res = self.command(MavCmd.MISSION_START, [0.0, 0.0])
-        if res == mavlink.MAV_RESULT_ACCEPTED:
-            return
-        if self.autopilot == "px4":
-            self._command_ok(MavCmd.DO_SET_MODE, [flag, float(_PX4_AUTO), float(_PX4_AUTO_MISSION)],
-                             "set mode AUTO.MISSION")
-            return
-        raise CommandRejected("MISSION_START", mav_result_name(res), self._last_status())
+        armed_here = self.arm(timeout_s=arm_timeout_s, status=status)
+        deadline = time.monotonic() + start_retry_s
+        said = False
+        while True:
+            label, res = "MISSION_START", self.command(MavCmd.MISSION_START, [0.0, 0.0])
+            if res == mavlink.MAV_RESULT_ACCEPTED:
+                return
+            if self.autopilot == "px4":
+                label, res = "set mode AUTO.MISSION", self.command(
+                    MavCmd.DO_SET_MODE, [flag, float(_PX4_AUTO), float(_PX4_AUTO_MISSION)])
+                if res == mavlink.MAV_RESULT_ACCEPTED:
+                    return
+            if res not in _RETRYABLE or time.monotonic() + 0.2 > deadline:
+                break
+            if status is not None and not said:
+                status(f"mission start refused ({mav_result_name(res)}); retrying for {start_retry_s:g} s")
+                said = True
+            self._recv(time.monotonic() + 0.2, frozenset())
+        self._recv(time.monotonic() + 0.2, frozenset())
+        reason = self._last_status()
+        if armed_here:
+            try:
+                done = self.disarm()
+            except LinkError:
+                done = False
+            reason = f"{reason}; " if reason else ""
+            reason += "the vehicle was disarmed again" if done else "disarming it FAILED: it is still armed"
+        raise CommandRejected(label, mav_result_name(res), reason)
+
+    # -- parameters ---------------------------------------------------------------
+    def get_param(self, name: str) -> tuple[float, int] | None:
+        """``(value, MAV_PARAM_TYPE)`` of a parameter (PARAM_REQUEST_READ, retried), or None if it is unknown."""
+        msg = self._param_exchange(name, lambda: self._conn.mav.param_request_read_send(
+            self.target_system, self.target_component, name.encode(), -1))
+        if msg is None:
+            return None
+        return self._param_decode(msg.param_value, msg.param_type), int(msg.param_type)
+
+    def set_param(self, name: str, value: float) -> float:
+        """Set a parameter (PARAM_SET) and check the PARAM_VALUE the vehicle answers with.
+
+        The type is learnt first (PARAM_REQUEST_READ); integer types go out as PX4
+        expects them (bytewise) or as ArduPilot does (a plain cast).
+
+        Returns:
+            The value the vehicle reports back.
+
+        Raises:
+            InputError: a malformed name, or a fraction for an integer parameter.
+            LinkTimeout: no PARAM_VALUE (the vehicle has no such parameter).
+            VerifyError: the vehicle reports another value than the one set.
+        """
+        if not 1 <= len(name) <= 16 or not name.isascii():
+            raise InputError(f"--set-param {name}: a parameter name has 1-16 ASCII characters")
+        current = self.get_param(name)
+        if current is None:
+            raise LinkTimeout(f"parameter {name}", self.address,
+                              detail=f"no PARAM_VALUE: the vehicle has no parameter {name}")
+        ptype = current[1]
+        if ptype != _PARAM_REAL32 and value != int(value):
+            raise InputError(f"--set-param {name}={value:g}: {name} is an integer parameter")
+        wire = self._param_encode(value, ptype)
+        msg = self._param_exchange(name, lambda: self._conn.mav.param_set_send(
+            self.target_system, self.target_component, name.encode(), wire, ptype))
+        if msg is None:
+            raise LinkTimeout(f"parameter {name}", self.address, detail="no PARAM_VALUE after PARAM_SET")
+        got = self._param_decode(msg.param_value, msg.param_type)
+        if f32(got) != f32(value):
+            raise VerifyError(f"parameter {name} read back from {self.address} as {got:g}, not {value:g}")
+        return got
+
+    def _param_exchange(self, name: str, send: Callable[[], None]) -> Any:
+        """Send (re-sent up to ``retries`` times) until a PARAM_VALUE for ``name`` arrives; None if none does."""
+        for _attempt in range(self.params.retries + 1):
+            send()
+            deadline = time.monotonic() + self.params.timeout_s
+            while (msg := self._recv(deadline, frozenset({"PARAM_VALUE"}))) is not None:
+                if str(msg.param_id).split("\x00", 1)[0] == name:
+                    return msg
+        return None
+
+    def _bytewise(self) -> bool:
+        return self.autopilot == "px4"  # PX4 packs integer params into the float's bytes; ArduPilot casts
+
+    def _param_encode(self, value: float, ptype: int) -> float:
+        if ptype == _PARAM_REAL32 or not self._bytewise():
+            return float(value)
+        fmt = _INT_FORMATS.get(ptype, "<i")
+        raw = struct.pack(fmt, int(value)).ljust(4, b"\x00")
+        return float(struct.unpack("<f", raw)[0])
+
+    def _param_decode(self, wire: float, ptype: int) -> float:
+        if ptype == _PARAM_REAL32 or not self._bytewise():
+            return float(wire)
+        fmt = _INT_FORMATS.get(ptype, "<i")
+        raw = struct.pack("<f", wire)[: struct.calcsize(fmt)]
+        return float(struct.unpack(fmt, raw)[0])
 
     def set_message_interval(self, message_id: int, interval_s: float) -> int:
         """Ask for a message stream (MAV_CMD_SET_MESSAGE_INTERVAL); returns the MAV_RESULT code."""

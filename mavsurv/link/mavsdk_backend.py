@@ -32,6 +32,7 @@ from mavsurv.errors import (
     VerifyError,
 )
 from mavsurv.link.address import Address, parse_url
+from mavsurv.link.commands import ARM_RETRY_S, READY_TIMEOUT_S, START_RETRY_S
 from mavsurv.link.records import (
     GCS_COMPONENT_ID,
     GCS_SYSTEM_ID,
@@ -41,6 +42,7 @@ from mavsurv.link.records import (
 )
 from mavsurv.link.verify import mission_differences
 from mavsurv.mission.items import Mission, MissionItem, MissionType
+from mavsurv.mission.storage import f32
 
 _TYPE_LABEL = {0: "mission", 1: "fence", 2: "rally"}
 # MissionRawResult name -> the MAV_MISSION_RESULT it stands for.
@@ -131,6 +133,9 @@ class MavsdkLink:
         self.statustexts: deque[str] = deque(maxlen=20)
         self._statustexts_seen = 0  # a counter: the deque's length stops growing at maxlen
         self._telemetry = telemetry_cls(system)
+        from mavsdk.plugins.param import Param
+
+        self._param = Param(system)
         self._telemetry.subscribe_status_text(self._on_status_text)
         kind = system.autopilot_type()
         self.autopilot = {mavsdk.Autopilot.PX4: "px4", mavsdk.Autopilot.ARDUPILOT: "ardupilot"}.get(kind, "generic")
@@ -165,7 +170,7 @@ class MavsdkLink:
 
     def close(self) -> None:
         """Release MAVSDK."""
-        for plugin in (self._telemetry, self._mission, self._action):
+        for plugin in (self._telemetry, self._mission, self._action, self._param):
             plugin.destroy()
         self._sdk.destroy()
 
@@ -177,7 +182,7 @@ class MavsdkLink:
 
     def _on_status_text(self, status_text: Any, _user_data: Any) -> None:
         # Called on a MAVSDK thread; deque.append is atomic.  Must not raise (MAVSDK would print it).
-        self.statustexts.append(str(getattr(status_text, "text", "")).rstrip("\x00"))
+        self.statustexts.append(str(getattr(status_text, "text", "")).split("\x00", 1)[0].rstrip())
         self._statustexts_seen += 1
 
     def _reason_after(self, seen: int, wait_s: float) -> str:
@@ -255,20 +260,57 @@ class MavsdkLink:
         """Clear the mission."""
         self._call(self._mission.clear_mission, "mission clear")
 
-    def start(self, *, arm_timeout_s: float = 60.0, status: Callable[[str], None] | None = None) -> None:
-        """Arm (retrying while refused until ``arm_timeout_s``) and start the mission.
+    def _label(self) -> str:
+        name = {"px4": "PX4", "ardupilot": "ArduPilot"}.get(self.autopilot, "the vehicle")
+        return f"{name} at {self.address}"
 
-        Each refusal reports the vehicle's latest STATUSTEXT through ``status``.
+    def set_param(self, name: str, value: float) -> float:
+        """Set a parameter through MAVSDK's Param plugin and read it back (float, or int if it is one).
 
         Raises:
-            CommandRejected: arming still refused at the deadline (with the vehicle's last reason).
+            LinkTimeout: the vehicle has no such parameter (or does not answer).
+            VerifyError: it reports another value than the one set.
+        """
+        from mavsdk.plugins.param.param import ParamError
+
+        param = self._param
+        try:
+            try:
+                param.set_param_float(name, float(value))
+                got = float(param.get_param_float(name))
+            except ParamError as exc:
+                if exc.result.name not in ("WRONG_TYPE", "TYPE_MISMATCH") or value != int(value):
+                    raise
+                param.set_param_int(name, int(value))
+                got = float(param.get_param_int(name))
+        except ParamError as exc:
+            raise LinkTimeout(f"parameter {name}", self.address,
+                              detail=f"MAVSDK {exc.result.name} (has the vehicle a parameter {name}?)") from None
+        if f32(got) != f32(value):
+            raise VerifyError(f"parameter {name} read back from {self.address} as {got:g}, not {value:g}")
+        return got
+
+    def start(self, *, arm_timeout_s: float = READY_TIMEOUT_S, status: Callable[[str], None] | None = None,
+              start_retry_s: float = START_RETRY_S) -> None:
+        """Arm once the vehicle is ready (up to ``arm_timeout_s``) and start the mission, as MAVSDK allows.
+
+        MAVSDK reports the pre-arm check only as ``Telemetry.health().is_armable``, so arm
+        attempts are spaced :data:`~mavsurv.link.commands.ARM_RETRY_S` apart with
+        "waiting for VEHICLE to be ready to arm (REASON)…" through ``status`` (MAVSDK joins
+        chunked STATUSTEXT itself).  A refused start is retried for ``start_retry_s``;
+        if it finally fails, the vehicle armed here is disarmed again.
+
+        Raises:
+            CommandRejected: arming or starting refused (with the vehicle's last reason).
         """
         from mavsdk.plugins.action.action import ActionError
         from mavsdk.plugins.mission_raw.mission_raw import MissionRawError
 
         deadline = time.monotonic() + arm_timeout_s
         self.statustexts.clear()
-        while True:
+        shown = ("", -1e9)
+        armed_here = not self._telemetry.armed()
+        while armed_here:
             seen = self._statustexts_seen
             tried = time.monotonic()
             try:
@@ -276,15 +318,37 @@ class MavsdkLink:
                 break
             except ActionError as exc:
                 name = exc.result.name
-                retry = name in ("COMMAND_DENIED", "BUSY", "FAILED") and time.monotonic() + 1.0 <= deadline
+                retry = name in ("COMMAND_DENIED", "BUSY", "FAILED") and tried + ARM_RETRY_S <= deadline
                 reason = self._reason_after(seen, 1.0 if retry else 0.3)
                 if not retry:
                     raise CommandRejected("arm", f"MAVSDK {name}",
-                                          reason or f"gave up after {arm_timeout_s:g} s") from None
-                if status is not None:
-                    status(f"arming refused (MAVSDK {name}){': ' + reason if reason else ''}; retrying")
-                time.sleep(max(0.0, tried + 1.0 - time.monotonic()))  # about one attempt a second
-        try:
-            self._mission.start_mission()
-        except MissionRawError as exc:
-            raise CommandRejected("start mission", f"MAVSDK {exc.result.name}") from None
+                                          f"{reason} (not ready after {arm_timeout_s:g} s)" if reason
+                                          else f"gave up after {arm_timeout_s:g} s") from None
+                reason = reason or ("pre-arm checks not passed" if not self._telemetry.health().is_armable
+                                    else f"MAVSDK {name}")
+                now = time.monotonic()
+                if status is not None and (reason != shown[0] or now - shown[1] >= 10.0):
+                    status(f"waiting for {self._label()} to be ready to arm ({reason})…")
+                    shown = (reason, now)
+                time.sleep(max(0.0, tried + ARM_RETRY_S - time.monotonic()))
+        retry_until = time.monotonic() + start_retry_s
+        while True:
+            try:
+                self._mission.start_mission()
+                return
+            except MissionRawError as exc:
+                result = exc.result.name
+                if result not in ("DENIED", "BUSY", "ERROR", "NO_MISSION_AVAILABLE") \
+                        or time.monotonic() + 0.2 > retry_until:
+                    break
+                time.sleep(0.2)
+        reason = self._reason_after(self._statustexts_seen, 0.2)
+        if armed_here:
+            try:
+                self._action.disarm()
+                done = True
+            except ActionError:
+                done = False
+            reason = f"{reason}; " if reason else ""
+            reason += "the vehicle was disarmed again" if done else "disarming it FAILED: it is still armed"
+        raise CommandRejected("start mission", f"MAVSDK {result}", reason)

@@ -35,7 +35,7 @@ class MessagePump:
         target_component: the vehicle's compid.
         armed: the vehicle's last HEARTBEAT said armed.
         custom_mode: the vehicle's last HEARTBEAT custom_mode.
-        statustexts: the vehicle's latest STATUSTEXT lines.
+        statustexts: the vehicle's latest STATUSTEXT lines (chunks joined, trailing whitespace stripped).
     """
 
     def __init__(self, conn: Any, address: str, heartbeat_period_s: float = 1.0) -> None:
@@ -48,6 +48,10 @@ class MessagePump:
         self.armed = False
         self.custom_mode = 0
         self.statustexts: deque[str] = deque(maxlen=20)
+        #: STATUSTEXT messages heard (a counter: the deque stops growing at its maxlen).
+        self.statustexts_seen = 0
+        self._statustext_chunk: tuple[int, int] | None = None  # (id, chunk_seq) of the last chunk
+        self._statustext_raw = ""
         self._last_hb_sent = -math.inf
         self._listeners: list[Callable[[Any], None]] = []
         self._queue: deque[Any] = deque()
@@ -84,6 +88,27 @@ class MessagePump:
         self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
         self.custom_mode = msg.custom_mode
 
+    def _note_statustext(self, msg: Any) -> None:
+        """Keep a STATUSTEXT line, joining chunks (PX4 splits texts over 50 characters, facts §1.6b).
+
+        Chunks of one text share a non-zero ``id`` and count up in ``chunk_seq``; the
+        line kept so far is extended in place, so a lost last chunk still leaves the
+        rest readable.  Trailing whitespace (PX4 often ends in a tab) is stripped.
+        """
+        text = str(msg.text).split("\x00", 1)[0]
+        text_id = int(getattr(msg, "id", 0) or 0)
+        chunk = int(getattr(msg, "chunk_seq", 0) or 0)
+        last = self._statustext_chunk
+        if text_id and chunk > 0 and last is not None and last[0] == text_id and chunk == last[1] + 1 \
+                and self.statustexts:
+            self._statustext_raw += text
+            self.statustexts[-1] = self._statustext_raw.rstrip()
+        else:
+            self._statustext_raw = text
+            self.statustexts.append(text.rstrip())
+        self._statustext_chunk = (text_id, chunk) if text_id else None
+        self.statustexts_seen += 1
+
     def _accept(self, msg: Any) -> bool:
         """Whether a message is from our vehicle (before connecting: any) and meant for us."""
         if msg.get_type() == "BAD_DATA":
@@ -101,7 +126,7 @@ class MessagePump:
             if kind == "HEARTBEAT":
                 self._note_heartbeat(msg)
             elif kind == "STATUSTEXT":
-                self.statustexts.append(str(msg.text).rstrip("\x00"))
+                self._note_statustext(msg)
             for fn in self._listeners:
                 fn(msg)
         return True

@@ -40,13 +40,13 @@ def test_mavsdk_prearm_refusals_show_the_vehicles_reason(emulator, make_mission)
     lines: list[str] = []
     with emulator(autopilot="ardupilot", speedup=20, prearm_s=3.0) as emu, \
             MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
+        address = emu.address
         link.upload(mission)
         link.start(arm_timeout_s=15, status=lines.append)
         assert emu.snapshot().armed
     assert lines, "the refusals were not reported"
-    # the vehicle's own reason (its STATUSTEXT, through MAVSDK's Telemetry) beside MAVSDK's result
-    assert all(line == "arming refused (MAVSDK COMMAND_DENIED): PreArm: system not ready; retrying"
-               for line in lines), lines
+    # the vehicle's own reason (its STATUSTEXT, through MAVSDK's Telemetry), once: it does not change
+    assert lines == [f"waiting for ArduPilot at udp {address} to be ready to arm (PreArm: system not ready)…"], lines
 
 
 def test_mavsdk_arming_gives_up_with_the_vehicles_reason(emulator, make_mission) -> None:
@@ -57,4 +57,27 @@ def test_mavsdk_arming_gives_up_with_the_vehicles_reason(emulator, make_mission)
             link.start(arm_timeout_s=1.5)
         assert not emu.snapshot().armed
     assert info.value.command == "arm" and info.value.result.startswith("MAVSDK ")
-    assert str(info.value).endswith(": PreArm: system not ready")
+    # PX4's reason arrives in two STATUSTEXT chunks; MAVSDK joins them, we strip PX4's trailing tab
+    assert str(info.value).endswith(": Arming denied: Resolve system health failures first (not ready after 1.5 s)")
+
+
+def test_mavsdk_start_is_retried_on_a_fresh_mission_and_disarms_when_it_fails(emulator, make_mission) -> None:
+    with emulator(autopilot="px4", speedup=20, mission_settle_s=0.5) as emu, \
+            MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
+        link.upload(make_mission("px4"), verify=False)
+        link.start(arm_timeout_s=10)
+        assert emu.wait_until(lambda s: s.armed and s.mode == "MISSION", timeout_s=5).armed
+    with emulator(autopilot="px4", speedup=20, mission_settle_s=60.0) as emu, \
+            MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
+        link.upload(make_mission("px4"))
+        with pytest.raises(CommandRejected) as info:
+            link.start(arm_timeout_s=10, start_retry_s=0.6)
+        assert emu.wait_until(lambda s: not s.armed, timeout_s=3).armed is False
+    assert str(info.value).startswith("vehicle refused start mission with MAVSDK DENIED")
+    assert str(info.value).endswith("the vehicle was disarmed again")
+
+
+def test_mavsdk_set_param_reads_back(emulator) -> None:
+    with emulator(autopilot="ardupilot") as emu, MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
+        assert link.set_param("WPNAV_RADIUS", 375.0) == 375.0
+        assert emu.nav.params.acceptance_radius_m == 3.75
