@@ -28,9 +28,11 @@ def _address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     fn = click.option("--tcp", metavar="HOST:PORT",
                       help="Connect to a TCP server (ArduPilot SITL: 127.0.0.1:5760).")(fn)
     fn = click.option("--udpin", metavar="[HOST:]PORT",
-                      help="Listen for a vehicle that sends to us (PX4 SITL: 14540; sim_vehicle.py: 14550).")(fn)
+                      help="Listen for a vehicle that sends to us (PX4 SITL: 127.0.0.1:14540, works every time; "
+                           "sim_vehicle.py: 14550).")(fn)
     return click.option("--udp", metavar="HOST:PORT",
-                        help="Send to a vehicle that listens (mavsurv emulate, PX4 SITL: 127.0.0.1:14580).")(fn)
+                        help="Send to a vehicle that listens (mavsurv emulate; PX4 SITL's 127.0.0.1:14580 only "
+                             "for the first client after boot).")(fn)
 
 
 def _link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
