@@ -164,12 +164,16 @@ class CommandLink(MessagePump):
 
         while True:
             tried = time.monotonic()
+            seen = self.statustexts_seen
             res = self.command(MavCmd.COMPONENT_ARM_DISARM, [1.0])
             if res == mavlink.MAV_RESULT_ACCEPTED:
                 return True
             retry = res in _RETRYABLE and tried + ARM_RETRY_S <= deadline
-            # The vehicle's STATUSTEXT with the reason usually follows its COMMAND_ACK.
-            self._recv(time.monotonic() + 0.3, frozenset())
+            # The vehicle's STATUSTEXT with the reason usually follows its COMMAND_ACK (PX4's in two chunks).
+            until = time.monotonic() + 1.0
+            while self.statustexts_seen == seen and time.monotonic() < until:
+                self._recv(until, frozenset({"STATUSTEXT"}))
+            self._recv(time.monotonic() + 0.05, frozenset())  # a further chunk of the same text
             reason = self._last_status()
             if not retry:
                 raise CommandRejected("arm", mav_result_name(res),
@@ -180,7 +184,7 @@ class CommandLink(MessagePump):
                 # Ask again only once the vehicle reports its pre-arm check passed (or at the deadline).
                 while self.prearm_healthy() is False and time.monotonic() < deadline:
                     self._recv(min(deadline, time.monotonic() + 0.5), frozenset())
-                    waiting(reason or "pre-arm checks not passed")
+                    waiting(self._last_status() or reason or "pre-arm checks not passed")
             else:
                 self._recv(tried + ARM_RETRY_S, frozenset())  # spaced out: a booting vehicle needs tens of seconds
 

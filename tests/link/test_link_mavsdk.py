@@ -62,7 +62,7 @@ def test_mavsdk_arming_gives_up_with_the_vehicles_reason(emulator, make_mission)
 
 
 def test_mavsdk_start_is_retried_on_a_fresh_mission_and_disarms_when_it_fails(emulator, make_mission) -> None:
-    with emulator(autopilot="px4", speedup=20, mission_settle_s=0.5) as emu, \
+    with emulator(autopilot="px4", speedup=20, mission_settle_s=1.5) as emu, \
             MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
         link.upload(make_mission("px4"), verify=False)
         link.start(arm_timeout_s=10)

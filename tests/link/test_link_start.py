@@ -50,6 +50,7 @@ def test_start_waits_for_the_prearm_check_with_the_joined_reason(emulator, make_
     label = "PX4" if autopilot == "px4" else "ArduPilot"
     # one line (the reason does not change): the whole STATUSTEXT, its chunks joined, no trailing tab
     assert lines == [f"waiting for {label} at udp {address} to be ready to arm ({reason})…"], lines
+    assert "pre-arm checks not passed" not in lines[0]
 
 
 def test_statustext_chunks_are_joined_and_stripped(emulator, make_mission) -> None:
@@ -77,7 +78,7 @@ def test_arming_gives_up_at_the_ready_timeout_with_the_reason(emulator, make_mis
 
 def test_a_fresh_px4_mission_start_is_retried(emulator, make_mission) -> None:
     lines: list[str] = []
-    with emulator(autopilot="px4", speedup=20, mission_settle_s=0.5) as emu, \
+    with emulator(autopilot="px4", speedup=20, mission_settle_s=1.5) as emu, \
             VehicleLink.connect(f"udpout:{emu.address}", timeout_s=5) as link:
         link.upload(make_mission("px4"), verify=False)  # no read-back: the start follows the ACK at once
         link.start(arm_timeout_s=5, status=lines.append)

@@ -72,11 +72,14 @@ def test_an_unknown_parameter_is_one_line_exit_1(emulator) -> None:
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
-def test_plan_upload_verify_start_fly_on_a_freshly_booted_vehicle(emulator, autopilot: str) -> None:
+def test_plan_upload_verify_start_fly_on_a_freshly_booted_vehicle(emulator, autopilot: str, tmp_path) -> None:
+    res = _invoke("plan", "--grid", str(PAPER), "--method", "exact", "--autopilot", autopilot, "--out", str(tmp_path))
+    assert res.exit_code == 0, res.stderr
+    plan_file = tmp_path / "paper-6x6.plan"
     settle = 0.1 if autopilot == "px4" else 0.0  # PX4 marks a new mission valid ~0.1 s after its ACK
+    # the vehicle boots now: not ready to arm for 3 s
     with emulator(autopilot=autopilot, speedup=60, prearm_s=3.0, mission_settle_s=settle) as emu:
-        res = _invoke("upload", "--grid", str(PAPER), "--udp", emu.address, "--method", "exact",
-                      "--start", "--ready-timeout-s", "60", "-q")
+        res = _invoke("upload", str(plan_file), "--udp", emu.address, "--start", "--ready-timeout-s", "60", "-q")
         assert res.exit_code == 0, res.stderr
         assert "to be ready to arm (" in res.stderr  # it waited, and said why
         assert emu.real_elapsed_s >= 3.0
