@@ -68,17 +68,24 @@ def refuse(failed: list[Any]) -> None:
     click.get_current_context().exit(1)
 
 
-def preflight(link: Any, mission: Any, action: str, pre: dict[str, Any]) -> Any:
+def preflight(link: Any, mission: Any, action: str, pre: dict[str, Any],
+              param_overrides: dict[str, float] | None = None) -> Any:
     """Check ``mission`` (None for ``clear``) against the vehicle behind ``link``; exit 1 on a failure.
+
+    ``param_overrides`` are parameter values about to be set (``--set-param``): checked as if set.
 
     Returns:
         The :class:`~mavsurv.mission.preflight.VehicleFacts` used.
     """
+    from dataclasses import replace
+
     from mavsurv.link.vehicle_facts import fetch_vehicle_facts
     from mavsurv.mission import preflight as pf
 
     limits = limits_from_flags(pre)
     facts = fetch_vehicle_facts(link)
+    if param_overrides:
+        facts = replace(facts, params={**facts.params, **param_overrides})
     findings = pf.check_vehicle_state(facts, action, force=bool(pre.get("force")))  # type: ignore[arg-type]
     if mission is not None:
         findings += pf.check_mission(mission, facts, limits)

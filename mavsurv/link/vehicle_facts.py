@@ -31,18 +31,10 @@ FACT_PARAMS: dict[str, tuple[str, ...]] = {
 }
 
 
-def read_param(link: CommandLink, name: str, *, timeout_s: float = 1.0, retries: int = 2) -> float | None:
-    """One parameter's value (as a float, wire units) by name, or None if the vehicle does not answer."""
-    conn = link._conn
-    for _ in range(retries + 1):
-        conn.mav.param_request_read_send(link.target_system, link.target_component, name.encode(), -1)
-        deadline = time.monotonic() + timeout_s
-        while (msg := link._recv(deadline, frozenset({"PARAM_VALUE"}))) is not None:
-            pid = msg.param_id
-            pid = pid.decode(errors="replace") if isinstance(pid, bytes) else str(pid)
-            if pid.rstrip("\x00") == name:
-                return float(msg.param_value)
-    return None
+def read_param(link: CommandLink, name: str) -> float | None:
+    """One parameter's value by name (:meth:`~mavsurv.link.commands.CommandLink.get_param`, type-decoded), or None."""
+    got = link.get_param(name)
+    return None if got is None else float(got[0])
 
 
 def in_air(link: CommandLink, *, timeout_s: float = 1.5) -> bool | None:
@@ -86,7 +78,7 @@ def fetch_vehicle_facts(link: Any, *, params: Iterable[str] | None = None,
     names = tuple(params) if params is not None else FACT_PARAMS.get(link.autopilot, ())
     values: dict[str, float] = {}
     for name in names:
-        v = read_param(link, name, timeout_s=min(timeout_s, 1.0))
+        v = read_param(link, name)
         if v is not None:
             values[name] = v
     flying = in_air(link, timeout_s=timeout_s)
