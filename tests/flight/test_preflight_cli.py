@@ -235,3 +235,18 @@ def test_nonsense_limits_are_usage_errors(args):
     assert res.exit_code == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("mavsurv: error: "), lines
+
+
+def test_set_param_counts_in_the_check_and_is_not_applied_when_refused(emulator):
+    with emulator(autopilot="ardupilot") as emu:
+        before = emu.mission(0)
+        res = _invoke("upload", "--grid", str(NOFLY), "--method", "exact", "--udp", emu.address, "-q",
+                      "--set-param", "WPNAV_RADIUS=900")
+        _refused(res, "acceptance radius: the vehicle's WPNAV_RADIUS 9 m is wider than the 5 m item 3 asks for")
+        assert emu.mission(0) == before
+        assert emu.params.get(emu.params.index_of("WPNAV_RADIUS"))[1] == 200.0  # not set: refused first
+        res = _invoke("upload", "--grid", str(NOFLY), "--method", "exact", "--udp", emu.address, "-q",
+                      "--set-param", "WPNAV_RADIUS=400")
+        assert res.exit_code == 0, res.stderr
+        assert emu.params.get(emu.params.index_of("WPNAV_RADIUS"))[1] == 400.0
+        assert len(emu.mission(0)) == 19
