@@ -21,6 +21,10 @@ Convention for a fenced ```console block (the README's "Documentation" section s
   command that exits 0 must not.
 * A command ending in `` &`` runs in the background until the block ends (then it is
   terminated); its output is not compared, and no output lines may follow it.
+* A loopback port a background command of the block listens on or sends to
+  (``127.0.0.1:PORT``, e.g. an emulator) is replaced, everywhere in that block (commands
+  and shown output), by a free ephemeral port picked when the block runs, so parallel
+  test runs never share a port; the block reads as a user would type it.
 * Commands that write files write under ``out/`` (git-ignored) or a temporary directory.
 
 Blocks that show no output are written as ```sh and are not run.  A wrong shown output
@@ -32,9 +36,10 @@ from __future__ import annotations
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import pytest
@@ -129,7 +134,7 @@ def run_console_block(source: str, first_line: int, cwd: Path = ROOT) -> str | N
     background: list[subprocess.Popen[bytes]] = []
     failures: list[str] = []
     try:
-        for cmd in parse_console(source, first_line):
+        for cmd in _with_free_ports(parse_console(source, first_line)):
             script = _PRELUDE + cmd.text
             if cmd.background:
                 if _trim(cmd.expected):
@@ -158,6 +163,28 @@ def run_console_block(source: str, first_line: int, cwd: Path = ROOT) -> str | N
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
     return "\n\n".join(failures) or None
+
+
+_LOOPBACK_PORT = re.compile(r"127\.0\.0\.1:(\d{2,5})\b")
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _with_free_ports(commands: list[Command]) -> list[Command]:
+    """The block's commands with the loopback ports of its background commands made ephemeral."""
+    ports = {m for c in commands if c.background for m in _LOOPBACK_PORT.findall(c.text)}
+    if not ports:
+        return commands
+    fresh = {p: str(_free_port()) for p in sorted(ports)}
+
+    def sub(text: str) -> str:
+        return _LOOPBACK_PORT.sub(lambda m: "127.0.0.1:" + fresh.get(m[1], m[1]), text)
+
+    return [replace(c, text=sub(c.text), expected=[sub(x) for x in c.expected]) for c in commands]
 
 
 class ConsoleCodeBlockParser(CodeBlockParser):
