@@ -34,7 +34,17 @@ class _Group(click.Group):
         except click.Abort:
             click.echo("mavsurv: aborted", err=True)
             sys.exit(1)
+        except MavsurvError as exc:  # raised while parsing the group's own options
+            click.echo(f"mavsurv: error: {exc}", err=True)
+            sys.exit(exc.exit_code)
         sys.exit(rv if isinstance(rv, int) else 0)
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        """Bare ``mavsurv`` prints the help and exits 0 (click's default is a usage error, exit 2)."""
+        if not args and not ctx.resilient_parsing:
+            click.echo(ctx.get_help())
+            ctx.exit(0)
+        return super().parse_args(ctx, args)
 
     def invoke(self, ctx: click.Context) -> Any:
         try:

@@ -1,14 +1,19 @@
-"""Helpers shared by CLI commands: progress bars on stderr, JSON output."""
+"""Helpers shared by CLI commands: progress bars on stderr, JSON output, output-path checks."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import sys
-from collections.abc import Callable
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import click
+
+from mavsurv.errors import InputError
 
 
 def echo_json(obj: Any) -> None:
@@ -64,3 +69,148 @@ class FiniteFloat(click.FloatRange):
         if not math.isfinite(rv):
             self.fail(f"{value!r} is not a finite number", param, ctx)
         return rv
+
+
+# -- output paths: checked when the options are parsed, before any work starts ------------------
+#: Rules (docs/bad-input.md): an output *file* needs an existing, writable parent directory
+#: (as shell redirection and ``cp`` do); an output *directory* (``--out``) is created with its
+#: parents (as ``mkdir -p``), so its nearest existing ancestor must be a writable directory.
+#: Being root does not make ``/proc`` or a read-only mount writable, so each check tries to
+#: create (and removes) a temporary file instead of trusting ``os.access``.
+
+
+def _opt_name(param: click.Parameter | None) -> str:
+    if param is None:
+        return "path"
+    opts = getattr(param, "opts", None) or [param.name or "path"]
+    return "/".join(opts)
+
+
+def _probe(directory: Path) -> str | None:
+    """None if a file can be created in ``directory``, else why not."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=".mavsurv-probe-", dir=directory)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    os.close(fd)
+    os.unlink(name)
+    return None
+
+
+def _nearest_existing(path: Path) -> Path:
+    for cand in (path, *path.parents):
+        if os.path.lexists(cand):
+            return cand
+    return Path(".")
+
+
+def check_output_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
+    """Refuse an output directory that exists as a file or cannot be created or written.
+
+    Raises:
+        InputError: one line naming the option, the path and the problem.
+    """
+    p = Path(path)
+    where = f"{option} {os.fspath(path)}"
+    if p.exists():
+        if not p.is_dir():
+            raise InputError(f"{where}: exists and is not a directory")
+        why = _probe(p)
+        if why:
+            raise InputError(f"{where}: cannot write in it ({why})")
+        return p
+    anc = _nearest_existing(p.parent if str(p.parent) else Path("."))
+    if not anc.is_dir():
+        raise InputError(f"{where}: {anc} is not a directory")
+    why = _probe(anc)
+    if why:
+        raise InputError(f"{where}: cannot create it in {anc} ({why})")
+    return p
+
+
+def check_output_file(
+    path: str | os.PathLike[str], option: str = "-o", suffixes: Sequence[str] | None = None, *, append: bool = False
+) -> Path:
+    """Refuse an output file with an unknown suffix, a directory's name, or an unwritable place.
+
+    Args:
+        path: the file to be written (atomically, or appended to with ``append``).
+        option: the option's name, for the message.
+        suffixes: the suffixes allowed (lower case, with the dot); None allows any.
+        append: the file is appended to in place (a log), so it must itself be writable.
+
+    Raises:
+        InputError: one line naming the option, the path and the problem.
+    """
+    p = Path(path)
+    where = f"{option} {os.fspath(path)}"
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        got = f"suffix {p.suffix!r}" if p.suffix else "no suffix"
+        raise InputError(f"{where}: {got}, expected {' or '.join(suffixes)}")
+    if p.is_dir():
+        raise InputError(f"{where}: is a directory")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.exists():
+        raise InputError(f"{where}: directory {parent} does not exist")
+    if not parent.is_dir():
+        raise InputError(f"{where}: {parent} is not a directory")
+    if append and p.exists():
+        try:
+            with open(p, "a", encoding="utf-8"):
+                pass
+        except OSError as exc:
+            raise InputError(f"{where}: cannot append to it ({exc.strerror or exc})") from None
+        return p
+    why = _probe(parent)
+    if why:
+        raise InputError(f"{where}: cannot write in {parent} ({why})")
+    return p
+
+
+class OutputDir(click.ParamType):  # type: ignore[type-arg]  # generic only in click's stubs
+    """A ``--out DIR`` option checked by :func:`check_output_dir` as it is parsed (value: str)."""
+
+    name = "DIR"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        """The path unchanged, once it is known to be usable."""
+        check_output_dir(value, _opt_name(param))
+        return str(os.fspath(value))
+
+
+class OutputFile(click.ParamType):  # type: ignore[type-arg]  # generic only in click's stubs
+    """An output file option checked by :func:`check_output_file` as it is parsed (value: str).
+
+    Args:
+        suffixes: allowed suffixes, or None for any.
+        allow_dash: ``-`` (stdout) is accepted as it is.
+        append: the file is appended to (``--log``).
+    """
+
+    name = "FILE"
+
+    def __init__(self, suffixes: Sequence[str] | None = None, *, allow_dash: bool = False,
+                 append: bool = False) -> None:
+        self.suffixes = tuple(suffixes) if suffixes is not None else None
+        self.allow_dash = allow_dash
+        self.append = append
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        """The path unchanged, once it is known to be usable."""
+        if self.allow_dash and value == "-":
+            return "-"
+        check_output_file(value, _opt_name(param), self.suffixes, append=self.append)
+        return str(os.fspath(value))
+
+
+#: ``--seed``: a non-negative integer everywhere (numpy's SeedSequence takes no negative entropy).
+SEED = click.IntRange(min=0)
+
+
+def plural(n: int, word: str, many: str | None = None) -> str:
+    """``1 action``, ``2 actions``, ``0 actions`` (``many`` for irregular plurals).
+
+    >>> plural(1, "action"), plural(3, "mission item"), plural(2, "child", "children")
+    ('1 action', '3 mission items', '2 children')
+    """
+    return f"{n} {word if n == 1 else (many or word + 's')}"

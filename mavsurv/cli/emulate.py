@@ -11,6 +11,7 @@ from pathlib import Path
 import click
 
 from mavsurv.cli import main
+from mavsurv.cli.common import SEED, OutputFile
 from mavsurv.errors import InputError, LinkError
 
 #: Signals that stop ``mavsurv emulate`` cleanly (the ``stopped`` line and a ``stop`` log event).
@@ -86,7 +87,7 @@ class _OneLineCommand(click.Command):
 @click.option("--duplicate", type=float, default=0.0, show_default=True, help="Duplicate this share of datagrams.")
 @click.option("--reorder", type=float, default=0.0, show_default=True, help="Reorder this share of datagrams.")
 @click.option("--delay-s", type=float, default=0.0, show_default=True, help="Add this latency to every datagram.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the fault injection.")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the fault injection.")
 @click.option("--legacy-requests", is_flag=True, help="Request upload items with MISSION_REQUEST (as ArduPilot).")
 @click.option("--capacity", type=int, default=1000, show_default=True, help="Most items per plan (NO_SPACE beyond).")
 @click.option(
@@ -104,7 +105,7 @@ class _OneLineCommand(click.Command):
     help="Refuse arming for this long after start (real seconds).",
 )
 @click.option(
-    "--log", "log_path", type=click.Path(dir_okay=False), default=None, help="Append a JSON-lines event log here."
+    "--log", "log_path", type=OutputFile(append=True), default=None, help="Append a JSON-lines event log here."
 )
 @click.option("--duration-s", type=float, default=None, help="Stop after this many real seconds (default: Ctrl-C).")
 def emulate(

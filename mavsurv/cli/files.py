@@ -16,10 +16,13 @@ from typing import Any
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import FiniteFloat
+from mavsurv.cli.common import FiniteFloat, OutputFile, check_output_file, plural
 
 AUTOPILOT_CHOICE = click.Choice(["px4", "ardupilot"])
 FORMAT_CHOICE = click.Choice(["plan", "wpl", "geojson", "kml"])
+#: Suffix written for each format (mavsurv.mission.formats.FORMATS; a test checks they agree).
+FORMAT_SUFFIX = {"plan": ".plan", "wpl": ".waypoints", "geojson": ".geojson", "kml": ".kml"}
+MISSION_SUFFIXES = tuple(FORMAT_SUFFIX.values())
 BUILDER_KEYS = (
     "hold_s", "cell_hold_s", "acceptance_radius_m", "speed_m_s", "altitude_m",
     "finish", "loop", "simplify", "no_fence", "fence_margin_m",
@@ -98,6 +101,20 @@ def _given_builder_flags(flags: dict[str, Any]) -> list[str]:
     return ["--" + k.replace("_", "-") for k in BUILDER_KEYS if flags.get(k) not in (None, False)]
 
 
+def require_wpl_autopilot(path: str, autopilot: str | None, what: str) -> None:
+    """Refuse to guess the autopilot of a ``.waypoints`` file where the result depends on it.
+
+    ``QGC WPL 110`` has no place for it: QGroundControl refuses any line that is not
+    the 3-word header or a 12-column row (MissionController::_loadTextMissionFile,
+    MissionItem::load), so no comment can carry it; PX4 and ArduPilot files look alike.
+    """
+    if autopilot is None and Path(path).suffix.lower() in (".waypoints", ".txt"):
+        raise click.UsageError(
+            f"{path}: a .waypoints file does not record its autopilot; {what} needs "
+            "--autopilot px4 or --autopilot ardupilot"
+        )
+
+
 def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any:
     """A route.json (built with the flags) or a mission file (flags refused) as a Mission."""
     from mavsurv.mission import formats
@@ -108,7 +125,8 @@ def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any
         return build_mission(Route.read(path), options_from_flags(autopilot or "px4", **flags))
     given = _given_builder_flags(flags)
     if given:
-        raise click.UsageError(f"{', '.join(given)} only apply to a route.json input, not to {path}")
+        verb = "applies" if len(given) == 1 else "apply"
+        raise click.UsageError(f"{', '.join(given)} only {verb} to a route.json input, not to {path}")
     return formats.read(path, autopilot=autopilot)  # type: ignore[arg-type]
 
 
@@ -117,7 +135,7 @@ def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any
 @click.option("--format", "fmt", type=FORMAT_CHOICE, required=True, help="Output format.")
 @click.option("--autopilot", type=AUTOPILOT_CHOICE, default=None,
               help="Numbering of the output (default: the input's; px4 for route.json).")
-@click.option("-o", "--output", "output", type=click.Path(dir_okay=False, allow_dash=True), default=None,
+@click.option("-o", "--output", "output", type=OutputFile(allow_dash=True), default=None,
               help="Output file, '-' for stdout (default: INPUT's name with the format's suffix, beside it).")
 @builder_flags
 def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | None, **flags: Any) -> None:
@@ -128,18 +146,23 @@ def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | N
     """
     from mavsurv.mission import formats
 
+    src = Path(input_path)
+    if output != "-":
+        # Checked before the input is read: a wrong suffix would be read back as another format.
+        target = Path(output) if output else src.with_name(src.stem + FORMAT_SUFFIX[fmt])
+        check_output_file(target, "-o/--output", (FORMAT_SUFFIX[fmt],))
+    if fmt != "wpl":
+        require_wpl_autopilot(input_path, autopilot, f"export --format {fmt}")
     mission = load_mission(input_path, autopilot, flags)
     text = formats.dumps(mission, fmt)
     if output == "-":
         click.echo(text, nl=False)
         return
-    src = Path(input_path)
-    target = Path(output) if output else src.with_name(src.stem + formats.FORMATS[fmt])
     from mavsurv.atomic import write_text
 
     write_text(target, text)
-    fence = f"{len(mission.fence)} fence items" if fmt != "wpl" else "no fence: WPL holds none"
-    click.echo(f"wrote {target} ({mission.autopilot}, {len(mission.items)} items, {fence})", err=True)
+    fence = plural(len(mission.fence), "fence item") if fmt != "wpl" else "no fence: WPL holds none"
+    click.echo(f"wrote {target} ({mission.autopilot}, {plural(len(mission.items), 'item')}, {fence})", err=True)
 
 
 def _num(v: float, fmt: str = "{:g}") -> str:
@@ -170,14 +193,16 @@ def item_table(items: Any, title: str) -> list[str]:
 @click.argument("mission_path", metavar="MISSION_FILE", type=click.Path(dir_okay=False))
 @click.option("--autopilot", type=AUTOPILOT_CHOICE, default=None,
               help="Show in this numbering (default: the file's).")
-@click.option("--png", "png_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--png", "png_path", type=OutputFile((".png",)), default=None,
               help="Also render the mission (path, waypoints, fence) to this PNG.")
 def show_cmd(mission_path: str, autopilot: str | None, png_path: str | None) -> None:
     """Print a mission file (.plan, .waypoints or route.json) as a table of items."""
     mission = load_mission(mission_path, autopilot, {})
+    unrecorded = autopilot is None and Path(mission_path).suffix.lower() in (".waypoints", ".txt")
+    flavour = "rows as in the file (autopilot not recorded)" if unrecorded else mission.autopilot
     out = [
-        f"{mission_path}: {mission.autopilot}, {len(mission.items)} mission items, "
-        f"{len(mission.fence)} fence items, {len(mission.rally)} rally points",
+        f"{mission_path}: {flavour}, {plural(len(mission.items), 'mission item')}, "
+        f"{plural(len(mission.fence), 'fence item')}, {plural(len(mission.rally), 'rally point')}",
         f"home {mission.home_lat_deg:.7f} {mission.home_lon_deg:.7f} {mission.home_alt_m:g} m AMSL, "
         f"cruise {mission.cruise_speed_m_s:g} m/s",
         "",

@@ -11,7 +11,7 @@ import click
 
 from mavsurv import atomic
 from mavsurv.cli import main
-from mavsurv.cli.common import Progress, echo_json
+from mavsurv.cli.common import SEED, OutputDir, Progress, echo_json, plural
 from mavsurv.cli.files import builder_flags, options_from_flags
 from mavsurv.survey.survey_map import SurveyMap
 
@@ -33,8 +33,8 @@ def _fmt_route(cells: Any) -> str:
               help="Map file (map.yaml).")
 @click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
               help="improved (default), paper (literal Lee & Cha), scheduled (Junell et al.), exact (DP).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Random seed.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+@click.option("--seed", default=0, show_default=True, type=SEED, help="Random seed.")
+@click.option("--out", "out_dir", type=OutputDir(),
               help="Write route.json, plots and mission files here.")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
               help="Numbering of the exported mission files.")
@@ -76,7 +76,7 @@ def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopi
         return
     gap = route.gap
     click.echo(f"{smap.name}: method {route.method}, seed {route.seed}")
-    click.echo(f"route ({len(route.cells) - 1} actions): {_fmt_route(route.cells)}")
+    click.echo(f"route ({plural(len(route.cells) - 1, 'action')}): {_fmt_route(route.cells)}")
     click.echo(f"targets visited: {', '.join(route.targets_visited) or 'none'}"
                f"{'' if route.reaches_end else '  (does NOT reach the end)'}")
     click.echo(
@@ -116,10 +116,10 @@ def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
 @main.command("reproduce")
 @click.option("--grid", "grid_path", required=True, type=click.Path(dir_okay=False), help="Map file.")
 @click.option("--trials", default=500, show_default=True, type=click.IntRange(min=1), help="Trials per method.")
-@click.option("--seed", default=0, show_default=True, type=int, help="Base seed.")
+@click.option("--seed", default=0, show_default=True, type=SEED, help="Base seed.")
 @click.option("--tune", is_flag=True, help="Tune (C_lr, C_avg, C_std) by Nelder-Mead first.")
 @click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker threads (default: all cores).")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False), help="Write table.md and table.json here.")
+@click.option("--out", "out_dir", type=OutputDir(), help="Write table.md and table.json here.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as one JSON object.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def reproduce_cmd(grid_path: str, trials: int, seed: int, tune: bool, workers: int | None,

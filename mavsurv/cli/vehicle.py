@@ -15,8 +15,8 @@ import click
 from click.core import ParameterSource
 
 from mavsurv.cli import main
-from mavsurv.cli.common import FiniteFloat, Progress, echo_json
-from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
+from mavsurv.cli.common import SEED, FiniteFloat, OutputDir, OutputFile, Progress, echo_json, plural
+from mavsurv.cli.files import BUILDER_KEYS, MISSION_SUFFIXES, builder_flags, options_from_flags
 from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
@@ -50,7 +50,7 @@ def _params(timeout_s: float, retries: int) -> Any:
 def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     """The planner flags plus the mission-builder flags of ``export``/``plan`` (all with --grid only)."""
     fn = builder_flags(fn)
-    fn = click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")(fn)
+    fn = click.option("--seed", default=0, show_default=True, type=SEED, help="Planner seed (with --grid).")(fn)
     return click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
                         help="Planner method (with --grid).")(fn)
 
@@ -147,7 +147,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
 
 @main.command("download")
 @_address_options
-@click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", "output", required=True, type=OutputFile(MISSION_SUFFIXES),
               help="Write here; format from the suffix (.plan, .waypoints, .geojson, .kml).")
 @click.option("--fence", is_flag=True, help="Also download the geofence and rally points.")
 @_link_options
@@ -160,14 +160,21 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
     from mavsurv.link.vehicle_link import VehicleLink
     from mavsurv.mission import formats
 
+    if fence and formats.format_for(output) == "wpl":
+        # Refused rather than written beside the file: one command, one file (docs/flying.md).
+        raise click.UsageError(f"--fence: {output} cannot hold a fence (QGC WPL has no place for one); "
+                               "write a .plan, or drop --fence")
     addr = from_options(udp, udpin, tcp)
     with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link, \
             Progress("downloading", 1, quiet) as bar:
         mission = link.download(fence=fence, progress=None if bar.quiet else bar)
     mission = replace(mission, name=Path(output).stem)
     formats.write(output, mission)
-    extra = f" + {len(mission.fence)} fence + {len(mission.rally)} rally" if fence else ""
-    click.echo(f"downloaded {len(mission.items)} mission{extra} items from {mission.autopilot} at {addr} to {output}")
+    items = plural(len(mission.items), "mission item")
+    if fence:
+        rally = plural(len(mission.rally), "rally item")
+        items = f"{len(mission.items)} mission + {len(mission.fence)} fence + {rally}"
+    click.echo(f"downloaded {items} from {mission.autopilot} at {addr} to {output}")
 
 
 @main.command("clear")
@@ -194,7 +201,7 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
 @click.option("--speedup", default=20.0, show_default=True, type=FiniteFloat(0.1, 1000),
               help="Simulated seconds per wall second.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+@click.option("--out", "out_dir", type=OutputDir(),
               help="Write the flown track (GeoJSON) and a planned-vs-flown PNG here.")
 @click.option("--max-sim-s", default=3600.0, show_default=True, type=FiniteFloat(1, 1e6),
               help="Stop following the flight after this many simulated seconds.")
@@ -221,8 +228,10 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
         smap = route.survey_map
         targets = {t.name: smap.grid.cell_to_latlon(t.cell) for t in smap.targets}
     else:
+        from mavsurv.cli.files import require_wpl_autopilot
         from mavsurv.mission import formats
 
+        require_wpl_autopilot(str(mission_file), autopilot, "fly (the emulated autopilot)")
         mission = formats.read(str(mission_file))
         if autopilot is not None:
             mission = convert_autopilot(mission, cast("Autopilot", autopilot))

@@ -122,7 +122,10 @@ class Route:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise PlanFormatError(path, f"not valid JSON ({exc.msg} at line {exc.lineno})") from None
+            msg = exc.msg.removesuffix(" at")  # json's "Unterminated string starting at"
+            raise PlanFormatError(path, f"not valid JSON ({msg} at line {exc.lineno})") from None
+        except RecursionError:
+            raise PlanFormatError(path, "not a mavsurv route file (JSON nested too deeply)") from None
         if not isinstance(data, dict) or data.get("file_type") != "mavsurv-route":
             raise PlanFormatError(path, "not a mavsurv route file (file_type != 'mavsurv-route')")
         if data.get("version") != ROUTE_FILE_VERSION:
@@ -155,7 +158,7 @@ class Route:
                 iterations=int(data.get("iterations", 0)),
                 extra=data.get("extra", {}) or {},
             )
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError, OverflowError) as exc:
             raise PlanFormatError(path, str(exc).rstrip(".")) from None
 
     @classmethod
@@ -167,6 +170,8 @@ class Route:
                 text = fh.read()
         except OSError as exc:
             raise PlanFormatError(p, f"cannot read: {exc.strerror or exc}") from None
+        except UnicodeDecodeError as exc:
+            raise PlanFormatError(p, f"not UTF-8 text at byte {exc.start} (corrupt?)") from None
         return cls.from_json(text, path=p)
 
 

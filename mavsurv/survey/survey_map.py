@@ -25,6 +25,39 @@ DEFAULT_HORIZON = 30
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
+MIN_CELL_SIZE_M = 0.5
+"""Smallest cell: finer than a GNSS fix can tell apart (and than the 1e-7 degree of a waypoint makes sense)."""
+MAX_GRID_EXTENT_M = 50_000.0
+"""Longest grid side: beyond it the flat tangent-plane grid and a small drone's range both stop making sense."""
+MAX_CELLS = 250_000
+"""Most cells in a map: keeps loading (a reachability search) well under a second; planning has its own limit."""
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key: str, first_line: int, line: int) -> None:
+        super().__init__(key)
+        self.key, self.first_line, self.line = key, first_line, line
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader, refusing a key given twice in one mapping (SafeLoader keeps the last)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # '<<' merges may override, as YAML says
+                continue
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            try:
+                first = seen.get(key)
+            except TypeError:  # unhashable key: SafeLoader reports it below
+                continue
+            if first is not None:
+                raise _DuplicateKey(str(key), first, line)
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Target:
@@ -93,17 +126,23 @@ class SurveyMap:
                 text = fh.read()
         except OSError as exc:
             raise MapError("file", f"cannot read: {exc.strerror or exc}", p) from None
+        except UnicodeDecodeError as exc:
+            raise MapError("file", f"not UTF-8 text (byte {exc.start})", p) from None
         return cls.from_yaml_text(text, path=p)
 
     @classmethod
     def from_yaml_text(cls, text: str, path: str | None = None) -> SurveyMap:
         """Parse and validate map YAML text."""
         try:
-            data = yaml.safe_load(text)
+            data = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass: safe
+        except _DuplicateKey as exc:
+            raise MapError(exc.key, f"given twice (lines {exc.first_line} and {exc.line})", path) from None
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f" at line {mark.line + 1}" if mark is not None else ""
             raise MapError("yaml", f"malformed YAML{where}", path) from None
+        except RecursionError:
+            raise MapError("yaml", "nested too deeply", path) from None
         return cls.from_dict(data, path=path)
 
     @classmethod
@@ -131,15 +170,9 @@ class SurveyMap:
         if not -180.0 <= lon <= 180.0:
             raise MapError("origin.lon_deg", f"{lon} is not a longitude in [-180, 180]", path)
         cell_size = _num(data, "cell_size_m", path)
-        if cell_size <= 0:
-            raise MapError("cell_size_m", f"must be positive, got {cell_size}", path)
         rows = _int(data, "rows", path)
         cols = _int(data, "cols", path)
-        for key, val in (("rows", rows), ("cols", cols)):
-            if val <= 0:
-                raise MapError(key, f"must be positive, got {val}", path)
-        if rows * cols < 2:
-            raise MapError("rows", "the grid needs at least 2 cells", path)
+        _check_size(cell_size, rows, cols, path)
         rotation = _num(data, "rotation_deg", path, default=0.0)
         altitude = _num(data, "altitude_m", path)
         if altitude <= 0:
@@ -165,6 +198,8 @@ class SurveyMap:
             tname = t.get("name", f"T{i + 1}")
             if not isinstance(tname, str) or not tname:
                 raise MapError(f"{key}.name", "must be a non-empty string", path)
+            if "cell" in t and ("lat_deg" in t or "lon_deg" in t):
+                raise MapError(key, "give either 'cell' or 'lat_deg'/'lon_deg', not both", path)
             if "cell" in t:
                 tcell = _cell(t["cell"], f"{key}.cell", grid, path)
             elif "lat_deg" in t or "lon_deg" in t:
@@ -211,8 +246,29 @@ class SurveyMap:
 
 
 # -- validation helpers ----------------------------------------------------------------
+def _check_size(cell_size: float, rows: int, cols: int, path: str | None) -> None:
+    if not cell_size >= MIN_CELL_SIZE_M:
+        raise MapError("cell_size_m", f"{cell_size:g} m is below the minimum of {MIN_CELL_SIZE_M:g} m", path)
+    for key, val in (("rows", rows), ("cols", cols)):
+        if val <= 0:
+            raise MapError(key, f"must be positive, got {val}", path)
+    if rows * cols < 2:
+        raise MapError("rows", "the grid needs at least 2 cells", path)
+    side = max(rows, cols) * cell_size
+    if side > MAX_GRID_EXTENT_M:
+        raise MapError(
+            "cell_size_m",
+            f"{rows} x {cols} cells of {cell_size:g} m make a grid {side / 1000:g} km long; "
+            f"at most {MAX_GRID_EXTENT_M / 1000:g} km",
+            path,
+        )
+    if rows * cols > MAX_CELLS:
+        raise MapError("rows", f"{rows} x {cols} = {rows * cols:,} cells; at most {MAX_CELLS:,}", path)
+
+
 def _validate(m: SurveyMap, path: str | None) -> None:
     grid = m.grid
+    _check_size(grid.cell_size_m, grid.rows, grid.cols, path)
     if not _NAME_RE.fullmatch(m.name):
         raise MapError("name", f"'{m.name}' is not a usable name (letters, digits, '.', '-', '_')", path)
     if not (math.isfinite(m.altitude_m) and m.altitude_m > 0):

@@ -22,6 +22,8 @@ FORMATS: dict[str, str] = {"plan": ".plan", "wpl": ".waypoints", "geojson": ".ge
 """Format name -> file suffix written."""
 READABLE = ("plan", "wpl")
 _SUFFIX_FORMAT = {".plan": "plan", ".waypoints": "wpl", ".txt": "wpl", ".geojson": "geojson", ".kml": "kml"}
+#: Suffixes written: Mission Planner's ``.txt`` is read as WPL but never written (too easily another file).
+_WRITE_FORMAT = {suffix: fmt for fmt, suffix in FORMATS.items()}
 
 
 def format_for(path: str | os.PathLike[str]) -> str:
@@ -70,16 +72,29 @@ def loads(text: str, fmt: str, path: str = "<string>", autopilot: Autopilot | No
         if autopilot is not None:
             from mavsurv.mission.builder import convert_autopilot
 
-            mission = convert_autopilot(mission, autopilot)
+            try:
+                mission = convert_autopilot(mission, autopilot)
+            except ValueError as exc:
+                raise PlanFormatError(path, str(exc).rstrip(".")) from None
         return mission
     if fmt == "wpl":
         return wpl.loads(text, path=path, autopilot=autopilot or "ardupilot")
-    raise InputError(f"{path}: format {fmt!r} cannot be read back (only .plan and .waypoints)")
+    raise PlanFormatError(path, f"{fmt} is an export format; mavsurv reads .plan, .waypoints and route.json")
 
 
 def write(path: str | os.PathLike[str], mission: Mission, fmt: str | None = None) -> Path:
-    """Write ``mission`` to ``path`` atomically, in ``fmt`` or the format of its suffix."""
-    text = dumps(mission, fmt or format_for(path))
+    """Write ``mission`` to ``path`` atomically, in ``fmt`` or the format of its suffix.
+
+    Raises:
+        InputError: for a suffix that is not one of :data:`FORMATS` (``.txt`` included).
+    """
+    if fmt is None:
+        suffix = Path(path).suffix.lower()
+        if suffix not in _WRITE_FORMAT:
+            known = ", ".join(_WRITE_FORMAT)
+            raise InputError(f"{os.fspath(path)}: unknown mission file suffix {suffix!r} (one of {known})")
+        fmt = _WRITE_FORMAT[suffix]
+    text = dumps(mission, fmt)
     write_text(path, text)
     return Path(path)
 
@@ -100,8 +115,8 @@ def read(path: str | os.PathLike[str], autopilot: Autopilot | None = None) -> Mi
     try:
         with open(p, encoding="utf-8") as fh:
             text = fh.read()
-    except UnicodeDecodeError:
-        raise PlanFormatError(p, "not UTF-8 text (corrupt?)") from None
+    except UnicodeDecodeError as exc:
+        raise PlanFormatError(p, f"not UTF-8 text at byte {exc.start} (corrupt?)") from None
     except OSError as exc:
         raise PlanFormatError(p, f"cannot read: {exc.strerror or exc}") from None
     try:
@@ -109,7 +124,7 @@ def read(path: str | os.PathLike[str], autopilot: Autopilot | None = None) -> Mi
     except PlanFormatError:
         raise
     except InputError as exc:  # e.g. a renumbering the target autopilot cannot express
-        raise PlanFormatError(p, str(exc)) from None
+        raise PlanFormatError(p, str(exc).removeprefix(f"{p}: ")) from None
 
 
 def export_all(mission: Mission, out_dir: str | os.PathLike[str], name: str) -> list[Path]:

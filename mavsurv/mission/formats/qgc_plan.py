@@ -32,6 +32,7 @@ from mavsurv.errors import PlanFormatError
 from mavsurv.mission.builder import home_item
 from mavsurv.mission.fence import split_polygons
 from mavsurv.mission.items import (
+    MAX_ABS_ALT_M,
     POSITION_COMMANDS,
     MavCmd,
     MavFrame,
@@ -214,13 +215,23 @@ def _flatten(path: str, raw_items: list[Any]) -> list[tuple[str, Any]]:
                 raise PlanFormatError(
                     path, f"ComplexItem {kind!r} not supported (only survey and CorridorScan are read)", label
                 )
-            inner = (raw.get("TransectStyleComplexItem") or {}).get("Items")
+            transect = raw.get("TransectStyleComplexItem")
+            inner = transect.get("Items") if isinstance(transect, dict) else None
             if not isinstance(inner, list) or not inner:
                 raise PlanFormatError(path, f"{kind} has no saved TransectStyleComplexItem.Items", label)
             out.extend((f"{label}.Items[{k}]", it) for k, it in enumerate(inner))
         else:
             out.append((label, raw))
     return out
+
+
+def _list(path: str, parent: dict[str, Any], key: str, where: str) -> list[Any]:
+    v = parent.get(key)
+    if v is None:
+        return []
+    if not isinstance(v, list):
+        raise PlanFormatError(path, f"'{where}{key}' is not a list")
+    return v
 
 
 def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
@@ -236,14 +247,17 @@ def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
         if not (_is_num(lat) and _is_num(lon)):
             raise PlanFormatError(path, "a fence point needs [lat, lon] numbers", label)
         check_latlon(path, label, float(lat), float(lon))
-        items.append(
-            MissionItem(
-                seq=len(items), frame=MavFrame.GLOBAL_INT, command=cmd, autocontinue=0, param1=p1,
-                x=deg_to_e7(lat), y=deg_to_e7(lon), z=z, mission_type=MissionType.FENCE,
+        try:
+            items.append(
+                MissionItem(
+                    seq=len(items), frame=MavFrame.GLOBAL_INT, command=cmd, autocontinue=0, param1=p1,
+                    x=deg_to_e7(lat), y=deg_to_e7(lon), z=z, mission_type=MissionType.FENCE,
+                )
             )
-        )
+        except ValueError as exc:
+            raise PlanFormatError(path, str(exc).rstrip("."), label) from None
 
-    for i, poly in enumerate(fence.get("polygons") or []):
+    for i, poly in enumerate(_list(path, fence, "polygons", "geoFence.")):
         label = f"geoFence.polygons[{i}]"
         pts = poly.get("polygon") if isinstance(poly, dict) else None
         if not isinstance(pts, list) or len(pts) < 3 or not isinstance(poly.get("inclusion"), bool):
@@ -254,7 +268,7 @@ def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
             if not (isinstance(p, list) and len(p) >= 2):
                 raise PlanFormatError(path, f"vertex {p!r} is not [lat, lon]", label)
             add(cmd, p[0], p[1], label, float(len(pts)))
-    for i, circ in enumerate(fence.get("circles") or []):
+    for i, circ in enumerate(_list(path, fence, "circles", "geoFence.")):
         label = f"geoFence.circles[{i}]"
         c = circ.get("circle") if isinstance(circ, dict) else None
         centre = c.get("center") if isinstance(c, dict) else None
@@ -281,17 +295,20 @@ def _rally_items(path: str, rally: dict[str, Any]) -> list[MissionItem]:
             raise PlanFormatError(path, f"rallyPoints version {rally.get('version')!r} not supported (2 expected)")
         return []
     items = []
-    for i, p in enumerate(rally.get("points") or []):
+    for i, p in enumerate(_list(path, rally, "points", "rallyPoints.")):
         label = f"rallyPoints.points[{i}]"
         if not (isinstance(p, list) and len(p) == 3 and all(_is_num(v) for v in p)):
             raise PlanFormatError(path, "a rally point must be [lat, lon, alt]", label)
         check_latlon(path, label, float(p[0]), float(p[1]))
-        items.append(
-            MissionItem(
-                seq=i, frame=MavFrame.GLOBAL_RELATIVE_ALT_INT, command=MavCmd.NAV_RALLY_POINT, autocontinue=0,
-                x=deg_to_e7(p[0]), y=deg_to_e7(p[1]), z=float(p[2]), mission_type=MissionType.RALLY,
+        try:
+            items.append(
+                MissionItem(
+                    seq=i, frame=MavFrame.GLOBAL_RELATIVE_ALT_INT, command=MavCmd.NAV_RALLY_POINT, autocontinue=0,
+                    x=deg_to_e7(p[0]), y=deg_to_e7(p[1]), z=float(p[2]), mission_type=MissionType.RALLY,
+                )
             )
-        )
+        except ValueError as exc:
+            raise PlanFormatError(path, str(exc).rstrip("."), label) from None
     return items
 
 
@@ -304,9 +321,13 @@ def loads(text: str, path: str = "<plan>") -> Mission:
     try:
         doc = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
-        raise PlanFormatError(path, f"not valid JSON ({exc.msg} at line {exc.lineno}); truncated or corrupt?") from None
+        # exc.msg may end in "starting at" (json's "Unterminated string starting at")
+        msg = exc.msg.removesuffix(" at")
+        raise PlanFormatError(path, f"not valid JSON ({msg} at line {exc.lineno}); truncated or corrupt?") from None
     except ValueError as exc:
         raise PlanFormatError(path, str(exc)) from None
+    except RecursionError:
+        raise PlanFormatError(path, "not a QGC plan (JSON nested too deeply)") from None
     if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
         raise PlanFormatError(path, "not a QGC plan (fileType 'Plan' expected)")
     if doc.get("version") != 1:
@@ -315,15 +336,16 @@ def loads(text: str, path: str = "<plan>") -> Mission:
     if mission_js.get("version") != 2:
         raise PlanFormatError(path, f"mission version {mission_js.get('version')!r} not supported (2 expected)")
     fw = mission_js.get("firmwareType")
-    if fw not in _AUTOPILOT_OF or isinstance(fw, bool):
+    if not isinstance(fw, int) or isinstance(fw, bool) or fw not in _AUTOPILOT_OF:
         raise PlanFormatError(path, f"firmwareType {fw!r} not supported (12 PX4, 3 ArduPilot, 0 generic)")
     autopilot = _AUTOPILOT_OF[fw]
     home = mission_js.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3 and all(_is_num(v) for v in home)):
         raise PlanFormatError(path, "mission.plannedHomePosition must be [lat, lon, alt]")
     check_latlon(path, "mission.plannedHomePosition", float(home[0]), float(home[1]))
-    if not math.isfinite(home[2]):
-        raise PlanFormatError(path, "home altitude not finite", "mission.plannedHomePosition")
+    if not (math.isfinite(home[2]) and abs(home[2]) <= MAX_ABS_ALT_M):
+        raise PlanFormatError(path, f"home altitude {home[2]!r} not in ±{MAX_ABS_ALT_M:g} m",
+                              "mission.plannedHomePosition")
     raw_items = mission_js.get("items")
     if not isinstance(raw_items, list):
         raise PlanFormatError(path, "mission.items missing or not a list")

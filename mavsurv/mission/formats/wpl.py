@@ -152,12 +152,15 @@ def loads(text: str, path: str = "<waypoints>", autopilot: Autopilot = "ardupilo
                 raise PlanFormatError(path, "DO_JUMP to row 0 (home) not supported", it.seq)
             if not (math.isfinite(t) and t == int(t) and 1 <= t < len(rows) and t != it.seq):
                 raise PlanFormatError(path, f"DO_JUMP to row {t:g}, which does not exist", it.seq)
-    mission = Mission(
-        items=tuple(rows),
-        home_lat_deg=home.lat_deg,
-        home_lon_deg=home.lon_deg,
-        home_alt_m=home.z,
-        autopilot="ardupilot",
-        name=PurePath(path).stem or "mission",
-    )
-    return convert_autopilot(mission, autopilot)
+    try:
+        mission = Mission(
+            items=tuple(rows),
+            home_lat_deg=home.lat_deg,
+            home_lon_deg=home.lon_deg,
+            home_alt_m=home.z,
+            autopilot="ardupilot",
+            name=PurePath(path).stem or "mission",
+        )
+        return convert_autopilot(mission, autopilot)
+    except ValueError as exc:
+        raise PlanFormatError(path, str(exc).rstrip(".")) from None
