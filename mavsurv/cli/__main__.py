@@ -1,5 +1,5 @@
 """``python -m mavsurv.cli``: the same as the ``mavsurv`` console script."""
 
-from mavsurv.cli import main
+from mavsurv.cli import run
 
-main(prog_name="mavsurv")
+run()

@@ -5,6 +5,13 @@ without process start-up or pickling, and the read-only MDP arrays are shared.
 Trial ``i`` of a run seeded ``seed`` gets the same seed for every method
 (common random numbers).  Tuning draws its seeds from a separate stream, so
 tuning and evaluation never share a trial seed.
+
+Interruption: a Ctrl-C (``KeyboardInterrupt`` in the waiting main thread)
+cancels every trial not yet started and returns at once; the few trials running
+on the workers finish on their own (one trial is tens of milliseconds, at most
+``max_steps`` steps, about 0.6 s).  ``with ThreadPoolExecutor`` would instead wait
+for every queued trial (11.7 s for 500).  Results are unchanged: trials are still
+submitted all at once and stored by index.
 """
 
 from __future__ import annotations
@@ -57,7 +64,8 @@ def run_trials(
             if progress is not None:
                 progress(1)
         return rewards, iters, capped
-    with ThreadPoolExecutor(max_workers=n_workers) as pool:
+    pool = ThreadPoolExecutor(max_workers=n_workers)
+    try:
         futs = {pool.submit(learn, mdp, p, sd): i for i, sd in enumerate(seeds)}
         for fut in as_completed(futs):
             out = fut.result()
@@ -65,6 +73,10 @@ def run_trials(
             rewards[i], iters[i], capped = out.reward, out.steps, capped + out.capped
             if progress is not None:
                 progress(1)
+    except BaseException:  # Ctrl-C, or a failed trial: drop the queue, do not wait for it
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     return rewards, iters, capped
 
 
