@@ -145,7 +145,13 @@ class Route:
 
         def num(key: str) -> float:
             v = data.get(key)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                raise PlanFormatError(path, f"'{key}' {v!r} is not a number or null")
             return math.nan if v is None else float(v)
+
+        iterations = data.get("iterations", 0)
+        if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 0:
+            raise PlanFormatError(path, f"'iterations' {iterations!r} is not a whole number >= 0")
 
         try:
             return cls(
@@ -155,7 +161,7 @@ class Route:
                 seed=data.get("seed"),
                 reward=num("reward"),
                 optimal_reward=num("optimal_reward"),
-                iterations=int(data.get("iterations", 0)),
+                iterations=iterations,
                 extra=data.get("extra", {}) or {},
             )
         except (ValueError, TypeError, OverflowError) as exc:

@@ -24,6 +24,7 @@ DEFAULT_HORIZON = 30
 """The paper's N_TS (Table I)."""
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+_YAML12_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 
 MIN_CELL_SIZE_M = 0.5
 """Smallest cell: finer than a GNSS fix can tell apart (and than the 1e-7 degree of a waypoint makes sense)."""
@@ -136,11 +137,13 @@ class SurveyMap:
         try:
             data = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass: safe
         except _DuplicateKey as exc:
-            raise MapError(exc.key, f"given twice (lines {exc.first_line} and {exc.line})", path) from None
+            lines = f"on line {exc.line}" if exc.line == exc.first_line else f"lines {exc.first_line} and {exc.line}"
+            raise MapError(exc.key, f"given twice ({lines})", path) from None
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f" at line {mark.line + 1}" if mark is not None else ""
-            raise MapError("yaml", f"malformed YAML{where}", path) from None
+            problem = getattr(exc, "problem", None)
+            raise MapError("yaml", f"malformed YAML{where}" + (f": {problem}" if problem else ""), path) from None
         except RecursionError:
             raise MapError("yaml", "nested too deeply", path) from None
         return cls.from_dict(data, path=path)
@@ -148,6 +151,8 @@ class SurveyMap:
     @classmethod
     def from_dict(cls, data: Any, path: str | None = None) -> SurveyMap:
         """Build a map from the mapping form of ``map.yaml``."""
+        if data is None:
+            raise MapError("(top level)", "the file is empty", path)
         if not isinstance(data, Mapping):
             raise MapError("(top level)", "expected a mapping of fields", path)
         known = {
@@ -315,7 +320,8 @@ def _validate(m: SurveyMap, path: str | None) -> None:
     if dist[m.end] > m.horizon:
         raise MapError(
             "horizon",
-            f"{m.horizon} actions cannot reach the end (it needs at least {dist[m.end]})",
+            f"{m.horizon} action{'' if m.horizon == 1 else 's'} cannot reach the end "
+            f"(it needs at least {dist[m.end]})",
             path,
         )
 
@@ -337,6 +343,8 @@ def _num(
             return default
         raise MapError(prefix + key, "missing", path)
     val = data[key]
+    if isinstance(val, str) and _YAML12_FLOAT.fullmatch(val.strip()):
+        val = float(val)  # YAML 1.2 reads 1e7 as a number; PyYAML (YAML 1.1) as text
     if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
         raise MapError(prefix + key, f"expected a finite number, got {val!r}", path)
     return float(val)

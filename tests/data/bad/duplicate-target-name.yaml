@@ -1,0 +1,12 @@
+name: bad-map
+origin: {lat_deg: 47.397742, lon_deg: 8.545594, alt_m: 488.0}
+cell_size_m: 20
+rows: 6
+cols: 6
+altitude_m: 30
+start: [0, 2]
+end: [0, 0]
+targets:
+  - {name: gate, cell: [2, 5]}
+  - {name: gate, cell: [4, 5]}
+horizon: 30

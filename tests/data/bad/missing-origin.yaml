@@ -1,0 +1,11 @@
+name: bad-map
+cell_size_m: 20
+rows: 6
+cols: 6
+altitude_m: 30
+start: [0, 2]
+end: [0, 0]
+targets:
+  - {name: gate, cell: [2, 5]}
+  - {name: yard, cell: [4, 5]}
+horizon: 30

@@ -1,0 +1,2 @@
+name: bad-map
+cell_size_m: ÿþ20
