@@ -1,8 +1,8 @@
 name: bad-map
 origin: {lat_deg: 47.397742, lon_deg: 8.545594, alt_m: 488.0}
 cell_size_m: 1
-rows: 600
-cols: 600
+rows: 5000
+cols: 5000
 altitude_m: 30
 start: [0, 2]
 end: [0, 0]
