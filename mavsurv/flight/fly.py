@@ -95,7 +95,8 @@ class FlightReport:
         """A few human-readable lines."""
         lines = [
             f"flight time {self.flight_time_s:.1f} s (sim), distance {self.distance_m:.1f} m, "
-            f"{self.items_reached} items reached{'' if self.landed else ', NOT landed'}"
+            f"{self.items_reached} item{'' if self.items_reached == 1 else 's'} reached"
+            f"{'' if self.landed else ', NOT landed'}"
         ]
         for name, tv in self.targets.items():
             first = "never visited" if tv.first_visit_s is None else f"first visit {tv.first_visit_s:.1f} s"

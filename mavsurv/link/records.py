@@ -77,7 +77,8 @@ class UploadResult:
         """One line, e.g. ``24 mission + 5 fence items, verified, 0.31 s``."""
         parts = " + ".join(f"{n} {label}" for label, n in self.counts.items())
         state = "verified" if self.verified else "acknowledged, not verified"
-        return f"{parts} items, {state}, {self.elapsed_s:.2f} s"
+        one = len(self.counts) == 1 and sum(self.counts.values()) == 1
+        return f"{parts} item{'' if one else 's'}, {state}, {self.elapsed_s:.2f} s"
 
 
 def result_name(code: int) -> str:
