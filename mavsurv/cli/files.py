@@ -23,6 +23,7 @@ FORMAT_CHOICE = click.Choice(["plan", "wpl", "geojson", "kml"])
 BUILDER_KEYS = (
     "hold_s", "cell_hold_s", "acceptance_radius_m", "speed_m_s", "altitude_m",
     "finish", "loop", "simplify", "no_fence", "fence_margin_m",
+    "camera", "gimbal_pitch_deg", "gimbal_command", "altitude_frame",
 )
 
 
@@ -69,6 +70,17 @@ def builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--no-fence", is_flag=True, default=None, help="No geofence."),
         click.option("--fence-margin-m", type=FiniteFloat(min=0), default=None,
                      help="Inclusion fence distance beyond the grid edge [m] (default one cell)."),
+        click.option("--camera", type=click.Choice(["none", "roi", "photo", "video"]), default=None,
+                     help="Payload: roi points the camera at each target while approaching it (default); "
+                          "photo also takes one photo there; video records the whole mission; none."),
+        click.option("--gimbal-pitch-deg", type=FiniteFloat(-90, 90), default=None,
+                     help="Gimbal pitch between targets [deg], negative = down (default: no gimbal item)."),
+        click.option("--gimbal-command", type=click.Choice(["manager", "mount"]), default=None,
+                     help="Gimbal item: manager = DO_GIMBAL_MANAGER_PITCHYAW (default), "
+                          "mount = DO_MOUNT_CONTROL (older ArduPilot)."),
+        click.option("--altitude-frame", type=click.Choice(["relative", "amsl", "terrain"]), default=None,
+                     help="Altitudes relative to home (default), above mean sea level, or above terrain "
+                          "(ArduPilot only)."),
     ]
     for o in reversed(opts):
         f = o(f)
@@ -81,7 +93,8 @@ def options_from_flags(autopilot: str, **flags: Any) -> Any:
 
     kw: dict[str, Any] = {"autopilot": autopilot}
     for key in ("hold_s", "cell_hold_s", "acceptance_radius_m", "speed_m_s", "altitude_m",
-                "finish", "loop", "fence_margin_m"):
+                "finish", "loop", "fence_margin_m", "camera", "gimbal_pitch_deg", "gimbal_command",
+                "altitude_frame"):
         if flags.get(key) is not None:
             kw[key] = flags[key]
     if flags.get("simplify"):

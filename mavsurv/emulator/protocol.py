@@ -45,11 +45,11 @@ R = MavMissionResult
 #: Commands accepted in a flight plan (acted on, or parsed and ignored as PX4 does).
 _NAV = (16, 17, 18, 19, 20, 21, 22, 82, 93)  # waypoint, loiters, RTL, land, takeoff, spline, delay
 _CONDITION = (112, 113, 114, 115)
-_DO = (177, 178, 179, 183, 184, 189, 200, 201, 203, 205, 206, 214, 600, 601)
+_DO = (177, 178, 179, 183, 184, 189, 195, 197, 200, 201, 203, 205, 206, 207, 214, 600, 601, 1000)
 _PAYLOAD = (2000, 2001, 2500, 2501, 3000)  # camera, video, VTOL transition
 MISSION_COMMANDS = frozenset(_NAV + _CONDITION + _DO + _PAYLOAD)
 #: Commands whose x/y/z are a position (these need a global frame).
-_POSITIONAL = frozenset({16, 17, 18, 19, 21, 22, 82, 201, 5000, 5001, 5002, 5003, 5004, 5100})
+_POSITIONAL = frozenset({16, 17, 18, 19, 21, 22, 82, 195, 201, 5000, 5001, 5002, 5003, 5004, 5100})
 FENCE_COMMANDS = frozenset({5000, 5001, 5002, 5003, 5004})
 RALLY_COMMANDS = frozenset({5100})
 _NAV_FRAMES = frozenset(int(f) for f in GLOBAL_FRAMES)

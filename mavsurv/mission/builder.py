@@ -15,7 +15,18 @@ seq   command             content
 last  NAV_LAND (21)       end cell, or NAV_RETURN_TO_LAUNCH (20)
 ====  ==================  ==========================================================
 
-Positions use frame GLOBAL_RELATIVE_ALT_INT (6), DO commands frame MISSION (2).
+Payload items (``camera``, :mod:`mavsurv.mission.payload`): with ``roi`` (the
+default), ``photo`` or ``video`` each target waypoint is preceded by
+DO_SET_ROI_LOCATION on the target and followed by (the photo, then)
+DO_SET_ROI_NONE; ``video`` adds VIDEO_START_CAPTURE after DO_CHANGE_SPEED and
+VIDEO_STOP_CAPTURE before the last item; ``gimbal_pitch_deg`` adds a gimbal
+item after DO_CHANGE_SPEED and after every DO_SET_ROI_NONE.  The loop's
+DO_JUMP goes to the first item of the start cell's group (its ROI, if any).
+
+Positions use frame GLOBAL_RELATIVE_ALT_INT (6) (``altitude_frame="relative"``),
+GLOBAL_INT (5) with altitudes above mean sea level (``"amsl"``: the map's
+ground altitude is added) or GLOBAL_TERRAIN_ALT_INT (11, ``"terrain"``, above
+the ground under the vehicle; ArduPilot only).  DO commands use frame MISSION (2).
 """
 
 from __future__ import annotations
@@ -25,6 +36,7 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 from mavsurv.errors import InputError
+from mavsurv.mission import payload
 from mavsurv.mission.fence import fence_items
 from mavsurv.mission.items import (
     AUTOPILOTS,
@@ -40,6 +52,14 @@ from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
 
 Finish = Literal["land", "rtl"]
+AltitudeFrame = Literal["relative", "amsl", "terrain"]
+ALTITUDE_FRAMES: tuple[str, ...] = ("relative", "amsl", "terrain")
+#: Mission frame of each ``altitude_frame``.
+FRAME_OF = {
+    "relative": MavFrame.GLOBAL_RELATIVE_ALT_INT,
+    "amsl": MavFrame.GLOBAL_INT,
+    "terrain": MavFrame.GLOBAL_TERRAIN_ALT_INT,
+}
 LOOP_FOREVER = -1
 """``loop`` value for an endless patrol (ArduPilot's DO_JUMP repeat -1)."""
 
@@ -60,6 +80,10 @@ class MissionOptions:
         simplify: drop waypoints in the middle of straight runs (targets, start and end are kept).
         fence: add the geofence (inclusion around the grid, exclusion per no-fly region).
         fence_margin_m: inclusion-fence distance beyond the grid edge; None = one cell.
+        camera: payload items, "none", "roi" (default), "photo" or "video" (:mod:`mavsurv.mission.payload`).
+        gimbal_pitch_deg: gimbal pitch between targets (negative = down); None = no gimbal item.
+        gimbal_command: "manager" (DO_GIMBAL_MANAGER_PITCHYAW) or "mount" (DO_MOUNT_CONTROL, older ArduPilot).
+        altitude_frame: "relative" (to home, default), "amsl" or "terrain" (ArduPilot only).
     """
 
     autopilot: Autopilot = "px4"
@@ -73,6 +97,10 @@ class MissionOptions:
     simplify: bool = False
     fence: bool = True
     fence_margin_m: float | None = None
+    camera: payload.Camera = "roi"
+    gimbal_pitch_deg: float | None = None
+    gimbal_command: payload.GimbalCommand = "manager"
+    altitude_frame: AltitudeFrame = "relative"
 
     def __post_init__(self) -> None:
         if self.autopilot not in AUTOPILOTS:
@@ -95,6 +123,14 @@ class MissionOptions:
             raise ValueError(f"loop={self.loop!r} not understood.")
         if self.fence_margin_m is not None and not (math.isfinite(self.fence_margin_m) and self.fence_margin_m >= 0):
             raise ValueError(f"fence_margin_m={self.fence_margin_m} not understood.")
+        if self.camera not in payload.CAMERAS:
+            raise ValueError(f"camera={self.camera!r} not understood ({', '.join(payload.CAMERAS)}).")
+        if self.gimbal_command not in payload.GIMBAL_COMMANDS:
+            raise ValueError(f"gimbal_command={self.gimbal_command!r} not understood (manager or mount).")
+        if self.gimbal_pitch_deg is not None:
+            payload.gimbal_pitch(self.gimbal_pitch_deg, self.gimbal_command)  # raises for a bad angle
+        if self.altitude_frame not in ALTITUDE_FRAMES:
+            raise ValueError(f"altitude_frame={self.altitude_frame!r} not understood (relative, amsl or terrain).")
 
 
 def simplify_cells(cells: tuple[Cell, ...], keep: frozenset[Cell]) -> tuple[int, ...]:
@@ -169,7 +205,18 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
         )
     if opts.loop:
         _check_loop_leg(route)
-    alt_m = opts.altitude_m if opts.altitude_m is not None else smap.altitude_m
+    if opts.altitude_frame == "terrain" and opts.autopilot == "px4":
+        # PX4 takes global and relative-altitude frames only: its mission parser has no case for
+        # the terrain frames (PX4-Autopilot src/modules/mavlink/mavlink_mission.cpp
+        # parse_mavlink_mission_item, inferred); ArduPilot flies them with terrain data.
+        raise InputError(
+            "--altitude-frame terrain is not supported by PX4 missions (no terrain frame); "
+            "use --autopilot ardupilot (it needs terrain data: TERRAIN_ENABLE=1) or --altitude-frame relative/amsl"
+        )
+    frame = FRAME_OF[opts.altitude_frame]
+    # AMSL: the map's ground altitude plus the height; relative and terrain: the height itself.
+    ground_m = grid.alt_m if opts.altitude_frame == "amsl" else 0.0
+    alt_m = (opts.altitude_m if opts.altitude_m is not None else smap.altitude_m) + ground_m
     radius_m = opts.acceptance_radius_m if opts.acceptance_radius_m is not None else grid.cell_size_m / 4
     targets = frozenset(smap.target_cells)
     cells = route.cells
@@ -185,26 +232,52 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
         items.append(MissionItem(seq=len(items), **kw))  # type: ignore[arg-type]
         return len(items) - 1
 
+    def put(item: MissionItem) -> int:
+        items.append(replace(item, seq=len(items)))
+        return len(items) - 1
+
+    camera = opts.camera
+    gimbal = (payload.gimbal_pitch(opts.gimbal_pitch_deg, opts.gimbal_command)
+              if opts.gimbal_pitch_deg is not None else None)
+    photos = 0
     x0, y0 = pos(cells[0])
-    add(command=MavCmd.NAV_TAKEOFF, x=x0, y=y0, z=alt_m, param4=math.nan)
+    add(command=MavCmd.NAV_TAKEOFF, frame=frame, x=x0, y=y0, z=alt_m, param4=math.nan)
     add(command=MavCmd.DO_CHANGE_SPEED, frame=MavFrame.MISSION, param1=1.0, param2=opts.speed_m_s, param3=-1.0)
+    if gimbal is not None:
+        put(gimbal)
+    if camera == "video":
+        put(payload.video_start())
     target_seqs: dict[str, int] = {}
     loop_target = -1
     for i in idx:
         cell = cells[i]
         x, y = pos(cell)
-        hold = opts.hold_s if cell in targets else opts.cell_hold_s
-        seq = add(command=MavCmd.NAV_WAYPOINT, param1=hold, param2=radius_m, x=x, y=y, z=alt_m, param4=math.nan)
-        if loop_target < 0:
-            loop_target = seq
         t = smap.target_at(cell)
+        watch = t is not None and cell in targets and camera != "none"
+        first = len(items)
+        if watch:
+            put(payload.roi_location(x, y, ground_m, frame))  # the target on the ground
+        hold = opts.hold_s if cell in targets else opts.cell_hold_s
+        seq = add(command=MavCmd.NAV_WAYPOINT, frame=frame, param1=hold, param2=radius_m, x=x, y=y, z=alt_m,
+                  param4=math.nan)
+        if watch:
+            if camera == "photo":
+                photos += 1
+                put(payload.photo(opts.autopilot, photos))
+            put(payload.roi_none())
+            if gimbal is not None:
+                put(gimbal)
+        if loop_target < 0:
+            loop_target = first
         if t is not None:
             target_seqs.setdefault(t.name, seq)
     if opts.loop:
         add(command=MavCmd.DO_JUMP, frame=MavFrame.MISSION, param1=float(loop_target), param2=float(opts.loop))
+    if camera == "video":
+        put(payload.video_stop())
     if opts.finish == "land":
         xe, ye = pos(cells[-1])
-        add(command=MavCmd.NAV_LAND, x=xe, y=ye, z=0.0, param4=math.nan)
+        add(command=MavCmd.NAV_LAND, frame=frame, x=xe, y=ye, z=ground_m, param4=math.nan)
     else:
         add(command=MavCmd.NAV_RETURN_TO_LAUNCH, frame=MavFrame.MISSION)
 

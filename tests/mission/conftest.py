@@ -86,7 +86,11 @@ def option_sets():
             MissionOptions(autopilot=ap),
             MissionOptions(autopilot=ap, loop=3, simplify=True),
             MissionOptions(autopilot=ap, loop=1, finish="rtl", fence=False, hold_s=12.5, speed_m_s=7.25),
+            # The payload options: every camera mode, both gimbal commands, the altitude frames.
+            MissionOptions(autopilot=ap, camera="photo", gimbal_pitch_deg=-30.0, altitude_frame="amsl"),
+            MissionOptions(autopilot=ap, camera="video", gimbal_pitch_deg=-45.5, gimbal_command="mount", loop=2),
         ]
+    sets.append(MissionOptions(autopilot="ardupilot", camera="none", altitude_frame="terrain", finish="rtl"))
     sets.append(MissionOptions(autopilot="ardupilot", loop=-1, simplify=True, fence_margin_m=3.3))
     return sets
 

@@ -17,7 +17,8 @@ def _cmds(m):
 
 def test_px4_layout_on_the_paper_route(paper_route):
     smap = paper_route.survey_map
-    m = build_mission(paper_route, MissionOptions(autopilot="px4"))
+    # The bare layout, without the payload items (tests/mission/test_payload.py covers those).
+    m = build_mission(paper_route, MissionOptions(autopilot="px4", camera="none"))
     n = len(paper_route.cells)
     assert _cmds(m) == [MavCmd.NAV_TAKEOFF, MavCmd.DO_CHANGE_SPEED] + [MavCmd.NAV_WAYPOINT] * n + [MavCmd.NAV_LAND]
     take, speed, *wps, land = m.items

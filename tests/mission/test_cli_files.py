@@ -103,7 +103,7 @@ def test_show_table_and_png(route_json, tmp_path):
     res = _run("show", plan, "--png", png)
     assert res.exit_code == 0
     out = res.stdout.splitlines()
-    assert out[0] == f"{plan}: ardupilot, 19 mission items, 4 fence items, 0 rally points"
+    assert out[0] == f"{plan}: ardupilot, 25 mission items, 4 fence items, 0 rally points"
     rows = [ln for ln in out if ln.strip() and ln.split()[0].isdigit()]
     assert rows[0].split()[1] == "NAV_WAYPOINT" and rows[1].split()[1] == "NAV_TAKEOFF"
     jump = next(r for r in rows if "DO_JUMP" in r)

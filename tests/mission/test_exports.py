@@ -55,7 +55,10 @@ def test_kml_path_and_placemarks(paper_route):
     assert names[0] == "Flight Path" and names[1] == "Home"
     wp_names = [n for n in names if n[0].isdigit()]
     assert wp_names[0] == "0 NAV_TAKEOFF" and wp_names[-1].endswith("NAV_LAND")
-    assert len(wp_names) == sum(1 for it in m.items if it.has_position)
+    # every position item, and (with the default camera "roi") the ROI set and cleared around each target
+    payload = (MavCmd.DO_SET_ROI_LOCATION, MavCmd.DO_SET_ROI_NONE)
+    assert len(wp_names) == sum(1 for it in m.items if it.has_position or it.command in payload)
+    assert sum("DO_SET_ROI" in n for n in wp_names) == 2 * len(paper_route.survey_map.targets)
     line = root.find(f".//{KML}LineString/{KML}coordinates").text.split()
     lon, lat, alt = map(float, line[1].split(","))
     assert (lat, lon, alt) == (m.items[0].lat_deg, m.items[0].lon_deg, 518.0)

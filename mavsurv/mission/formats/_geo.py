@@ -57,6 +57,36 @@ def flight_path(mission: Mission) -> list[PathPoint]:
     return pts
 
 
+#: Payload commands drawn on the map exports (mavsurv.mission.payload.PAYLOAD_COMMANDS; listed here
+#: too because the formats read only the model).
+PAYLOAD_COMMANDS = frozenset(
+    {
+        MavCmd.DO_SET_ROI_LOCATION, MavCmd.DO_SET_ROI_NONE, MavCmd.IMAGE_START_CAPTURE,
+        MavCmd.DO_DIGICAM_CONTROL, MavCmd.VIDEO_START_CAPTURE, MavCmd.VIDEO_STOP_CAPTURE,
+        MavCmd.DO_GIMBAL_MANAGER_PITCHYAW, MavCmd.DO_MOUNT_CONTROL,
+    }
+)
+
+
+def payload_points(mission: Mission) -> list[tuple[MissionItem, PathPoint]]:
+    """Each payload item with where it acts: an ROI at its own location, the others where they run
+    (the last position item before them, or home)."""
+    home = PathPoint(
+        lat_deg=mission.home_lat_deg, lon_deg=mission.home_lon_deg, alt_amsl_m=mission.home_alt_m, item=None
+    )
+    at = home
+    out = []
+    for it in mission_body(mission):
+        if it.command in PATH_COMMANDS and it.has_position:
+            at = PathPoint(lat_deg=it.lat_deg, lon_deg=it.lon_deg, alt_amsl_m=amsl_m(mission, it), item=it)
+        if it.command == MavCmd.DO_SET_ROI_LOCATION:
+            out.append((it, PathPoint(lat_deg=it.lat_deg, lon_deg=it.lon_deg, alt_amsl_m=amsl_m(mission, it),
+                                      item=it)))
+        elif it.command in PAYLOAD_COMMANDS:
+            out.append((it, at))
+    return out
+
+
 def fence_shapes(mission: Mission) -> list[tuple[str, bool, list[MissionItem]]]:
     """Fence shapes as ``(kind, inclusion, items)``, kind "polygon", "circle" or "return"."""
     out = []

@@ -3,7 +3,8 @@
 Positions are ``[longitude, latitude, altitude]`` with altitudes above mean sea
 level (relative items get the home altitude added), as QGC's GeoJSON export
 does.  Every feature has a ``featureType`` property: ``flightPath``, ``home``,
-``waypoint``, ``fence`` (polygons: closed counter-clockwise rings; circles:
+``waypoint``, ``roi`` (a camera region of interest), ``payload`` (another camera or
+gimbal item, at the position where it runs), ``fence`` (polygons: closed counter-clockwise rings; circles:
 a point with ``radius_m``), ``fenceReturn`` or ``rally``.  Export only.
 """
 
@@ -13,10 +14,10 @@ import json
 import math
 from typing import Any
 
-from mavsurv.mission.items import Mission
+from mavsurv.mission.items import MavCmd, Mission
 
 from ._common import command_name
-from ._geo import amsl_m, ccw_ring, fence_shapes, flight_path, waypoint_items
+from ._geo import amsl_m, ccw_ring, fence_shapes, flight_path, payload_points, waypoint_items
 
 
 def _n(v: float) -> float | None:
@@ -46,6 +47,15 @@ def to_dict(mission: Mission) -> dict[str, Any]:
                 featureType="waypoint", seq=it.seq, command=it.command, command_name=command_name(it.command),
                 frame=it.frame, altitude_m=_n(it.z), altitude_amsl_m=_n(amsl_m(mission, it)),
                 param1=_n(it.param1), param2=_n(it.param2),
+            )
+        )
+    for it, at in payload_points(mission):
+        features.append(
+            _feature(
+                {"type": "Point", "coordinates": [at.lon_deg, at.lat_deg, at.alt_amsl_m]},
+                featureType="roi" if it.command == MavCmd.DO_SET_ROI_LOCATION else "payload",
+                seq=it.seq, command=it.command, command_name=command_name(it.command),
+                param1=_n(it.param1), param2=_n(it.param2), param3=_n(it.param3), param4=_n(it.param4),
             )
         )
     for kind, inclusion, group in fence_shapes(mission):

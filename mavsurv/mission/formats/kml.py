@@ -12,7 +12,7 @@ import xml.etree.ElementTree as ET
 from mavsurv.mission.items import Mission
 
 from ._common import command_name
-from ._geo import amsl_m, fence_shapes, flight_path, waypoint_items
+from ._geo import amsl_m, fence_shapes, flight_path, payload_points, waypoint_items
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 
@@ -62,14 +62,20 @@ def dumps(mission: Mission) -> str:
     pt = _sub(home, "Point")
     _sub(pt, "altitudeMode", "absolute")
     _sub(pt, "coordinates", _coords([(mission.home_lon_deg, mission.home_lat_deg, mission.home_alt_m)]))
-    for it in waypoint_items(mission):
+    # Waypoints and the camera/gimbal items (each where it acts), in mission order.
+    marks = [(it, (it.lon_deg, it.lat_deg, amsl_m(mission, it)), True) for it in waypoint_items(mission)]
+    marks += [(it, (at.lon_deg, at.lat_deg, at.alt_amsl_m), False) for it, at in payload_points(mission)]
+    for it, where, is_wp in sorted(marks, key=lambda m: m[0].seq):
         p = _sub(wps, "Placemark")
         _sub(p, "name", f"{it.seq} {command_name(it.command)}")
-        _sub(p, "description", f"seq {it.seq}, command {it.command}, altitude {it.z:g} m (frame {it.frame}), "
-                               f"param1 {it.param1:g}, param2 {it.param2:g}")
+        text = (f"seq {it.seq}, command {it.command}, altitude {it.z:g} m (frame {it.frame}), "
+                f"param1 {it.param1:g}, param2 {it.param2:g}") if is_wp else (
+                f"seq {it.seq}, command {it.command}, param1 {it.param1:g}, param2 {it.param2:g}, "
+                f"param3 {it.param3:g}, param4 {it.param4:g}")
+        _sub(p, "description", text)
         pt = _sub(p, "Point")
         _sub(pt, "altitudeMode", "absolute")
-        _sub(pt, "coordinates", _coords([(it.lon_deg, it.lat_deg, amsl_m(mission, it))]))
+        _sub(pt, "coordinates", _coords([where]))
 
     shapes = [s for s in fence_shapes(mission) if s[0] == "polygon"]
     if shapes:

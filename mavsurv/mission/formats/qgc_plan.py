@@ -51,6 +51,21 @@ VEHICLE_TYPE_QUADROTOR = 2
 ALTITUDE_MODE_RELATIVE = 1
 ALTITUDE_MODE_ABSOLUTE = 2
 TRANSECT_TYPES = ("survey", "CorridorScan")
+#: Commands whose params 5-7 are a location: the position items plus the camera's region of interest
+#: (QGC marks DO_SET_ROI_LOCATION as specifying a coordinate, and writes its altitude keys too).
+_LOCATED = POSITION_COMMANDS | {MavCmd.DO_SET_ROI_LOCATION}
+
+
+ALTITUDE_MODE_TERRAIN_FRAME = 4
+
+
+def _altitude_mode(frame: int) -> int:
+    """QGC's AltitudeMode for a frame: 1 relative, 4 terrain frame, 2 absolute (AMSL)."""
+    if frame == MavFrame.GLOBAL_RELATIVE_ALT_INT:
+        return ALTITUDE_MODE_RELATIVE
+    if frame == MavFrame.GLOBAL_TERRAIN_ALT_INT:
+        return ALTITUDE_MODE_TERRAIN_FRAME
+    return ALTITUDE_MODE_ABSOLUTE
 
 
 def _num_or_null(v: float) -> float | None:
@@ -70,12 +85,11 @@ def _item_json(it: MissionItem, do_jump_id: int) -> dict[str, Any]:
         "params": [_num_or_null(p) for p in params],
         "type": "SimpleItem",
     }
-    if glob and it.command in POSITION_COMMANDS:
+    if glob and it.command in _LOCATED:
         # QGC's extra altitude keys, written for items that carry an altitude.
-        relative = it.frame == MavFrame.GLOBAL_RELATIVE_ALT_INT
         out["AMSLAltAboveTerrain"] = None
         out["Altitude"] = _num_or_null(it.z)
-        out["AltitudeMode"] = ALTITUDE_MODE_RELATIVE if relative else ALTITUDE_MODE_ABSOLUTE
+        out["AltitudeMode"] = _altitude_mode(it.frame)
     return out
 
 
@@ -128,7 +142,9 @@ def dumps(mission: Mission, ground_station: str = "mavsurv") -> str:
         "mission": {
             "cruiseSpeed": mission.cruise_speed_m_s,
             "firmwareType": FIRMWARE_TYPE[mission.autopilot],
-            "globalPlanAltitudeMode": ALTITUDE_MODE_RELATIVE,
+            "globalPlanAltitudeMode": next(
+                (_altitude_mode(it.frame) for it in body if it.command in POSITION_COMMANDS), ALTITUDE_MODE_RELATIVE
+            ),
             "hoverSpeed": mission.cruise_speed_m_s,
             "items": items,
             "plannedHomePosition": [mission.home_lat_deg, mission.home_lon_deg, mission.home_alt_m],
@@ -187,9 +203,9 @@ def _simple_item(path: str, raw: Any, label: str) -> tuple[dict[str, Any], int |
     frame_m = canonical_frame(frame)
     if frame_m in GLOBAL_FRAME_INTS:
         lat, lon = vals[4], vals[5]
-        if command in POSITION_COMMANDS and (params[4] is None or params[5] is None):
+        if command in _LOCATED and (params[4] is None or params[5] is None):
             raise PlanFormatError(path, "latitude/longitude missing (null) on a position item", label)
-        if command in POSITION_COMMANDS and params[6] is None:
+        if command in _LOCATED and params[6] is None:
             raise PlanFormatError(path, "altitude missing (null) on a position item", label)
         lat, lon = (0.0 if math.isnan(lat) else lat), (0.0 if math.isnan(lon) else lon)
         check_latlon(path, label, lat, lon)
