@@ -35,6 +35,7 @@ ARM_FORCE_MAGIC = 21196
 #: Messages the emulator can send on request (ids from common.xml).
 MSG_HEARTBEAT = 0
 MSG_SYS_STATUS = 1
+MSG_GPS_RAW_INT = 24
 MSG_ATTITUDE = 30
 MSG_GLOBAL_POSITION_INT = 33
 MSG_MISSION_CURRENT = 42
@@ -45,6 +46,7 @@ SENDABLE = frozenset(
     {
         MSG_HEARTBEAT,
         MSG_SYS_STATUS,
+        MSG_GPS_RAW_INT,
         MSG_ATTITUDE,
         MSG_GLOBAL_POSITION_INT,
         MSG_MISSION_CURRENT,

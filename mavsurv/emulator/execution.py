@@ -2,7 +2,8 @@
 
 Pure functions over a :class:`~mavsurv.emulator.nav_state.MissionCursor` (the navigator) (split out
 of it to keep one concept per module): DO items run at once (DO_JUMP with its
-counters, DO_CHANGE_SPEED, others as no-ops), NAV items yield a target until
+counters, DO_CHANGE_SPEED, camera and gimbal items through
+:class:`~mavsurv.emulator.payload.Payload`, others as no-ops), NAV items yield a target until
 they are reached, then hold for their hold time.
 """
 
@@ -64,6 +65,10 @@ def _do_instant(nav: MissionCursor, it: MissionItem) -> None:
         return
     if it.command == MavCmd.DO_CHANGE_SPEED:
         nav.change_speed(it.param2)
+    roi = nav.pos_of(it) if it.command == MavCmd.DO_SET_ROI_LOCATION else None
+    if nav.payload.run(it, roi, (nav.body.e_m, nav.body.n_m, nav.body.u_m)):
+        nav.events.extend(nav.payload.events)  # photos taken: CAMERA_IMAGE_CAPTURED for the socket layer
+        nav.payload.events.clear()
     nav.advance()
 
 

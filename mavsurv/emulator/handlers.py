@@ -56,6 +56,7 @@ class VehicleHost(Protocol):
 
     commands: CommandHandler
     errors: int
+    sysid: int
     nav: Navigator
     params: Params
     server: proto.MissionServer
@@ -75,7 +76,8 @@ class Dispatcher:
     def __init__(self, emu: VehicleHost) -> None:
         self.emu = emu
         self.peers: dict[Addr, Peer] = {}
-        self._packer = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
+        self.sysid = emu.sysid
+        self._packer = mavlink.MAVLink(None, srcSystem=self.sysid, srcComponent=COMPID)
         self._handlers = {
             "MISSION_COUNT": self._mission_count,
             "MISSION_ITEM_INT": self._mission_item,
@@ -142,7 +144,7 @@ class Dispatcher:
             peer.sysid, peer.compid = msg.get_srcSystem(), msg.get_srcComponent()
             peer.heard += 1
             target = getattr(msg, "target_system", 0)
-            if target not in (0, SYSID):
+            if target not in (0, self.sysid):
                 continue  # for another vehicle
             handler = self._handlers.get(mtype)
             if handler is None:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from mavsurv.emulator.dynamics import Body
+from mavsurv.emulator.payload import Captured, Payload
 from mavsurv.emulator.protocol import Note
 from mavsurv.mission.items import MissionItem
 
@@ -60,7 +61,7 @@ class StateChanged:
     value: str
 
 
-Event = Reached | CurrentChanged | StateChanged | Note
+Event = Reached | CurrentChanged | StateChanged | Note | Captured
 
 
 @dataclass(slots=True)
@@ -85,6 +86,8 @@ class MissionCursor(Protocol):
     leg: Leg
     sim_time_s: float
     speed_m_s: float | None
+    payload: Payload
+    events: list[Event]
 
     @property
     def landed(self) -> bool: ...

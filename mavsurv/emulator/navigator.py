@@ -50,6 +50,7 @@ from mavsurv.emulator.nav_state import (
     Reached,
     StateChanged,
 )
+from mavsurv.emulator.payload import Payload
 from mavsurv.emulator.protocol import Note
 from mavsurv.mission.items import MavCmd, MavFrame, MissionItem
 
@@ -81,6 +82,7 @@ class Navigator(Manoeuvres):
     speed_m_s: float | None = None
     jumps: dict[int, int] = field(default_factory=dict)
     leg: Leg = field(default_factory=Leg)
+    payload: Payload = field(default_factory=Payload)
     _hold_at: tuple[float, float, float] | None = None
     _takeoff_to: float | None = None
     _land_cache: tuple[tuple[Limits, float], Limits] | None = None

@@ -31,11 +31,26 @@ class VehicleState:
     speedup: float = 1.0
     """The effective speed-up (simulated s per real s) the clock runs at now: the
     requested one, or lower when position telemetry would exceed its real-time ceiling."""
+    photos: int = 0
+    """Photos the camera took since boot (IMAGE_START_CAPTURE / DO_DIGICAM_CONTROL items)."""
+    roi_latlon: tuple[float, float] | None = None
+    """The camera's region of interest (DO_SET_ROI_LOCATION), or None."""
+    recording: bool = False
+    """Video running (VIDEO_START_CAPTURE .. VIDEO_STOP_CAPTURE)."""
+    gimbal_pitch_deg: float = 0.0
+    """Gimbal pitch now (negative = down): at the ROI if one is set, else as commanded."""
+    heading_deg: float | None = None
+    """The reported heading (GLOBAL_POSITION_INT.hdg), degrees from north; None = unknown."""
 
 
 def vehicle_state(nav: Navigator, geo: Geo, speedup: float) -> VehicleState:
     """A frozen view of the navigator (the caller holds the emulator's lock)."""
     lat, lon = geo.to_latlon(nav.body.e_m, nav.body.n_m)
+    pl, b = nav.payload, nav.body
+    here = (b.e_m, b.n_m, b.u_m)
+    yaw = pl.heading_rad(here)
+    if yaw is None and b.ground_speed_m_s >= 0.1:
+        yaw = math.atan2(b.ve_m_s, b.vn_m_s)
     return VehicleState(
         armed=nav.armed,
         mode=nav.mode,
@@ -50,6 +65,11 @@ def vehicle_state(nav: Navigator, geo: Geo, speedup: float) -> VehicleState:
         ground_speed_m_s=nav.body.ground_speed_m_s,
         mission_finished=nav.finished,
         speedup=speedup,
+        photos=pl.photos,
+        roi_latlon=None if pl.roi is None else geo.to_latlon(pl.roi[0], pl.roi[1]),
+        recording=pl.recording,
+        gimbal_pitch_deg=pl.pitch_deg(here),
+        heading_deg=None if yaw is None else math.degrees(yaw) % 360.0,
     )
 
 

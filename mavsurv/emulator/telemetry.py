@@ -25,6 +25,7 @@ from mavsurv.emulator.commands import (
     MSG_AUTOPILOT_VERSION,
     MSG_EXTENDED_SYS_STATE,
     MSG_GLOBAL_POSITION_INT,
+    MSG_GPS_RAW_INT,
     MSG_HEARTBEAT,
     MSG_HOME_POSITION,
     MSG_MISSION_CURRENT,
@@ -32,12 +33,14 @@ from mavsurv.emulator.commands import (
 )
 from mavsurv.emulator.modes import Behaviour, custom_mode_of
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.payload import Captured
 from mavsurv.mission.items import deg_to_e7
 from mavsurv.wire.dialect import mavlink
 
 #: Default stream rates in Hz of simulated time.
 DEFAULT_RATES_HZ = {
     MSG_SYS_STATUS: 1.0,
+    MSG_GPS_RAW_INT: 1.0,
     MSG_GLOBAL_POSITION_INT: 5.0,
     MSG_ATTITUDE: 2.0,
     MSG_EXTENDED_SYS_STATE: 1.0,
@@ -217,7 +220,8 @@ class Telemetry:
         nav = self.nav
         body = nav.body
         lat, lon = nav.geo.to_latlon(body.e_m, body.n_m)
-        hdg = _heading_cdeg(body.ve_m_s, body.vn_m_s)
+        roi_yaw = nav.payload.heading_rad((body.e_m, body.n_m, body.u_m))
+        hdg = _heading_cdeg(body.ve_m_s, body.vn_m_s) if roi_yaw is None else _cdeg(roi_yaw)
         return mavlink.MAVLink_global_position_int_message(
             time_boot_ms=self.time_boot_ms,
             lat=deg_to_e7(lat),
@@ -231,11 +235,34 @@ class Telemetry:
         )
 
     def attitude(self) -> mavlink.MAVLink_message:
-        """ATTITUDE: level, yaw along the velocity."""
+        """ATTITUDE: level, yaw facing the camera's ROI if one is set, else along the velocity."""
         b = self.nav.body
-        yaw = math.atan2(b.ve_m_s, b.vn_m_s) if b.ground_speed_m_s > 0.1 else 0.0
+        yaw = self.nav.payload.heading_rad((b.e_m, b.n_m, b.u_m))
+        if yaw is None:
+            yaw = math.atan2(b.ve_m_s, b.vn_m_s) if b.ground_speed_m_s > 0.1 else 0.0
         return mavlink.MAVLink_attitude_message(
             time_boot_ms=self.time_boot_ms, roll=0.0, pitch=0.0, yaw=yaw, rollspeed=0.0, pitchspeed=0.0, yawspeed=0.0
+        )
+
+    def gps_raw_int(self) -> mavlink.MAVLink_message:
+        """GPS_RAW_INT: a 3D fix (type 3) with 12 satellites at the vehicle's position."""
+        nav = self.nav
+        b = nav.body
+        lat, lon = nav.geo.to_latlon(b.e_m, b.n_m)
+        return mavlink.MAVLink_gps_raw_int_message(
+            time_usec=int(nav.sim_time_s * 1e6), fix_type=3, lat=deg_to_e7(lat), lon=deg_to_e7(lon),
+            alt=round((nav.geo.alt_m + b.u_m) * 1000.0), eph=80, epv=120,
+            vel=round(b.ground_speed_m_s * 100.0), cog=_heading_cdeg(b.ve_m_s, b.vn_m_s), satellites_visible=12,
+        )
+
+    def camera_image_captured(self, cap: Captured) -> mavlink.MAVLink_message:
+        """CAMERA_IMAGE_CAPTURED for one photo: where (AMSL and relative), its index, success."""
+        nav = self.nav
+        lat, lon = nav.geo.to_latlon(cap.e_m, cap.n_m)
+        return mavlink.MAVLink_camera_image_captured_message(
+            time_boot_ms=self.time_boot_ms, time_utc=0, camera_id=0, lat=deg_to_e7(lat), lon=deg_to_e7(lon),
+            alt=round((nav.geo.alt_m + cap.u_m) * 1000.0), relative_alt=round(cap.u_m * 1000.0),
+            q=[1.0, 0.0, 0.0, 0.0], image_index=cap.index, capture_result=1, file_url=b"",
         )
 
     def extended_sys_state(self) -> mavlink.MAVLink_message:
@@ -291,6 +318,10 @@ class Telemetry:
         )
 
 
+def _cdeg(yaw_rad: float) -> int:
+    return round(math.degrees(yaw_rad) % 360.0 * 100.0) % 36000
+
+
 def _heading_cdeg(ve: float, vn: float) -> int:
     if math.hypot(ve, vn) < 0.1:
         return 65535  # unknown
@@ -300,6 +331,7 @@ def _heading_cdeg(ve: float, vn: float) -> int:
 _BUILDERS = {
     MSG_HEARTBEAT: Telemetry.heartbeat,
     MSG_SYS_STATUS: Telemetry.sys_status,
+    MSG_GPS_RAW_INT: Telemetry.gps_raw_int,
     MSG_GLOBAL_POSITION_INT: Telemetry.global_position_int,
     MSG_ATTITUDE: Telemetry.attitude,
     MSG_EXTENDED_SYS_STATE: Telemetry.extended_sys_state,

@@ -37,6 +37,7 @@ from mavsurv.emulator.nav_state import (
     StateChanged,
 )
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.payload import Captured
 from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission.items import MavFrame, MissionItem, deg_to_e7
@@ -56,7 +57,7 @@ _MIN_WAIT_S = 0.001
 
 
 class Emulator:
-    """A point-mass autopilot speaking MAVLink 2 over UDP (sysid 1, compid 1).
+    """A point-mass autopilot speaking MAVLink 2 over UDP (compid 1, sysid ``sysid``).
 
     Use as a context manager; the UDP loop runs in a background thread::
 
@@ -69,9 +70,8 @@ class Emulator:
         home: (lat_deg, lon_deg, alt_m AMSL) of home / the takeoff point.
         host: address to bind (loopback by default).
         port: UDP port to bind (0 = ephemeral).
-        loss: probability a datagram is dropped (each direction, see ``fault_direction``).
-        duplicate: probability a datagram is duplicated.
-        reorder: probability a datagram is held back and overtaken.
+        loss, duplicate, reorder: probability a datagram is dropped, duplicated, or held back and
+            overtaken (each direction, see ``fault_direction``).
         delay_s: latency added to every datagram.
         legacy_requests: request uploads with MISSION_REQUEST, as ArduPilot does.
         capacity: maximum items per plan type (NO_SPACE beyond).
@@ -84,6 +84,7 @@ class Emulator:
         prearm_s: refuse arming (TEMPORARILY_REJECTED) for this long after start, real seconds.
         limits: kinematic limits.
         flight: flight parameters (speed, acceptance radius, takeoff/RTL altitude).
+        sysid: the vehicle's MAVLink system id (1..255; several emulators need distinct ones).
     """
 
     def __init__(
@@ -109,10 +110,13 @@ class Emulator:
         prearm_s: float = 0.0,
         limits: Limits | None = None,
         flight: FlightParams | None = None,
+        sysid: int = 1,
     ) -> None:
         check_arguments(autopilot=autopilot, speedup=speedup, dt_s=dt_s, fault_direction=fault_direction,
                         home=home, port=port)
-        self.autopilot = autopilot
+        if not 1 <= sysid <= 255:
+            raise ValueError(f"sysid={sysid} not understood (1..255).")
+        self.autopilot, self.sysid = autopilot, sysid
         self.speedup = float(speedup)
         self.dt_s = float(dt_s)
         self.host = host
@@ -120,12 +124,10 @@ class Emulator:
         self.remote = remote
         self.log_path = Path(log_path) if log_path is not None else None
         self.geo = Geo(lat_deg=home[0], lon_deg=home[1], alt_m=home[2])
-        self.nav = Navigator(
-            flavour=autopilot, geo=self.geo, limits=limits or Limits(), params=flight or FlightParams()
-        )
-        self.server = proto.MissionServer(
-            capacity=capacity, legacy_requests=legacy_requests, home_slot=autopilot == "ardupilot"
-        )
+        self.nav = Navigator(flavour=autopilot, geo=self.geo, limits=limits or Limits(),
+                             params=flight or FlightParams())
+        self.server = proto.MissionServer(capacity=capacity, legacy_requests=legacy_requests,
+                                          home_slot=autopilot == "ardupilot")
         self.server.set_home(
             MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]), z=float(home[2]))
         )
@@ -138,8 +140,7 @@ class Emulator:
         none = {"loss": 0.0, "duplicate": 0.0, "reorder": 0.0, "delay_s": 0.0}
         self.faults_in = FaultLine(rng=rng, **(faults if fault_direction in ("both", "in") else none))
         self.faults_out = FaultLine(rng=rng, **(faults if fault_direction in ("both", "out") else none))
-        self._busy_s = busy_s
-        self._prearm_s = prearm_s
+        self._busy_s, self._prearm_s = busy_s, prearm_s
         self._lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -148,13 +149,10 @@ class Emulator:
         self._t0_real = 0.0
         self._steps = 0
         # The simulated clock: target sim time = _clock_sim_s + (now - _clock_real_s) * effective_speedup.
-        self._clock_real_s = 0.0
-        self._clock_sim_s = 0.0
+        self._clock_real_s = self._clock_sim_s = 0.0
         self.effective_speedup = min(self.speedup, self.telemetry.max_speedup())
         self.telemetry.speedup = self.effective_speedup
-        self.errors = 0
-        self.frames_in = 0
-        self.frames_out = 0
+        self.errors = self.frames_in = self.frames_out = 0
         self.dispatcher: Dispatcher | None = None
 
     # ------------------------------------------------------------ lifecycle
@@ -414,6 +412,9 @@ class Emulator:
                 if ev.what == "landed":
                     self.send(self.telemetry.extended_sys_state())
                 self.log_event(ev.what, value=ev.value)
+            elif isinstance(ev, Captured):
+                self.send(self.telemetry.camera_image_captured(ev))
+                self.log_event("capture", index=ev.index, seq=ev.seq)
             elif isinstance(ev, proto.Note):
                 self.dispatcher.statustext(ev.text, ev.severity) if self.dispatcher else None
                 self.log_event(ev.event, text=ev.text)

@@ -16,6 +16,10 @@ to see a pass through the acceptance circle (two samples further apart than
 the acceptance radius at the speed flown), :func:`fly` raises
 :class:`~mavsurv.errors.LinkError` instead of reporting missed visits.
 
+Photos: every CAMERA_IMAGE_CAPTURED the vehicle sends counts for the target
+nearest to where it was taken, if that is within the acceptance radius
+(``targets[name].photos`` in ``--json``); others count in ``photos_elsewhere``.
+
 Targets: with a map, its targets; for a bare mission file, the waypoints that
 hold (NAV_WAYPOINT with param1 > 0), or every NAV_WAYPOINT when none holds,
 named ``wp<seq>`` (see :func:`mission_targets`).
@@ -68,6 +72,8 @@ class FlightReport:
         track: (t_s, lat_deg, lon_deg, rel_alt_m), t from mission start.
         acceptance_radius_m: the radius used for visits.
         landed: the vehicle landed and disarmed at the end.
+        photos: target name -> photos taken within the acceptance radius of it.
+        photos_elsewhere: photos taken near no target.
     """
 
     flight_time_s: float
@@ -78,17 +84,21 @@ class FlightReport:
     track: tuple[TrackPoint, ...] = field(repr=False)
     acceptance_radius_m: float
     landed: bool
+    photos: dict[str, int] = field(default_factory=dict)
+    photos_elsewhere: int = 0
 
     def to_json(self) -> dict[str, Any]:
-        """The ``--json`` object: flight_time_s, distance_m, items_reached, targets."""
+        """The ``--json`` object: flight_time_s, distance_m, items_reached, targets (with photos)."""
         return {
             "flight_time_s": round(self.flight_time_s, 3),
             "distance_m": round(self.distance_m, 3),
             "items_reached": self.items_reached,
             "targets": {
-                name: {k: (round(v, 3) if isinstance(v, float) else v) for k, v in tv.to_dict().items()}
+                name: {**{k: (round(v, 3) if isinstance(v, float) else v) for k, v in tv.to_dict().items()},
+                       "photos": self.photos.get(name, 0)}
                 for name, tv in self.targets.items()
             },
+            "photos_elsewhere": self.photos_elsewhere,
         }
 
     def summary(self) -> str:
@@ -100,7 +110,11 @@ class FlightReport:
         for name, tv in self.targets.items():
             first = "never visited" if tv.first_visit_s is None else f"first visit {tv.first_visit_s:.1f} s"
             lag = "" if tv.max_revisit_s is None else f", worst revisit (time lag) {tv.max_revisit_s:.1f} s"
-            lines.append(f"  {name}: {first}, {tv.visits} visit{'s' if tv.visits != 1 else ''}{lag}")
+            shots = self.photos.get(name, 0)
+            photo = f", {shots} photo{'s' if shots != 1 else ''}" if shots else ""
+            lines.append(f"  {name}: {first}, {tv.visits} visit{'s' if tv.visits != 1 else ''}{lag}{photo}")
+        if self.photos_elsewhere:
+            lines.append(f"  {self.photos_elsewhere} photos away from every target")
         return "\n".join(lines)
 
 
@@ -164,12 +178,15 @@ def fly(
     home = (mission.home_lat_deg, mission.home_lon_deg, mission.home_alt_m)
     samples: list[_Sample] = []
     reached: list[int] = []
+    shots: dict[int, tuple[float, float]] = {}  # image_index -> where (repeats are duplicated packets)
 
     def listen(msg: Any) -> None:
         kind = msg.get_type()
         if kind == "GLOBAL_POSITION_INT":
             samples.append((msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1000.0,
                             math.hypot(msg.vx, msg.vy) / 100.0))
+        elif kind == "CAMERA_IMAGE_CAPTURED" and msg.capture_result == 1:
+            shots.setdefault(msg.image_index, (msg.lat / 1e7, msg.lon / 1e7))
         elif kind == "MISSION_ITEM_REACHED" and (not reached or reached[-1] != msg.seq):
             reached.append(msg.seq)  # (a repeat of the last seq is a duplicated packet, not an arrival)
 
@@ -218,6 +235,7 @@ def fly(
         flown = [s for s in samples if s[0] >= t_start]
     track = normalise_track([s[:4] for s in flown], t0_s=t_start)
     visits = time_lags(track, tgt, radius)
+    photos, elsewhere = photos_per_target(list(shots.values()), tgt, radius)
     return FlightReport(
         flight_time_s=track[-1][0] if track else 0.0,
         distance_m=track_distance_m(track),
@@ -227,7 +245,25 @@ def fly(
         track=tuple(track),
         acceptance_radius_m=radius,
         landed=landed,
+        photos=photos,
+        photos_elsewhere=elsewhere,
     )
+
+
+def photos_per_target(
+    shots: list[tuple[float, float]], targets: Mapping[str, tuple[float, float]], radius_m: float
+) -> tuple[dict[str, int], int]:
+    """Count photos (lat_deg, lon_deg) for the nearest target within ``radius_m``; return (counts, the rest)."""
+    counts = dict.fromkeys(targets, 0)
+    elsewhere = 0
+    for lat, lon in shots:
+        near = [(horizontal_distance_m(lat, lon, t[0], t[1]), name) for name, t in targets.items()]
+        best = min(near, default=None)
+        if best is not None and best[0] <= radius_m:
+            counts[best[1]] += 1
+        else:
+            elsewhere += 1
+    return counts, elsewhere
 
 
 def flight_window(samples: list[_Sample], *, landed: bool) -> list[_Sample]:

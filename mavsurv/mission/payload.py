@@ -62,7 +62,8 @@ def roi_none() -> MissionItem:
 
 def photo(autopilot: str, sequence: int) -> MissionItem:
     """One photo: IMAGE_START_CAPTURE (p3 one image, p4 the capture sequence number) or, on ArduPilot,
-    DO_DIGICAM_CONTROL with p5 (``x``) = shoot and p6 (``y``) = a command identity."""
+    DO_DIGICAM_CONTROL with p5 (``x``) = shoot and p6 (``y``) = a command identity.
+    """
     if autopilot == "ardupilot":
         return _do(MavCmd.DO_DIGICAM_CONTROL, x=DIGICAM_SHOOT, y=sequence)
     return _do(MavCmd.IMAGE_START_CAPTURE, param3=1.0, param4=float(sequence))

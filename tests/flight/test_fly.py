@@ -51,8 +51,10 @@ def test_patrol_loop_gives_revisits_and_time_lag(paper_map, paper_route, tmp_pat
     lags = [tv.max_revisit_s for tv in report.targets.values()]
     assert max(lags) - min(lags) < 5
     doc = report.to_json()
-    assert set(doc) == {"flight_time_s", "distance_m", "items_reached", "targets"}
-    assert set(doc["targets"]["gate"]) == {"first_visit_s", "visits", "max_revisit_s"}
+    assert set(doc) == {"flight_time_s", "distance_m", "items_reached", "targets", "photos_elsewhere"}
+    assert set(doc["targets"]["gate"]) == {"first_visit_s", "visits", "max_revisit_s", "photos"}
+    # the default camera is "roi": it points, it takes no photos
+    assert {t["photos"] for t in doc["targets"].values()} == {0} and doc["photos_elsewhere"] == 0
     paths = write_flight_outputs(tmp_path, report, mission, targets)
     geo = json.loads(paths[0].read_text())
     line = geo["features"][0]["geometry"]
@@ -73,3 +75,15 @@ def test_targets_of_a_bare_mission(paper_route) -> None:
     assert sorted(holding) == sorted(f"wp{s}" for s in mission.target_seqs.values())
     assert mission_acceptance_radius_m(mission) == pytest.approx(5.0)  # a quarter of the 20 m cell
     assert isinstance(FlightReport.__doc__, str)
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_photo_camera_counts_one_photo_per_target_visit(paper_map, paper_route, autopilot: str) -> None:
+    # PX4 gets IMAGE_START_CAPTURE items, ArduPilot DO_DIGICAM_CONTROL: both must end in CAMERA_IMAGE_CAPTURED.
+    mission = build_mission(paper_route, MissionOptions(autopilot=autopilot, camera="photo", loop=1))
+    report = fly(mission, targets=_targets(paper_map), speedup=80)
+    assert report.landed
+    assert report.photos == {"gate": 2, "yard": 2, "tower": 2}  # two passes, one photo on each arrival
+    assert report.photos_elsewhere == 0
+    assert report.to_json()["targets"]["yard"]["photos"] == 2
+    assert "2 photos" in report.summary()

@@ -70,7 +70,8 @@ PAYLOAD_COMMANDS = frozenset(
 
 def payload_points(mission: Mission) -> list[tuple[MissionItem, PathPoint]]:
     """Each payload item with where it acts: an ROI at its own location, the others where they run
-    (the last position item before them, or home)."""
+    (the last position item before them, or home).
+    """
     home = PathPoint(
         lat_deg=mission.home_lat_deg, lon_deg=mission.home_lon_deg, alt_amsl_m=mission.home_alt_m, item=None
     )
