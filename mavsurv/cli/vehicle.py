@@ -17,34 +17,12 @@ from click.core import ParameterSource
 from mavsurv.cli import main
 from mavsurv.cli.common import FiniteFloat, Progress, echo_json
 from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
+from mavsurv.cli.link_options import address, address_options, link_options, link_params, open_link
 from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
     from mavsurv.mission.items import Autopilot
 
-
-
-def _address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    fn = click.option("--tcp", metavar="HOST:PORT",
-                      help="Connect to a TCP server (ArduPilot SITL: 127.0.0.1:5760).")(fn)
-    fn = click.option("--udpin", metavar="[HOST:]PORT",
-                      help="Listen for a vehicle that sends to us (PX4 SITL: 14540; sim_vehicle.py: 14550).")(fn)
-    return click.option("--udp", metavar="HOST:PORT",
-                        help="Send to a vehicle that listens (mavsurv emulate, PX4 SITL: 127.0.0.1:14580).")(fn)
-
-
-def _link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar.")(fn)
-    fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
-                      help="Re-sends of one protocol message before giving up.")(fn)
-    return click.option("--timeout-s", default=15.0, show_default=True, type=FiniteFloat(0.1, 3600),
-                        help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
-
-
-def _params(timeout_s: float, retries: int) -> Any:
-    from mavsurv.link.records import LinkParams
-
-    return LinkParams(retries=retries, ready_timeout_s=min(timeout_s, 10.0))
 
 
 def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -87,29 +65,40 @@ def _source(mission_file: str | None, grid: str | None) -> None:
 @main.command("upload")
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
 @click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and upload the result.")
-@_address_options
+@address_options
 @click.option("--autopilot", type=click.Choice(["auto", "px4", "ardupilot"]), default="auto", show_default=True,
               help="Mission numbering; auto = from the vehicle's HEARTBEAT (12 PX4, 3 ArduPilot).")
 @click.option("--fence", is_flag=True, help="Also upload the geofence and rally points.")
+@click.option("--fence-enable", is_flag=True,
+              help="With --fence: arm the fence on the vehicle (ArduPilot FENCE_ENABLE=1, PX4 GF_ACTION), read back.")
+@click.option("--fence-action", type=click.Choice(["rtl", "hold"]), default="rtl", show_default=True,
+              help="With --fence-enable: what a breach does.")
 @click.option("--start", is_flag=True, help="Arm and start the mission after the upload.")
 @click.option("--no-verify", is_flag=True, help="Do not read the mission back (success = the vehicle's ACK).")
 @click.option("--backend", type=click.Choice(["pymavlink", "mavsdk"]), default="pymavlink", show_default=True)
 @_builder_options
-@_link_options
+@link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
-               autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, method: str, seed: int,
-               timeout_s: float, retries: int, quiet: bool, **flags: Any) -> None:
+               serial: str | None, target_sysid: int | None, target_compid: int | None,
+               autopilot: str, fence: bool, fence_enable: bool, fence_action: str, start: bool, no_verify: bool,
+               backend: str, method: str, seed: int, timeout_s: float, retries: int, quiet: bool,
+               **flags: Any) -> None:
     """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
 
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
     """
     from dataclasses import replace
 
-    from mavsurv.link.address import from_options
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
-    addr = from_options(udp, udpin, tcp)
+    if fence_enable and not fence:
+        raise click.UsageError("--fence-enable needs --fence (the fence must be on the vehicle to be enabled)")
+    link_opts = {"udp": udp, "udpin": udpin, "tcp": tcp, "serial": serial, "target_sysid": target_sysid,
+                 "target_compid": target_compid}
+    addr = address(link_opts)
+    if backend == "mavsdk" and (addr.kind == "serial" or addr.ipv6 or target_sysid is not None):
+        raise click.UsageError("--serial, IPv6 addresses and --target-sysid work with --backend pymavlink only")
     route = None
     if grid is not None:
         # Check the builder flags before learning; the numbering follows the vehicle once connected.
@@ -119,15 +108,13 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         from mavsurv.mission import formats
 
         mission = formats.read(str(mission_file))
-    params = _params(timeout_s, retries)
+    params = link_params(timeout_s, retries)
     if backend == "mavsdk":
         from mavsurv.link.mavsdk_backend import MavsdkLink
 
         link: Any = MavsdkLink.connect(addr, timeout_s=timeout_s, params=params)
     else:
-        from mavsurv.link.vehicle_link import VehicleLink
-
-        link = VehicleLink.connect(addr, timeout_s=timeout_s, params=params)
+        link = open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet)
     with link:
         flavour = link.autopilot if autopilot == "auto" else autopilot
         if route is not None:
@@ -138,30 +125,39 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
         with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
+        fenced = ""
+        if fence_enable:
+            from mavsurv.link.vehicle_commands import enable_fence
+
+            if backend == "mavsdk":
+                raise click.UsageError("--fence-enable works with --backend pymavlink only")
+            got = enable_fence(link, fence_action)
+            fenced = "; fence enabled (" + ", ".join(f"{k}={v:g}" for k, v in got.items()) + ")"
         started = ""
         if start:
             link.start(arm_timeout_s=timeout_s, status=lambda m: click.echo(f"mavsurv: {m}", err=True))
             started = "; armed and started"
-    click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{started}")
+    click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{fenced}{started}")
 
 
 @main.command("download")
-@_address_options
+@address_options
 @click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False),
               help="Write here; format from the suffix (.plan, .waypoints, .geojson, .kml).")
 @click.option("--fence", is_flag=True, help="Also download the geofence and rally points.")
-@_link_options
-def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: str, fence: bool,
+@link_options
+def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str | None,
+                 target_sysid: int | None, target_compid: int | None, output: str, fence: bool,
                  timeout_s: float, retries: int, quiet: bool) -> None:
     """Download the vehicle's mission into a file (written atomically)."""
     from dataclasses import replace
 
-    from mavsurv.link.address import from_options
-    from mavsurv.link.vehicle_link import VehicleLink
     from mavsurv.mission import formats
 
-    addr = from_options(udp, udpin, tcp)
-    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link, \
+    link_opts = {"udp": udp, "udpin": udpin, "tcp": tcp, "serial": serial, "target_sysid": target_sysid,
+                 "target_compid": target_compid}
+    addr = address(link_opts)
+    with open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet) as link, \
             Progress("downloading", 1, quiet) as bar:
         mission = link.download(fence=fence, progress=None if bar.quiet else bar)
     mission = replace(mission, name=Path(output).stem)
@@ -171,17 +167,16 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
 
 
 @main.command("clear")
-@_address_options
-@_link_options
-def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: float, retries: int,
+@address_options
+@link_options
+def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str | None,
+              target_sysid: int | None, target_compid: int | None, timeout_s: float, retries: int,
               quiet: bool) -> None:
     """Clear the vehicle's mission, geofence and rally points."""
-    from mavsurv.link.address import from_options
-    from mavsurv.link.vehicle_link import VehicleLink
-
-    del quiet
-    addr = from_options(udp, udpin, tcp)
-    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link:
+    link_opts = {"udp": udp, "udpin": udpin, "tcp": tcp, "serial": serial, "target_sysid": target_sysid,
+                 "target_compid": target_compid}
+    addr = address(link_opts)
+    with open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet) as link:
         link.clear()
     click.echo(f"cleared mission, fence and rally points at {addr}")
 

@@ -98,6 +98,7 @@ PX4_PARAMS = (
     ParamSpec("MPC_ACC_HOR", "limit:accel_m_s2"),
     ParamSpec("MPC_Z_V_AUTO_UP", "limit:climb_m_s"),
     ParamSpec("MPC_Z_V_AUTO_DN", "limit:descend_m_s"),
+    ParamSpec("GF_ACTION", "fence:GF_ACTION"),
 )
 ARDUPILOT_PARAMS = (
     ParamSpec("WPNAV_SPEED", "cruise_speed_m_s", 100.0),
@@ -108,6 +109,8 @@ ARDUPILOT_PARAMS = (
     ParamSpec("WPNAV_ACCEL", "limit:accel_m_s2", 100.0),
     ParamSpec("WPNAV_SPEED_UP", "limit:climb_m_s", 100.0),
     ParamSpec("WPNAV_SPEED_DN", "limit:descend_m_s", 100.0),
+    ParamSpec("FENCE_ENABLE", "fence:FENCE_ENABLE"),
+    ParamSpec("FENCE_ACTION", "fence:FENCE_ACTION"),
 )
 
 
@@ -134,6 +137,8 @@ class Params:
     def set(self, name: str, value: float) -> bool:
         """Set by name; False for an unknown name or a value that is not positive and finite."""
         i = self._index.get(name)
+        if i is not None and self.specs[i].target.startswith("fence:"):  # small integers, 0 allowed
+            return self.nav.geofence.set_param(self.specs[i].target[6:], value)
         if i is None or not (math.isfinite(value) and value > 0):
             return False
         spec = self.specs[i]
@@ -145,6 +150,8 @@ class Params:
         return True
 
     def _read(self, target: str) -> float:
+        if target.startswith("fence:"):
+            return self.nav.geofence.params[target[6:]]
         if target.startswith("limit:"):
             return float(getattr(self.nav.limits, target[6:]))
         return float(getattr(self.nav.params, target))

@@ -65,6 +65,8 @@ def _do_instant(nav: MissionCursor, it: MissionItem) -> None:
         return
     if it.command == MavCmd.DO_CHANGE_SPEED:
         nav.change_speed(it.param2)
+    if it.command == MavCmd.DO_FENCE_ENABLE and nav.flavour == "ardupilot":  # p1 1 on, 0 off (AP_Mission)
+        nav.geofence.set_param("FENCE_ENABLE", 1.0 if it.param1 == 1 else 0.0)
     roi = nav.pos_of(it) if it.command == MavCmd.DO_SET_ROI_LOCATION else None
     if nav.payload.run(it, roi, (nav.body.e_m, nav.body.n_m, nav.body.u_m)):
         nav.events.extend(nav.payload.events)  # photos taken: CAMERA_IMAGE_CAPTURED for the socket layer

@@ -175,6 +175,8 @@ class Dispatcher:
             if isinstance(r, proto.Changed):
                 if r.mission_type == 0:
                     emu.nav.set_mission(emu.server.plan(0))
+                elif r.mission_type == 1:
+                    emu.nav.geofence.set_items(emu.server.plan(1), emu.nav.geo)
                 emu.log_event("plan_changed", mission_type=r.mission_type, count=len(emu.server.plan(r.mission_type)))
                 continue
             key: tuple[Addr, int, int] = r.peer  # type: ignore[assignment]  # as built by _key()

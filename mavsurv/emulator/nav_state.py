@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from mavsurv.emulator.dynamics import Body
+from mavsurv.emulator.geofence import Geofence
 from mavsurv.emulator.payload import Captured, Payload
 from mavsurv.emulator.protocol import Note
 from mavsurv.mission.items import MissionItem
@@ -87,6 +88,7 @@ class MissionCursor(Protocol):
     sim_time_s: float
     speed_m_s: float | None
     payload: Payload
+    geofence: Geofence
     events: list[Event]
 
     @property

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, replace
 
 from mavsurv.emulator.dynamics import Body, Geo, Limits, step
 from mavsurv.emulator.execution import mission_target
+from mavsurv.emulator.geofence import CRITICAL, Geofence
 from mavsurv.emulator.manoeuvres import Manoeuvres
 from mavsurv.emulator.modes import BOOT_MODE, MODE_FOR, Behaviour, behaviour_of
 from mavsurv.emulator.nav_state import (
@@ -83,6 +84,7 @@ class Navigator(Manoeuvres):
     jumps: dict[int, int] = field(default_factory=dict)
     leg: Leg = field(default_factory=Leg)
     payload: Payload = field(default_factory=Payload)
+    geofence: Geofence = field(init=False)
     _hold_at: tuple[float, float, float] | None = None
     _takeoff_to: float | None = None
     _land_cache: tuple[tuple[Limits, float], Limits] | None = None
@@ -92,6 +94,7 @@ class Navigator(Manoeuvres):
             raise ValueError(f"flavour={self.flavour!r} not understood.")
         if not self.mode:
             self.mode = BOOT_MODE[self.flavour]
+        self.geofence = Geofence(self.flavour)
         self.current_seq = self.first_seq
 
     # ----------------------------------------------------------- queries
@@ -301,10 +304,19 @@ class Navigator(Manoeuvres):
         if self.leg.phase in ("descend", "land") or self.behaviour is Behaviour.LAND:
             limits = self._landing_limits()
         self.body = step(self.body, target, speed, dt_s, limits)
+        if text := self.geofence.check(self.body.e_m, self.body.n_m, self.armed and not self.landed):
+            self.fence_breach(text)
         if self.landed != was_landed:
             self.events.append(StateChanged("landed", str(self.landed)))
             if self.landed and self.armed and self.leg.phase in ("descend", "land"):
                 self.touchdown()
+
+    def fence_breach(self, text: str) -> None:
+        """The geofence was breached: say so (critical) and take its action (emulator/geofence.py)."""
+        self.note(text, CRITICAL, "fence_breach")
+        act = self.geofence.action
+        if act is not None:
+            self._enter_mode(MODE_FOR[self.flavour][act])
 
     # ------------------------------------------------------------ internals
     def _landing_limits(self) -> Limits:

@@ -176,7 +176,7 @@ class Emulator:
         if self.log_path is not None:
             self.log_path.parent.mkdir(parents=True, exist_ok=True)
             log = self.log_path.open("a", encoding="utf-8")
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock = socket.socket(socket.AF_INET6 if ":" in self.host else socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.bind((self.host, self._req_port))
         except OSError:
@@ -237,8 +237,8 @@ class Emulator:
 
     @property
     def address(self) -> str:
-        """``HOST:PORT`` for clients (``udpout:`` + this)."""
-        return f"{self.host}:{self.port}"
+        """``HOST:PORT`` (``[HOST]:PORT`` for IPv6) for clients (``udpout:`` + this)."""
+        return f"[{self.host}]:{self.port}" if ":" in self.host else f"{self.host}:{self.port}"
 
     def mission(self, mission_type: int = 0) -> tuple[MissionItem, ...]:
         """The stored items of one plan type, as on the wire (ArduPilot: home at seq 0)."""

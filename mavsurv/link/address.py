@@ -8,6 +8,10 @@ Three forms, named from *our* side of the link:
   ``udpin:``; e.g. a vehicle or MAVProxy ``--out udp:...`` that streams to 14550).
   HOST defaults to ``0.0.0.0``.
 * ``--tcp HOST:PORT``: we connect to a TCP server (ArduPilot SITL's 5760).
+* ``--serial DEVICE[:BAUD]``: a serial port (telemetry radio, USB), 57600 baud by default.
+
+IPv6 addresses go in brackets, ``--udp [::1]:14550`` (UDP only: pymavlink's
+own UDP and TCP links are IPv4, so :mod:`mavsurv.wire.udp6` carries UDP over IPv6).
 
 A malformed address raises :class:`~mavsurv.errors.AddressError` (exit code 2).
 
@@ -15,10 +19,15 @@ A malformed address raises :class:`~mavsurv.errors.AddressError` (exit code 2).
 'udpout:127.0.0.1:14540'
 >>> parse_address("udpin", "14550").url
 'udpin:0.0.0.0:14550'
+>>> str(parse_address("udp", "[::1]:14550"))
+'udp [::1]:14550'
+>>> parse_address("serial", "/dev/ttyUSB0:115200").url
+'/dev/ttyUSB0'
 """
 
 from __future__ import annotations
 
+import ipaddress
 import re
 import socket
 from dataclasses import dataclass
@@ -26,14 +35,17 @@ from typing import Literal
 
 from mavsurv.errors import AddressError
 
-Kind = Literal["udp", "udpin", "tcp"]
-KINDS: tuple[str, ...] = ("udp", "udpin", "tcp")
+Kind = Literal["udp", "udpin", "tcp", "serial"]
+KINDS: tuple[str, ...] = ("udp", "udpin", "tcp", "serial")
+DEFAULT_BAUD = 57600
+"""Serial speed when ``--serial`` gives none (SiK telemetry radios' default)."""
+BAUDS = (1200, 2400, 4800, 9600, 19200, 38400, 57600, 111100, 115200, 230400, 256000, 460800, 500000, 921600,
+         1000000, 1500000, 2000000)
 
 _URL_SCHEME = {"udp": "udpout", "udpin": "udpin", "tcp": "tcp"}
 _SCHEME_KIND = {"udpout": "udp", "udpin": "udpin", "tcp": "tcp", "udp": "udpin"}
 
-# A host name (RFC 1123 labels) or a dotted IPv4 address; IPv6 is not offered
-# because pymavlink's "host:port" splitting cannot carry it.
+# A host name (RFC 1123 labels), a dotted IPv4 address, or (in brackets) an IPv6 address.
 _LABEL = r"[A-Za-z0-9](?:[A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
 _HOST_RE = re.compile(rf"^(?=.{{1,253}}$){_LABEL}(?:\.{_LABEL})*$")
 _IPV4_RE = re.compile(r"^\d{1,3}(?:\.\d{1,3}){3}$")
@@ -44,10 +56,10 @@ class Address:
     """A vehicle address.
 
     Args:
-        kind: ``"udp"`` (we send to a listening vehicle), ``"udpin"`` (we listen)
-            or ``"tcp"`` (we connect).
-        host: host name or IPv4 address.
-        port: port number, 1..65535.
+        kind: ``"udp"`` (we send to a listening vehicle), ``"udpin"`` (we listen),
+            ``"tcp"`` (we connect) or ``"serial"``.
+        host: host name, IPv4 or IPv6 address (no brackets); for ``serial`` the device path.
+        port: port number, 1..65535; for ``serial`` the baud rate.
     """
 
     kind: Kind
@@ -57,20 +69,43 @@ class Address:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"address kind {self.kind!r} not understood.")
+        if self.kind == "serial":
+            if not self.host or self.port not in BAUDS:
+                raise ValueError(f"serial device {self.host!r} at {self.port} baud not understood.")
+            return
         if not 1 <= self.port <= 65535:
             raise ValueError(f"port {self.port} not understood.")
         _check_host(self.host, f"{self.kind} address")
 
     @property
+    def ipv6(self) -> bool:
+        """Whether the host is an IPv6 address."""
+        return self.kind != "serial" and ":" in self.host
+
+    @property
     def url(self) -> str:
-        """The pymavlink connection string, e.g. ``udpout:127.0.0.1:14540``."""
-        return f"{_URL_SCHEME[self.kind]}:{self.host}:{self.port}"
+        """The pymavlink connection string, e.g. ``udpout:127.0.0.1:14540`` (for serial: the device)."""
+        if self.kind == "serial":
+            return self.host
+        return f"{_URL_SCHEME[self.kind]}:{self._hostport}"
+
+    @property
+    def _hostport(self) -> str:
+        return f"[{self.host}]:{self.port}" if self.ipv6 else f"{self.host}:{self.port}"
 
     def __str__(self) -> str:
-        return f"{self.kind} {self.host}:{self.port}"
+        if self.kind == "serial":
+            return f"serial {self.host} at {self.port} baud"
+        return f"{self.kind} {self._hostport}"
 
 
 def _check_host(host: str, what: str) -> None:
+    if ":" in host:
+        try:
+            ipaddress.IPv6Address(host)
+        except ValueError:
+            raise AddressError(f"{what}: {host!r} is not a valid IPv6 address") from None
+        return
     if _IPV4_RE.match(host):
         if any(int(part) > 255 for part in host.split(".")):
             raise AddressError(f"{what}: {host!r} is not a valid IPv4 address")
@@ -107,11 +142,24 @@ def parse_address(kind: str, text: str) -> Address:
     raw = text.strip()
     if not raw:
         raise AddressError(f"{what}: empty address (expected HOST:PORT)")
+    if kind == "serial":
+        return _parse_serial(raw, text)
+    if raw.startswith("["):
+        host6, sep, rest = raw[1:].partition("]")
+        if not sep or not rest.startswith(":"):
+            raise AddressError(f"{what} {text!r}: expected [IPV6]:PORT")
+        if kind == "tcp":
+            raise AddressError(f"{what} {text!r}: IPv6 is offered for UDP only (pymavlink's TCP link is IPv4)")
+        port = _parse_port(rest[1:], what, text)
+        _check_host(host6, f"{what} {text!r}")
+        return Address(kind=kind, host=host6, port=port)  # type: ignore[arg-type]
     if ":" not in raw:
         if kind == "udpin":
             return Address(kind="udpin", host="0.0.0.0", port=_parse_port(raw, what, text))
         raise AddressError(f"{what} {text!r}: expected HOST:PORT")
     host, _, port_text = raw.rpartition(":")
+    if ":" in host:
+        raise AddressError(f"{what} {text!r}: write an IPv6 address in brackets, e.g. [::1]:14550")
     if not host:
         if kind == "udpin":
             host = "0.0.0.0"
@@ -120,6 +168,20 @@ def parse_address(kind: str, text: str) -> Address:
     port = _parse_port(port_text, what, text)
     _check_host(host, f"{what} {text!r}")
     return Address(kind=kind, host=host, port=port)  # type: ignore[arg-type]
+
+
+def _parse_serial(raw: str, text: str) -> Address:
+    device, sep, baud_text = raw.rpartition(":")
+    if not sep or not baud_text.isdigit():
+        device, baud = raw, DEFAULT_BAUD
+    else:
+        baud = int(baud_text)
+        if baud not in BAUDS:
+            raise AddressError(f"--serial {text!r}: {baud} baud is not a standard rate "
+                               f"({', '.join(map(str, BAUDS))})")
+    if not device:
+        raise AddressError(f"--serial {text!r}: missing device (expected DEVICE[:BAUD], e.g. /dev/ttyUSB0:57600)")
+    return Address(kind="serial", host=device, port=baud)
 
 
 def parse_url(url: str) -> Address:
@@ -134,15 +196,16 @@ def parse_url(url: str) -> Address:
     return parse_address(_SCHEME_KIND[scheme], rest)
 
 
-def from_options(udp: str | None, udpin: str | None, tcp: str | None) -> Address:
+def from_options(udp: str | None, udpin: str | None, tcp: str | None, serial: str | None = None) -> Address:
     """The one address given by the mutually exclusive CLI options.
 
     Raises:
         AddressError: none or more than one was given, or the one given is malformed.
     """
-    given = [(k, v) for k, v in (("udp", udp), ("udpin", udpin), ("tcp", tcp)) if v is not None]
+    given = [(k, v) for k, v in (("udp", udp), ("udpin", udpin), ("tcp", tcp), ("serial", serial)) if v is not None]
     if not given:
-        raise AddressError("no vehicle address: give one of --udp HOST:PORT, --udpin [HOST:]PORT, --tcp HOST:PORT")
+        raise AddressError("no vehicle address: give one of --udp HOST:PORT, --udpin [HOST:]PORT, --tcp HOST:PORT, "
+                           "--serial DEVICE[:BAUD]")
     if len(given) > 1:
         raise AddressError(f"give only one vehicle address, got {', '.join('--' + k for k, _ in given)}")
     kind, text = given[0]
@@ -155,7 +218,13 @@ def resolve(address: Address) -> Address:
     Raises:
         AddressError: the host name does not resolve.
     """
-    if _IPV4_RE.match(address.host):
+    if address.kind == "serial":
+        import os
+
+        if not os.path.exists(address.host):
+            raise AddressError(f"--serial {address.host}: no such device")
+        return address
+    if _IPV4_RE.match(address.host) or address.ipv6:
         return address
     try:
         socket.getaddrinfo(address.host, address.port, family=socket.AF_INET)

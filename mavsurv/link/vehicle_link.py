@@ -22,11 +22,12 @@ own HEARTBEAT once a second, which also makes a ``udpout:`` peer learn our addre
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from mavsurv.errors import LinkError, LinkTimeout, MissionRejected, VerifyError
+from mavsurv.errors import InputError, LinkError, LinkTimeout, MissionRejected, VerifyError
 from mavsurv.link.address import Address, parse_url
 from mavsurv.link.commands import HOME_TIMEOUT_S, CommandLink
 from mavsurv.link.records import (
@@ -44,6 +45,7 @@ from mavsurv.link.verify import mission_differences
 from mavsurv.mission.items import MavMissionResult, Mission, MissionItem, MissionType
 from mavsurv.wire import frames
 from mavsurv.wire.dialect import mavlink, mavutil
+from mavsurv.wire.udp6 import udp6_connection
 
 log = logging.getLogger(__name__)
 
@@ -72,6 +74,10 @@ class VehicleLink(CommandLink):
         params: LinkParams | None = None,
         source_system: int = GCS_SYSTEM_ID,
         source_component: int = GCS_COMPONENT_ID,
+        target_sysid: int | None = None,
+        target_compid: int | None = None,
+        discover_s: float = 0.0,
+        status: Callable[[str], None] | None = None,
     ) -> VehicleLink:
         """Open the link and wait for the vehicle's HEARTBEAT.
 
@@ -81,23 +87,39 @@ class VehicleLink(CommandLink):
             params: protocol timeouts and retries.
             source_system: our sysid.
             source_component: our compid.
+            target_sysid: talk to this vehicle only (None: the one heard).
+            target_compid: and to this component of it (None: its autopilot).
+            discover_s: without a target, listen this long after the first vehicle HEARTBEAT
+                for others (a vehicle sends one a second); several heard is an error.
+            status: told "waiting for a heartbeat from ADDRESS..." when none came in the first 0.5 s.
 
         Raises:
+            InputError: several vehicles answered and no target was given (the message lists them).
             AddressError: the URL is malformed.
             LinkError: the port cannot be opened or connected.
             LinkTimeout: no vehicle HEARTBEAT within ``timeout_s`` (message names the address).
         """
         addr = url if isinstance(url, Address) else parse_url(url)
+        for label, ident in (("--target-sysid", target_sysid), ("--target-compid", target_compid)):
+            if ident is not None and not 1 <= ident <= 255:
+                raise InputError(f"{label} {ident} not understood (1..255)")
         try:
-            conn = mavutil.mavlink_connection(
-                addr.url, source_system=source_system, source_component=source_component,
-                retries=1, autoreconnect=False,
-            )
+            if addr.ipv6:
+                conn = udp6_connection(addr.host, addr.port, listen=addr.kind == "udpin",
+                                       source_system=source_system, source_component=source_component)
+            elif addr.kind == "serial":
+                conn = mavutil.mavlink_connection(addr.host, baud=addr.port, source_system=source_system,
+                                                  source_component=source_component, autoreconnect=False)
+            else:
+                conn = mavutil.mavlink_connection(
+                    addr.url, source_system=source_system, source_component=source_component,
+                    retries=1, autoreconnect=False,
+                )
         except OSError as exc:
             raise LinkError(f"cannot open {addr}: {exc.strerror or exc}") from None
         link = cls(conn, str(addr), params or LinkParams())
         try:
-            link._wait_vehicle(timeout_s)
+            link._wait_vehicle(timeout_s, target_sysid, target_compid, discover_s, status)
         except BaseException:
             link.close()
             raise
@@ -109,23 +131,51 @@ class VehicleLink(CommandLink):
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _wait_vehicle(self, timeout_s: float) -> None:
+    def _wait_vehicle(self, timeout_s: float, sysid: int | None = None, compid: int | None = None,
+                      discover_s: float = 0.0, status: Callable[[str], None] | None = None) -> None:
         deadline = time.monotonic() + timeout_s
+        announce_at = time.monotonic() + 0.5 if status is not None else math.inf
+        heard: dict[tuple[int, int], Any] = {}
+        chosen: Any = None
         while True:
-            msg = self._recv(deadline, frozenset({"HEARTBEAT"}))
+            msg = self._recv(min(deadline, announce_at), frozenset({"HEARTBEAT"}))
+            if msg is None and chosen is None and time.monotonic() < deadline and announce_at < math.inf:
+                announce_at = math.inf
+                if status is not None:
+                    status(f"waiting for a heartbeat from {self.address}…")
+                continue
             if msg is None:
-                raise LinkTimeout("heartbeat", self.address, detail=f"no vehicle HEARTBEAT in {timeout_s:g} s")
+                if chosen is not None:
+                    break  # the discovery window ran to its end
+                which = "" if sysid is None else f" from sysid {sysid}"
+                which += "" if compid is None else f" compid {compid}"
+                others = f"; heard only {_vehicle_list(heard)}" if heard else ""
+                raise LinkTimeout("heartbeat", self.address,
+                                  detail=f"no vehicle HEARTBEAT{which} in {timeout_s:g} s{others}")
             # Skip other ground stations, cameras etc.: only an autopilot carries a mission.
             if msg.type == mavlink.MAV_TYPE_GCS or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
                 continue
-            self.target_system = msg.get_srcSystem()
-            self.target_component = msg.get_srcComponent()
-            self.autopilot_id = msg.autopilot
-            self.autopilot = AUTOPILOT_NAMES.get(msg.autopilot, "generic")
-            self._note_heartbeat(msg)
-            self._conn.target_system = self.target_system
-            self._conn.target_component = self.target_component
-            return
+            key = (msg.get_srcSystem(), msg.get_srcComponent())
+            heard[key] = msg
+            if (sysid is not None and key[0] != sysid) or (compid is not None and key[1] != compid):
+                continue
+            if sysid is not None or discover_s <= 0:
+                chosen = msg
+                break
+            if chosen is None:
+                chosen = msg
+                deadline = min(deadline, time.monotonic() + discover_s)
+        if sysid is None and len(heard) > 1:
+            raise InputError(f"{len(heard)} vehicles heard at {self.address}: {_vehicle_list(heard)}; "
+                             "choose one with --target-sysid (and --target-compid)")
+        msg = chosen
+        self.target_system = msg.get_srcSystem()
+        self.target_component = msg.get_srcComponent()
+        self.autopilot_id = msg.autopilot
+        self.autopilot = AUTOPILOT_NAMES.get(msg.autopilot, "generic")
+        self._note_heartbeat(msg)
+        self._conn.target_system = self.target_system
+        self._conn.target_component = self.target_component
 
     def _encode_item(self, it: MissionItem) -> Any:
         return self._conn.mav.mission_item_int_encode(**self._ids(), **it.wire_fields())
@@ -373,3 +423,9 @@ class VehicleLink(CommandLink):
                 raise MissionRejected(result_name(msg.type), op)
         raise LinkTimeout(op, self.address, detail="no MISSION_ACK")
 
+
+
+def _vehicle_list(heard: dict[tuple[int, int], Any]) -> str:
+    """``sysid 1 compid 1 (px4), sysid 2 compid 1 (ardupilot)``."""
+    return ", ".join(f"sysid {s} compid {c} ({AUTOPILOT_NAMES.get(m.autopilot, 'generic')})"
+                     for (s, c), m in sorted(heard.items()))

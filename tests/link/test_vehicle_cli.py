@@ -124,11 +124,13 @@ def test_nack_is_one_line_with_the_result_name(emulator, make_mission, tmp_path)
 def test_fly_grid_json(tmp_path) -> None:
     out = tmp_path / "out"
     res = _invoke("fly", "--grid", str(PAPER), "--method", "exact", "--speedup", "50", "--json",
-                  "--out", str(out))
+                  "--camera", "photo", "--out", str(out))
     assert res.exit_code == 0, res.stderr
     doc = json.loads(res.stdout)
-    assert set(doc) == {"flight_time_s", "distance_m", "items_reached", "targets"}
+    assert set(doc) == {"flight_time_s", "distance_m", "items_reached", "targets", "photos_elsewhere"}
     assert set(doc["targets"]) == {"gate", "yard", "tower"}
+    assert [doc["targets"][n]["photos"] for n in ("gate", "yard", "tower")] == [1, 1, 1]
+    assert doc["photos_elsewhere"] == 0
     firsts = [doc["targets"][n]["first_visit_s"] for n in ("gate", "yard", "tower")]
     assert all(f is not None for f in firsts) and firsts == sorted(firsts)
     assert sorted(p.name for p in out.iterdir()) == ["paper-6x6-flight.png", "paper-6x6-track.geojson"]

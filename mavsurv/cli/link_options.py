@@ -1,0 +1,73 @@
+"""The vehicle-address and link options shared by every command that talks to a vehicle, and opening the link.
+
+``--udp``/``--udpin``/``--tcp``/``--serial`` (one of them), ``--target-sysid``/``--target-compid``
+(pick one vehicle when several are heard), ``--timeout-s``, ``--retries``, ``-q``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from mavsurv.cli.common import FiniteFloat
+
+#: Without --target-sysid, listen this long after the first vehicle HEARTBEAT for others
+#: (vehicles send one a second), so that a second vehicle on the link is noticed.
+DISCOVER_S = 1.2
+
+
+def address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``--udp``, ``--udpin``, ``--tcp``, ``--serial``, ``--target-sysid``, ``--target-compid``."""
+    fn = click.option("--target-compid", type=click.IntRange(1, 255), default=None,
+                      help="With --target-sysid: the vehicle component to talk to (default: its autopilot).")(fn)
+    fn = click.option("--target-sysid", type=click.IntRange(1, 255), default=None,
+                      help="Talk to the vehicle with this MAVLink system id (needed when several are heard).")(fn)
+    fn = click.option("--serial", metavar="DEVICE[:BAUD]",
+                      help="A serial port: telemetry radio or USB (e.g. /dev/ttyUSB0:57600; default 57600 baud).")(fn)
+    fn = click.option("--tcp", metavar="HOST:PORT",
+                      help="Connect to a TCP server (ArduPilot SITL: 127.0.0.1:5760).")(fn)
+    fn = click.option("--udpin", metavar="[HOST:]PORT",
+                      help="Listen for a vehicle that sends to us (PX4 SITL: 14540; sim_vehicle.py: 14550).")(fn)
+    return click.option("--udp", metavar="HOST:PORT",
+                        help="Send to a vehicle that listens (mavsurv emulate; IPv6 as [::1]:14550).")(fn)
+
+
+def link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``-q``, ``--retries``, ``--timeout-s``."""
+    fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar or waiting message.")(fn)
+    fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
+                      help="Re-sends of one protocol message before giving up.")(fn)
+    return click.option("--timeout-s", default=15.0, show_default=True, type=FiniteFloat(0.1, 3600),
+                        help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
+
+
+def link_params(timeout_s: float, retries: int) -> Any:
+    """LinkParams for the CLI's ``--timeout-s``/``--retries``."""
+    from mavsurv.link.records import LinkParams
+
+    return LinkParams(retries=retries, ready_timeout_s=min(timeout_s, 10.0))
+
+
+def address(opts: dict[str, Any]) -> Any:
+    """The one Address given by the options (AddressError otherwise)."""
+    from mavsurv.link.address import from_options
+
+    return from_options(opts.get("udp"), opts.get("udpin"), opts.get("tcp"), opts.get("serial"))
+
+
+def say(quiet: bool) -> Callable[[str], None] | None:
+    """A status printer on stderr (``mavsurv: ...``), or None when quiet."""
+    return None if quiet else (lambda m: click.echo(f"mavsurv: {m}", err=True))
+
+
+def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int, quiet: bool) -> Any:
+    """Connect a VehicleLink to ``addr`` with the target and link options, saying that it waits."""
+    from mavsurv.link.vehicle_link import VehicleLink
+
+    return VehicleLink.connect(
+        addr, timeout_s=timeout_s, params=link_params(timeout_s, retries),
+        target_sysid=opts.get("target_sysid"), target_compid=opts.get("target_compid"),
+        discover_s=0.0 if opts.get("target_sysid") is not None else DISCOVER_S, status=say(quiet),
+    )
