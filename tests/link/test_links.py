@@ -130,3 +130,32 @@ def test_waiting_message_while_no_vehicle_answers() -> None:
     lines = res.stderr.splitlines()
     assert lines[0] == f"mavsurv: waiting for a heartbeat from udp 127.0.0.1:{port}…"
     assert lines[-1].startswith("mavsurv: error: timeout during heartbeat")
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+@pytest.mark.parametrize("camera", ["none", "roi", "photo", "video"])
+def test_plan_upload_verify_start_and_fly_every_camera(emulator, autopilot, camera, tmp_path) -> None:
+    """The whole path from the CLI on a vehicle that refuses to arm for its first second."""
+    import json
+    from pathlib import Path
+
+    paper = Path(__file__).resolve().parents[2] / "missions" / "paper-6x6.yaml"
+    log = tmp_path / "emu.jsonl"
+    from mavsurv.survey.survey_map import SurveyMap
+
+    smap = SurveyMap.from_yaml(paper)
+    lat, lon = smap.grid.cell_to_latlon(smap.start)
+    with emulator(autopilot=autopilot, speedup=60, prearm_s=1.0, home=(lat, lon, smap.grid.alt_m),
+                  log_path=log) as emu:
+        res = _invoke("upload", "--grid", str(paper), "--method", "exact", "--camera", camera,
+                      "--udp", emu.address, "--start", "--timeout-s", "20", "-q")
+        assert res.exit_code == 0, res.stderr
+        assert "verified" in res.stdout and "armed and started" in res.stdout
+        s = emu.wait_until(lambda s: s.mission_finished and s.landed and not s.armed, timeout_s=60)
+        stored = [it.command for it in emu.mission()]
+    assert s.photos == (3 if camera == "photo" else 0)
+    rois = stored.count(195)
+    assert rois == (0 if camera == "none" else 3) and stored.count(197) == rois
+    assert (2500 in stored, 2501 in stored) == ((camera == "video",) * 2)
+    events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
+    assert events.count("capture") == s.photos
