@@ -107,6 +107,10 @@ class _OneLineCommand(click.Command):
     "--log", "log_path", type=click.Path(dir_okay=False), default=None, help="Append a JSON-lines event log here."
 )
 @click.option("--duration-s", type=float, default=None, help="Stop after this many real seconds (default: Ctrl-C).")
+@click.option("--sysid", type=int, default=1, show_default=True,
+              help="MAVLink system id (give several vehicles on one link distinct ones).")
+@click.option("--serial", "serial_path", metavar="DEVICE", default=None,
+              help="Also serve this serial device or pty end (e.g. one end of a socat pty pair).")
 def emulate(
     udpin: str | None,
     udp: str | None,
@@ -124,8 +128,11 @@ def emulate(
     prearm_s: float,
     log_path: str | None,
     duration_s: float | None,
+    sysid: int,
+    serial_path: str | None,
 ) -> None:
-    """Run an emulated PX4 or ArduPilot quadcopter (sysid 1, compid 1) speaking MAVLink 2 over UDP."""
+    """Run an emulated PX4 or ArduPilot quadcopter (sysid 1 unless --sysid, compid 1) speaking MAVLink 2 over
+    UDP (and with --serial over a serial line too)."""
     from mavsurv.emulator import Emulator
     from mavsurv.link.address import parse_address
 
@@ -140,6 +147,8 @@ def emulate(
             raise InputError(f"--{name} {value}: expected a duration >= 0")
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"--duration-s {duration_s}: expected a duration > 0")
+    if not 1 <= sysid <= 255:
+        raise InputError(f"--sysid {sysid}: expected 1 .. 255")
     if not 1 <= capacity < 65535:
         raise InputError(f"--capacity {capacity}: expected 1 .. 65534")
     home = _home(home_text)
@@ -177,6 +186,7 @@ def emulate(
         remote=remote,
         busy_s=busy_s,
         prearm_s=prearm_s,
+        sysid=sysid,
     )
     if log_path is not None and Path(log_path).is_dir():
         raise InputError(f"--log {log_path}: is a directory")
@@ -191,16 +201,28 @@ def emulate(
             if exc.filename is not None:  # the log file
                 raise InputError(f"--log {log_path}: {exc.strerror or exc}") from None
             raise LinkError(f"cannot bind {host}:{port}: {exc.strerror or exc}") from None
+        bridge = None
+        if serial_path is not None:
+            from mavsurv.emulator.serial_bridge import SerialBridge
+
+            try:
+                bridge = SerialBridge.open(serial_path, ("::1" if ":" in host else "127.0.0.1", emu.port)).start()
+            except OSError as exc:
+                emu.stop()
+                raise InputError(f"--serial {serial_path}: {exc.strerror or exc}") from None
+            how = f"on serial {serial_path} (and UDP {emu.address})"
         try:
             if not how:
                 how = f"listening on {emu.address} (connect with udpout:{emu.address})"
             eff = emu.effective_speedup
             pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
-            click.echo(f"mavsurv emulate: {autopilot} vehicle sysid 1 {how}, {pace}; Ctrl-C stops", err=True)
+            click.echo(f"mavsurv emulate: {autopilot} vehicle sysid {sysid} {how}, {pace}; Ctrl-C stops", err=True)
             deadline = math.inf if duration_s is None else time.monotonic() + duration_s
             while not stop.is_set() and time.monotonic() < deadline:
                 stop.wait(min(0.2, max(0.0, deadline - time.monotonic())))
         finally:
+            if bridge is not None:
+                bridge.stop()
             emu.stop()
     finally:
         for sig, handler in previous.items():

@@ -211,7 +211,7 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
         # parse_mavlink_mission_item, inferred); ArduPilot flies them with terrain data.
         raise InputError(
             "--altitude-frame terrain is not supported by PX4 missions (no terrain frame); "
-            "use --autopilot ardupilot (it needs terrain data: TERRAIN_ENABLE=1) or --altitude-frame relative/amsl"
+            "use --autopilot ardupilot (which needs terrain data on board) or --altitude-frame relative or amsl"
         )
     frame = FRAME_OF[opts.altitude_frame]
     # AMSL: the map's ground altitude plus the height; relative and terrain: the height itself.

@@ -159,3 +159,45 @@ def test_plan_upload_verify_start_and_fly_every_camera(emulator, autopilot, came
     assert (2500 in stored, 2501 in stored) == ((camera == "video",) * 2)
     events = [json.loads(line)["event"] for line in log.read_text().splitlines()]
     assert events.count("capture") == s.photos
+
+
+def test_emulate_serves_a_serial_line_for_the_cli(tmp_path) -> None:
+    """``mavsurv emulate --serial`` on one pty, ``mavsurv status --serial`` on another, bytes relayed
+    between their master ends as socat would."""
+    import select
+    import subprocess
+    import sys
+    import threading
+
+    m1, s1 = os.openpty()
+    m2, s2 = os.openpty()
+    stop = threading.Event()
+
+    def relay() -> None:
+        while not stop.is_set():
+            ready, _, _ = select.select([m1, m2], [], [], 0.05)
+            for src, dst in ((m1, m2), (m2, m1)):
+                if src in ready:
+                    try:
+                        os.write(dst, os.read(src, 4096))
+                    except OSError:
+                        pass
+
+    t = threading.Thread(target=relay, daemon=True)
+    t.start()
+    proc = subprocess.Popen([sys.executable, "-m", "mavsurv", "emulate", "--autopilot", "ardupilot", "--sysid", "42",
+                             "--udpin", "127.0.0.1:0", "--serial", os.ttyname(s1), "--duration-s", "60"],
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        first = proc.stderr.readline()
+        assert f"ardupilot vehicle sysid 42 on serial {os.ttyname(s1)}" in first, first
+        res = _invoke("status", "--serial", os.ttyname(s2), "--target-sysid", "42", "-q")
+        assert res.exit_code == 0, res.stderr
+        assert "mode STABILIZE, disarmed (ardupilot)" in res.stdout
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+        stop.set()
+        t.join(timeout=2)
+        for fd in (m1, s1, m2, s2):
+            os.close(fd)
