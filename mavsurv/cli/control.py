@@ -66,7 +66,7 @@ def goto_item_cmd(seq: int, **opts: Any) -> None:
     """
     from mavsurv.link.vehicle_commands import goto_item
 
-    addr, link, got = _run(opts, lambda link: goto_item(link, seq))
+    addr, _link, got = _run(opts, lambda link: goto_item(link, seq))
     click.echo(f"current item {got} at {addr}")
 
 

@@ -132,7 +132,8 @@ def emulate(
     serial_path: str | None,
 ) -> None:
     """Run an emulated PX4 or ArduPilot quadcopter (sysid 1 unless --sysid, compid 1) speaking MAVLink 2 over
-    UDP (and with --serial over a serial line too)."""
+    UDP (and with --serial over a serial line too).
+    """
     from mavsurv.emulator import Emulator
     from mavsurv.link.address import parse_address
 

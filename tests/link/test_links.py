@@ -3,6 +3,7 @@ and the waiting message.  Real emulators, the real CLI."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
 
@@ -178,10 +179,8 @@ def test_emulate_serves_a_serial_line_for_the_cli(tmp_path) -> None:
             ready, _, _ = select.select([m1, m2], [], [], 0.05)
             for src, dst in ((m1, m2), (m2, m1)):
                 if src in ready:
-                    try:
+                    with contextlib.suppress(OSError):
                         os.write(dst, os.read(src, 4096))
-                    except OSError:
-                        pass
 
     t = threading.Thread(target=relay, daemon=True)
     t.start()
