@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 
 from mavsurv.emulator.dynamics import Geo
 from mavsurv.emulator.modes import Behaviour
-from mavsurv.mission.fence import split_polygons
 from mavsurv.mission.items import MavCmd, MissionItem
 
 #: STATUSTEXT severity MAV_SEVERITY_CRITICAL.
@@ -46,6 +45,19 @@ _ACTIONS: dict[str, dict[int, Behaviour | None]] = {
 
 Shape = tuple[str, bool, list[tuple[float, float]], float]
 """(kind "polygon" or "circle", inclusion, ENU vertices or [centre], radius m)."""
+
+
+def _shapes(items: tuple[MissionItem, ...]) -> list[tuple[int, list[MissionItem]]]:
+    """Group fence items: a polygon is ``param1`` consecutive vertices of one command, a circle one item."""
+    out: list[tuple[int, list[MissionItem]]] = []
+    k = 0
+    while k < len(items):
+        it = items[k]
+        polygon = it.command in (MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+        n = max(1, int(it.param1)) if polygon and math.isfinite(it.param1) else 1
+        out.append((it.command, list(items[k:k + n])))
+        k += n
+    return out
 
 
 def _in_polygon(e: float, n: float, pts: list[tuple[float, float]]) -> bool:
@@ -73,7 +85,7 @@ class Geofence:
     def set_items(self, items: tuple[MissionItem, ...], geo: Geo) -> None:
         """Store an uploaded fence (mission_type 1 items) as shapes in ENU metres."""
         shapes: list[Shape] = []
-        for cmd, group in split_polygons(items):
+        for cmd, group in _shapes(items):
             pts = [geo.to_enu(g.lat_deg, g.lon_deg) for g in group]
             if cmd in (MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION):
                 shapes.append(("polygon", cmd == MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, pts, 0.0))

@@ -22,7 +22,6 @@ own HEARTBEAT once a second, which also makes a ``udpout:`` peer learn our addre
 from __future__ import annotations
 
 import logging
-import math
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -30,6 +29,7 @@ from typing import Any
 from mavsurv.errors import InputError, LinkError, LinkTimeout, MissionRejected, VerifyError
 from mavsurv.link.address import Address, parse_url
 from mavsurv.link.commands import HOME_TIMEOUT_S, CommandLink
+from mavsurv.link.discovery import wait_for_vehicle
 from mavsurv.link.records import (
     AUTOPILOT_NAMES,
     GCS_COMPONENT_ID,
@@ -44,7 +44,7 @@ from mavsurv.link.records import (
 from mavsurv.link.verify import mission_differences
 from mavsurv.mission.items import MavMissionResult, Mission, MissionItem, MissionType
 from mavsurv.wire import frames
-from mavsurv.wire.dialect import mavlink, mavutil
+from mavsurv.wire.dialect import mavutil
 from mavsurv.wire.udp6 import udp6_connection
 
 log = logging.getLogger(__name__)
@@ -133,42 +133,7 @@ class VehicleLink(CommandLink):
 
     def _wait_vehicle(self, timeout_s: float, sysid: int | None = None, compid: int | None = None,
                       discover_s: float = 0.0, status: Callable[[str], None] | None = None) -> None:
-        deadline = time.monotonic() + timeout_s
-        announce_at = time.monotonic() + 0.5 if status is not None else math.inf
-        heard: dict[tuple[int, int], Any] = {}
-        chosen: Any = None
-        while True:
-            msg = self._recv(min(deadline, announce_at), frozenset({"HEARTBEAT"}))
-            if msg is None and chosen is None and time.monotonic() < deadline and announce_at < math.inf:
-                announce_at = math.inf
-                if status is not None:
-                    status(f"waiting for a heartbeat from {self.address}…")
-                continue
-            if msg is None:
-                if chosen is not None:
-                    break  # the discovery window ran to its end
-                which = "" if sysid is None else f" from sysid {sysid}"
-                which += "" if compid is None else f" compid {compid}"
-                others = f"; heard only {_vehicle_list(heard)}" if heard else ""
-                raise LinkTimeout("heartbeat", self.address,
-                                  detail=f"no vehicle HEARTBEAT{which} in {timeout_s:g} s{others}")
-            # Skip other ground stations, cameras etc.: only an autopilot carries a mission.
-            if msg.type == mavlink.MAV_TYPE_GCS or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
-                continue
-            key = (msg.get_srcSystem(), msg.get_srcComponent())
-            heard[key] = msg
-            if (sysid is not None and key[0] != sysid) or (compid is not None and key[1] != compid):
-                continue
-            if sysid is not None or discover_s <= 0:
-                chosen = msg
-                break
-            if chosen is None:
-                chosen = msg
-                deadline = min(deadline, time.monotonic() + discover_s)
-        if sysid is None and len(heard) > 1:
-            raise InputError(f"{len(heard)} vehicles heard at {self.address}: {_vehicle_list(heard)}; "
-                             "choose one with --target-sysid (and --target-compid)")
-        msg = chosen
+        msg = wait_for_vehicle(self, timeout_s, sysid=sysid, compid=compid, discover_s=discover_s, status=status)
         self.target_system = msg.get_srcSystem()
         self.target_component = msg.get_srcComponent()
         self.autopilot_id = msg.autopilot
@@ -424,8 +389,3 @@ class VehicleLink(CommandLink):
         raise LinkTimeout(op, self.address, detail="no MISSION_ACK")
 
 
-
-def _vehicle_list(heard: dict[tuple[int, int], Any]) -> str:
-    """``sysid 1 compid 1 (px4), sysid 2 compid 1 (ardupilot)``."""
-    return ", ".join(f"sysid {s} compid {c} ({AUTOPILOT_NAMES.get(m.autopilot, 'generic')})"
-                     for (s, c), m in sorted(heard.items()))

@@ -237,7 +237,7 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
         return len(items) - 1
 
     camera = opts.camera
-    gimbal = (payload.gimbal_pitch(opts.gimbal_pitch_deg, opts.gimbal_command)
+    gimbal = (payload.gimbal_pitch(opts.gimbal_pitch_deg, opts.gimbal_command, opts.autopilot)
               if opts.gimbal_pitch_deg is not None else None)
     photos = 0
     x0, y0 = pos(cells[0])

@@ -79,11 +79,13 @@ def video_stop() -> MissionItem:
     return _do(MavCmd.VIDEO_STOP_CAPTURE)
 
 
-def gimbal_pitch(pitch_deg: float, command: str = "manager") -> MissionItem:
+def gimbal_pitch(pitch_deg: float, command: str = "manager", autopilot: str = "px4") -> MissionItem:
     """Point the gimbal ``pitch_deg`` (negative = down), yaw straight ahead.
 
-    ``manager``: DO_GIMBAL_MANAGER_PITCHYAW (1000), rates NaN (autopilot default),
-    flags 0 (yaw follows the vehicle), gimbal id 0 (primary).  ``mount``:
+    ``manager``: DO_GIMBAL_MANAGER_PITCHYAW (1000), flags 0 (yaw follows the
+    vehicle), gimbal id 0 (primary); rates NaN ("use the default", common.xml) on
+    PX4, 0 on ArduPilot, which refuses NaN in any param of this command
+    (``AP_Mission::sanity_check_params``; with the angles given it does not use the rates).  ``mount``:
     DO_MOUNT_CONTROL (205, for ArduPilot before the gimbal manager), p1 pitch,
     p2 roll 0, p3 yaw 0, p7 MAV_MOUNT_MODE_MAVLINK_TARGETING.
     """
@@ -93,4 +95,5 @@ def gimbal_pitch(pitch_deg: float, command: str = "manager") -> MissionItem:
         return _do(MavCmd.DO_MOUNT_CONTROL, param1=pitch_deg, z=float(MOUNT_MODE_MAVLINK_TARGETING))
     if command != "manager":
         raise ValueError(f"gimbal command {command!r} not understood (manager or mount).")
-    return _do(MavCmd.DO_GIMBAL_MANAGER_PITCHYAW, param1=pitch_deg, param2=0.0, param3=math.nan, param4=math.nan)
+    rate = 0.0 if autopilot == "ardupilot" else math.nan
+    return _do(MavCmd.DO_GIMBAL_MANAGER_PITCHYAW, param1=pitch_deg, param2=0.0, param3=rate, param4=rate)

@@ -40,7 +40,10 @@ def test_good_addresses_map_to_pymavlink_urls(kind: str, text: str, url: str) ->
         ("tcp", "bad host:5760", "not a valid host"),
         ("tcp", "-x:5760", "not a valid host"),
         ("udpin", "12.5", "not a number"),
-        ("serial", "x:1", "not understood"),
+        ("radio", "x:1", "not understood"),
+        ("serial", "x:1", "1 baud is not a standard rate"),
+        ("serial", ":57600", "missing device"),
+        ("udp", "[::1]14550", r"expected \[IPV6\]:PORT"),
     ],
 )
 def test_malformed_addresses_raise_address_error(kind: str, text: str, needle: str) -> None:
