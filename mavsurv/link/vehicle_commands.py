@@ -5,7 +5,8 @@ Every function takes a connected :class:`~mavsurv.link.commands.CommandLink` (a
 :class:`~mavsurv.link.vehicle_link.VehicleLink`) and either returns what the
 vehicle confirmed or raises: :class:`~mavsurv.errors.CommandRejected` when it
 refuses, :class:`~mavsurv.errors.LinkTimeout` when it does not answer,
-:class:`~mavsurv.errors.VerifyError` when a parameter reads back different.
+:class:`~mavsurv.errors.VerifyError` when a parameter reads back different (the
+parameter exchange itself is :meth:`~mavsurv.link.commands.CommandLink.set_param`).
 
 Mode numbers: PX4 main/sub modes from ``px4_custom_mode.h``, ArduCopter's from
 ``ardupilotmega.xml`` (facts file §1.8).  Pause is the autopilot's hold mode
@@ -16,12 +17,11 @@ AUTO.MISSION, ArduCopter AUTO), which both continue from the current item.
 from __future__ import annotations
 
 import math
-import struct
 import time
 from dataclasses import dataclass
 from typing import Any
 
-from mavsurv.errors import CommandRejected, InputError, LinkTimeout, VerifyError
+from mavsurv.errors import CommandRejected, InputError, LinkTimeout
 from mavsurv.link.commands import CommandLink
 from mavsurv.link.records import mav_result_name
 from mavsurv.mission.items import MavCmd
@@ -38,8 +38,6 @@ GPS_FIX = {0: "no GPS", 1: "no fix", 2: "2D fix", 3: "3D fix", 4: "DGPS", 5: "RT
            7: "static", 8: "PPP"}
 #: Fence parameters per autopilot for ``--fence-enable`` and the breach action.
 FENCE_ACTION_VALUES = {"px4": {"rtl": 3, "hold": 2}, "ardupilot": {"rtl": 1, "hold": 4}}
-
-_PARAM_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 
 
 def _modes(link: CommandLink) -> dict[str, tuple[int, int]]:
@@ -193,59 +191,26 @@ def status(link: CommandLink, *, timeout_s: float = 3.0) -> VehicleStatus:
 
 
 # -- parameters ------------------------------------------------------------------------
-def _f32(v: float) -> float:
-    return float(struct.unpack("<f", struct.pack("<f", v))[0])
-
-
-def _name(raw: Any) -> str:
-    text = raw.decode("ascii", "replace") if isinstance(raw, (bytes, bytearray)) else str(raw)
-    return text.split("\x00", 1)[0]
-
-
-def _check_name(name: str) -> None:
-    if not name or len(name) > 16 or not all(c.isalnum() or c == "_" for c in name):
-        raise InputError(f"parameter name {name!r} not understood (up to 16 letters, digits and _)")
-
-
-def _await_value(link: CommandLink, name: str, send: Any, op: str) -> float:
-    p = link.params
-    for _attempt in range(p.retries + 1):
-        send()
-        deadline = time.monotonic() + p.timeout_s
-        while (msg := link._recv(deadline, frozenset({"PARAM_VALUE"}))) is not None:
-            if _name(msg.param_id) == name:
-                return float(msg.param_value)
-    raise LinkTimeout(op, link.address, detail=f"no PARAM_VALUE for {name} (is it a parameter of this vehicle?)")
-
-
 def get_param(link: CommandLink, name: str) -> float:
-    """Read one parameter (PARAM_REQUEST_READ by name) as the vehicle reports it."""
-    _check_name(name)
+    """Read one parameter as the vehicle reports it (:meth:`CommandLink.get_param`, typed).
 
-    def send() -> None:
-        link._conn.mav.param_request_read_send(link.target_system, link.target_component, name.encode(), -1)
-
-    return _await_value(link, name, send, f"read parameter {name}")
+    Raises:
+        LinkTimeout: the vehicle sent no PARAM_VALUE for it (it has no such parameter).
+    """
+    if not 1 <= len(name) <= 16 or not name.isascii():
+        raise InputError(f"parameter name {name!r} not understood (1-16 ASCII characters)")
+    got = link.get_param(name)
+    if got is None:
+        raise LinkTimeout(f"parameter {name}", link.address,
+                          detail=f"no PARAM_VALUE: the vehicle has no parameter {name}")
+    return got[0]
 
 
 def set_param(link: CommandLink, name: str, value: float) -> float:
-    """Set one parameter (PARAM_SET) and check the PARAM_VALUE the vehicle answers with.
-
-    Raises:
-        VerifyError: the vehicle kept another value (it refused or clipped this one).
-    """
-    _check_name(name)
+    """Set one parameter and check the value the vehicle reports back (:meth:`CommandLink.set_param`)."""
     if not math.isfinite(value):
         raise InputError(f"parameter {name}: value {value} not understood")
-
-    def send() -> None:
-        link._conn.mav.param_set_send(link.target_system, link.target_component, name.encode(), float(value),
-                                      _PARAM_REAL32)
-
-    got = _await_value(link, name, send, f"set parameter {name}")
-    if _f32(got) != _f32(value):
-        raise VerifyError(f"parameter {name} read back as {got:g}, not {value:g}: the vehicle did not take it")
-    return got
+    return link.set_param(name, value)
 
 
 def enable_fence(link: CommandLink, action: str = "rtl") -> dict[str, float]:

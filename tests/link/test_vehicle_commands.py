@@ -35,9 +35,9 @@ def test_status_and_params(emulator, autopilot) -> None:
         assert vc.get_param(link, name) == default
         assert vc.set_param(link, name, default * 0.75) == default * 0.75
         assert emu.nav.params.cruise_speed_m_s == 7.5  # the vehicle really took it
-        with pytest.raises(VerifyError, match=f"{name} read back as {default * 0.75:g}, not -1"):
+        with pytest.raises(VerifyError, match=f"{name} read back from .* as {default * 0.75:g}, not -1"):
             vc.set_param(link, name, -1.0)  # the emulator, like an autopilot, keeps its value
-        with pytest.raises(LinkTimeout, match="no PARAM_VALUE for NO_SUCH_PARAM"):
+        with pytest.raises(LinkTimeout, match="the vehicle has no parameter NO_SUCH_PARAM"):
             vc.get_param(link, "NO_SUCH_PARAM")
 
 
