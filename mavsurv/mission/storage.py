@@ -97,6 +97,10 @@ ARDUPILOT_RULES: dict[int, Rule] = {
     207: Rule(("u16", _Z, _Z, _Z), source=_AP),
     1000: Rule(("f32", "f32", "f32", "f32"), extra=(("x", "u16"), ("z", "f32")), source=_AP),
     2000: Rule(("f32", "f32", "f32", "f32"), source=_AP),
+    # VIDEO_START/STOP_CAPTURE keep p1, the video stream id, as a uint8 (AP_Mission.cpp
+    # video_start_capture / video_stop_capture: video_stream_id = packet.param1; not measured).
+    2500: Rule(("u8", _Z, _Z, _Z), source=_AP_SRC),
+    2501: Rule(("u8", _Z, _Z, _Z), source=_AP_SRC),
 }
 
 #: ArduPlane's waypoint: acceptance radius and pass-by distance in one 16-bit field (facts §1.6a).

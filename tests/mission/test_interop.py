@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from mavsurv.mission import formats
-from mavsurv.mission.items import MavCmd, same_frame
+from mavsurv.mission.items import GLOBAL_FRAMES, MavCmd, same_frame
 from mavsurv.mission.storage import stored_item
 
 
@@ -96,7 +96,7 @@ def test_mavsdk_reads_the_qgc_layout_fixture(mavsdk_link):
 
 
 def test_pymavlink_mavwp_loads_every_waypoints_file(missions, tmp_path):
-    from pymavlink import mavwp
+    from pymavlink import mavwp  # after the dialect: mavwp builds MAVLink 2 items only if mavutil is v2
 
     from mavsurv.wire.dialect import mavutil  # sets MAVLINK20 before pymavlink is imported
 
@@ -113,7 +113,10 @@ def test_pymavlink_mavwp_loads_every_waypoints_file(missions, tmp_path):
             where = f"{label} row {k}"
             assert (wp.seq, wp.command, wp.autocontinue) == (ours.seq, ours.command, ours.autocontinue), where
             assert same_frame(wp.frame, ours.frame), where
-            assert round(wp.x * 1e7) == ours.x and round(wp.y * 1e7) == ours.y, where
+            if ours.frame in GLOBAL_FRAMES:
+                assert round(wp.x * 1e7) == ours.x and round(wp.y * 1e7) == ours.y, where
+            else:  # x/y are plain numbers (e.g. DO_DIGICAM_CONTROL's shoot and command id)
+                assert (wp.x, wp.y) == (ours.x, ours.y), where
             for a, b in ((wp.param1, ours.param1), (wp.param2, ours.param2), (wp.param3, ours.param3),
                          (wp.param4, ours.param4), (wp.z, ours.z)):
                 assert (a != a and b != b) or a == b, where
