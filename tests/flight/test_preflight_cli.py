@@ -103,7 +103,7 @@ def test_first_waypoint_is_measured_from_the_vehicles_home(emulator, tmp_path):
 def test_bad_builder_flags_are_refused_before_upload(emulator, flag, value, needle):
     with emulator(autopilot="px4") as emu:
         res = _invoke("upload", "--grid", str(NOFLY), "--method", "exact", "--udp", emu.address, "-q",
-                      "--start", flag, value)
+                      "--camera", "none", "--start", flag, value)
         _refused(res, needle)
         assert emu.mission(0) == ()
         assert not emu.snapshot().armed
@@ -137,12 +137,13 @@ def test_ardupilot_wpnav_radius_wider_than_the_capped_radius_is_refused(emulator
                 assert link.recv(["PARAM_VALUE"], timeout_s=5.0).param_value == cm
 
         set_radius(900.0)
-        res = _invoke("upload", "--grid", str(NOFLY), "--method", "exact", "--udp", emu.address, "-q")
+        res = _invoke("upload", "--grid", str(NOFLY), "--method", "exact", "--udp", emu.address, "-q",
+                      "--camera", "none")
         _refused(res, "acceptance radius: the vehicle's WPNAV_RADIUS 9 m is wider than the 5 m item 3 asks for "
                       "(ArduCopter ignores param2: set WPNAV_RADIUS to 500 cm or less)")
         assert emu.mission(0) == before
         set_radius(500.0)
-        res = _invoke("check", "--grid", str(NOFLY), "--vehicle", emu.address)
+        res = _invoke("check", "--grid", str(NOFLY), "--vehicle", emu.address, "--camera", "none")
         assert res.exit_code == 0, res.stdout
         assert "  ok     acceptance radius: the vehicle's WPNAV_RADIUS 5 m is within the mission's 5 m" \
             in res.stdout.splitlines(), res.stdout
@@ -241,12 +242,12 @@ def test_set_param_counts_in_the_check_and_is_not_applied_when_refused(emulator)
     with emulator(autopilot="ardupilot") as emu:
         before = emu.mission(0)
         res = _invoke("upload", "--grid", str(NOFLY), "--method", "exact", "--udp", emu.address, "-q",
-                      "--set-param", "WPNAV_RADIUS=900")
+                      "--camera", "none", "--set-param", "WPNAV_RADIUS=900")
         _refused(res, "acceptance radius: the vehicle's WPNAV_RADIUS 9 m is wider than the 5 m item 3 asks for")
         assert emu.mission(0) == before
         assert emu.params.get(emu.params.index_of("WPNAV_RADIUS"))[1] == 200.0  # not set: refused first
         res = _invoke("upload", "--grid", str(NOFLY), "--method", "exact", "--udp", emu.address, "-q",
-                      "--set-param", "WPNAV_RADIUS=400")
+                      "--camera", "none", "--set-param", "WPNAV_RADIUS=400")
         assert res.exit_code == 0, res.stderr
         assert emu.params.get(emu.params.index_of("WPNAV_RADIUS"))[1] == 400.0
         assert len(emu.mission(0)) == 19
