@@ -97,7 +97,7 @@ def option_sets():
 
 @pytest.fixture(scope="session")
 def missions(routes, option_sets):
-    """(label, Mission) for every map x option set (loops skipped where the straight leg is unsafe)."""
+    """(label, Mission) for every map x option set (loop/RTL legs skipped where the straight leg is unsafe)."""
     from mavsurv.errors import InputError
     from mavsurv.mission.builder import build_mission
 
@@ -106,6 +106,7 @@ def missions(routes, option_sets):
         for k, opts in enumerate(option_sets):
             try:
                 out.append((f"{name}-{opts.autopilot}-{k}", build_mission(route, opts)))
-            except InputError:
-                assert opts.loop, "only an unsafe loop leg may refuse to build"
+            except InputError as exc:
+                # only a straight loop or return-to-launch leg through a no-fly margin may refuse
+                assert opts.loop or opts.finish == "rtl", exc
     return out
