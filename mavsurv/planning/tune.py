@@ -14,7 +14,7 @@ trials whose criteria are too strict to ever be met (e.g. C_avg near 0).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,6 +32,11 @@ from mavsurv.planning.trials import run_trials, trial_seed
 from mavsurv.survey.survey_map import SurveyMap
 
 C_LR_RANGE = (0.01, 0.999)
+
+#: ``trials(mdp, params, seeds) -> (rewards, iterations, number capped)``, rewards in seed
+#: order: how one objective evaluation runs its trials (default: :func:`run_trials` on threads;
+#: ``mavsurv.sweep.cluster_trials.ClusterTrials`` runs them on a Dask cluster).
+TrialFn = Callable[[PatrolMDP, LearnerParams, Sequence[int]], tuple[list[float], list[int], int]]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -77,6 +82,7 @@ def tune(
     max_evaluations: int = 60,
     max_steps_per_trial: int = 4_000_000,
     base: LearnerParams | None = None,
+    trials: TrialFn | None = None,
 ) -> TuneResult:
     """Tune (C_lr, C_avg, C_std) of the paper's method by Nelder-Mead.
 
@@ -94,6 +100,9 @@ def tune(
         max_evaluations: evaluation budget (scipy's ``maxfev``).
         max_steps_per_trial: step cap of each trial during tuning.
         base: parameters the three tuned values replace (default :func:`paper_params`).
+        trials: runs one evaluation's trials (see :data:`TrialFn`); default
+            :func:`run_trials` on ``workers`` threads.  Any runner must return the rewards
+            in seed order, so the objective does not depend on where trials ran.
     """
     if trials_per_eval < 1 or max_evaluations < 1:
         raise ValueError("trials_per_eval and max_evaluations must be >= 1.")
@@ -110,7 +119,10 @@ def tune(
         if x in cache:
             return -cache[x]
         p = replace(params, c_lr=x[0], c_avg=x[1], c_std=x[2])
-        rewards, iters, _ = run_trials(mdp, p, seeds, workers=workers)
+        if trials is None:
+            rewards, iters, _ = run_trials(mdp, p, seeds, workers=workers)
+        else:
+            rewards, iters, _ = trials(mdp, p, seeds)
         mean_r = float(np.mean(rewards))
         cache[x] = mean_r
         history.append(TuneEvaluation(x=x, mean_reward=mean_r, mean_iterations=float(np.mean(iters))))

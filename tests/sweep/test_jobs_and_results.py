@@ -1,0 +1,132 @@
+"""The sweep's parts without a cluster: grid, objectives, runner rows, batching, results store, summary."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from mavsurv.errors import InputError
+from mavsurv.sweep.batching import Batcher
+from mavsurv.sweep.jobs import Job, MapSource, build_grid, expand_maps, parse_seeds
+from mavsurv.sweep.objectives import OBJECTIVES, ROUTE_METHODS, check_methods
+from mavsurv.sweep.results import ResultsStore, to_frame
+from mavsurv.sweep.runner import COLUMNS, run_batch, run_job
+from mavsurv.sweep.summary import summary_markdown, write_reports
+
+from .conftest import MISSIONS
+
+
+def test_route_methods_are_the_planners() -> None:
+    from mavsurv.planning.planner import METHODS
+
+    assert ROUTE_METHODS == METHODS
+
+
+def test_globs_expand_in_order_without_repeats() -> None:
+    paths = expand_maps([str(MISSIONS / "paper-6x6.yaml"), str(MISSIONS / "*-6x6.yaml")])
+    assert [Path(p).name for p in paths] == ["paper-6x6.yaml", "nofly-6x6.yaml"]
+    with pytest.raises(InputError, match="matches no map file"):
+        expand_maps([str(MISSIONS / "nothing-*.yaml")])
+
+
+def test_seeds_and_methods_are_checked() -> None:
+    assert parse_seeds(3, None) == [0, 1, 2]
+    assert parse_seeds(None, "7, 3,7") == [7, 3]
+    for n, lst in ((2, "1"), (0, None), (None, "1,x"), (None, "-1")):
+        with pytest.raises(InputError):
+            parse_seeds(n, lst)
+    with pytest.raises(InputError, match="'greedy' not offered"):
+        check_methods(["route"], ["greedy"])
+    with pytest.raises(InputError, match="'nope' not understood"):
+        check_methods(["nope"], None)
+    assert check_methods(["route"], ["exact", "improved"]) == [("route", "improved"), ("route", "exact")]
+
+
+def test_grid_names_maps_by_content(tmp_path: Path) -> None:
+    copy = tmp_path / "same.yaml"
+    copy.write_bytes((MISSIONS / "paper-6x6.yaml").read_bytes())
+    srcs = [MapSource.read(MISSIONS / "paper-6x6.yaml"), MapSource.read(copy), MapSource.read(MISSIONS / "nofly-6x6.yaml")]
+    jobs = build_grid(srcs, ["route"], ["improved", "exact"], [0, 1])
+    assert len(jobs) == 2 * 2 * 2  # the copy has the same bytes: one map
+    assert {j.map_name for j in jobs} == {"paper-6x6", "nofly-6x6"}
+    assert len({j.key for j in jobs}) == len(jobs)
+
+
+def test_a_row_is_what_plan_gives_for_the_same_seed() -> None:
+    from mavsurv.planning.planner import plan
+    from mavsurv.survey.survey_map import SurveyMap
+
+    src = MapSource.read(MISSIONS / "nofly-6x6.yaml")
+    smap = SurveyMap.from_yaml(MISSIONS / "nofly-6x6.yaml")
+    for method, seed in (("improved", 3), ("scheduled", 1), ("exact", 0)):
+        job = Job(map_path=src.path, map_name=src.name, map_sha256=src.sha256, objective="route",
+                  method=method, seed=seed)
+        row = run_job(job, src.text)
+        ref = plan(smap, method=method, seed=seed).route
+        assert row["error"] == ""
+        assert (row["value"], row["reference"], row["iterations"]) == (ref.reward, ref.optimal_reward, ref.iterations)
+        assert row["gap"] == pytest.approx(ref.gap, abs=0) if math.isfinite(ref.gap) else math.isnan(row["gap"])
+        assert set(row) == set(COLUMNS)
+
+
+def test_a_failing_job_is_a_row_with_its_error(too_big_map: Path) -> None:
+    src = MapSource.read(too_big_map)
+    good = MapSource.read(MISSIONS / "paper-6x6.yaml")
+    jobs = [Job(map_path=s.path, map_name=s.name, map_sha256=s.sha256, objective="route", method="improved", seed=0)
+            for s in (src, good)]
+    rows = run_batch(jobs, {src.sha256: src.text, good.sha256: good.text})
+    assert rows[0]["error"].startswith("MapError: field 'targets'") and "exceed the planner's limit" in rows[0]["error"]
+    assert math.isnan(rows[0]["value"]) and rows[1]["error"] == "" and rows[1]["value"] == 42.0
+
+
+def test_batches_follow_measured_cost() -> None:
+    jobs = [Job(map_path="m", map_name="m", map_sha256=f"h{g}", objective="route", method="improved", seed=s)
+            for g in range(2) for s in range(400)]
+    b = Batcher(jobs, 2, target_s=0.5)
+    assert [len(b.next_batch()) for _ in range(2)] == [1, 1]  # one probe per group
+    b.observe([{"map_sha256": "h0", "objective": "route", "method": "improved", "wall_s": 0.002}])
+    assert len(b.next_batch()) == 200  # 0.5 s / 2 ms = 250 jobs, capped by the tail share ceil(798 / 4)
+    b.observe([{"map_sha256": "h1", "objective": "route", "method": "improved", "wall_s": 0.25}])
+    assert len(b.next_batch()) == 2  # slow group: 0.5 s / 0.25 s
+    sizes = []
+    while batch := b.next_batch():
+        sizes.append(len(batch))
+    assert sum(sizes) + 1 + 1 + 200 + 2 == 800 and b.remaining == 0
+
+
+def test_store_keeps_rows_through_a_torn_journal(tmp_path: Path) -> None:
+    src = MapSource.read(MISSIONS / "paper-6x6.yaml")
+    jobs = [Job(map_path=src.path, map_name=src.name, map_sha256=src.sha256, objective="route", method="exact", seed=s)
+            for s in range(3)]
+    rows = run_batch(jobs, {src.sha256: src.text})
+    store = ResultsStore(tmp_path, flush_every_s=1e9)
+    store.add(rows[:2])
+    assert not (tmp_path / "results.parquet").exists()
+    with open(store.journal, "a") as fh:  # a kill in the middle of a line
+        fh.write(json.dumps(rows[2])[:40])
+    again = ResultsStore(tmp_path)
+    assert again.has_results()
+    df = again.load()
+    assert list(df["seed"]) == [0, 1] and again.done_keys() == {j.key for j in jobs[:2]}
+    again.add([rows[1], rows[2]])  # a rerun of seed 1 does not duplicate it
+    df = again.flush()
+    assert list(df["seed"]) == [0, 1, 2] and not again.journal.exists()
+    assert list(ResultsStore(tmp_path).load().columns) == list(COLUMNS)
+
+
+def test_summary_counts_means_and_failures(tmp_path: Path, too_big_map: Path) -> None:
+    srcs = [MapSource.read(MISSIONS / "paper-6x6.yaml"), MapSource.read(too_big_map)]
+    jobs = build_grid(srcs, ["route"], ["improved", "exact"], [0, 1, 2])
+    df = to_frame(run_batch(jobs, {s.sha256: s.text for s in srcs}))
+    md = summary_markdown(df)
+    assert "12 jobs on 2 maps, 6 failed" in md
+    assert "| paper-6x6 | exact | 3 | 0 | 42.00 ± 0.00 | 42.00 | 0.00 % | 100 % | 0 |" in md
+    assert "| too-big | improved | 3 | 3 | - |" in md
+    assert "- too-big: 6 jobs: MapError: field 'targets'" in md
+    paths = write_reports(df, tmp_path)
+    assert [p.name for p in paths] == ["summary.md", "quality_vs_time.png", "quality_per_map.png"]
+    assert all(p.stat().st_size > 1000 for p in paths[1:])
+    assert OBJECTIVES["route"].gap(40.0, 42.0) == pytest.approx(2 / 42)
