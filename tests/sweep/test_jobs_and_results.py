@@ -90,11 +90,12 @@ def test_batches_follow_measured_cost() -> None:
     b.observe([{"map_sha256": "h0", "objective": "route", "method": "improved", "wall_s": 0.002}])
     assert len(b.next_batch()) == 200  # 0.5 s / 2 ms = 250 jobs, capped by the tail share ceil(798 / 4)
     b.observe([{"map_sha256": "h1", "objective": "route", "method": "improved", "wall_s": 0.25}])
-    assert len(b.next_batch()) == 2  # slow group: 0.5 s / 0.25 s
+    # group h0 first (grid order): the tail share ceil(598 / 4), then its last 49; then slow h1: 0.5 s / 0.25 s
+    assert [len(b.next_batch()) for _ in range(3)] == [150, 49, 2]
     sizes = []
     while batch := b.next_batch():
         sizes.append(len(batch))
-    assert sum(sizes) + 1 + 1 + 200 + 2 == 800 and b.remaining == 0
+    assert set(sizes) <= {1, 2} and sum(sizes) + 1 + 1 + 200 + 150 + 49 + 2 == 800 and b.remaining == 0
 
 
 def test_store_keeps_rows_through_a_torn_journal(tmp_path: Path) -> None:
