@@ -1,0 +1,188 @@
+"""Sweeps on real Dask clusters: LocalCluster sweeps through the CLI, Ctrl-C, SIGKILL and --resume,
+and an external `dask scheduler` with two `dask worker` processes on loopback.
+
+Few clusters are started (each costs seconds of start-up); the maps are tiny.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from .conftest import MISSIONS, ROOT, cli_env, comparable, run_cli
+
+PAPER = str(MISSIONS / "paper-6x6.yaml")
+NOFLY = str(MISSIONS / "nofly-6x6.yaml")
+
+
+def _wait_for(cond, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.05)
+
+
+def _journal_lines(out: Path) -> int:
+    j = out / ".journal.jsonl"
+    return j.read_text().count("\n") if j.exists() else 0
+
+
+def test_same_rows_on_1_and_4_workers_and_a_failing_map_does_not_stop_the_sweep(tmp_path: Path, too_big_map: Path) -> None:
+    frames = []
+    for n in (1, 4):
+        out = tmp_path / f"w{n}"
+        proc = run_cli("sweep", PAPER, NOFLY, str(too_big_map), "--methods", "improved,exact", "--seeds", "3",
+                       "--workers", str(n), "--out", str(out), "-q")
+        assert proc.returncode == 1, proc.stderr  # failures are reported by the exit code, after all jobs
+        assert f"on {n} worker(s)" in proc.stdout
+        assert proc.stderr.strip().endswith("6 job(s) failed; their errors are in " + str(out / "summary.md")
+                                            + " and the error column")
+        df = pd.read_parquet(out / "results.parquet")
+        assert len(df) == 18 and df.duplicated(["map_sha256", "objective", "method", "seed"]).sum() == 0
+        bad = df[df["map"] == "too-big"]
+        assert len(bad) == 6 and bad["error"].str.contains("exceed the planner's limit").all()
+        good = df[df["map"] != "too-big"]
+        assert (good["error"] == "").all() and good["optimal"].all()
+        assert set(good[good["map"] == "paper-6x6"]["value"]) == {42.0}
+        csv = pd.read_csv(out / "results.csv", keep_default_na=False)
+        assert len(csv) == 18 and list(csv.columns) == list(df.columns)
+        assert "| paper-6x6 | improved | 3 | 0 | 42.00 ± 0.00 | 42.00 | 0.00 % | 100 % |" in (out / "summary.md").read_text()
+        assert (out / "quality_vs_time.png").stat().st_size > 1000 and (out / "quality_per_map.png").exists()
+        frames.append(comparable(df))
+    pd.testing.assert_frame_equal(frames[0], frames[1])
+
+
+def test_ctrl_c_keeps_what_finished_a_kill_loses_only_the_batches_in_flight_and_resume_completes(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "mavsurv", "sweep", PAPER, "--methods", "paper", "--seeds", "120",
+            "--workers", "2", "--out", str(out), "-q"]
+
+    # 1. Ctrl-C (SIGINT to the sweep process) once some batches have finished
+    proc = subprocess.Popen(args, cwd=ROOT, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        _wait_for(lambda: _journal_lines(out) >= 1 or proc.poll() is not None, 120, "a first finished batch")
+        os.kill(proc.pid, signal.SIGINT)
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=60)
+        stop_s = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "run the same command with --resume to finish" in err and stop_s < 30
+    kept = pd.read_parquet(out / "results.parquet")
+    assert 1 <= len(kept) < 120 and (kept["error"] == "").all()
+
+    # 2. without --resume the directory is refused, before any work
+    refused = run_cli(*args[3:])
+    assert refused.returncode == 2 and "add --resume to continue it" in refused.stderr
+
+    # 3. --resume, then SIGKILL the whole process group (sweep and its workers) mid-run
+    proc = subprocess.Popen([*args, "--resume"], cwd=ROOT, env=cli_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        _wait_for(lambda: _journal_lines(out) >= 1 or proc.poll() is not None, 120, "a batch of the resumed run")
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate(timeout=30)
+    journal = _journal_lines(out)
+    assert journal >= 1
+
+    # 4. --resume again: completes, no duplicate rows, nothing kept was run twice
+    done = run_cli(*args[3:], "--resume")
+    assert done.returncode == 0, done.stderr
+    already = int(done.stdout.split(" already done")[0].rsplit(", ", 1)[1])
+    assert already >= len(kept) + journal
+    df = pd.read_parquet(out / "results.parquet")
+    assert sorted(df["seed"]) == list(range(120)) and (df["error"] == "").all()
+    assert not (out / ".journal.jsonl").exists()
+    pd.testing.assert_frame_equal(comparable(kept).reset_index(drop=True),
+                                  comparable(df[df["seed"].isin(kept["seed"])]).reset_index(drop=True))
+
+
+@pytest.fixture()
+def dask_cluster(tmp_path: Path):
+    """A real `dask scheduler` and two `dask worker` processes on loopback (ephemeral port)."""
+    dask = shutil.which("dask")
+    if dask is None:
+        pytest.fail("the `dask` command is not installed (dask[distributed] is in the [test] extra)")
+    sched_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(sched_file)], env=cli_env(), cwd=ROOT,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        _wait_for(lambda: sched_file.exists() and sched_file.stat().st_size > 0, 60, "the scheduler file")
+        address = json.loads(sched_file.read_text())["address"]
+        procs += [subprocess.Popen([dask, "worker", "--scheduler-file", str(sched_file), "--nthreads", "1",
+                                    "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"], env=cli_env(), cwd=ROOT,
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for _ in range(2)]
+        from distributed import Client
+
+        with Client(address, timeout="30s") as c:
+            c.wait_for_workers(2, timeout=90)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def test_sweep_and_tune_on_an_external_scheduler(dask_cluster: str, tmp_path: Path) -> None:
+    assert dask_cluster.startswith("tcp://127.0.0.1:")
+    out = tmp_path / "ext"
+    proc = run_cli("sweep", PAPER, NOFLY, "--methods", "improved,exact", "--seeds", "4", "--scheduler", dask_cluster,
+                   "--out", str(out), "-q")
+    assert proc.returncode == 0, proc.stderr
+    assert "16 jobs, 0 already done, 16 run, 0 failed, on 2 worker(s)" in proc.stdout
+    assert "0 compiled (all from the on-disk cache)" in proc.stdout
+    df = pd.read_parquet(out / "results.parquet")
+    assert len(df) == 16 and df["optimal"].all() and (df["host"] != "").all()
+
+    tune_args = ("tune", PAPER, "--trials-per-eval", "4", "--max-evaluations", "4", "--json")
+    on_cluster = run_cli(*tune_args, "--scheduler", dask_cluster)
+    on_threads = run_cli(*tune_args)
+    assert on_cluster.returncode == 0 and on_threads.returncode == 0, on_cluster.stderr + on_threads.stderr
+    a, b = json.loads(on_cluster.stdout)["maps"][0], json.loads(on_threads.stdout)["maps"][0]
+    assert a == b and a["evaluations"] == 4 and a["converged"] is False
+
+
+def test_inputs_are_checked_before_any_work(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    cases = [
+        (("sweep", str(MISSIONS / "none-*.yaml")), "none-*.yaml: matches no map file"),
+        (("sweep", PAPER, "--methods", "greedy"), "--methods: 'greedy' not offered"),
+        (("sweep", PAPER, "--out", str(blocker / "sub")), "not writable"),
+        (("sweep", PAPER, "--scheduler", "127.0.0.1"), "not a Dask scheduler address"),
+        (("sweep", PAPER, "--seeds", "2", "--seed-list", "1"), "not both"),
+    ]
+    for args, msg in cases:
+        proc = run_cli(*args)
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and msg in proc.stderr, (args, proc.stderr)
+        assert proc.stderr.startswith("mavsurv: error: ")
+
+
+def test_other_commands_do_not_load_dask_or_pandas() -> None:
+    code = ("import sys, mavsurv.cli, mavsurv.sweep\n"
+            "bad = {'dask', 'distributed', 'pandas', 'pyarrow'} & {k.split('.')[0] for k in sys.modules}\n"
+            "assert not bad, bad\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=cli_env(), capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
