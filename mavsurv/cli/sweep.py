@@ -121,8 +121,11 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
         bar.close()
         signal.signal(signal.SIGTERM, previous)
     written = write_reports(ResultsStore(out).load(), out)
-    click.echo(f"sweep: {report.total} jobs, {report.skipped} already done, {report.done} run, "
-               f"{report.failed} failed, on {report.workers} worker(s) in {report.wall_s:.1f} s")
+    if report.batches:
+        click.echo(f"sweep: {report.total} jobs, {report.skipped} already done, {report.done} run, "
+                   f"{report.failed} failed, on {report.workers} worker(s) in {report.wall_s:.1f} s")
+    else:
+        click.echo(f"sweep: {report.total} jobs, {report.skipped} already done, nothing to run")
     if report.batches:
         click.echo(f"batches: {report.batches} (mean {(report.done + report.failed) / report.batches:.1f} jobs); "
                    f"job compute {report.compute_s:.1f} s; scheduling and idle {report.overhead_share * 100:.1f} %")

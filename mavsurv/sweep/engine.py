@@ -114,6 +114,7 @@ def run_sweep(
     progress: SweepProgress | None = None,
     target_batch_s: float = 0.5,
     on_cluster: Callable[[int, tuple[dict[str, Any], ...]], None] | None = None,
+    client: Any = None,
 ) -> SweepReport:
     """Run ``jobs`` and keep one row per job in ``out`` (results.parquet, results.csv).
 
@@ -127,6 +128,8 @@ def run_sweep(
         progress: ``progress(done, failed, total)`` after every finished batch.
         target_batch_s: wanted compute seconds per batch.
         on_cluster: called once the workers are warm with (workers, warm-up reports).
+        client: a connected ``distributed.Client`` to use instead of ``scheduler`` (e.g.
+            ``coiled.Cluster(...).get_client()``); it is left open.
 
     Raises:
         SweepInterrupted: on Ctrl-C, after storing what finished.
@@ -150,7 +153,7 @@ def run_sweep(
     n_workers = 0
     interrupted = False
     flying: dict[Any, list[Job]] = {}
-    with _client(scheduler, n_local) as client:
+    with _client(scheduler, n_local, client) as client:
         try:
             warm = tuple(client.run(warm_up).values())
             n_workers = len(warm)
@@ -229,8 +232,11 @@ def connect(scheduler: str, *, timeout_s: float = 10.0, workers_timeout_s: float
 
 
 @contextlib.contextmanager
-def _client(scheduler: str | None, n_workers: int) -> Any:
-    """A distributed Client on ``scheduler`` or on a new LocalCluster; closed quickly afterwards."""
+def _client(scheduler: str | None, n_workers: int, given: Any = None) -> Any:
+    """``given``, or a Client on ``scheduler`` or on a new LocalCluster (closed quickly afterwards)."""
+    if given is not None:
+        yield given
+        return
     import distributed
 
     Client: Any = distributed.Client  # untyped in distributed's stubs

@@ -8,8 +8,9 @@ new one plugs in with :func:`register_objective` (``route`` is registered here;
 see ``docs/sweeps.md`` for how ``tour`` and ``patrol`` are added).
 
 ``route`` is the paper's problem: ``value`` is the greedy route's reward,
-``reference`` the exact optimum (backward induction), ``gap`` is
-``1 - value / reference``.  Learning methods run through
+``reference`` the exact optimum (backward induction, solved once per worker and
+map; the ``exact`` method solves it again in each job, so its time is its cost),
+``gap`` is ``1 - value / reference``.  Learning methods run through
 :func:`mavsurv.planning.trials.run_trials`, the trial runner of ``mavsurv
 reproduce``, so a sweep row and a reproduce trial with the same seed agree.
 For a length objective (``higher_is_better=False``) ``gap`` is ``value /
@@ -152,8 +153,11 @@ def _run_route(survey_map: SurveyMap, map_sha256: str, method: str, seed: int) -
     from mavsurv.planning.trials import run_trials
 
     if method == "exact":
-        _, best = route_model(survey_map, map_sha256, "end")
-        return Outcome(value=best, reference=best, iterations=0)
+        from mavsurv.planning.mdp import optimum
+
+        mdp, best = route_model(survey_map, map_sha256, "end")
+        value = float(optimum(mdp).reward)  # solved again: solving is this method's cost per job
+        return Outcome(value=value, reference=best, iterations=0)
     params = default_params(method)
     mdp, best = route_model(survey_map, map_sha256, params.invalid_move)
     rewards, iters, _ = run_trials(mdp, params, [seed], workers=1)

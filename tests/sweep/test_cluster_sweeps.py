@@ -145,7 +145,10 @@ def dask_cluster(tmp_path: Path):
 
 
 def test_sweep_and_tune_on_an_external_scheduler(dask_cluster: str, tmp_path: Path) -> None:
+    from mavsurv.sweep.runner import warm_up
+
     assert dask_cluster.startswith("tcp://127.0.0.1:")
+    warm_up()  # compiles into the on-disk cache if this checkout's is cold; the workers must then only load it
     out = tmp_path / "ext"
     proc = run_cli("sweep", PAPER, NOFLY, "--methods", "improved,exact", "--seeds", "4", "--scheduler", dask_cluster,
                    "--out", str(out), "-q")
