@@ -53,10 +53,15 @@ def main(argv: list[str] | None = None) -> int:
     compute_one = sum(r["wall_s"] for r in rows1)
 
     # 2. Dask LocalCluster of --workers processes, through run_sweep
+    import resource
+
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
+        cpu0 = resource.getrusage(resource.RUSAGE_SELF)
         rep = run_sweep(jobs, {src.sha256: src.text}, Path(tmp), workers=args.workers)
+        cpu1 = resource.getrusage(resource.RUSAGE_SELF)
         t_dask_total = time.perf_counter() - t0
+        client_cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
         import pandas as pd
 
         df = pd.read_parquet(Path(tmp) / "results.parquet")
@@ -105,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"reproduce thread pool of {args.workers}: {t_pool:6.2f} s  (speed-up {t_one / t_pool:.2f}x)")
     print(f"Dask overhead per job: {overhead_ms:.2f} ms of worker time ({rep.overhead_share * 100:.1f} % "
           f"of worker time); {rep.batches} batches, mean {n / rep.batches:.1f} jobs")
+    print(f"client + scheduler process CPU during the cluster run: {client_cpu:.2f} s")
     print(f"one empty Dask task: {task_ms:.2f} ms of worker time")
     print("results: identical on all three engines")
     return 0

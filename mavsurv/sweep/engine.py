@@ -49,7 +49,7 @@ class SweepReport:
         failed: jobs run now that recorded an error.
         interrupted: stopped by Ctrl-C (or SIGTERM) before the end.
         workers: Dask workers used.
-        wall_s: from the first submission to the last result (cluster start-up excluded).
+        wall_s: from the first submission to the last result (cluster start-up and shut-down excluded).
         compute_s: sum of the jobs' own ``wall_s``.
         batches: batches submitted.
         warm_up: per worker, what :func:`~mavsurv.sweep.runner.warm_up` returned.
@@ -147,7 +147,7 @@ def run_sweep(
     n_local = worker_count(workers)
     done = failed = 0
     compute_s = 0.0
-    t_first = time.perf_counter()
+    t_first = t_last = time.perf_counter()
     batcher: Batcher | None = None
     warm: tuple[dict[str, Any], ...] = ()
     n_workers = 0
@@ -165,7 +165,7 @@ def run_sweep(
             batcher = Batcher(todo, n_workers, target_s=target_batch_s)
             texts = dict(map_texts)
             ac: Any = as_completed()
-            t_first = time.perf_counter()
+            t_first = t_last = time.perf_counter()
 
             def submit() -> None:
                 assert batcher is not None
@@ -193,6 +193,7 @@ def run_sweep(
                 compute_s += sum(float(r["wall_s"]) for r in rows)
                 if progress is not None:
                     progress(done, failed, len(todo))
+                t_last = time.perf_counter()
         except KeyboardInterrupt:
             interrupted = True
             with contextlib.suppress(Exception):
@@ -201,7 +202,7 @@ def run_sweep(
             store.flush()
     report = SweepReport(
         total=len(jobs), skipped=skipped, done=done, failed=failed, interrupted=interrupted,
-        workers=n_workers, wall_s=time.perf_counter() - t_first, compute_s=compute_s,
+        workers=n_workers, wall_s=t_last - t_first, compute_s=compute_s,
         batches=len(batcher.sizes) if batcher else 0, warm_up=warm, out=out,
     )
     if interrupted:
