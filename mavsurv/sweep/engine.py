@@ -153,9 +153,9 @@ def run_sweep(
     n_workers = 0
     interrupted = False
     flying: dict[Any, list[Job]] = {}
-    with _client(scheduler, n_local, client) as client:
+    with _client(scheduler, n_local, client) as cl:
         try:
-            warm = tuple(client.run(warm_up).values())
+            warm = tuple(cl.run(warm_up).values())
             n_workers = len(warm)
             if on_cluster is not None:
                 on_cluster(n_workers, warm)
@@ -172,7 +172,7 @@ def run_sweep(
                 batch = batcher.next_batch()
                 if batch:
                     sub = {j.map_sha256: texts[j.map_sha256] for j in batch}
-                    fut = client.submit(run_batch, batch, sub, pure=False)
+                    fut = cl.submit(run_batch, batch, sub, pure=False)
                     flying[fut] = batch
                     ac.add(fut)
 
@@ -197,7 +197,7 @@ def run_sweep(
         except KeyboardInterrupt:
             interrupted = True
             with contextlib.suppress(Exception):
-                client.cancel(list(flying), force=True)
+                cl.cancel(list(flying), force=True)
         finally:
             store.flush()
     report = SweepReport(
