@@ -114,7 +114,7 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
         report = run_sweep(jobs, texts, out, scheduler=scheduler, workers=workers, resume=resume, progress=bar)
     except SweepInterrupted as exc:
         bar.close()
-        write_reports(ResultsStore(out).load(), out)
+        write_reports(ResultsStore(out).load(), out, plots=False)  # quick: the plots come with the last run
         click.echo(f"mavsurv: {exc}", err=True)
         sys.exit(exc.exit_code)
     finally:

@@ -10,8 +10,11 @@ here, inside :func:`run_sweep`, so nothing else pays for it.
 Each worker first loads the numba kernels once (:func:`~mavsurv.sweep.runner.warm_up`
 through ``client.run``; the kernels' on-disk cache makes that a load, not a
 compile).  Batches (:class:`~mavsurv.sweep.batching.Batcher`) are submitted a few
-per worker ahead and their rows are stored as each one finishes
-(``as_completed``), so results stream into the output directory.
+per worker ahead and their rows are stored as each one finishes (each future's
+done-callback feeds a queue, which streams like ``as_completed`` but lets the loop
+look at a stop flag between batches), so results stream into the output directory.
+Ctrl-C and SIGTERM set that flag: the loop stops at the next batch boundary, never
+inside a half-written table, and the cluster is closed without waiting for jobs.
 """
 
 from __future__ import annotations
@@ -19,8 +22,12 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
+import queue
+import signal
+import sys
+import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -48,6 +55,7 @@ class SweepReport:
         done: jobs run now without error.
         failed: jobs run now that recorded an error.
         interrupted: stopped by Ctrl-C (or SIGTERM) before the end.
+        kept: rows now in results.parquet (one per job that has a result or an error).
         workers: Dask workers used.
         wall_s: from the first submission to the last result (cluster start-up and shut-down excluded).
         compute_s: sum of the jobs' own ``wall_s``.
@@ -61,6 +69,7 @@ class SweepReport:
     done: int
     failed: int
     interrupted: bool
+    kept: int
     workers: int
     wall_s: float
     compute_s: float
@@ -83,8 +92,7 @@ class SweepInterrupted(MavsurvError):
 
     def __init__(self, report: SweepReport) -> None:
         self.report = report
-        kept = report.skipped + report.done + report.failed
-        super().__init__(f"interrupted: {kept} of {report.total} jobs are in {report.out}; "
+        super().__init__(f"interrupted: {report.kept} of {report.total} jobs are in {report.out}; "
                          "run the same command with --resume to finish")
 
 
@@ -135,14 +143,18 @@ def run_sweep(
         SweepInterrupted: on Ctrl-C, after storing what finished.
         MavsurvError: the scheduler cannot be reached (exit 1).
     """
+    import pandas  # noqa: F401 - loaded now, so the first write after a Ctrl-C does not pay for it
+    import pyarrow.parquet  # noqa: F401
+
     from mavsurv.planning.trials import worker_count
 
+    out.mkdir(parents=True, exist_ok=True)
     store = ResultsStore(out)
     todo = pending_jobs(jobs, store, resume)
     skipped = len(jobs) - len(todo)
     if not todo:
         store.flush()
-        return SweepReport(total=len(jobs), skipped=skipped, done=0, failed=0, interrupted=False,
+        return SweepReport(total=len(jobs), skipped=skipped, done=0, failed=0, interrupted=False, kept=len(jobs),
                            workers=0, wall_s=0.0, compute_s=0.0, batches=0, warm_up=(), out=out)
     n_local = worker_count(workers)
     done = failed = 0
@@ -153,55 +165,62 @@ def run_sweep(
     n_workers = 0
     interrupted = False
     flying: dict[Any, list[Job]] = {}
-    with _client(scheduler, n_local, client) as cl:
-        try:
-            warm = tuple(cl.run(warm_up).values())
-            n_workers = len(warm)
-            if on_cluster is not None:
-                on_cluster(n_workers, warm)
-            import distributed
+    kept = 0
+    fast_close = threading.Event()  # set when stopping on a signal: close without waiting for jobs
+    try:
+        with _client(scheduler, n_local, client, fast_close) as cl:
+            try:
+                warm = tuple(cl.run(warm_up).values())
+                n_workers = len(warm)
+                if on_cluster is not None:
+                    on_cluster(n_workers, warm)
+                batcher = Batcher(todo, n_workers, target_s=target_batch_s)
+                texts = dict(map_texts)
+                finished: queue.Queue[Any] = queue.Queue()  # batches as they finish (done callbacks)
+                t_first = t_last = time.perf_counter()
 
-            as_completed: Any = distributed.as_completed  # distributed's stubs leave it untyped
-            batcher = Batcher(todo, n_workers, target_s=target_batch_s)
-            texts = dict(map_texts)
-            ac: Any = as_completed()
-            t_first = t_last = time.perf_counter()
+                def submit() -> None:
+                    assert batcher is not None
+                    batch = batcher.next_batch()
+                    if batch:
+                        sub = {j.map_sha256: texts[j.map_sha256] for j in batch}
+                        fut = cl.submit(run_batch, batch, sub, pure=False)
+                        flying[fut] = batch
+                        fut.add_done_callback(finished.put)
 
-            def submit() -> None:
-                assert batcher is not None
-                batch = batcher.next_batch()
-                if batch:
-                    sub = {j.map_sha256: texts[j.map_sha256] for j in batch}
-                    fut = cl.submit(run_batch, batch, sub, pure=False)
-                    flying[fut] = batch
-                    ac.add(fut)
-
-            for _ in range(n_workers * (1 + AHEAD_PER_WORKER)):
-                submit()
-            for fut in ac:
-                batch = flying.pop(fut)
-                try:
-                    rows = fut.result()
-                except Exception as exc:  # the worker died or the task could not run: record, go on
-                    rows = [failed_row(j, f"worker failure: {error_text(exc)}") for j in batch]
-                batcher.observe(rows)
-                submit()  # keep the workers busy before the client writes
-                store.add(rows)
-                n_bad = sum(1 for r in rows if r["error"])
-                failed += n_bad
-                done += len(rows) - n_bad
-                compute_s += sum(float(r["wall_s"]) for r in rows)
-                if progress is not None:
-                    progress(done, failed, len(todo))
-                t_last = time.perf_counter()
-        except KeyboardInterrupt:
-            interrupted = True
-            with contextlib.suppress(Exception):
-                cl.cancel(list(flying), force=True)
-        finally:
-            store.flush()
+                for _ in range(n_workers * (1 + AHEAD_PER_WORKER)):
+                    submit()
+                with _stop_on_signals() as stop:
+                    while flying and not stop.is_set():
+                        try:
+                            fut = finished.get(timeout=0.2)
+                        except queue.Empty:
+                            continue
+                        batch = flying.pop(fut)
+                        try:
+                            rows = fut.result()
+                        except Exception as exc:  # the worker died or the task could not run: record, go on
+                            rows = [failed_row(j, f"worker failure: {error_text(exc)}") for j in batch]
+                        batcher.observe(rows)
+                        submit()  # keep the workers busy before the client writes
+                        store.add(rows)
+                        n_bad = sum(1 for r in rows if r["error"])
+                        failed += n_bad
+                        done += len(rows) - n_bad
+                        compute_s += sum(float(r["wall_s"]) for r in rows)
+                        if progress is not None:
+                            progress(done, failed, len(todo))
+                        t_last = time.perf_counter()
+                    interrupted = stop.is_set()
+                    if interrupted:
+                        fast_close.set()
+            finally:
+                kept = len(store.flush())
+    except KeyboardInterrupt:
+        # the client's close released the batches in flight; a LocalCluster's workers are stopped
+        interrupted = True
     report = SweepReport(
-        total=len(jobs), skipped=skipped, done=done, failed=failed, interrupted=interrupted,
+        total=len(jobs), skipped=skipped, done=done, failed=failed, interrupted=interrupted, kept=kept,
         workers=n_workers, wall_s=t_last - t_first, compute_s=compute_s,
         batches=len(batcher.sizes) if batcher else 0, warm_up=warm, out=out,
     )
@@ -233,8 +252,49 @@ def connect(scheduler: str, *, timeout_s: float = 10.0, workers_timeout_s: float
 
 
 @contextlib.contextmanager
-def _client(scheduler: str | None, n_workers: int, given: Any = None) -> Any:
-    """``given``, or a Client on ``scheduler`` or on a new LocalCluster (closed quickly afterwards)."""
+def _stop_on_signals() -> Iterator[threading.Event]:
+    """An event set by SIGINT or SIGTERM while the body runs (main thread only).
+
+    The sweep loop checks it between batches, so Ctrl-C never lands inside a half-written
+    table; a second Ctrl-C raises KeyboardInterrupt at once.
+    """
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """Ignore SIGINT while the body runs (main thread only; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, n_workers: int, given: Any, fast_close: threading.Event) -> Any:
+    """``given``, or a Client on ``scheduler`` or on a new LocalCluster, closed afterwards.
+
+    After an exception or with ``fast_close`` set, closing waits at most 2 s for running jobs.
+    """
     if given is not None:
         yield given
         return
@@ -245,8 +305,11 @@ def _client(scheduler: str | None, n_workers: int, given: Any = None) -> Any:
     cluster: Any = None
     try:
         if scheduler is None:
-            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+            # Ctrl-C in a terminal signals the whole process group: the workers start with SIGINT
+            # ignored (the disposition survives exec), so only this process handles it and stops them.
+            with _sigint_ignored():
+                cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
             client = Client(cluster)
         else:
             client = connect(scheduler)
@@ -257,8 +320,10 @@ def _client(scheduler: str | None, n_workers: int, given: Any = None) -> Any:
     try:
         yield client
     finally:
+        # after Ctrl-C, wait less for running jobs before the nannies terminate their workers
+        timeout_s = 5 if sys.exc_info()[0] is not None or fast_close.is_set() else 10
         with contextlib.suppress(Exception):
-            client.close(timeout=5)
+            client.close(timeout=timeout_s)
         if cluster is not None:
             with contextlib.suppress(Exception):
-                cluster.close(timeout=5)
+                cluster.close(timeout=timeout_s)

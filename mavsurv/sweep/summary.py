@@ -138,8 +138,8 @@ def plot_quality_per_map(df: Any, path: Any) -> None:
     plt.close(fig)
 
 
-def write_reports(df: Any, out: Any) -> list[Any]:
-    """Write summary.md, quality_vs_time.png and quality_per_map.png into ``out``; returns the paths."""
+def write_reports(df: Any, out: Any, *, plots: bool = True) -> list[Any]:
+    """Write summary.md and (with ``plots``) quality_vs_time.png and quality_per_map.png; returns the paths."""
     from pathlib import Path
 
     from mavsurv import atomic
@@ -147,7 +147,7 @@ def write_reports(df: Any, out: Any) -> list[Any]:
     out = Path(out)
     atomic.write_text(out / "summary.md", summary_markdown(df))
     paths = [out / "summary.md"]
-    if (df["error"] == "").any():
+    if plots and (df["error"] == "").any():
         plot_quality_vs_time(df, out / "quality_vs_time.png")
         plot_quality_per_map(df, out / "quality_per_map.png")
         paths += [out / "quality_vs_time.png", out / "quality_per_map.png"]

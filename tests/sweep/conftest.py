@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MISSIONS = ROOT / "missions"
 MEASURED = ("wall_s", "peak_rss_mb", "host")
 
-#: Parses, but has 100 x 2^16 x 200 states: the route objective refuses it at run time.
+#: Parses, but has 100 x 2^16 x 200 states: the route planner refuses it at run time (MapError).
 TOO_BIG_MAP = """\
 name: too-big
 origin: {lat_deg: 47.0, lon_deg: 8.0, alt_m: 400.0}

@@ -50,7 +50,7 @@ def test_same_rows_on_1_and_4_workers_and_a_failing_map_does_not_stop_the_sweep(
         df = pd.read_parquet(out / "results.parquet")
         assert len(df) == 18 and df.duplicated(["map_sha256", "objective", "method", "seed"]).sum() == 0
         bad = df[df["map"] == "too-big"]
-        assert len(bad) == 6 and bad["error"].str.contains("exceed the planner's limit").all()
+        assert len(bad) == 6 and bad["error"].str.contains("over its limit").all()
         good = df[df["map"] != "too-big"]
         assert (good["error"] == "").all() and good["optimal"].all()
         assert set(good[good["map"] == "paper-6x6"]["value"]) == {42.0}

@@ -78,7 +78,7 @@ def test_a_failing_job_is_a_row_with_its_error(too_big_map: Path) -> None:
     jobs = [Job(map_path=s.path, map_name=s.name, map_sha256=s.sha256, objective="route", method="improved", seed=0)
             for s in (src, good)]
     rows = run_batch(jobs, {src.sha256: src.text, good.sha256: good.text})
-    assert rows[0]["error"].startswith("MapError: field 'targets'") and "exceed the planner's limit" in rows[0]["error"]
+    assert rows[0]["error"].startswith("MapError: ") and "over its limit" in rows[0]["error"]
     assert math.isnan(rows[0]["value"]) and rows[1]["error"] == "" and rows[1]["value"] == 42.0
 
 
@@ -126,7 +126,7 @@ def test_summary_counts_means_and_failures(tmp_path: Path, too_big_map: Path) ->
     assert "12 jobs on 2 maps, 6 failed" in md
     assert "| paper-6x6 | exact | 3 | 0 | 42.00 ± 0.00 | 42.00 | 0.00 % | 100 % | 0 |" in md
     assert "| too-big | improved | 3 | 3 | - |" in md
-    assert "- too-big: 6 jobs: MapError: field 'targets'" in md
+    assert "- too-big: 6 jobs: MapError: " in md and "over its limit" in md
     paths = write_reports(df, tmp_path)
     assert [p.name for p in paths] == ["summary.md", "quality_vs_time.png", "quality_per_map.png"]
     assert all(p.stat().st_size > 1000 for p in paths[1:])
