@@ -43,13 +43,20 @@ def _sigterm_as_interrupt(_signum: int, _frame: FrameType | None) -> None:
 
 
 class _Bar:
-    """A progress bar on stderr with ETA and done/failed counts."""
+    """A progress bar on stderr with ETA and done/failed counts, drawn once the workers are warm.
+
+    It starts when the cluster is up (``start``), so the ETA is not skewed by start-up.
+    """
 
     def __init__(self, total: int, quiet: bool) -> None:
         self._bar: Any = None
         self._seen = 0
-        if not quiet and total:
-            self._bar = click.progressbar(length=total, label="sweep", file=sys.stderr, show_eta=True,
+        self._total = total
+        self._quiet = quiet
+
+    def start(self, _workers: int = 0, _warm: Any = None) -> None:
+        if not self._quiet and self._total and self._bar is None:
+            self._bar = click.progressbar(length=self._total, label="sweep", file=sys.stderr, show_eta=True,
                                           item_show_func=lambda s: s)
             self._bar.__enter__()
 
@@ -108,10 +115,11 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
     from mavsurv.sweep.summary import write_reports
 
     texts = {s.sha256: s.text for s in sources}
-    bar = _Bar(len(jobs), quiet)
+    bar = _Bar(len(jobs), quiet)  # sized again by the first update when --resume skips jobs
     previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
-        report = run_sweep(jobs, texts, out, scheduler=scheduler, workers=workers, resume=resume, progress=bar)
+        report = run_sweep(jobs, texts, out, scheduler=scheduler, workers=workers, resume=resume, progress=bar,
+                           on_cluster=bar.start)
     except SweepInterrupted as exc:
         bar.close()
         write_reports(ResultsStore(out).load(), out, plots=False)  # quick: the plots come with the last run
