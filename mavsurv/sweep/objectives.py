@@ -21,7 +21,10 @@ most :data:`OPTIMAL_TOL`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
+import importlib
+import importlib.util
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -36,6 +39,10 @@ OPTIMAL_TOL = 1e-9
 
 #: The route objective's methods (mavsurv.planning.planner.METHODS; a test checks they agree).
 ROUTE_METHODS: tuple[str, ...] = ("improved", "paper", "scheduled", "exact")
+#: The loop objectives' methods (mavsurv.planning.patrol.plan.LOOP_METHODS, when that package exists).
+LOOP_METHODS: tuple[str, ...] = ("improved", "exact")
+#: What ``value`` is for each loop objective (plan_loop's ``value``).
+LOOP_METRICS = {"tour": "loop_length_m", "patrol": "worst_weighted_lag_s"}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -168,3 +175,36 @@ register_objective(Objective(
     name="route", methods=ROUTE_METHODS, metric="reward", reference="optimum", higher_is_better=True,
     run=_run_route, params=_route_params,
 ))
+
+
+# -- the loop objectives (tour, patrol) -----------------------------------------------------
+
+
+def _run_loop(objective: str, survey_map: SurveyMap, map_sha256: str, method: str, seed: int) -> Outcome:
+    # imported by name: the package may be absent (then these objectives are not registered)
+    plan_loop: Any = importlib.import_module("mavsurv.planning.patrol.plan").plan_loop
+    res = plan_loop(survey_map, objective=objective, method=method, seed=seed)
+    return Outcome(value=float(res.value), reference=float(res.lower_bound),
+                   iterations=int(res.stats.get("trials", 0)))
+
+
+def _loop_params(objective: str, method: str) -> dict[str, Any]:
+    return {"objective": objective, "method": method, "speed_m_s": 5.0, "hold_s": 5.0}
+
+
+def _register_loop_objectives() -> None:
+    """Register ``tour`` and ``patrol`` when :mod:`mavsurv.planning.patrol` is present.
+
+    Its ``plan_loop`` returns the loop's value (metres for tour, seconds of worst weighted
+    time lag for patrol) and a proven lower bound, so a row's gap is ``value / bound - 1``.
+    """
+    if importlib.util.find_spec("mavsurv.planning.patrol") is None:
+        return
+    for name, metric in LOOP_METRICS.items():
+        register_objective(Objective(
+            name=name, methods=LOOP_METHODS, metric=metric, reference="lower_bound", higher_is_better=False,
+            run=functools.partial(_run_loop, name), params=functools.partial(_loop_params, name),
+        ))
+
+
+_register_loop_objectives()

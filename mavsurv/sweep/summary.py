@@ -2,8 +2,9 @@
 
 Columns: jobs run and failed, the metric's mean ± std (ddof=1) over successful
 jobs, the reference (optimum or bound), the mean gap, the share of optimal jobs
-(gap ≤ :data:`~mavsurv.sweep.objectives.OPTIMAL_TOL`), mean iterations and the
-median job time.  Deterministic for given rows except the time column.
+(gap ≤ :data:`~mavsurv.sweep.objectives.OPTIMAL_TOL`; for an objective measured
+against a lower bound, the share that reached the bound, i.e. proven optimal), mean
+iterations and the median job time.  Deterministic for given rows except the time column.
 """
 
 from __future__ import annotations
@@ -13,7 +14,8 @@ from typing import Any
 
 from mavsurv.sweep.objectives import OBJECTIVES
 
-_METRIC_LABEL = {"reward": "Reward", "loop_length_m": "Loop length (m)"}
+_METRIC_LABEL = {"reward": "Reward", "loop_length_m": "Loop length (m)",
+                 "worst_weighted_lag_s": "Worst weighted time lag (s)"}
 _REF_LABEL = {"optimum": "Optimum", "lower_bound": "Lower bound"}
 
 
@@ -55,7 +57,8 @@ def summary_markdown(df: Any, *, title: str = "Sweep summary") -> str:
         lines += [
             f"## Objective `{objective}`", "",
             f"| Map | Method | Jobs | Failed | {_METRIC_LABEL.get(metric, metric)} (mean ± std) | {ref} "
-            "| Mean gap | Optimal | Iterations (mean) | Time per job (median) |",
+            f"| Mean gap | {'At the bound' if obj and obj.reference == 'lower_bound' else 'Optimal'} "
+            "| Iterations (mean) | Time per job (median) |",
             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for (map_name, method), g in dfo.groupby(["map", "method"], sort=True):

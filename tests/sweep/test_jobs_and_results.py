@@ -131,3 +131,26 @@ def test_summary_counts_means_and_failures(tmp_path: Path, too_big_map: Path) ->
     assert [p.name for p in paths] == ["summary.md", "quality_vs_time.png", "quality_per_map.png"]
     assert all(p.stat().st_size > 1000 for p in paths[1:])
     assert OBJECTIVES["route"].gap(40.0, 42.0) == pytest.approx(2 / 42)
+
+
+def test_tour_and_patrol_plug_in_when_the_patrol_planner_is_there() -> None:
+    import importlib
+    import importlib.util
+
+    if importlib.util.find_spec("mavsurv.planning.patrol") is None:
+        assert set(OBJECTIVES) == {"route"}
+        with pytest.raises(InputError, match="'tour' not understood"):
+            check_methods(["tour"], None)
+        return
+    from mavsurv.survey.survey_map import SurveyMap
+
+    loops = importlib.import_module("mavsurv.planning.patrol.plan")  # by name: absent before the patrol planner
+    plan_loop = loops.plan_loop
+    assert {"route", "tour", "patrol"} <= set(OBJECTIVES) and OBJECTIVES["tour"].methods == loops.LOOP_METHODS
+    src = MapSource.read(MISSIONS / "paper-6x6.yaml")
+    job = Job(map_path=src.path, map_name=src.name, map_sha256=src.sha256, objective="tour", method="exact", seed=0)
+    row = run_job(job, src.text)
+    ref = plan_loop(SurveyMap.from_yaml(MISSIONS / "paper-6x6.yaml"), objective="tour", method="exact", seed=0)
+    assert row["error"] == "" and row["metric"] == "loop_length_m"
+    assert (row["value"], row["reference"]) == (ref.value, ref.lower_bound)
+    assert row["gap"] == pytest.approx(ref.value / ref.lower_bound - 1.0) and row["gap"] >= 0
