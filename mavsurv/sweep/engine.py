@@ -199,9 +199,9 @@ def run_sweep(
                         batch = flying.pop(fut)
                         try:
                             rows = fut.result()
+                            batcher.observe(rows)
                         except Exception as exc:  # the worker died or the task could not run: record, go on
                             rows = [failed_row(j, f"worker failure: {error_text(exc)}") for j in batch]
-                        batcher.observe(rows)
                         submit()  # keep the workers busy before the client writes
                         store.add(rows)
                         n_bad = sum(1 for r in rows if r["error"])

@@ -85,15 +85,19 @@ def expand_maps(patterns: Sequence[str]) -> list[str]:
     """Map files named by ``patterns`` (paths or globs, ``**`` included), in order, without repeats.
 
     Raises:
-        InputError: a pattern that matches no file.
+        InputError: a path that is not a file, or a glob that matches none.
     """
     if not patterns:
         raise InputError("no map given (MAPS_OR_GLOBS...)")
     out: list[str] = []
     seen: set[str] = set()
     for pat in patterns:
-        hits = sorted(glob.glob(pat, recursive=True)) if glob.has_magic(pat) else [pat]
-        hits = [h for h in hits if os.path.isfile(h)]
+        if not glob.has_magic(pat):
+            if not os.path.isfile(pat):
+                raise InputError(f"{pat}: no such map file")
+            hits = [pat]
+        else:
+            hits = [h for h in sorted(glob.glob(pat, recursive=True)) if os.path.isfile(h)]
         if not hits:
             raise InputError(f"{pat}: matches no map file")
         for h in hits:
