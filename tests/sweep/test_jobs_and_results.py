@@ -30,7 +30,7 @@ def test_globs_expand_in_order_without_repeats() -> None:
     assert [Path(p).name for p in paths] == ["paper-6x6.yaml", "nofly-6x6.yaml"]
     with pytest.raises(InputError, match="matches no map file"):
         expand_maps([str(MISSIONS / "nothing-*.yaml")])
-    with pytest.raises(InputError, match="nope.yaml: no such map file"):
+    with pytest.raises(InputError, match=r"nope\.yaml: no such map file"):
         expand_maps([str(MISSIONS / "nope.yaml")])
 
 
