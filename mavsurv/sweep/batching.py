@@ -1,8 +1,8 @@
 """Group jobs into batches big enough that scheduling costs little, small enough to balance.
 
-A Dask task costs a few milliseconds of scheduler and transfer time (about 2 ms
-per task measured on a 2-worker LocalCluster, ``docs/sweeps.md``), while a 6x6
-trial of the improved planner takes about 1 ms.  So jobs travel in batches of
+A Dask task costs a few milliseconds of scheduler and transfer time (about 4.5 ms of
+worker time per empty task measured on an idle 2-worker LocalCluster,
+``docs/performance.md``), while a 6x6 trial of the improved planner takes about 1 ms.  So jobs travel in batches of
 one group (same map, objective and method, hence similar cost), sized from the
 group's measured job time to take about ``target_s`` (0.5 s by default: under
 1 % overhead, and a kill or Ctrl-C loses at most that much per worker).  A
