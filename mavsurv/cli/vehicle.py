@@ -15,8 +15,9 @@ import click
 from click.core import ParameterSource
 
 from mavsurv.cli import main
-from mavsurv.cli.common import FiniteFloat, Progress, echo_json
-from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
+from mavsurv.cli.check import offline_preflight, pop_preflight, preflight, preflight_flags
+from mavsurv.cli.common import SEED, FiniteFloat, OutputDir, OutputFile, Progress, echo_json, echo_notes, plural
+from mavsurv.cli.files import BUILDER_KEYS, MISSION_SUFFIXES, builder_flags, options_from_flags
 from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
@@ -52,7 +53,7 @@ def _params(timeout_s: float, retries: int) -> Any:
 def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     """The planner flags plus the mission-builder flags of ``export``/``plan`` (all with --grid only)."""
     fn = builder_flags(fn)
-    fn = click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")(fn)
+    fn = click.option("--seed", default=0, show_default=True, type=SEED, help="Planner seed (with --grid).")(fn)
     return click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
                         help="Planner method (with --grid).")(fn)
 
@@ -102,6 +103,7 @@ def _source(mission_file: str | None, grid: str | None) -> None:
               help="Set a vehicle parameter before the upload, checked by read-back (repeatable), "
                    "e.g. WPNAV_RADIUS=375 (ArduCopter's waypoint radius, cm).")
 @_builder_options
+@preflight_flags
 @_link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
                autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, method: str, seed: int,
@@ -117,6 +119,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
+    pre = pop_preflight(flags)
     addr = from_options(udp, udpin, tcp)
     param_values = _parse_set_params(set_params)
     route = None
@@ -144,6 +147,10 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             mission = build_mission(route, replace(options, autopilot=numbering))
         elif flavour in ("px4", "ardupilot"):
             mission = convert_autopilot(mission, cast("Autopilot", flavour))
+        echo_notes(mission)
+        # Exits 1 before anything (parameters included) is changed; --set-param values count as set.
+        planned = mission
+        preflight(link, planned, "upload", pre, dict(param_values))
         for name, value in param_values:
             got = link.set_param(name, value)
             click.echo(f"mavsurv: set {name} = {got:g} (read back)", err=True)
@@ -153,6 +160,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
         started = ""
         if start:
+            preflight(link, planned, "start", pre)  # again: home or state may have changed meanwhile
             link.start(arm_timeout_s=ready_timeout_s, status=lambda m: click.echo(f"mavsurv: {m}", err=True))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{started}")
@@ -201,7 +209,7 @@ def _keepable(mission: Any, flavour: str, params_set: set[str]) -> Any:
 
 @main.command("download")
 @_address_options
-@click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", "output", required=True, type=OutputFile(MISSION_SUFFIXES),
               help="Write here; format from the suffix (.plan, .waypoints, .geojson, .kml).")
 @click.option("--fence", is_flag=True, help="Also download the geofence and rally points.")
 @_link_options
@@ -214,21 +222,29 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
     from mavsurv.link.vehicle_link import VehicleLink
     from mavsurv.mission import formats
 
+    if fence and formats.format_for(output) == "wpl":
+        # Refused rather than written beside the file: one command, one file (docs/flying.md).
+        raise click.UsageError(f"--fence: {output} cannot hold a fence (QGC WPL has no place for one); "
+                               "write a .plan, or drop --fence")
     addr = from_options(udp, udpin, tcp)
     with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link, \
             Progress("downloading", 1, quiet) as bar:
         mission = link.download(fence=fence, progress=None if bar.quiet else bar)
     mission = replace(mission, name=Path(output).stem)
     formats.write(output, mission)
-    extra = f" + {len(mission.fence)} fence + {len(mission.rally)} rally" if fence else ""
-    click.echo(f"downloaded {len(mission.items)} mission{extra} items from {mission.autopilot} at {addr} to {output}")
+    items = plural(len(mission.items), "mission item")
+    if fence:
+        rally = plural(len(mission.rally), "rally item")
+        items = f"{len(mission.items)} mission + {len(mission.fence)} fence + {rally}"
+    click.echo(f"downloaded {items} from {mission.autopilot} at {addr} to {output}")
 
 
 @main.command("clear")
 @_address_options
+@click.option("--force", is_flag=True, help="Clear even an armed or flying vehicle's mission.")
 @_link_options
 def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: float, retries: int,
-              quiet: bool) -> None:
+              quiet: bool, force: bool = False) -> None:
     """Clear the vehicle's mission, geofence and rally points."""
     from mavsurv.link.address import from_options
     from mavsurv.link.vehicle_link import VehicleLink
@@ -236,6 +252,7 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
     del quiet
     addr = from_options(udp, udpin, tcp)
     with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link:
+        preflight(link, None, "clear", {"force": force})
         link.clear()
     click.echo(f"cleared mission, fence and rally points at {addr}")
 
@@ -248,11 +265,12 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
 @click.option("--speedup", default=20.0, show_default=True, type=FiniteFloat(0.1, 1000),
               help="Simulated seconds per wall second.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+@click.option("--out", "out_dir", type=OutputDir(),
               help="Write the flown track (GeoJSON) and a planned-vs-flown PNG here.")
 @click.option("--max-sim-s", default=3600.0, show_default=True, type=FiniteFloat(1, 1e6),
               help="Stop following the flight after this many simulated seconds.")
 @_builder_options
+@preflight_flags
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, quiet: bool, **flags: Any) -> None:
@@ -265,6 +283,7 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
+    pre = pop_preflight(flags)
     if flags.get("loop") == -1:
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
     targets = None
@@ -275,12 +294,17 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
         smap = route.survey_map
         targets = {t.name: smap.grid.cell_to_latlon(t.cell) for t in smap.targets}
     else:
+        from mavsurv.cli.files import require_wpl_autopilot
         from mavsurv.mission import formats
 
+        require_wpl_autopilot(str(mission_file), autopilot, "fly (the emulated autopilot)")
         mission = formats.read(str(mission_file))
         if autopilot is not None:
             mission = convert_autopilot(mission, cast("Autopilot", autopilot))
         targets = mission_targets(mission)
+    if not as_json:
+        echo_notes(mission)
+    offline_preflight(mission, pre)  # the emulator's home is the mission's planned home
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say)
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []

@@ -22,8 +22,45 @@ from mavsurv.survey.grid import Cell, GeoGrid, king_distance_grid, reachable
 
 DEFAULT_HORIZON = 30
 """The paper's N_TS (Table I)."""
+DEFAULT_NO_FLY_MARGIN_M = 2.0
+"""How far every flown segment stays outside every no-fly cell (``no_fly_margin_m``), metres."""
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+_YAML12_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
+MIN_CELL_SIZE_M = 0.5
+"""Smallest cell: finer than a GNSS fix can tell apart (and than the 1e-7 degree of a waypoint makes sense)."""
+MAX_GRID_EXTENT_M = 50_000.0
+"""Longest grid side: beyond it the flat tangent-plane grid and a small drone's range both stop making sense."""
+MAX_CELLS = 12_500_000
+"""Most cells in a map: half the route planner's state limit (mavsurv.planning.limits.MAX_STATES, each cell
+is at least 2 states), so a larger map could never be planned; refused before its arrays are allocated."""
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key: str, first_line: int, line: int) -> None:
+        super().__init__(key)
+        self.key, self.first_line, self.line = key, first_line, line
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader, refusing a key given twice in one mapping (SafeLoader keeps the last)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # '<<' merges may override, as YAML says
+                continue
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            try:
+                first = seen.get(key)
+            except TypeError:  # unhashable key: SafeLoader reports it below
+                continue
+            if first is not None:
+                raise _DuplicateKey(str(key), first, line)
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -51,6 +88,8 @@ class SurveyMap:
         targets: targets in file order; the paper's visited mask has bit i for targets[i].
         no_fly: cells the drone may not enter.
         horizon: the episode length N_TS in actions.
+        no_fly_margin_m: distance every flown segment keeps from every no-fly cell
+            (and inside the grid edge), >= 0 and below half a cell.
     """
 
     name: str
@@ -61,6 +100,7 @@ class SurveyMap:
     targets: tuple[Target, ...]
     no_fly: frozenset[Cell] = field(default_factory=frozenset)
     horizon: int = DEFAULT_HORIZON
+    no_fly_margin_m: float = DEFAULT_NO_FLY_MARGIN_M
     source: str | None = field(default=None, compare=False)
     """The file it was read from, for error messages (None when built in code)."""
 
@@ -95,27 +135,38 @@ class SurveyMap:
                 text = fh.read()
         except OSError as exc:
             raise MapError("file", f"cannot read: {exc.strerror or exc}", p) from None
+        except UnicodeDecodeError as exc:
+            raise MapError("file", f"not UTF-8 text (byte {exc.start})", p) from None
         return cls.from_yaml_text(text, path=p)
 
     @classmethod
     def from_yaml_text(cls, text: str, path: str | None = None) -> SurveyMap:
         """Parse and validate map YAML text."""
         try:
-            data = yaml.safe_load(text)
+            data = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass: safe
+        except _DuplicateKey as exc:
+            lines = f"on line {exc.line}" if exc.line == exc.first_line else f"lines {exc.first_line} and {exc.line}"
+            raise MapError(exc.key, f"given twice ({lines})", path) from None
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f" at line {mark.line + 1}" if mark is not None else ""
-            raise MapError("yaml", f"malformed YAML{where}", path) from None
+            problem = getattr(exc, "problem", None)
+            raise MapError("yaml", f"malformed YAML{where}" + (f": {problem}" if problem else ""), path) from None
+        except RecursionError:
+            raise MapError("yaml", "nested too deeply", path) from None
         return cls.from_dict(data, path=path)
 
     @classmethod
     def from_dict(cls, data: Any, path: str | None = None) -> SurveyMap:
         """Build a map from the mapping form of ``map.yaml``."""
+        if data is None:
+            raise MapError("(top level)", "the file is empty", path)
         if not isinstance(data, Mapping):
             raise MapError("(top level)", "expected a mapping of fields", path)
         known = {
             "name", "origin", "cell_size_m", "rows", "cols", "rotation_deg", "altitude_m",
             "start", "end", "targets", "no_fly", "horizon", "description",
+            "no_fly_margin_m",
         }
         unknown = sorted(set(map(str, data)) - known)
         if unknown:
@@ -133,15 +184,9 @@ class SurveyMap:
         if not -180.0 <= lon <= 180.0:
             raise MapError("origin.lon_deg", f"{lon} is not a longitude in [-180, 180]", path)
         cell_size = _num(data, "cell_size_m", path)
-        if cell_size <= 0:
-            raise MapError("cell_size_m", f"must be positive, got {cell_size}", path)
         rows = _int(data, "rows", path)
         cols = _int(data, "cols", path)
-        for key, val in (("rows", rows), ("cols", cols)):
-            if val <= 0:
-                raise MapError(key, f"must be positive, got {val}", path)
-        if rows * cols < 2:
-            raise MapError("rows", "the grid needs at least 2 cells", path)
+        _check_size(cell_size, rows, cols, path)
         rotation = _num(data, "rotation_deg", path, default=0.0)
         altitude = _num(data, "altitude_m", path)
         if altitude <= 0:
@@ -149,6 +194,7 @@ class SurveyMap:
         horizon = _int(data, "horizon", path, default=DEFAULT_HORIZON)
         if horizon <= 0:
             raise MapError("horizon", f"must be positive, got {horizon}", path)
+        margin = _num(data, "no_fly_margin_m", path, default=DEFAULT_NO_FLY_MARGIN_M)
         grid = GeoGrid(
             lat_deg=lat, lon_deg=lon, alt_m=alt, cell_size_m=cell_size,
             rows=rows, cols=cols, rotation_deg=rotation,
@@ -167,6 +213,8 @@ class SurveyMap:
             tname = t.get("name", f"T{i + 1}")
             if not isinstance(tname, str) or not tname:
                 raise MapError(f"{key}.name", "must be a non-empty string", path)
+            if "cell" in t and ("lat_deg" in t or "lon_deg" in t):
+                raise MapError(key, "give either 'cell' or 'lat_deg'/'lon_deg', not both", path)
             if "cell" in t:
                 tcell = _cell(t["cell"], f"{key}.cell", grid, path)
             elif "lat_deg" in t or "lon_deg" in t:
@@ -189,6 +237,7 @@ class SurveyMap:
             return cls(
                 name=name, grid=grid, altitude_m=altitude, start=start, end=end,
                 targets=tuple(targets), no_fly=no_fly, horizon=horizon, source=path,
+                no_fly_margin_m=margin,
             )
         except MapError as exc:
             raise MapError(exc.field, exc.message, path) from None
@@ -209,18 +258,46 @@ class SurveyMap:
             "targets": [{"name": t.name, "cell": list(t.cell)} for t in self.targets],
             "no_fly": [list(c) for c in sorted(self.no_fly)],
             "horizon": self.horizon,
+            "no_fly_margin_m": self.no_fly_margin_m,
         }
 
 
 # -- validation helpers ----------------------------------------------------------------
+def _check_size(cell_size: float, rows: int, cols: int, path: str | None) -> None:
+    if not cell_size >= MIN_CELL_SIZE_M:
+        raise MapError("cell_size_m", f"{cell_size:g} m is below the minimum of {MIN_CELL_SIZE_M:g} m", path)
+    for key, val in (("rows", rows), ("cols", cols)):
+        if val <= 0:
+            raise MapError(key, f"must be positive, got {val}", path)
+    if rows * cols < 2:
+        raise MapError("rows", "the grid needs at least 2 cells", path)
+    side = max(rows, cols) * cell_size
+    if side > MAX_GRID_EXTENT_M:
+        raise MapError(
+            "cell_size_m",
+            f"{rows} x {cols} cells of {cell_size:g} m make a grid {side / 1000:g} km long; "
+            f"at most {MAX_GRID_EXTENT_M / 1000:g} km",
+            path,
+        )
+    if rows * cols > MAX_CELLS:
+        raise MapError("rows", f"{rows} x {cols} = {rows * cols:,} cells; at most {MAX_CELLS:,}", path)
+
+
 def _validate(m: SurveyMap, path: str | None) -> None:
     grid = m.grid
+    _check_size(grid.cell_size_m, grid.rows, grid.cols, path)
     if not _NAME_RE.fullmatch(m.name):
         raise MapError("name", f"'{m.name}' is not a usable name (letters, digits, '.', '-', '_')", path)
     if not (math.isfinite(m.altitude_m) and m.altitude_m > 0):
         raise MapError("altitude_m", f"must be positive, got {m.altitude_m}", path)
     if m.horizon <= 0:
         raise MapError("horizon", f"must be positive, got {m.horizon}", path)
+    half_cell_m = grid.cell_size_m / 2
+    if not (math.isfinite(m.no_fly_margin_m) and 0 <= m.no_fly_margin_m < half_cell_m):
+        # A leg between cell centres passes half a cell from the cells beside it
+        # (docs/safety.md), so a margin of half a cell or more cannot be kept.
+        raise MapError("no_fly_margin_m", f"{m.no_fly_margin_m:g} m must be >= 0 and below half a cell "
+                       f"({half_cell_m:g} m)", path)
     for key, cell in (("start", m.start), ("end", m.end)):
         if not grid.contains(cell):
             raise MapError(key, f"cell {list(cell)} is outside the {grid.rows}x{grid.cols} grid", path)
@@ -263,7 +340,7 @@ def _validate(m: SurveyMap, path: str | None) -> None:
         need = king_distance_grid(grid, m.start, m.no_fly)[m.end] if grid.n_cells <= 1_000_000 else None
         raise MapError(
             "horizon",
-            f"{m.horizon} actions cannot reach the end (it needs "
+            f"{m.horizon} action{'' if m.horizon == 1 else 's'} cannot reach the end (it needs "
             + (f"at least {need})" if need is not None else f"more than {m.horizon})"),
             path,
         )
@@ -286,6 +363,8 @@ def _num(
             return default
         raise MapError(prefix + key, "missing", path)
     val = data[key]
+    if isinstance(val, str) and _YAML12_FLOAT.fullmatch(val.strip()):
+        val = float(val)  # YAML 1.2 reads 1e7 as a number; PyYAML (YAML 1.1) as text
     if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
         raise MapError(prefix + key, f"expected a finite number, got {val!r}", path)
     return float(val)
