@@ -7,10 +7,8 @@ when one of these commands runs.  Every input is checked before a cluster starts
 from __future__ import annotations
 
 import re
-import signal
 import sys
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 import click
@@ -36,10 +34,6 @@ def _check_address(scheduler: str | None, workers: int | None) -> None:
         raise InputError(f"--scheduler {scheduler}: not a Dask scheduler address such as tcp://HOST:PORT")
     if workers is not None:
         raise InputError("--workers sizes the local cluster; a cluster given by --scheduler has its own workers")
-
-
-def _sigterm_as_interrupt(_signum: int, _frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
 
 
 class _Bar:
@@ -116,7 +110,6 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
 
     texts = {s.sha256: s.text for s in sources}
     bar = _Bar(len(jobs), quiet)  # sized again by the first update when --resume skips jobs
-    previous = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
         report = run_sweep(jobs, texts, out, scheduler=scheduler, workers=workers, resume=resume, progress=bar,
                            on_cluster=bar.start)
@@ -127,7 +120,6 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
         sys.exit(exc.exit_code)
     finally:
         bar.close()
-        signal.signal(signal.SIGTERM, previous)
     written = write_reports(ResultsStore(out).load(), out)
     if report.batches:
         click.echo(f"sweep: {report.total} jobs, {report.skipped} already done, {report.done} run, "

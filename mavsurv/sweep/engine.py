@@ -86,12 +86,13 @@ class SweepReport:
 
 
 class SweepInterrupted(MavsurvError):
-    """Ctrl-C stopped the sweep; finished jobs are kept.  Exit code 130."""
+    """Ctrl-C (exit code 130) or SIGTERM (143) stopped the sweep; finished jobs are kept."""
 
     exit_code = 130
 
-    def __init__(self, report: SweepReport) -> None:
+    def __init__(self, report: SweepReport, *, terminated: bool = False) -> None:
         self.report = report
+        self.exit_code = 143 if terminated else 130
         super().__init__(f"interrupted: {report.kept} of {report.total} jobs are in {report.out}; "
                          "run the same command with --resume to finish")
 
@@ -167,6 +168,7 @@ def run_sweep(
     flying: dict[Any, list[Job]] = {}
     kept = 0
     fast_close = threading.Event()  # set when stopping on a signal: close without waiting for jobs
+    caught: list[int] = []
     try:
         with _client(scheduler, n_local, client, fast_close) as cl:
             try:
@@ -190,7 +192,7 @@ def run_sweep(
 
                 for _ in range(n_workers * (1 + AHEAD_PER_WORKER)):
                     submit()
-                with _stop_on_signals() as stop:
+                with _stop_on_signals(caught) as stop:
                     while flying and not stop.is_set():
                         try:
                             fut = finished.get(timeout=0.2)
@@ -225,7 +227,7 @@ def run_sweep(
         batches=len(batcher.sizes) if batcher else 0, warm_up=warm, out=out,
     )
     if interrupted:
-        raise SweepInterrupted(report)
+        raise SweepInterrupted(report, terminated=signal.SIGTERM in caught)
     return report
 
 
@@ -252,11 +254,12 @@ def connect(scheduler: str, *, timeout_s: float = 10.0, workers_timeout_s: float
 
 
 @contextlib.contextmanager
-def _stop_on_signals() -> Iterator[threading.Event]:
+def _stop_on_signals(caught: list[int]) -> Iterator[threading.Event]:
     """An event set by SIGINT or SIGTERM while the body runs (main thread only).
 
     The sweep loop checks it between batches, so Ctrl-C never lands inside a half-written
-    table; a second Ctrl-C raises KeyboardInterrupt at once.
+    table; a second Ctrl-C raises KeyboardInterrupt at once.  ``caught`` receives the
+    signal numbers.
     """
     stop = threading.Event()
     if threading.current_thread() is not threading.main_thread():
@@ -264,6 +267,7 @@ def _stop_on_signals() -> Iterator[threading.Event]:
         return
 
     def handler(signum: int, frame: Any) -> None:
+        caught.append(signum)
         if stop.is_set():
             raise KeyboardInterrupt
         stop.set()
