@@ -32,6 +32,7 @@ from mavsurv.emulator.faults import FaultLine
 from mavsurv.emulator.handlers import Dispatcher
 from mavsurv.emulator.nav_state import CurrentChanged, FlightParams, Reached, StateChanged
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.payload import Captured
 from mavsurv.emulator.readiness import Readiness
 from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state
 from mavsurv.emulator.telemetry import Telemetry
@@ -52,7 +53,7 @@ _MIN_WAIT_S = 0.001
 
 
 class Emulator:
-    """A point-mass autopilot speaking MAVLink 2 over UDP (sysid 1, compid 1).
+    """A point-mass autopilot speaking MAVLink 2 over UDP (compid 1, sysid ``sysid``).
 
     Use as a context manager; the UDP loop runs in a background thread::
 
@@ -65,9 +66,8 @@ class Emulator:
         home: (lat_deg, lon_deg, alt_m AMSL) of home / the takeoff point.
         host: address to bind (loopback by default).
         port: UDP port to bind (0 = ephemeral).
-        loss: probability a datagram is dropped (each direction, see ``fault_direction``).
-        duplicate: probability a datagram is duplicated.
-        reorder: probability a datagram is held back and overtaken.
+        loss, duplicate, reorder: probability a datagram is dropped, duplicated, or held back and
+            overtaken (each direction, see ``fault_direction``).
         delay_s: latency added to every datagram.
         legacy_requests: request uploads with MISSION_REQUEST, as ArduPilot does.
         capacity: maximum items per plan type (NO_SPACE beyond).
@@ -83,6 +83,7 @@ class Emulator:
         udp_lock: send only to the first peer ever heard (None: PX4 with ``remote``, as PX4 SITL).
         limits: kinematic limits.
         flight: flight parameters (speed, acceptance radius, takeoff/RTL altitude).
+        sysid: the vehicle's MAVLink system id (1..255; several emulators need distinct ones).
     """
 
     def __init__(
@@ -110,10 +111,13 @@ class Emulator:
         udp_lock: bool | None = None,
         limits: Limits | None = None,
         flight: FlightParams | None = None,
+        sysid: int = 1,
     ) -> None:
         check_arguments(autopilot=autopilot, speedup=speedup, dt_s=dt_s, fault_direction=fault_direction,
                         home=home, port=port)
-        self.autopilot = autopilot
+        if not 1 <= sysid <= 255:
+            raise ValueError(f"sysid={sysid} not understood (1..255).")
+        self.autopilot, self.sysid = autopilot, sysid
         self.speedup = float(speedup)
         self.dt_s = float(dt_s)
         self.host = host
@@ -121,12 +125,10 @@ class Emulator:
         self.remote = remote
         self.log_path = Path(log_path) if log_path is not None else None
         self.geo = Geo(lat_deg=home[0], lon_deg=home[1], alt_m=home[2])
-        self.nav = Navigator(
-            flavour=autopilot, geo=self.geo, limits=limits or Limits(), params=flight or FlightParams()
-        )
-        self.server = proto.MissionServer(
-            capacity=capacity, legacy_requests=legacy_requests, home_slot=autopilot == "ardupilot", storage=autopilot
-        )
+        self.nav = Navigator(flavour=autopilot, geo=self.geo, limits=limits or Limits(),
+                             params=flight or FlightParams())
+        self.server = proto.MissionServer(capacity=capacity, legacy_requests=legacy_requests,
+                                          home_slot=autopilot == "ardupilot", storage=autopilot)
         self.server.set_home(
             MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]), z=float(home[2]))
         )
@@ -151,13 +153,10 @@ class Emulator:
         self._t0_real = 0.0
         self._steps = 0
         # The simulated clock: target sim time = _clock_sim_s + (now - _clock_real_s) * effective_speedup.
-        self._clock_real_s = 0.0
-        self._clock_sim_s = 0.0
+        self._clock_real_s = self._clock_sim_s = 0.0
         self.effective_speedup = min(self.speedup, self.telemetry.max_speedup())
         self.telemetry.speedup = self.effective_speedup
-        self.errors = 0
-        self.frames_in = 0
-        self.frames_out = 0
+        self.errors = self.frames_in = self.frames_out = 0
         self.dispatcher: Dispatcher | None = None
 
     # ------------------------------------------------------------ lifecycle
@@ -181,7 +180,7 @@ class Emulator:
         if self.log_path is not None:
             self.log_path.parent.mkdir(parents=True, exist_ok=True)
             log = self.log_path.open("a", encoding="utf-8")
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock = socket.socket(socket.AF_INET6 if ":" in self.host else socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.bind((self.host, self._req_port))
         except OSError:
@@ -243,8 +242,8 @@ class Emulator:
 
     @property
     def address(self) -> str:
-        """``HOST:PORT`` for clients (``udpout:`` + this)."""
-        return f"{self.host}:{self.port}"
+        """``HOST:PORT`` (``[HOST]:PORT`` for IPv6) for clients (``udpout:`` + this)."""
+        return f"[{self.host}]:{self.port}" if ":" in self.host else f"{self.host}:{self.port}"
 
     def mission(self, mission_type: int = 0) -> tuple[MissionItem, ...]:
         """The stored items of one plan type, as on the wire (ArduPilot: home at seq 0)."""
@@ -411,6 +410,9 @@ class Emulator:
                 if ev.what == "landed":
                     self.send(self.telemetry.extended_sys_state())
                 self.log_event(ev.what, value=ev.value)
+            elif isinstance(ev, Captured):
+                self.send(self.telemetry.camera_image_captured(ev))
+                self.log_event("capture", index=ev.index, seq=ev.seq)
             elif isinstance(ev, proto.Note):
                 self.dispatcher.statustext(ev.text, ev.severity) if self.dispatcher else None
                 self.log_event(ev.event, text=ev.text)
