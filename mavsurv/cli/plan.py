@@ -20,8 +20,8 @@ from mavsurv.survey.survey_map import SurveyMap
 METHOD_NAMES = ("improved", "paper", "scheduled", "exact")
 
 
-def _load_map(path: str) -> SurveyMap:
-    return SurveyMap.from_yaml(path)
+def _load_map(path: str, objective: str | None = None) -> SurveyMap:
+    return SurveyMap.from_yaml(path, objective=objective)
 
 
 def _fmt_route(cells: Any) -> str:
@@ -34,6 +34,9 @@ def _fmt_route(cells: Any) -> str:
 @click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
               help="improved (default), paper (literal Lee & Cha), scheduled (Junell et al.), exact (DP).")
 @click.option("--seed", default=0, show_default=True, type=int, help="Random seed.")
+@click.option("--objective", type=click.Choice(["route", "tour", "patrol"]), default=None,
+              help="route (the paper's pass), tour (shortest loop), patrol (smallest weighted time lag); "
+                   "default: the map's objective.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False),
               help="Write route.json, plots and mission files here.")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
@@ -43,7 +46,7 @@ def _fmt_route(cells: Any) -> str:
 @builder_flags
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
-def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopilot: str,
+def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_dir: str | None, autopilot: str,
              no_smooth: bool, as_json: bool, quiet: bool, **flags: Any) -> None:
     """Learn a patrol route over a map and print it (optionally write files).
 
@@ -56,8 +59,11 @@ def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopi
     """
     from mavsurv.planning.planner import plan
 
-    smap = _load_map(grid_path)
+    smap = _load_map(grid_path, objective)
     options = options_from_flags(autopilot, **flags)  # checked before learning, not after
+    if smap.objective != "route":
+        _plan_loop(smap, method, seed, out_dir, options, as_json, quiet)
+        return
     with Progress(f"learning ({method})", 0 if method == "exact" else 1, quiet or as_json) as bar:
         result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar,
                       smooth=not no_smooth)
@@ -86,6 +92,60 @@ def plan_cmd(grid_path: str, method: str, seed: int, out_dir: str | None, autopi
     )
     for p in written:
         click.echo(f"wrote {p}")
+
+
+def loop_plan(smap: SurveyMap, method: str, seed: int, options: Any) -> Any:
+    """The tour/patrol plan of a map at the mission's speed and holds (refuses route-only methods)."""
+    from mavsurv.errors import InputError
+    from mavsurv.planning.patrol import plan_loop
+
+    if method not in ("improved", "exact"):
+        raise InputError(f"--method {method} is for the route objective; {smap.objective} takes improved or exact")
+    return plan_loop(smap, method=method, seed=seed, speed_m_s=options.speed_m_s, hold_s=options.hold_s)
+
+
+def _plan_loop(smap: SurveyMap, method: str, seed: int, out_dir: str | None, options: Any, as_json: bool,
+               quiet: bool) -> None:
+    """``plan`` for the tour and patrol objectives."""
+    with Progress(f"planning {smap.objective} ({method})", 0, quiet or as_json):
+        lp = loop_plan(smap, method, seed, options)
+    route = lp.route
+    written: list[Path] = []
+    if out_dir is not None:
+        written = _write_loop_outputs(Path(out_dir), lp, options)
+    if as_json:
+        doc = route.to_dict()
+        doc.pop("map", None)
+        doc.update(lp.to_dict())
+        doc["map_name"] = smap.name
+        doc["files"] = [str(p) for p in written]
+        echo_json(doc)
+        return
+    click.echo(f"{smap.name}: objective {lp.objective}, method {lp.method} ({lp.solver}), seed {seed}")
+    for line in lp.summary_lines():
+        click.echo(line)
+    for p in written:
+        click.echo(f"wrote {p}")
+
+
+def _write_loop_outputs(out: Path, lp: Any, options: Any) -> list[Path]:
+    """route.json (route + loop keys), the mission files and route.png (the loop, visits numbered)."""
+    import json
+
+    from mavsurv.mission import formats
+    from mavsurv.mission.builder import build_mission
+    from mavsurv.planning.patrol.loop_plot import plot_loop
+
+    smap = lp.route.survey_map
+    mission = build_mission(lp.route, options)
+    doc = lp.route.to_dict()
+    doc["extra"] = lp.to_dict()
+    out.mkdir(parents=True, exist_ok=True)
+    atomic.write_text(out / "route.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    written = [out / "route.json", *formats.export_all(mission, out, smap.name)]
+    plot_loop(lp, out / "route.png")
+    written.append(out / "route.png")
+    return written
 
 
 def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:

@@ -11,7 +11,10 @@ seq   command             content
 2..   NAV_WAYPOINT (16)   one per route cell (start cell first); p1 hold (``hold_s`` at
                           target cells, ``cell_hold_s`` elsewhere), p2 acceptance radius,
                           p4 yaw NaN (autopilot default)
-(n)   DO_JUMP (177)       only with ``loop``: p1 = seq of the start-cell waypoint, p2 = repeats
+(n)   DO_JUMP (177)       only with ``loop``: p1 = seq of the start-cell waypoint, p2 = repeats;
+                          for a route with a ``loop_span`` (tour/patrol) it follows the waypoint of
+                          the loop's last cell and jumps to the loop's second waypoint, so the
+                          repeated block is exactly one closed loop; the return leg follows it
 last  NAV_LAND (21)       end cell, or NAV_RETURN_TO_LAUNCH (20)
 ====  ==================  ==========================================================
 
@@ -167,13 +170,16 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
             "--loop forever cannot be expressed for PX4: its DO_JUMP needs a repeat count "
             "(use e.g. --loop 1000, or --autopilot ardupilot)"
         )
-    if opts.loop:
+    span = route.loop_span
+    if opts.loop and span is None:
         _check_loop_leg(route)
     alt_m = opts.altitude_m if opts.altitude_m is not None else smap.altitude_m
     radius_m = opts.acceptance_radius_m if opts.acceptance_radius_m is not None else grid.cell_size_m / 4
     targets = frozenset(smap.target_cells)
     cells = route.cells
     idx = simplify_cells(cells, targets) if opts.simplify else tuple(range(len(cells)))
+    if span is not None:  # the loop's ends stay waypoints: the DO_JUMP block is cells[i0 + 1 .. i1]
+        idx = tuple(sorted({*idx, span[0], span[1]}))
 
     def pos(cell: Cell) -> tuple[int, int]:
         lat, lon = grid.cell_to_latlon(cell)
@@ -195,12 +201,14 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
         x, y = pos(cell)
         hold = opts.hold_s if cell in targets else opts.cell_hold_s
         seq = add(command=MavCmd.NAV_WAYPOINT, param1=hold, param2=radius_m, x=x, y=y, z=alt_m, param4=math.nan)
-        if loop_target < 0:
+        if loop_target < 0 and (span is None or i > span[0]):
             loop_target = seq
         t = smap.target_at(cell)
         if t is not None:
             target_seqs.setdefault(t.name, seq)
-    if opts.loop:
+        if opts.loop and span is not None and i == span[1]:
+            add(command=MavCmd.DO_JUMP, frame=MavFrame.MISSION, param1=float(loop_target), param2=float(opts.loop))
+    if opts.loop and span is None:
         add(command=MavCmd.DO_JUMP, frame=MavFrame.MISSION, param1=float(loop_target), param2=float(opts.loop))
     if opts.finish == "land":
         xe, ye = pos(cells[-1])

@@ -18,6 +18,10 @@ if TYPE_CHECKING:
     from mavsurv.planning.mdp import PatrolMDP as PatrolMDP
     from mavsurv.planning.mdp import RewardParams as RewardParams
     from mavsurv.planning.mdp import optimum as optimum
+    from mavsurv.planning.patrol import LoopEvaluation as LoopEvaluation
+    from mavsurv.planning.patrol import LoopPlan as LoopPlan
+    from mavsurv.planning.patrol import evaluate_loop as evaluate_loop
+    from mavsurv.planning.patrol import plan_loop as plan_loop
     from mavsurv.planning.planner import METHODS as METHODS
     from mavsurv.planning.planner import PlanResult as PlanResult
     from mavsurv.planning.planner import plan as plan
@@ -35,6 +39,10 @@ _EXPORTS = {
     "PatrolMDP": "mdp",
     "RewardParams": "mdp",
     "optimum": "mdp",
+    "LoopEvaluation": "patrol",
+    "LoopPlan": "patrol",
+    "evaluate_loop": "patrol",
+    "plan_loop": "patrol",
     "METHODS": "planner",
     "PlanResult": "planner",
     "plan": "planner",
@@ -49,6 +57,8 @@ __all__ = [
     "METHODS",
     "LearnHistory",
     "LearnerParams",
+    "LoopEvaluation",
+    "LoopPlan",
     "PatrolEnv",
     "PatrolMDP",
     "PlanResult",
@@ -56,9 +66,11 @@ __all__ = [
     "RewardParams",
     "Route",
     "TuneResult",
+    "evaluate_loop",
     "learn",
     "optimum",
     "plan",
+    "plan_loop",
     "reproduce",
     "tune",
 ]

@@ -33,6 +33,9 @@ class Route:
         optimal_reward: the exact optimum on this map, when known.
         iterations: learner environment steps used.
         extra: free-form metadata (e.g. learner history summary).
+        loop_span: for a ``tour``/``patrol`` plan, ``(i0, i1)`` with ``cells[i0] == cells[i1]``:
+            ``cells[i0..i1]`` is the patrol loop, flown after the take-off leg ``cells[..i0]``
+            and before the return leg ``cells[i1..]`` (the mission repeats it with DO_JUMP).
     """
 
     survey_map: SurveyMap
@@ -43,10 +46,15 @@ class Route:
     optimal_reward: float = math.nan
     iterations: int = 0
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
+    loop_span: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
         if not self.cells:
             raise ValueError("an empty route not understood.")
+        if self.loop_span is not None:
+            i0, i1 = self.loop_span
+            if not (0 <= i0 < i1 < len(self.cells)) or self.cells[i0] != self.cells[i1]:
+                raise ValueError(f"loop_span={self.loop_span} is not a closed stretch of the route.")
         if self.cells[0] != self.survey_map.start:
             raise ValueError(f"route starts at {self.cells[0]}, not at the map's start {self.survey_map.start}.")
         g = self.survey_map.grid
@@ -110,6 +118,7 @@ class Route:
             "iterations": self.iterations,
             "map": self.survey_map.to_dict(),
             **({"extra": self.extra} if self.extra else {}),
+            **({"loop_span": list(self.loop_span)} if self.loop_span is not None else {}),
         }
 
     def to_json(self) -> str:
@@ -144,8 +153,13 @@ class Route:
             v = data.get(key)
             return math.nan if v is None else float(v)
 
+        span = data.get("loop_span")
+        if span is not None and not (
+                isinstance(span, list) and len(span) == 2 and all(isinstance(v, int) for v in span)):
+            raise PlanFormatError(path, f"'loop_span' {span!r} is not [first, last]")
         try:
             return cls(
+                loop_span=None if span is None else (span[0], span[1]),
                 survey_map=smap,
                 cells=tuple(cells),
                 method=str(data.get("method", "unknown")),

@@ -25,6 +25,14 @@ DEFAULT_HORIZON = 30
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
+OBJECTIVES: tuple[str, ...] = ("route", "tour", "patrol")
+"""``route``: the paper's one pass start -> end; ``tour``: the shortest closed loop over the
+targets; ``patrol``: the closed loop with the smallest largest weighted time lag (issue 9)."""
+MAX_ROUTE_TARGETS = 16
+"""Targets the dense ``route`` table can hold (it has ``2^targets`` masks)."""
+MAX_LOOP_TARGETS = 200
+"""Targets a ``tour`` or ``patrol`` map may have."""
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Target:
@@ -32,10 +40,13 @@ class Target:
 
     name: str
     cell: Cell
+    weight: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.name:
             raise ValueError("target name '' not understood.")
+        if not (math.isfinite(self.weight) and self.weight > 0):
+            raise ValueError(f"target weight={self.weight} not understood.")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -51,6 +62,9 @@ class SurveyMap:
         targets: targets in file order; the paper's visited mask has bit i for targets[i].
         no_fly: cells the drone may not enter.
         horizon: the episode length N_TS in actions.
+        objective: "route" (default), "tour" or "patrol" (:data:`OBJECTIVES`).  For tour and
+            patrol ``end`` may equal ``start`` (the map gave none: the drone lands where it
+            took off) and ``horizon`` is not used.
     """
 
     name: str
@@ -61,6 +75,7 @@ class SurveyMap:
     targets: tuple[Target, ...]
     no_fly: frozenset[Cell] = field(default_factory=frozenset)
     horizon: int = DEFAULT_HORIZON
+    objective: str = "route"
 
     def __post_init__(self) -> None:
         _validate(self, None)
@@ -85,18 +100,18 @@ class SurveyMap:
 
     # -- (de)serialisation ---------------------------------------------------------
     @classmethod
-    def from_yaml(cls, path: str | os.PathLike[str]) -> SurveyMap:
-        """Read and validate a ``map.yaml``."""
+    def from_yaml(cls, path: str | os.PathLike[str], *, objective: str | None = None) -> SurveyMap:
+        """Read and validate a ``map.yaml`` (``objective`` overrides the file's)."""
         p = os.fspath(path)
         try:
             with open(p, encoding="utf-8") as fh:
                 text = fh.read()
         except OSError as exc:
             raise MapError("file", f"cannot read: {exc.strerror or exc}", p) from None
-        return cls.from_yaml_text(text, path=p)
+        return cls.from_yaml_text(text, path=p, objective=objective)
 
     @classmethod
-    def from_yaml_text(cls, text: str, path: str | None = None) -> SurveyMap:
+    def from_yaml_text(cls, text: str, path: str | None = None, *, objective: str | None = None) -> SurveyMap:
         """Parse and validate map YAML text."""
         try:
             data = yaml.safe_load(text)
@@ -104,16 +119,16 @@ class SurveyMap:
             mark = getattr(exc, "problem_mark", None)
             where = f" at line {mark.line + 1}" if mark is not None else ""
             raise MapError("yaml", f"malformed YAML{where}", path) from None
-        return cls.from_dict(data, path=path)
+        return cls.from_dict(data, path=path, objective=objective)
 
     @classmethod
-    def from_dict(cls, data: Any, path: str | None = None) -> SurveyMap:
-        """Build a map from the mapping form of ``map.yaml``."""
+    def from_dict(cls, data: Any, path: str | None = None, *, objective: str | None = None) -> SurveyMap:
+        """Build a map from the mapping form of ``map.yaml`` (``objective`` overrides its own)."""
         if not isinstance(data, Mapping):
             raise MapError("(top level)", "expected a mapping of fields", path)
         known = {
             "name", "origin", "cell_size_m", "rows", "cols", "rotation_deg", "altitude_m",
-            "start", "end", "targets", "no_fly", "horizon", "description",
+            "start", "end", "targets", "no_fly", "horizon", "description", "objective",
         }
         unknown = sorted(set(map(str, data)) - known)
         if unknown:
@@ -151,8 +166,10 @@ class SurveyMap:
             lat_deg=lat, lon_deg=lon, alt_m=alt, cell_size_m=cell_size,
             rows=rows, cols=cols, rotation_deg=rotation,
         )
+        goal = _objective(data, objective, path)
         start = _cell(data.get("start"), "start", grid, path)
-        end = _cell(data.get("end"), "end", grid, path)
+        # A loop (tour, patrol) needs no end: the drone then lands where it took off.
+        end = start if goal != "route" and data.get("end") is None else _cell(data.get("end"), "end", grid, path)
 
         raw_targets = data.get("targets")
         if not isinstance(raw_targets, list) or not raw_targets:
@@ -176,7 +193,7 @@ class SurveyMap:
                     raise MapError(key, str(exc).rstrip("."), path) from None
             else:
                 raise MapError(key, "needs 'cell' or 'lat_deg'/'lon_deg'", path)
-            targets.append(Target(name=tname, cell=tcell))
+            targets.append(Target(name=tname, cell=tcell, weight=_weight(t, key, path)))
 
         raw_nofly = data.get("no_fly", []) or []
         if not isinstance(raw_nofly, list):
@@ -186,7 +203,7 @@ class SurveyMap:
         try:
             return cls(
                 name=name, grid=grid, altitude_m=altitude, start=start, end=end,
-                targets=tuple(targets), no_fly=no_fly, horizon=horizon,
+                targets=tuple(targets), no_fly=no_fly, horizon=horizon, objective=goal,
             )
         except MapError as exc:
             raise MapError(exc.field, exc.message, path) from None
@@ -204,9 +221,11 @@ class SurveyMap:
             "altitude_m": self.altitude_m,
             "start": list(self.start),
             "end": list(self.end),
-            "targets": [{"name": t.name, "cell": list(t.cell)} for t in self.targets],
+            "targets": [{"name": t.name, "cell": list(t.cell), **({"weight": t.weight} if t.weight != 1.0 else {})}
+                        for t in self.targets],
             "no_fly": [list(c) for c in sorted(self.no_fly)],
             "horizon": self.horizon,
+            **({"objective": self.objective} if self.objective != "route" else {}),
         }
 
 
@@ -224,12 +243,19 @@ def _validate(m: SurveyMap, path: str | None) -> None:
             raise MapError(key, f"cell {list(cell)} is outside the {grid.rows}x{grid.cols} grid", path)
         if cell in m.no_fly:
             raise MapError(key, f"cell {list(cell)} is a no-fly cell", path)
-    if m.start == m.end:
+    if m.objective not in OBJECTIVES:
+        raise MapError("objective", f"{m.objective!r} is not one of {', '.join(OBJECTIVES)}", path)
+    loop = m.objective != "route"
+    if m.start == m.end and not loop:
         raise MapError("end", f"start and end are the same cell {list(m.start)}", path)
     if not m.targets:
         raise MapError("targets", "at least one target is needed", path)
-    if len(m.targets) > 16:
-        raise MapError("targets", f"{len(m.targets)} targets; at most 16 are supported", path)
+    if loop and len(m.targets) < 2:
+        raise MapError("targets", f"objective {m.objective} needs at least 2 targets to make a loop", path)
+    limit = MAX_LOOP_TARGETS if loop else MAX_ROUTE_TARGETS
+    if len(m.targets) > limit:
+        raise MapError("targets", f"{len(m.targets)} targets; at most {limit} are supported"
+                       f"{'' if loop else ' for objective route (tour and patrol take up to 200)'}", path)
     seen_cells: dict[Cell, int] = {}
     seen_names: set[str] = set()
     for i, t in enumerate(m.targets):
@@ -256,12 +282,26 @@ def _validate(m: SurveyMap, path: str | None) -> None:
             raise MapError(f"targets[{i}]", f"'{t.name}' at {list(t.cell)} is unreachable from the start", path)
     if m.end not in dist:
         raise MapError("end", f"cell {list(m.end)} is unreachable from the start", path)
-    if dist[m.end] > m.horizon:
+    if dist[m.end] > m.horizon and not loop:
         raise MapError(
             "horizon",
             f"{m.horizon} actions cannot reach the end (it needs at least {dist[m.end]})",
             path,
         )
+
+
+def _objective(data: Mapping[str, Any], override: str | None, path: str | None) -> str:
+    val = data.get("objective", "route") if override is None else override
+    if not isinstance(val, str) or val not in OBJECTIVES:
+        raise MapError("objective", f"{val!r} is not one of {', '.join(OBJECTIVES)}", path)
+    return val
+
+
+def _weight(t: Mapping[str, Any], key: str, path: str | None) -> float:
+    val = t.get("weight", 1.0)
+    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
+        raise MapError(f"{key}.weight", f"expected a number > 0, got {val!r}", path)
+    return float(val)
 
 
 def _get(data: Mapping[str, Any], key: str, typ: type, path: str | None) -> Any:

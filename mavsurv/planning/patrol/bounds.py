@@ -1,0 +1,140 @@
+"""Lower bounds that certify a loop's quality.
+
+``tour``: Held–Karp's Lagrangian 1-tree bound (Held & Karp 1970).  A 1-tree is a
+spanning tree of targets 1..K−1 plus the two cheapest edges at target 0; every
+tour is a 1-tree, so the cheapest 1-tree is a bound.  Node penalties ``π``
+(cost ``c_ij + π_i + π_j``, bound ``− 2 Σ π``) are raised by subgradient steps
+where a node has degree > 2.  The spanning trees come from
+``scipy.sparse.csgraph.minimum_spanning_tree``.
+
+``patrol`` (time lags in seconds, leg times ``c`` with holds, weights ``w``); for
+*every* loop, not only the planners' sequences:
+
+* some revisit interval of target ``i`` contains a pass over each other target
+  ``j``, so ``lag_i ≥ c_ij + c_ji``: ``W ≥ max_i w_i · max_j (c_ij + c_ji)``;
+* a loop of period ``T`` that passes ``i`` ``n_i`` times has ``lag_i ≥ T / n_i``
+  and ``T ≥ Σ_i n_i · m_i`` (``m_i``: the cheapest leg out of ``i``), and ``T ≥``
+  the tour bound: :func:`patrol_bound` finds the smallest ``W`` for which integer
+  pass counts ``n_i ≥ w_i T / W`` fit, by bisection.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+from scipy.sparse.csgraph import minimum_spanning_tree
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def one_tree_bound(cost: FloatArray, upper: float, iterations: int = 300) -> float:
+    """Held–Karp's Lagrangian 1-tree lower bound on the shortest tour of symmetric ``cost``.
+
+    Args:
+        cost: symmetric ``K × K`` costs.
+        upper: the length of some tour (scales the subgradient steps).
+        iterations: subgradient steps.
+    """
+    k = cost.shape[0]
+    if k < 3:
+        return float(cost[0, 1] + cost[1, 0]) if k == 2 else 0.0
+    c = 0.5 * (cost + cost.T)
+    pi = np.zeros(k)
+    best = -math.inf
+    lam = 2.0
+    stall = 0
+    for _ in range(iterations):
+        cp = c + pi[:, None] + pi[None, :]
+        value, deg = _one_tree(cp)
+        value -= 2.0 * float(pi.sum())
+        if value > best + 1e-12:
+            best, stall = value, 0
+        else:
+            stall += 1
+            if stall >= 10:
+                lam, stall = lam / 2.0, 0
+        g = deg - 2.0
+        norm = float(g @ g)
+        if norm == 0.0 or lam < 1e-6:
+            break  # the 1-tree is a tour: the bound is tight
+        pi += lam * max(upper - value, 1e-9 * upper) / norm * g
+    return min(best, upper)
+
+
+def _one_tree(cp: FloatArray) -> tuple[float, npt.NDArray[np.float64]]:
+    """Cost and node degrees of the cheapest 1-tree (node 0 special)."""
+    k = cp.shape[0]
+    sub = cp[1:, 1:]
+    shift = 1.0 - float(sub.min())  # scipy drops zero entries: make every arc positive
+    dense = sub + shift
+    np.fill_diagonal(dense, 0.0)
+    tree = minimum_spanning_tree(dense).tocoo()
+    deg = np.zeros(k)
+    np.add.at(deg, tree.row + 1, 1.0)
+    np.add.at(deg, tree.col + 1, 1.0)
+    value = float(tree.data.sum()) - shift * (k - 2)
+    two = np.argsort(cp[0, 1:])[:2] + 1
+    value += float(cp[0, two].sum())
+    deg[0] = 2.0
+    deg[two] += 1.0
+    return value, deg
+
+
+def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, tour_lower: float,
+                 tour_upper: float) -> float:
+    """A lower bound on the largest weighted time lag of any patrol loop.
+
+    Args:
+        cost: leg times ``c_ij`` (s), holds included.
+        weights: target weights.
+        min_return: per target, the quickest way out and back to it without another
+            target in between (``2 · cell / speed + hold``), for consecutive passes.
+        tour_lower: a lower bound on the loop period (a tour bound on ``cost``).
+        tour_upper: the period of some tour (caps the bisection).
+    """
+    k = cost.shape[0]
+    off = cost + np.diag(np.full(k, np.inf))
+    round_trip = (cost + cost.T) + np.diag(np.full(k, -np.inf))
+    base = float(np.max(weights * round_trip.max(axis=1)))
+    m = np.minimum(off.min(axis=1), min_return)
+    base = max(base, float(weights @ m))
+    t0 = max(tour_lower, float(m.sum()))
+    lo, hi = base, max(base, float(weights.max()) * max(tour_upper, t0))
+    if not _fits(hi, weights, m, t0):
+        return base
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        if _fits(mid, weights, m, t0):
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= 1e-9 * hi:
+            break
+    return lo
+
+
+def _fits(w_max: float, weights: FloatArray, m: FloatArray, t0: float, cap: int = 20000) -> bool:
+    """Whether some period ``T ≥ t0`` and counts ``n_i = ceil(w_i T / w_max)`` satisfy ``Σ n_i m_i ≤ T``.
+
+    Errs on "fits" when the check would need more than ``cap`` candidate periods,
+    which keeps the bound valid.
+    """
+    slope = float(weights @ m) / w_max
+    if slope >= 1.0:
+        return False
+    t_big = float(m.sum()) / (1.0 - slope)
+    if t_big <= t0:
+        return True
+    # Σ ceil(.) m_i − T is largest just before a count steps up: check t0 and each step.
+    counts = np.ceil((t_big - t0) * weights / w_max) + 1
+    if counts.sum() > cap:
+        return True
+    cands = [t0]
+    for wi, ni in zip(weights, counts, strict=True):
+        k0 = math.ceil(wi * t0 / w_max)
+        cands.extend((k0 + np.arange(int(ni))) * w_max / wi)
+    ts = np.asarray([t for t in cands if t0 <= t <= t_big] + [t_big])
+    need = (np.ceil(np.outer(ts, weights) / w_max - 1e-12) * m).sum(axis=1)
+    return bool(np.any(need <= ts + 1e-9))

@@ -1,0 +1,257 @@
+"""``plan_loop``: the entry point of the ``tour`` and ``patrol`` planners.
+
+It builds the legal-move graph (:mod:`.graph`), the leg costs between targets,
+runs the chosen planner over visit sequences, expands the best sequence into a
+cell loop, rotates it so that take-off leg + return leg are shortest, evaluates
+the revisit intervals as the mission flies them (:func:`.loop.evaluate_loop`)
+and certifies the result with a lower bound (:mod:`.bounds`).
+
+Methods: ``"improved"`` (default, the RL learners: :mod:`.learner`,
+:mod:`.patrol_learner`) and ``"exact"`` (the baselines: Held–Karp up to
+:data:`HELD_KARP_TARGETS` targets, OR-Tools beyond, for ``tour``;
+:mod:`.exact_patrol` for ``patrol``).
+
+Units: ``tour`` values are metres of loop; ``patrol`` values are seconds of
+weighted time lag at ``speed_m_s`` with ``hold_s`` at every pass over a target.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from mavsurv.errors import InputError
+from mavsurv.planning.patrol.bounds import one_tree_bound, patrol_bound
+from mavsurv.planning.patrol.graph import MoveGraph
+from mavsurv.planning.patrol.heldkarp import held_karp
+from mavsurv.planning.patrol.learner import TourLearnerParams, learn_tour
+from mavsurv.planning.patrol.loop import LoopEvaluation, evaluate_loop, rotate_for_legs, sequence_cells
+from mavsurv.planning.route import Route
+from mavsurv.survey.grid import Cell
+from mavsurv.survey.survey_map import SurveyMap
+
+LOOP_METHODS: tuple[str, ...] = ("improved", "exact")
+HELD_KARP_TARGETS = 16
+"""``tour --method exact`` runs Held–Karp up to this many targets, OR-Tools above."""
+DEFAULT_ORTOOLS_S = 10.0
+"""OR-Tools' default search budget (``benchmarks/bench_patrol.py`` gives it 60 s)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LoopPlan:
+    """A planned patrol loop and its certificate.
+
+    Attributes:
+        route: take-off leg + one loop + return leg, with ``loop_span`` set.
+        loop: the loop's cells, first == last.
+        evaluation: its revisit intervals at ``speed_m_s`` with holds.
+        objective: "tour" or "patrol".
+        method: the planner ("improved" or "exact") and ``solver`` the algorithm behind it.
+        value: the objective reached (tour: ``loop_length_m``; patrol: worst weighted lag, s).
+        lower_bound: a proven lower bound on the optimum of ``value``.
+        bound_source: how the bound was obtained.
+        speed_m_s: cruise speed of the prediction.
+        hold_s: hold at each target pass.
+        stats: planner figures (trials, states, time, learned value before polishing, ...).
+    """
+
+    route: Route
+    loop: tuple[Cell, ...]
+    evaluation: LoopEvaluation
+    objective: str
+    method: str
+    solver: str
+    value: float
+    lower_bound: float
+    bound_source: str
+    speed_m_s: float
+    hold_s: float
+    stats: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    @property
+    def gap(self) -> float:
+        """``value / lower_bound − 1``: how far from optimal the loop can at most be."""
+        return self.value / self.lower_bound - 1.0 if self.lower_bound > 0 else math.inf
+
+    def summary_lines(self) -> list[str]:
+        """The text report of ``mavsurv plan`` for a loop."""
+        ev = self.evaluation
+        unit = "m" if self.objective == "tour" else "s"
+        what = "loop length" if self.objective == "tour" else "worst weighted time lag"
+        order = [t for c in self.loop[:-1] for t in self.route.survey_map.targets if t.cell == c]
+        return [
+            f"loop ({len(self.loop) - 1} moves, {ev.length_m:.1f} m, {ev.period_s:.1f} s at {self.speed_m_s:g} m/s"
+            f" with {self.hold_s:g} s holds): visits {' -> '.join(t.name for t in order)} -> {order[0].name}",
+            "time lags: " + ", ".join(f"{k} {v:.1f} s" for k, v in ev.time_lags_s.items()),
+            f"{what} {self.value:.2f} {unit}  lower bound {self.lower_bound:.2f} {unit} ({self.bound_source})"
+            f"  gap {self.gap * 100:.2f} %",
+        ]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The loop keys of ``plan --json`` (issue 9)."""
+        ev = self.evaluation
+        return {
+            "objective": self.objective,
+            "solver": self.solver,
+            "loop": [list(c) for c in self.loop],
+            "loop_length_m": round(ev.length_m, 6),
+            "loop_time_s": round(ev.period_s, 6),
+            "time_lags_s": {k: round(v, 6) for k, v in ev.time_lags_s.items()},
+            "passes": ev.passes,
+            "worst_time_lag_s": round(ev.worst_time_lag_s, 6),
+            "worst_weighted_time_lag_s": round(ev.worst_weighted_lag_s, 6),
+            "objective_value": round(self.value, 6),
+            "lower_bound": round(self.lower_bound, 6),
+            "lower_bound_source": self.bound_source,
+            "gap": round(self.gap, 6) if math.isfinite(self.gap) else None,
+            "speed_m_s": self.speed_m_s,
+            "hold_s": self.hold_s,
+            "stats": self.stats,
+        }
+
+
+def plan_loop(
+    survey_map: SurveyMap,
+    *,
+    objective: str | None = None,
+    method: str = "improved",
+    seed: int = 0,
+    speed_m_s: float = 5.0,
+    hold_s: float = 5.0,
+    time_limit_s: float | None = None,
+    polish: bool = True,
+) -> LoopPlan:
+    """Plan a ``tour`` or ``patrol`` loop over ``survey_map``.
+
+    Args:
+        survey_map: the map (its targets and weights).
+        objective: "tour" or "patrol"; None = the map's own.
+        method: "improved" (RL) or "exact" (baseline).
+        seed: seed of the learner's generator; same seed, same loop.
+        speed_m_s: cruise speed of the mission (the time lags' clock).
+        hold_s: hover at every pass over a target cell.
+        time_limit_s: budget of the learner / of OR-Tools; None = their defaults.
+        polish: let the tour learner polish its best tours by 2-opt/Or-opt.
+
+    Raises:
+        ValueError: an unknown objective or method.
+    """
+    goal = objective or survey_map.objective
+    if goal not in ("tour", "patrol"):
+        raise ValueError(f"objective={goal!r} not understood (tour or patrol).")
+    if method not in LOOP_METHODS:
+        raise ValueError(f"method={method!r} not understood for objective {goal} ({', '.join(LOOP_METHODS)}).")
+    if not (math.isfinite(speed_m_s) and speed_m_s > 0 and math.isfinite(hold_s) and hold_s >= 0):
+        raise ValueError(f"speed_m_s={speed_m_s}, hold_s={hold_s} not understood.")
+    t0 = time.perf_counter()
+    k = survey_map.n_targets
+    dist_graph = MoveGraph.build(survey_map)
+    dist = dist_graph.terminal_distances()
+    if goal == "tour":
+        graph = dist_graph
+        seq, solver, stats, lb, lb_src = _tour(dist[:k, :k], method, seed, time_limit_s, polish)
+    else:
+        graph = MoveGraph.build(survey_map, hold_m=hold_s * speed_m_s)
+        cost = graph.terminal_distances()[:k, :k] / speed_m_s
+        ret = np.full(k, 2.0 * survey_map.grid.cell_size_m / speed_m_s + hold_s)
+        weights = np.array([t.weight for t in survey_map.targets])
+        seq, solver, stats, lb, lb_src = _patrol(cost, weights, ret, method, seed, time_limit_s)
+    seq = rotate_for_legs(seq, dist, k, k + 1)
+    loop = sequence_cells(graph, seq)
+    ev = evaluate_loop(survey_map, loop, speed_m_s, hold_s)
+    value = ev.length_m if goal == "tour" else ev.worst_weighted_lag_s
+    route = _route(dist_graph, loop, method, seed)
+    stats = {**stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
+    return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method=method, solver=solver,
+                    value=value, lower_bound=min(lb, value), bound_source=lb_src, speed_m_s=speed_m_s,
+                    hold_s=hold_s, stats=stats)
+
+
+def _tour(cost: npt.NDArray[np.float64], method: str, seed: int, time_limit_s: float | None,
+          polish: bool) -> tuple[list[int], str, dict[str, Any], float, str]:
+    """Best visit order, solver name, stats, lower bound and its source for a tour."""
+    k = cost.shape[0]
+    if method == "exact":
+        if k <= HELD_KARP_TARGETS:
+            hk = held_karp(cost)
+            return list(hk.order), "held-karp", {"states": hk.states}, hk.length, "held-karp (exact)"
+        from mavsurv.planning.patrol.ortools_tour import ortools_tour
+
+        ort = ortools_tour(cost, DEFAULT_ORTOOLS_S if time_limit_s is None else time_limit_s, seed)
+        lb = one_tree_bound(cost, ort.length)
+        return list(ort.order), "ortools-gls", {"time_limit_s": ort.time_limit_s}, lb, "1-tree (Held-Karp Lagrangian)"
+    defaults = TourLearnerParams()
+    params = TourLearnerParams(polish_top=defaults.polish_top if polish else 0,
+                               time_limit_s=defaults.time_limit_s if time_limit_s is None else time_limit_s)
+    res = learn_tour(cost, seed, params)
+    stats = {"trials": res.trials, "states": res.states, "converged": res.converged,
+             "learned_length_m": round(res.learned_length, 6)}
+    if res.converged:
+        return list(res.order), "rtdp", stats, res.lower_bound, "learner value V(0,{0}) (converged: optimal)"
+    if k <= HELD_KARP_TARGETS:
+        hk = held_karp(cost)
+        return list(res.order), "rtdp+polish", stats, hk.length, "held-karp (exact)"
+    lb = max(one_tree_bound(cost, res.length), res.lower_bound)
+    return list(res.order), "rtdp+polish", stats, lb, "1-tree (Held-Karp Lagrangian)"
+
+
+def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret: npt.NDArray[np.float64],
+            method: str, seed: int, time_limit_s: float | None) -> tuple[list[int], str, dict[str, Any], float, str]:
+    """Best visit sequence, solver name, stats, lower bound and its source for a patrol."""
+    from mavsurv.planning.patrol.exact_patrol import MAX_TARGETS, exact_patrol
+    from mavsurv.planning.patrol.patrol_learner import (
+        TREE_TARGETS,
+        insert_passes,
+        learn_patrol,
+        model_for,
+        objective,
+    )
+
+    k = cost.shape[0]
+    if method == "exact":
+        if k > MAX_TARGETS:
+            raise InputError(f"the exact patrol search takes at most {MAX_TARGETS} targets, the map has {k} "
+                             "(use --method improved)")
+        hk = held_karp(cost)
+        tour, tour_low = list(hk.order), hk.length
+    else:
+        res = learn_tour(cost, seed, TourLearnerParams(time_limit_s=2.0))
+        tour = list(res.order)
+        tour_low = held_karp(cost).length if k <= HELD_KARP_TARGETS else one_tree_bound(cost, res.length)
+    tour_len = float(sum(cost[tour[i], tour[(i + 1) % k]] for i in range(k)))
+    floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
+    model = model_for(cost, weights, ret, floor, 2 * k)
+    src = "patrol bound (round trips, pass counts vs tour bound)"
+    tour_value = objective(tour, model)
+    if method == "exact":
+        ex = exact_patrol(model, tuple(tour), 600.0 if time_limit_s is None else time_limit_s)
+        stats = {"nodes": ex.nodes, "complete": ex.complete, "max_passes": model.max_passes,
+                 "tour_value_s": round(tour_value, 6)}
+        return list(ex.seq), "branch-and-bound", stats, floor, src
+    stats = {"tour_value_s": round(tour_value, 6), "tour_trials": res.trials}
+    if k <= TREE_TARGETS:
+        pl = learn_patrol(model, seed, time_limit_s=10.0 if time_limit_s is None else time_limit_s,
+                          incumbent=tuple(tour))
+        stats.update(trials=pl.trials, states=pl.states, converged=pl.converged, max_passes=model.max_passes,
+                     learned_value_s=round(pl.value, 6))
+        seq = pl.seq if pl.converged else insert_passes(pl.seq, model)
+        return list(seq), "rtdp" if pl.converged else "rtdp+insertion", stats, floor, src
+    seq = insert_passes(tuple(tour), model)
+    return list(seq), "rtdp-tour+insertion", stats, floor, src
+
+
+def _route(graph: MoveGraph, loop: tuple[Cell, ...], method: str, seed: int) -> Route:
+    """Take-off leg + the loop + return leg as one route with its ``loop_span``."""
+    smap = graph.survey_map
+    g = smap.grid
+    entry, start, end = g.index(loop[0]), g.index(smap.start), g.index(smap.end)
+    legs = graph.paths([(start, entry), (entry, end)])
+    up, down = legs[(start, entry)], legs[(entry, end)]
+    cells = (*up, *loop[1:], *down[1:])
+    i0 = len(up) - 1
+    return Route(survey_map=smap, cells=cells, method=method, seed=seed, loop_span=(i0, i0 + len(loop) - 1))
