@@ -51,20 +51,28 @@ def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     """The planner flags plus the mission-builder flags of ``export``/``plan`` (all with --grid only)."""
     fn = builder_flags(fn)
     fn = click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")(fn)
+    fn = click.option("--objective", type=click.Choice(["route", "tour", "patrol"]), default=None,
+                      help="Planner objective (with --grid; default the map's).")(fn)
     return click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
                         help="Planner method (with --grid).")(fn)
 
 
-def _planned_route(grid: str, method: str, seed: int) -> Any:
-    """The route the planner learns over a map (``route.survey_map`` is the map)."""
+def _planned(grid: str, method: str, seed: int, objective: str | None, options: Any) -> tuple[Any, Any]:
+    """The route the planner learns over a map (``route.survey_map`` is the map), and the loop plan
+    behind it for the tour/patrol objectives (else None)."""
+    from mavsurv.cli.plan import loop_plan
     from mavsurv.planning.planner import plan
     from mavsurv.survey.survey_map import SurveyMap
 
-    return plan(SurveyMap.from_yaml(grid), method=method, seed=seed).route
+    smap = SurveyMap.from_yaml(grid, objective=objective)
+    if smap.objective != "route":
+        lp = loop_plan(smap, method, seed, options)
+        return lp.route, lp
+    return plan(smap, method=method, seed=seed).route, None
 
 
 # Named in this order in the refusal message (the commonest first).
-_GRID_ONLY = ("loop", "hold_s", "method", "seed", *(k for k in BUILDER_KEYS if k not in ("loop", "hold_s")))
+_GRID_ONLY = ("loop", "hold_s", "method", "seed", "objective", *(k for k in BUILDER_KEYS if k not in ("loop", "hold_s")))
 _GIVEN = (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
 
 
@@ -98,7 +106,7 @@ def _source(mission_file: str | None, grid: str | None) -> None:
 @_link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
                autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, method: str, seed: int,
-               timeout_s: float, retries: int, quiet: bool, **flags: Any) -> None:
+               objective: str | None, timeout_s: float, retries: int, quiet: bool, **flags: Any) -> None:
     """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
 
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
@@ -114,7 +122,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     if grid is not None:
         # Check the builder flags before learning; the numbering follows the vehicle once connected.
         options = options_from_flags("ardupilot" if autopilot == "auto" else autopilot, **flags)
-        route = _planned_route(grid, method, seed)
+        route, _ = _planned(grid, method, seed, objective, options)
     else:
         from mavsurv.mission import formats
 
@@ -201,7 +209,8 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
 @_builder_options
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
-            out_dir: str | None, max_sim_s: float, method: str, seed: int, quiet: bool, **flags: Any) -> None:
+            out_dir: str | None, max_sim_s: float, method: str, seed: int, objective: str | None, quiet: bool,
+            **flags: Any) -> None:
     """Fly a mission (or a plan over --grid MAP) on the bundled emulator; report flight time and time lag.
 
     Targets are the map's (with --grid); for a MISSION_FILE the waypoints that
@@ -214,9 +223,10 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     if flags.get("loop") == -1:
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
     targets = None
+    lp = None
     if grid is not None:
         options = options_from_flags(autopilot or "px4", **flags)
-        route = _planned_route(grid, method, seed)
+        route, lp = _planned(grid, method, seed, objective, options)
         mission = build_mission(route, options)
         smap = route.survey_map
         targets = {t.name: smap.grid.cell_to_latlon(t.cell) for t in smap.targets}
@@ -230,9 +240,28 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say)
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []
+    loops = None
+    if lp is not None:
+        from mavsurv.flight.loop_lags import loop_report
+
+        loops = loop_report(report, mission, lp.evaluation.time_lags_s)
+        if out_dir is not None:
+            from mavsurv.flight.loop_lags import plot_revisits
+
+            png = Path(out_dir) / "patrol.png"
+            plot_revisits(report, mission, lp.evaluation.time_lags_s, png)
+            written.append(png)
     if as_json:
-        echo_json(report.to_json())
+        doc = report.to_json()
+        if loops is not None:
+            doc["loops"] = loops
+        echo_json(doc)
         return
     click.echo(report.summary())
+    if loops is not None:
+        click.echo(f"loops flown: {loops['count']}; over the loops after the first:")
+        for name, row in loops["targets"].items():
+            got = "n/a" if row["max_revisit_s"] is None else f"{row['max_revisit_s']:.1f} s"
+            click.echo(f"  {name}: worst revisit {got}, planned time lag {row['planned_time_lag_s']:.1f} s")
     for p in written:
         click.echo(f"wrote {p}")

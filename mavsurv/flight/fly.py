@@ -68,6 +68,8 @@ class FlightReport:
         track: (t_s, lat_deg, lon_deg, rel_alt_m), t from mission start.
         acceptance_radius_m: the radius used for visits.
         landed: the vehicle landed and disarmed at the end.
+        reached_times_s: track time of each ``reached_seqs`` entry (the position sample last
+            received before the MISSION_ITEM_REACHED; NaN before any).
     """
 
     flight_time_s: float
@@ -78,6 +80,7 @@ class FlightReport:
     track: tuple[TrackPoint, ...] = field(repr=False)
     acceptance_radius_m: float
     landed: bool
+    reached_times_s: tuple[float, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """The ``--json`` object: flight_time_s, distance_m, items_reached, targets."""
@@ -164,6 +167,7 @@ def fly(
     home = (mission.home_lat_deg, mission.home_lon_deg, mission.home_alt_m)
     samples: list[_Sample] = []
     reached: list[int] = []
+    reached_at: list[float] = []
 
     def listen(msg: Any) -> None:
         kind = msg.get_type()
@@ -172,6 +176,7 @@ def fly(
                             math.hypot(msg.vx, msg.vy) / 100.0))
         elif kind == "MISSION_ITEM_REACHED" and (not reached or reached[-1] != msg.seq):
             reached.append(msg.seq)  # (a repeat of the last seq is a duplicated packet, not an arrival)
+            reached_at.append(samples[-1][0] if samples else math.nan)
 
     opts = dict(emulator_options or {})
     with Emulator(autopilot=mission.autopilot, speedup=speedup, home=home, **opts) as emu, \
@@ -227,6 +232,7 @@ def fly(
         track=tuple(track),
         acceptance_radius_m=radius,
         landed=landed,
+        reached_times_s=tuple(t - t_start for t in reached_at),
     )
 
 

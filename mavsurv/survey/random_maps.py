@@ -37,3 +37,42 @@ def random_map(
         except MapError:
             continue
     raise RuntimeError(f"no valid random map found for seed {seed}")  # pragma: no cover
+
+
+def random_patrol_map(
+    seed: int, *, rows: int = 50, cols: int = 50, n_targets: int = 16, n_blocks: int = 6,
+    max_block: int = 6, objective: str = "tour", weighted: bool = False, cell_size_m: float = 10.0,
+) -> SurveyMap:
+    """A valid random ``tour``/``patrol`` map with rectangular no-fly blocks (no end: it lands at the start).
+
+    Blocks are ``n_blocks`` rectangles of 1..``max_block`` cells a side; targets
+    and the start are drawn among the remaining cells; with ``weighted`` each
+    target gets a weight drawn from {1, 2, 3}.  Draws again until the map
+    validates (every target reachable).
+    """
+    rng = np.random.default_rng(seed)
+    for _ in range(1000):
+        blocked: set[tuple[int, int]] = set()
+        for _b in range(n_blocks):
+            h, w = (int(v) for v in rng.integers(1, max_block + 1, size=2))
+            r0, c0 = int(rng.integers(0, max(1, rows - h))), int(rng.integers(0, max(1, cols - w)))
+            blocked.update((r, c) for r in range(r0, min(rows, r0 + h)) for c in range(c0, min(cols, c0 + w)))
+        free = [r * cols + c for r in range(rows) for c in range(cols) if (r, c) not in blocked]
+        if len(free) < n_targets + 1:
+            continue
+        cells = rng.choice(np.asarray(free), size=n_targets + 1, replace=False)
+        rc = [[int(c // cols), int(c % cols)] for c in cells]
+        weights = rng.integers(1, 4, size=n_targets) if weighted else np.ones(n_targets, dtype=int)
+        data = {
+            "name": f"random-{objective}-{rows}x{cols}-{n_targets}-{seed}",
+            "origin": dict(_ORIGIN), "cell_size_m": cell_size_m, "rows": rows, "cols": cols,
+            "altitude_m": 30.0, "start": rc[0], "objective": objective,
+            "targets": [{"name": f"T{i + 1}", "cell": rc[1 + i], **({"weight": int(weights[i])} if weighted else {})}
+                        for i in range(n_targets)],
+            "no_fly": sorted([list(c) for c in blocked]),
+        }
+        try:
+            return SurveyMap.from_dict(data)
+        except MapError:
+            continue
+    raise RuntimeError(f"no valid random patrol map found for seed {seed}")  # pragma: no cover
