@@ -58,8 +58,10 @@ def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _planned(grid: str, method: str, seed: int, objective: str | None, options: Any) -> tuple[Any, Any]:
-    """The route the planner learns over a map (``route.survey_map`` is the map), and the loop plan
-    behind it for the tour/patrol objectives (else None)."""
+    """The route the planner learns over a map (``route.survey_map`` is the map), and its loop plan.
+
+    The loop plan is None for the route objective.
+    """
     from mavsurv.cli.plan import loop_plan
     from mavsurv.planning.planner import plan
     from mavsurv.survey.survey_map import SurveyMap
@@ -72,7 +74,8 @@ def _planned(grid: str, method: str, seed: int, objective: str | None, options: 
 
 
 # Named in this order in the refusal message (the commonest first).
-_GRID_ONLY = ("loop", "hold_s", "method", "seed", "objective", *(k for k in BUILDER_KEYS if k not in ("loop", "hold_s")))
+_GRID_ONLY = ("loop", "hold_s", "method", "seed", "objective",
+              *(k for k in BUILDER_KEYS if k not in ("loop", "hold_s")))
 _GIVEN = (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
 
 
@@ -260,7 +263,7 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     click.echo(report.summary())
     if loops is not None:
         click.echo(f"loops flown: {loops['count']}; over the loops after the first:")
-        for name, row in loops["targets"].items():
+        for name, row in cast("dict[str, Any]", loops["targets"]).items():
             got = "n/a" if row["max_revisit_s"] is None else f"{row['max_revisit_s']:.1f} s"
             click.echo(f"  {name}: worst revisit {got}, planned time lag {row['planned_time_lag_s']:.1f} s")
     for p in written:

@@ -75,3 +75,14 @@ def ccw_ring(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
     area2 = sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(points, points[1:] + points[:1], strict=True))
     ring = points if area2 > 0 else points[::-1]
     return ring + ring[:1]
+
+
+def loop_blocks(mission: Mission) -> list[tuple[MissionItem, list[MissionItem]]]:
+    """Each DO_JUMP with the positioned items it repeats (from its target seq up to the jump)."""
+    body = mission_body(mission)
+    out: list[tuple[MissionItem, list[MissionItem]]] = []
+    for jump in body:
+        if jump.command == MavCmd.DO_JUMP:
+            block = [it for it in body if jump.param1 <= it.seq < jump.seq and it.has_position]
+            out.append((jump, block))
+    return out

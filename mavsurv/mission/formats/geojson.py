@@ -3,7 +3,8 @@
 Positions are ``[longitude, latitude, altitude]`` with altitudes above mean sea
 level (relative items get the home altitude added), as QGC's GeoJSON export
 does.  Every feature has a ``featureType`` property: ``flightPath``, ``home``,
-``waypoint``, ``fence`` (polygons: closed counter-clockwise rings; circles:
+``waypoint``, ``loop`` (the waypoints a DO_JUMP repeats, with ``jump_seq``,
+``target_seq`` and ``repeat``), ``fence`` (polygons: closed counter-clockwise rings; circles:
 a point with ``radius_m``), ``fenceReturn`` or ``rally``.  Export only.
 """
 
@@ -16,7 +17,7 @@ from typing import Any
 from mavsurv.mission.items import Mission
 
 from ._common import command_name
-from ._geo import amsl_m, ccw_ring, fence_shapes, flight_path, waypoint_items
+from ._geo import amsl_m, ccw_ring, fence_shapes, flight_path, loop_blocks, waypoint_items
 
 
 def _n(v: float) -> float | None:
@@ -48,6 +49,11 @@ def to_dict(mission: Mission) -> dict[str, Any]:
                 param1=_n(it.param1), param2=_n(it.param2),
             )
         )
+    for jump, block in loop_blocks(mission):  # a patrol loop: the waypoints DO_JUMP repeats
+        features.append(_feature(
+            {"type": "LineString", "coordinates": [[it.lon_deg, it.lat_deg, amsl_m(mission, it)] for it in block]},
+            featureType="loop", jump_seq=jump.seq, target_seq=int(jump.param1), repeat=int(jump.param2),
+        ))
     for kind, inclusion, group in fence_shapes(mission):
         if kind == "polygon":
             ring = ccw_ring([(g.lon_deg, g.lat_deg) for g in group])

@@ -12,7 +12,7 @@ import xml.etree.ElementTree as ET
 from mavsurv.mission.items import Mission
 
 from ._common import command_name
-from ._geo import amsl_m, fence_shapes, flight_path, waypoint_items
+from ._geo import amsl_m, fence_shapes, flight_path, loop_blocks, waypoint_items
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 
@@ -70,6 +70,14 @@ def dumps(mission: Mission) -> str:
         pt = _sub(p, "Point")
         _sub(pt, "altitudeMode", "absolute")
         _sub(pt, "coordinates", _coords([(it.lon_deg, it.lat_deg, amsl_m(mission, it))]))
+
+    for jump, block in loop_blocks(mission):  # a patrol loop: the waypoints DO_JUMP repeats
+        lp = _sub(doc, "Placemark")
+        _sub(lp, "name", f"Loop: DO_JUMP {jump.seq} -> {int(jump.param1)}, repeat {int(jump.param2)}")
+        _sub(lp, "styleUrl", "#path")
+        ls = _sub(lp, "LineString")
+        _sub(ls, "altitudeMode", "absolute")
+        _sub(ls, "coordinates", _coords([(it.lon_deg, it.lat_deg, amsl_m(mission, it)) for it in block]))
 
     shapes = [s for s in fence_shapes(mission) if s[0] == "polygon"]
     if shapes:

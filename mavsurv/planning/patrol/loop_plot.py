@@ -66,9 +66,7 @@ def plot_loop(lp: Any, path: str | os.PathLike[str]) -> None:
         for t in smap.targets:
             r, c = t.cell
             ax.plot(c, r, "*", markersize=14, color="tab:orange", zorder=4)
-            label = f"{','.join(numbers.get(t.cell, []))}"
-            if t.weight != 1.0:
-                label += f" ({t.name}, w={t.weight:g})"
+            label = f"{t.name} {','.join(numbers.get(t.cell, []))}" + (f" (w={t.weight:g})" if t.weight != 1.0 else "")
             ax.annotate(label, (c, r), textcoords="offset points", xytext=(6, 6), fontsize=8, zorder=5)
         ax.plot([], [], "*", color="tab:orange", markersize=10, label="target (visit numbers)")
         sr, sc = smap.start
