@@ -81,15 +81,15 @@ def test_tour_learner_reaches_the_optimum_and_proves_it() -> None:
 
 def test_tour_same_seed_same_loop() -> None:
     smap = random_patrol_map(3, rows=20, cols=20, n_targets=9, n_blocks=4, max_block=4)
-    a = plan_loop(smap, seed=4, time_limit_s=0.5)
-    b = plan_loop(smap, seed=4, time_limit_s=0.5)
+    a = plan_loop(smap, seed=4)
+    b = plan_loop(smap, seed=4)
     assert a.loop == b.loop
 
 
 def test_bundled_estate_rl_within_1pct_of_held_karp() -> None:
     smap = SurveyMap.from_yaml(ESTATE)
     assert smap.n_targets == 16 and smap.no_fly and smap.grid.rows == smap.grid.cols == 50
-    rl = plan_loop(smap, time_limit_s=2.0)
+    rl = plan_loop(smap)
     hk = plan_loop(smap, method="exact")
     _assert_legal(rl)
     _assert_legal(hk)
@@ -101,7 +101,7 @@ def test_bundled_estate_rl_within_1pct_of_held_karp() -> None:
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_random_maps_tour_rl_equals_held_karp(seed: int) -> None:
     smap = random_patrol_map(seed, rows=15, cols=15, n_targets=7, n_blocks=4, max_block=4)
-    rl, ex = plan_loop(smap, time_limit_s=2.0), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap), plan_loop(smap, method="exact")
     _assert_legal(rl)
     assert rl.value == pytest.approx(ex.value, rel=1e-9)
 
@@ -109,7 +109,7 @@ def test_random_maps_tour_rl_equals_held_karp(seed: int) -> None:
 def test_random_map_beyond_held_karp_uses_ortools_and_a_1tree_bound() -> None:
     smap = random_patrol_map(4, rows=30, cols=30, n_targets=20, n_blocks=6, max_block=5)
     ex = plan_loop(smap, method="exact", time_limit_s=1.0)
-    rl = plan_loop(smap, time_limit_s=1.5)
+    rl = plan_loop(smap)
     assert ex.solver == "ortools-gls" and "1-tree" in ex.bound_source
     _assert_legal(rl)
     assert ex.lower_bound <= rl.value and ex.lower_bound <= ex.value
@@ -129,7 +129,7 @@ def test_patrol_rl_matches_exact_on_the_bundled_weighted_map() -> None:
 def test_random_weighted_patrols_rl_within_2pct_of_exact(seed: int) -> None:
     smap = random_patrol_map(seed, rows=12, cols=12, n_targets=5, n_blocks=3, max_block=3, objective="patrol",
                              weighted=True)
-    rl, ex = plan_loop(smap, seed=seed, time_limit_s=5.0), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap, seed=seed), plan_loop(smap, method="exact")
     _assert_legal(rl)
     assert rl.value <= 1.02 * ex.value
 

@@ -41,27 +41,42 @@ FloatArray = npt.NDArray[np.float64]
 class TourLearnerParams:
     """Knobs of the tour learner (defaults measured in ``docs/patrol.md``).
 
+    Budgets are counts, so the same seed gives the same tour on any machine; the
+    time limits are only safety caps (a run they cut short depends on the machine).
+
     Args:
         epsilon: probability of a random option at a step (exploration).
-        max_trials: trial budget.
-        time_limit_s: wall-clock budget of the learning.
+        max_trials: trial budget; None = ``430000 / K²`` clipped to [50, 20000]
+            (a trial costs ``O(K²)``: about 3 s on the reference machine).
+        time_limit_s: safety cap on the learning's wall-clock time.
         polish_top: how many of the best distinct learned tours are polished by
-            2-opt/Or-opt (0 = report the learned tour as is).
+            2-opt/Or-opt, best first (0 = report the learned tour as is); None =
+            32 up to 50 targets, ``1600 / K`` above.
+        polish_time_s: safety cap on the polishing (the best tour is always polished).
     """
 
     epsilon: float = 0.05
-    max_trials: int = 20000
-    time_limit_s: float = 5.0
-    polish_top: int = 32
+    max_trials: int | None = None
+    time_limit_s: float = 60.0
+    polish_top: int | None = None
+    polish_time_s: float = 60.0
+
+    def trials_for(self, k: int) -> int:
+        """The trial budget for ``k`` targets."""
+        return self.max_trials if self.max_trials is not None else max(50, min(20000, 430000 // (k * k)))
+
+    def polish_for(self, k: int) -> int:
+        """How many learned tours to polish for ``k`` targets."""
+        return self.polish_top if self.polish_top is not None else (32 if k <= 50 else max(2, 1600 // k))
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.epsilon <= 1.0:
             raise ValueError(f"epsilon={self.epsilon} not understood.")
-        if self.max_trials < 1:
+        if self.max_trials is not None and self.max_trials < 1:
             raise ValueError(f"max_trials={self.max_trials} not understood.")
         if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0):
             raise ValueError(f"time_limit_s={self.time_limit_s} not understood.")
-        if self.polish_top < 0:
+        if self.polish_top is not None and self.polish_top < 0:
             raise ValueError(f"polish_top={self.polish_top} not understood.")
 
 
@@ -125,7 +140,8 @@ def learn_tour(cost: FloatArray, seed: int = 0, params: TourLearnerParams | None
                 q[n] = cost[cur, j] + v
         return np.asarray(q, dtype=np.float64)
 
-    while trials < p.max_trials and time.perf_counter() < deadline:
+    max_trials = p.trials_for(k)
+    while trials < max_trials and time.perf_counter() < deadline:
         trials += 1
         cur, mask, rest_half = 0, 1, float(half[1:].sum())
         path: list[tuple[int, int, float]] = []
@@ -159,8 +175,12 @@ def learn_tour(cost: FloatArray, seed: int = 0, params: TourLearnerParams | None
             break
     learned = best_len
     final, final_len = list(best_tour), best_len
-    if p.polish_top and not converged:
-        for tour in sorted(tours, key=tours.__getitem__)[:p.polish_top]:
+    top = p.polish_for(k)
+    if top and not converged:
+        polish_end = time.perf_counter() + p.polish_time_s
+        for n, tour in enumerate(sorted(tours, key=tours.__getitem__)[:top]):
+            if n and time.perf_counter() > polish_end:
+                break
             cand = polish(tour, cost)
             cl = float(sum(cost[cand[i], cand[(i + 1) % k]] for i in range(k)))
             if cl < final_len - 1e-12:

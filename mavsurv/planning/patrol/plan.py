@@ -135,7 +135,9 @@ def plan_loop(
         seed: seed of the learner's generator; same seed, same loop.
         speed_m_s: cruise speed of the mission (the time lags' clock).
         hold_s: hover at every pass over a target cell.
-        time_limit_s: budget of the learner / of OR-Tools; None = their defaults.
+        time_limit_s: None = the learners' trial budgets (same seed, same loop on any machine)
+            and OR-Tools' default budget; a number = a wall-clock budget for the learner (trials
+            until it runs out; the result then depends on the machine) or for OR-Tools.
         polish: let the tour learner polish its best tours by 2-opt/Or-opt.
 
     Raises:
@@ -187,7 +189,8 @@ def _tour(cost: npt.NDArray[np.float64], method: str, seed: int, time_limit_s: f
         return list(ort.order), "ortools-gls", {"time_limit_s": ort.time_limit_s}, lb, "1-tree (Held-Karp Lagrangian)"
     defaults = TourLearnerParams()
     params = TourLearnerParams(polish_top=defaults.polish_top if polish else 0,
-                               time_limit_s=defaults.time_limit_s if time_limit_s is None else time_limit_s)
+                               time_limit_s=defaults.time_limit_s if time_limit_s is None else time_limit_s,
+                               max_trials=None if time_limit_s is None else 10**9)
     res = learn_tour(cost, seed, params)
     stats = {"trials": res.trials, "states": res.states, "converged": res.converged,
              "learned_length_m": round(res.learned_length, 6)}
@@ -220,7 +223,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         hk = held_karp(cost)
         tour, tour_low = list(hk.order), hk.length
     else:
-        res = learn_tour(cost, seed, TourLearnerParams(time_limit_s=2.0))
+        res = learn_tour(cost, seed)
         tour = list(res.order)
         tour_low = held_karp(cost).length if k <= HELD_KARP_TARGETS else one_tree_bound(cost, res.length)
     tour_len = float(sum(cost[tour[i], tour[(i + 1) % k]] for i in range(k)))
@@ -235,8 +238,8 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         return list(ex.seq), "branch-and-bound", stats, floor, src
     stats = {"tour_value_s": round(tour_value, 6), "tour_trials": res.trials}
     if k <= TREE_TARGETS:
-        pl = learn_patrol(model, seed, time_limit_s=10.0 if time_limit_s is None else time_limit_s,
-                          incumbent=tuple(tour))
+        pl = learn_patrol(model, seed, time_limit_s=60.0 if time_limit_s is None else time_limit_s,
+                          max_trials=20000 if time_limit_s is None else 10**9, incumbent=tuple(tour))
         stats.update(trials=pl.trials, states=pl.states, converged=pl.converged, max_passes=model.max_passes,
                      learned_value_s=round(pl.value, 6))
         seq = pl.seq if pl.converged else insert_passes(pl.seq, model)

@@ -50,7 +50,7 @@ def or_opt(order: Sequence[int], cost: npt.NDArray[np.float64]) -> list[int]:
     while improved:
         improved = False
         for run in (1, 2, 3):
-            for s in range(k):
+            for s in range(k):  # after a move the scan goes on from the next position
                 seg = [t[(s + q) % k] for q in range(run)]
                 rest = [t[(s + run + q) % k] for q in range(k - run)]  # starts after the run
                 a, e = seg[0], seg[-1]
@@ -67,9 +67,6 @@ def or_opt(order: Sequence[int], cost: npt.NDArray[np.float64]) -> list[int]:
                     ins = seg[::-1] if flip else seg
                     t = rest[:pos + 1] + ins + rest[pos + 1:]
                     improved = True
-                    break
-            if improved:
-                break
     return t
 
 
