@@ -28,8 +28,6 @@ import sys
 import time
 from typing import Any
 
-_BLOCKS = {"n_blocks": None, "max_block": None}
-
 
 def _map(spec: dict[str, Any]) -> Any:
     from mavsurv.survey.random_maps import random_patrol_map
@@ -42,8 +40,8 @@ def _map(spec: dict[str, Any]) -> Any:
 
 def run_one(spec: dict[str, Any]) -> dict[str, Any]:
     """Plan one map as ``spec`` says (in this process) and return the figures."""
-    from mavsurv.planning.patrol import plan_loop
     from mavsurv.planning.patrol import plan as plan_mod
+    from mavsurv.planning.patrol import plan_loop
 
     smap = _map(spec)
     kw: dict[str, Any] = {}
@@ -151,9 +149,9 @@ def plot(rows: list[dict[str, Any]], path: str) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     by_grid = [r for r in rows if r["rl"]["k"] == 16]
     by_k = [r for r in rows if r["rl"]["rows"] == 100]
-    for ax, sel, key, xlabel in ((axes[0], by_grid, lambda r: r["rl"]["rows"] ** 2, "cells (16 targets)"),
-                                 (axes[1], by_k, lambda r: r["rl"]["k"], "targets (100x100 cells)")):
-        sel = sorted(sel, key=key)
+    for ax, group, key, xlabel in ((axes[0], by_grid, lambda r: r["rl"]["rows"] ** 2, "cells (16 targets)"),
+                                   (axes[1], by_k, lambda r: r["rl"]["k"], "targets (100x100 cells)")):
+        sel = sorted(group, key=key)
         xs = [key(r) for r in sel]
         ax.plot(xs, [r["rl"]["time_s"] for r in sel], "o-", label="RL time (s)")
         ax.plot(xs, [r["base"]["time_s"] for r in sel], "s--", label="baseline time (s)")

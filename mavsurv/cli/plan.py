@@ -57,6 +57,7 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
     history with phase boundaries) and the mission as <name>.plan,
     <name>.waypoints, <name>.geojson and <name>.kml.
     """
+    from mavsurv.planning.mdp import check_size
     from mavsurv.planning.planner import plan
 
     smap = _load_map(grid_path, objective)
@@ -64,6 +65,7 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
     if smap.objective != "route":
         _plan_loop(smap, method, seed, out_dir, options, as_json, quiet)
         return
+    check_size(smap)  # a map too large for the route tables is refused before any output
     with Progress(f"learning ({method})", 0 if method == "exact" else 1, quiet or as_json) as bar:
         result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar,
                       smooth=not no_smooth)
