@@ -142,6 +142,7 @@ def _write_loop_outputs(out: Path, lp: Any, options: Any) -> list[Path]:
     mission = build_mission(lp.route, options)
     doc = lp.route.to_dict()
     doc["extra"] = lp.to_dict()
+    doc["extra"]["stats"] = {k: v for k, v in lp.stats.items() if k != "plan_time_s"}  # the file is reproducible
     out.mkdir(parents=True, exist_ok=True)
     atomic.write_text(out / "route.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
     written = [out / "route.json", *formats.export_all(mission, out, smap.name)]
