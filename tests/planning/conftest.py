@@ -31,5 +31,13 @@ def paper_mdp(paper_map: SurveyMap) -> PatrolMDP:
 
 @pytest.fixture(scope="session")
 def bundled_maps() -> dict[str, SurveyMap]:
-    """Every map in missions/, by name."""
-    return {p.stem: SurveyMap.from_yaml(p) for p in sorted(MISSIONS.glob("*.yaml"))}
+    """Every route map (objective route) in missions/, by name: the paper's planner's maps."""
+    maps = {p.stem: SurveyMap.from_yaml(p) for p in sorted(MISSIONS.glob("*.yaml"))}
+    return {name: m for name, m in maps.items() if m.objective == "route"}
+
+
+@pytest.fixture(scope="session")
+def bundled_loop_maps() -> dict[str, SurveyMap]:
+    """Every map in missions/ with objective tour or patrol, by name."""
+    maps = {p.stem: SurveyMap.from_yaml(p) for p in sorted(MISSIONS.glob("*.yaml"))}
+    return {name: m for name, m in maps.items() if m.objective != "route"}

@@ -48,6 +48,20 @@ def _assert_legal(lp: LoopPlan) -> None:
     assert lp.lower_bound <= lp.value + 1e-9
 
 
+def test_bundled_loop_maps_are_the_two_patrol_maps(bundled_loop_maps: dict[str, SurveyMap]) -> None:
+    assert set(bundled_loop_maps) == {"estate-50x50", "harbour-patrol-12x12"}
+
+
+@pytest.mark.parametrize("name", ["paper-6x6", "nofly-6x6", "harbour-8x8", "campus-10x10"])
+@pytest.mark.parametrize("goal", ["tour", "patrol"])
+def test_rl_against_the_baselines_on_every_bundled_route_map(name: str, goal: str) -> None:
+    smap = SurveyMap.from_yaml(MISSIONS / f"{name}.yaml", objective=goal)
+    rl, ex = plan_loop(smap), plan_loop(smap, method="exact")
+    _assert_legal(rl)
+    _assert_legal(ex)
+    assert rl.value <= (1.01 if goal == "tour" else 1.02) * ex.value
+
+
 @pytest.mark.parametrize("k", [2, 3, 5, 7, 8])
 def test_held_karp_equals_brute_force(k: int) -> None:
     rng = np.random.default_rng(k)
