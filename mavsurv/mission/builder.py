@@ -11,7 +11,10 @@ seq   command             content
 2..   NAV_WAYPOINT (16)   one per route cell (start cell first); p1 hold (``hold_s`` at
                           target cells, ``cell_hold_s`` elsewhere), p2 acceptance radius,
                           p4 yaw NaN (autopilot default)
-(n)   DO_JUMP (177)       only with ``loop``: p1 = seq of the start-cell waypoint, p2 = repeats
+(n)   DO_JUMP (177)       only with ``loop``: p1 = seq of the start-cell waypoint, p2 = repeats;
+                          for a route with a ``loop_span`` (tour/patrol) it follows the waypoint of
+                          the loop's last cell and jumps to the loop's second waypoint, so the
+                          repeated block is exactly one closed loop; the return leg follows it
 last  NAV_LAND (21)       end cell, or NAV_RETURN_TO_LAUNCH (20)
 ====  ==================  ==========================================================
 
@@ -210,7 +213,8 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
             "--loop forever cannot be expressed for PX4: its DO_JUMP needs a repeat count "
             "(use e.g. --loop 1000, or --autopilot ardupilot)"
         )
-    if opts.loop:
+    span = route.loop_span
+    if opts.loop and span is None:
         _check_loop_leg(route)
     if opts.altitude_frame == "terrain" and opts.autopilot == "px4":
         # PX4 takes global and relative-altitude frames only: its mission parser has no case for
@@ -228,6 +232,8 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
     targets = frozenset(smap.target_cells)
     cells = route.cells
     idx = simplify_cells(cells, targets) if opts.simplify else tuple(range(len(cells)))
+    if span is not None:  # the loop's ends stay waypoints: the DO_JUMP block is cells[i0 + 1 .. i1]
+        idx = tuple(sorted({*idx, span[0], span[1]}))
 
     def pos(cell: Cell) -> tuple[int, int]:
         lat, lon = grid.cell_to_latlon(cell)
@@ -274,11 +280,13 @@ def build_mission(route: Route, opts: MissionOptions | None = None) -> Mission:
             put(payload.roi_none())
             if gimbal is not None:
                 put(gimbal)
-        if loop_target < 0:
-            loop_target = first
+        if loop_target < 0 and (span is None or i > span[0]):
+            loop_target = first  # the loop block starts with this waypoint's group (its ROI, if any)
         if t is not None:
             target_seqs.setdefault(t.name, seq)
-    if opts.loop:
+        if opts.loop and span is not None and i == span[1]:
+            add(command=MavCmd.DO_JUMP, frame=MavFrame.MISSION, param1=float(loop_target), param2=float(opts.loop))
+    if opts.loop and span is None:
         add(command=MavCmd.DO_JUMP, frame=MavFrame.MISSION, param1=float(loop_target), param2=float(opts.loop))
     if camera == "video":
         put(payload.video_stop())
