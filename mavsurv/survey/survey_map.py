@@ -19,6 +19,17 @@ import yaml
 
 from mavsurv.errors import MapError
 from mavsurv.survey.grid import Cell, GeoGrid, king_distance_grid, reachable
+from mavsurv.survey.map_fields import (
+    OBJECTIVES,
+    DuplicateKeyError,
+    StrictLoader,
+    cell_field,
+    get_field,
+    int_field,
+    num_field,
+    read_objective,
+    read_weight,
+)
 
 DEFAULT_HORIZON = 30
 """The paper's N_TS (Table I)."""
@@ -26,7 +37,6 @@ DEFAULT_NO_FLY_MARGIN_M = 2.0
 """How far every flown segment stays outside every no-fly cell (``no_fly_margin_m``), metres."""
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
-_YAML12_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 
 MIN_CELL_SIZE_M = 0.5
 """Smallest cell: finer than a GNSS fix can tell apart (and than the 1e-7 degree of a waypoint makes sense)."""
@@ -37,34 +47,6 @@ MAX_CELLS = 12_500_000
 is at least 2 states), so a larger map could never be planned; refused before its arrays are allocated."""
 
 
-class _DuplicateKey(Exception):
-    def __init__(self, key: str, first_line: int, line: int) -> None:
-        super().__init__(key)
-        self.key, self.first_line, self.line = key, first_line, line
-
-
-class _StrictLoader(yaml.SafeLoader):
-    """PyYAML's SafeLoader, refusing a key given twice in one mapping (SafeLoader keeps the last)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: dict[Any, int] = {}
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":  # '<<' merges may override, as YAML says
-                continue
-            key = self.construct_object(key_node, deep=True)
-            line = key_node.start_mark.line + 1
-            try:
-                first = seen.get(key)
-            except TypeError:  # unhashable key: SafeLoader reports it below
-                continue
-            if first is not None:
-                raise _DuplicateKey(str(key), first, line)
-            seen[key] = line
-        return super().construct_mapping(node, deep=deep)
-
-OBJECTIVES: tuple[str, ...] = ("route", "tour", "patrol")
-"""``route``: the paper's one pass start -> end; ``tour``: the shortest closed loop over the
-targets; ``patrol``: the closed loop with the smallest largest weighted time lag (issue 9)."""
 MAX_ROUTE_TARGETS = 16
 """Targets the dense ``route`` table can hold (it has ``2^targets`` masks)."""
 MAX_LOOP_TARGETS = 200
@@ -158,8 +140,8 @@ class SurveyMap:
     def from_yaml_text(cls, text: str, path: str | None = None, *, objective: str | None = None) -> SurveyMap:
         """Parse and validate map YAML text."""
         try:
-            data = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass: safe
-        except _DuplicateKey as exc:
+            data = yaml.load(text, Loader=StrictLoader)  # a SafeLoader subclass: safe
+        except DuplicateKeyError as exc:
             lines = f"on line {exc.line}" if exc.line == exc.first_line else f"lines {exc.first_line} and {exc.line}"
             raise MapError(exc.key, f"given twice ({lines})", path) from None
         except yaml.YAMLError as exc:
@@ -187,37 +169,37 @@ class SurveyMap:
         if unknown:
             raise MapError(unknown[0], "unknown field", path)
 
-        name = _get(data, "name", str, path)
+        name = get_field(data, "name", str, path)
         origin = data.get("origin")
         if not isinstance(origin, Mapping):
             raise MapError("origin", "missing or not a mapping {lat_deg, lon_deg, alt_m}", path)
-        lat = _num(origin, "lat_deg", path, prefix="origin.")
-        lon = _num(origin, "lon_deg", path, prefix="origin.")
-        alt = _num(origin, "alt_m", path, prefix="origin.", default=0.0)
+        lat = num_field(origin, "lat_deg", path, prefix="origin.")
+        lon = num_field(origin, "lon_deg", path, prefix="origin.")
+        alt = num_field(origin, "alt_m", path, prefix="origin.", default=0.0)
         if not -90.0 < lat < 90.0:
             raise MapError("origin.lat_deg", f"{lat} is not a latitude in (-90, 90)", path)
         if not -180.0 <= lon <= 180.0:
             raise MapError("origin.lon_deg", f"{lon} is not a longitude in [-180, 180]", path)
-        cell_size = _num(data, "cell_size_m", path)
-        rows = _int(data, "rows", path)
-        cols = _int(data, "cols", path)
+        cell_size = num_field(data, "cell_size_m", path)
+        rows = int_field(data, "rows", path)
+        cols = int_field(data, "cols", path)
         _check_size(cell_size, rows, cols, path)
-        rotation = _num(data, "rotation_deg", path, default=0.0)
-        altitude = _num(data, "altitude_m", path)
+        rotation = num_field(data, "rotation_deg", path, default=0.0)
+        altitude = num_field(data, "altitude_m", path)
         if altitude <= 0:
             raise MapError("altitude_m", f"must be positive, got {altitude}", path)
-        horizon = _int(data, "horizon", path, default=DEFAULT_HORIZON)
+        horizon = int_field(data, "horizon", path, default=DEFAULT_HORIZON)
         if horizon <= 0:
             raise MapError("horizon", f"must be positive, got {horizon}", path)
-        margin = _num(data, "no_fly_margin_m", path, default=DEFAULT_NO_FLY_MARGIN_M)
+        margin = num_field(data, "no_fly_margin_m", path, default=DEFAULT_NO_FLY_MARGIN_M)
         grid = GeoGrid(
             lat_deg=lat, lon_deg=lon, alt_m=alt, cell_size_m=cell_size,
             rows=rows, cols=cols, rotation_deg=rotation,
         )
-        goal = _objective(data, objective, path)
-        start = _cell(data.get("start"), "start", grid, path)
+        goal = read_objective(data, objective, path)
+        start = cell_field(data.get("start"), "start", grid, path)
         # A loop (tour, patrol) needs no end: the drone then lands where it took off.
-        end = start if goal != "route" and data.get("end") is None else _cell(data.get("end"), "end", grid, path)
+        end = start if goal != "route" and data.get("end") is None else cell_field(data.get("end"), "end", grid, path)
 
         raw_targets = data.get("targets")
         if not isinstance(raw_targets, list) or not raw_targets:
@@ -233,22 +215,22 @@ class SurveyMap:
             if "cell" in t and ("lat_deg" in t or "lon_deg" in t):
                 raise MapError(key, "give either 'cell' or 'lat_deg'/'lon_deg', not both", path)
             if "cell" in t:
-                tcell = _cell(t["cell"], f"{key}.cell", grid, path)
+                tcell = cell_field(t["cell"], f"{key}.cell", grid, path)
             elif "lat_deg" in t or "lon_deg" in t:
-                tlat = _num(t, "lat_deg", path, prefix=f"{key}.")
-                tlon = _num(t, "lon_deg", path, prefix=f"{key}.")
+                tlat = num_field(t, "lat_deg", path, prefix=f"{key}.")
+                tlon = num_field(t, "lon_deg", path, prefix=f"{key}.")
                 try:
                     tcell = grid.latlon_to_cell(tlat, tlon)
                 except ValueError as exc:
                     raise MapError(key, str(exc).rstrip("."), path) from None
             else:
                 raise MapError(key, "needs 'cell' or 'lat_deg'/'lon_deg'", path)
-            targets.append(Target(name=tname, cell=tcell, weight=_weight(t, key, path)))
+            targets.append(Target(name=tname, cell=tcell, weight=read_weight(t, key, path)))
 
         raw_nofly = data.get("no_fly", []) or []
         if not isinstance(raw_nofly, list):
             raise MapError("no_fly", "expected a list of [row, col]", path)
-        no_fly = frozenset(_cell(c, f"no_fly[{i}]", grid, path) for i, c in enumerate(raw_nofly))
+        no_fly = frozenset(cell_field(c, f"no_fly[{i}]", grid, path) for i, c in enumerate(raw_nofly))
 
         try:
             return cls(
@@ -371,67 +353,3 @@ def _validate(m: SurveyMap, path: str | None) -> None:
             + (f"at least {need})" if need is not None else f"more than {m.horizon})"),
             path,
         )
-
-
-def _objective(data: Mapping[str, Any], override: str | None, path: str | None) -> str:
-    val = data.get("objective", "route") if override is None else override
-    if not isinstance(val, str) or val not in OBJECTIVES:
-        raise MapError("objective", f"{val!r} is not one of {', '.join(OBJECTIVES)}", path)
-    return val
-
-
-def _weight(t: Mapping[str, Any], key: str, path: str | None) -> float:
-    val = t.get("weight", 1.0)
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val) or val <= 0:
-        raise MapError(f"{key}.weight", f"expected a number > 0, got {val!r}", path)
-    return float(val)
-
-
-def _get(data: Mapping[str, Any], key: str, typ: type, path: str | None) -> Any:
-    if key not in data or data[key] is None:
-        raise MapError(key, "missing", path)
-    val = data[key]
-    if not isinstance(val, typ):
-        raise MapError(key, f"expected {typ.__name__}, got {val!r}", path)
-    return val
-
-
-def _num(
-    data: Mapping[str, Any], key: str, path: str | None, *, prefix: str = "", default: float | None = None
-) -> float:
-    if key not in data or data[key] is None:
-        if default is not None:
-            return default
-        raise MapError(prefix + key, "missing", path)
-    val = data[key]
-    if isinstance(val, str) and _YAML12_FLOAT.fullmatch(val.strip()):
-        val = float(val)  # YAML 1.2 reads 1e7 as a number; PyYAML (YAML 1.1) as text
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-        raise MapError(prefix + key, f"expected a finite number, got {val!r}", path)
-    return float(val)
-
-
-def _int(data: Mapping[str, Any], key: str, path: str | None, *, default: int | None = None) -> int:
-    if key not in data or data[key] is None:
-        if default is not None:
-            return default
-        raise MapError(key, "missing", path)
-    val = data[key]
-    if isinstance(val, bool) or not isinstance(val, int):
-        raise MapError(key, f"expected a whole number, got {val!r}", path)
-    return val
-
-
-def _cell(val: Any, key: str, grid: GeoGrid, path: str | None) -> Cell:
-    if val is None:
-        raise MapError(key, "missing", path)
-    if (
-        not isinstance(val, (list, tuple))
-        or len(val) != 2
-        or not all(isinstance(v, int) and not isinstance(v, bool) for v in val)
-    ):
-        raise MapError(key, f"expected [row, col], got {val!r}", path)
-    cell = (int(val[0]), int(val[1]))
-    if not grid.contains(cell):
-        raise MapError(key, f"cell {list(cell)} is outside the {grid.rows}x{grid.cols} grid", path)
-    return cell

@@ -62,10 +62,11 @@ def test_plan_patrol_out_writes_a_do_jump_loop_in_every_format(tmp_path: Path) -
         assert len(jumps) == 1, suffix
         jump = jumps[0]
         assert jump.param2 == 3
-        block = [it for it in mission.items if jump.param1 <= it.seq < jump.seq]
-        assert len(block) == n_loop  # the repeated block is exactly one loop
-        first, last = mission.items[int(jump.param1) - 1], mission.items[jump.seq - 1]
-        assert (first.x, first.y) == (last.x, last.y)  # it closes on the loop's first cell
+        wp = MavCmd.NAV_WAYPOINT
+        block = [it for it in mission.items if jump.param1 <= it.seq < jump.seq and it.command == wp]
+        assert len(block) == n_loop  # the repeated block is exactly one loop (payload items aside)
+        first = [it for it in mission.items if it.seq < jump.param1 and it.command == wp][-1]
+        assert (first.x, first.y) == (block[-1].x, block[-1].y)  # it closes on the loop's first cell
 
 
 def test_route_json_exports_the_same_loop(tmp_path: Path) -> None:

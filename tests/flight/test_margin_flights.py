@@ -38,6 +38,15 @@ def _with_margin(smap: SurveyMap, frac: float) -> SurveyMap:
     return SurveyMap.from_dict({**smap.to_dict(), "no_fly_margin_m": round(smap.grid.cell_size_m * frac, 3)})
 
 
+def _route(smap: SurveyMap, method: str = "exact", seed: int = 0):
+    """The planned route of any objective (for tour/patrol: take-off leg, one loop, return leg)."""
+    if smap.objective == "route":
+        return plan(smap, method=method, seed=seed).route
+    from mavsurv.planning.patrol import plan_loop
+
+    return plan_loop(smap, method=method, seed=seed).route
+
+
 def _fly(mission):
     rep = fly(mission, speedup=200.0, max_sim_s=3000.0)
     assert rep.landed
@@ -47,14 +56,14 @@ def _fly(mission):
 @pytest.mark.parametrize("path", MAPS, ids=lambda p: p.stem)
 def test_bundled_maps_keep_the_default_margin(path):
     smap = SurveyMap.from_yaml(path)
-    rep = _fly(build_mission(plan(smap, method="exact").route))
+    rep = _fly(build_mission(_route(smap)))
     assert track_clearance_m(smap, rep.track) >= smap.no_fly_margin_m
 
 
 @pytest.mark.parametrize("path", [p for p in MAPS if SurveyMap.from_yaml(p).no_fly], ids=lambda p: p.stem)
 def test_bundled_maps_keep_a_wide_margin_with_capped_radii(path):
     smap = _with_margin(SurveyMap.from_yaml(path), 0.45)
-    mission = build_mission(plan(smap, method="exact").route,
+    mission = build_mission(_route(smap),
                             MissionOptions(acceptance_radius_m=smap.grid.cell_size_m, speed_m_s=12.0, hold_s=0.0))
     assert mission.notes  # the radii were capped
     rep = _fly(mission)
@@ -73,7 +82,7 @@ def test_random_maps_keep_the_margin(seed):
 
 def test_without_the_cap_the_track_goes_inside_the_margin():
     smap = _with_margin(SurveyMap.from_yaml(ROOT / "missions" / "nofly-6x6.yaml"), 0.3)
-    mission = build_mission(plan(smap, method="exact").route,
+    mission = build_mission(_route(smap),
                             MissionOptions(acceptance_radius_m=20.0, hold_s=0.0))
     uncapped = replace(mission, items=tuple(replace(it, param2=20.0) if it.command == MavCmd.NAV_WAYPOINT else it
                                             for it in mission.items))
