@@ -57,7 +57,7 @@ def _register() -> None:
     # Each topic module defines its commands on `main`; import for the side effect.
     import importlib
 
-    for mod in ("plan", "files", "emulate", "vehicle"):
+    for mod in ("plan", "files", "emulate", "vehicle", "signing"):
         try:
             importlib.import_module(f"mavsurv.cli.{mod}")
         except ModuleNotFoundError as exc:  # a topic not written yet

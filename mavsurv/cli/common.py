@@ -64,3 +64,32 @@ class FiniteFloat(click.FloatRange):
         if not math.isfinite(rv):
             self.fail(f"{value!r} is not a finite number", param, ctx)
         return rv
+
+
+def signing_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``--signing-key FILE`` / ``--signing-passphrase TEXT`` (MAVLink 2 signing) for any vehicle command.
+
+    The command gets ``signing_key_file`` and ``signing_passphrase``; turn them into
+    a key with :func:`signing_key_from`.  The passphrase may also come from the
+    ``MAVSURV_SIGNING_PASSPHRASE`` environment variable (kept out of shell history).
+    """
+    fn = click.option("--signing-passphrase", "signing_passphrase", metavar="TEXT", default=None,
+                      envvar="MAVSURV_SIGNING_PASSPHRASE", show_envvar=True,
+                      help="Sign with SHA-256(TEXT) as the key, as MAVProxy's 'signing setup TEXT' does.")(fn)
+    return click.option("--signing-key", "signing_key_file", metavar="FILE", default=None,
+                        type=click.Path(dir_okay=False),
+                        help="Sign MAVLink 2 frames with this 32-byte key file (mode 0600); refuse unsigned ones.")(fn)
+
+
+def signing_key_from(signing_key_file: str | None, signing_passphrase: str | None) -> bytes | None:
+    """The key of :func:`signing_options` (None: no signing); both at once is a usage error."""
+    from mavsurv.errors import InputError
+    from mavsurv.wire.signing import key_from_passphrase, read_key_file
+
+    if signing_key_file is not None and signing_passphrase is not None:
+        raise InputError("give --signing-key or --signing-passphrase, not both")
+    if signing_key_file is not None:
+        return read_key_file(signing_key_file)
+    if signing_passphrase is not None:
+        return key_from_passphrase(signing_passphrase)
+    return None

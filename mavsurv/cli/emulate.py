@@ -7,10 +7,19 @@ import signal
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import click
 
 from mavsurv.cli import main
+from mavsurv.cli.common import signing_key_from, signing_options
+from mavsurv.cli.emulate_options import (
+    exposure_warning,
+    fault_modes,
+    fault_options,
+    link_profile,
+    radio_options,
+)
 from mavsurv.errors import InputError, LinkError
 
 #: Signals that stop ``mavsurv emulate`` cleanly (the ``stopped`` line and a ``stop`` log event).
@@ -107,6 +116,9 @@ class _OneLineCommand(click.Command):
     "--log", "log_path", type=click.Path(dir_okay=False), default=None, help="Append a JSON-lines event log here."
 )
 @click.option("--duration-s", type=float, default=None, help="Stop after this many real seconds (default: Ctrl-C).")
+@radio_options
+@fault_options
+@signing_options
 def emulate(
     udpin: str | None,
     udp: str | None,
@@ -124,6 +136,7 @@ def emulate(
     prearm_s: float,
     log_path: str | None,
     duration_s: float | None,
+    **kw: Any,
 ) -> None:
     """Run an emulated PX4 or ArduPilot quadcopter (sysid 1, compid 1) speaking MAVLink 2 over UDP."""
     from mavsurv.emulator import Emulator
@@ -145,6 +158,10 @@ def emulate(
     home = _home(home_text)
     for name, p in (("loss", loss), ("duplicate", duplicate), ("reorder", reorder)):
         _probability(name, p)
+    link = link_profile(kw, loss, duplicate, reorder, delay_s)
+    faults = fault_modes(kw)
+    key = signing_key_from(kw.pop("signing_key_file"), kw.pop("signing_passphrase"))
+    bind_host = kw.pop("bind_host")
     remote: tuple[str, int] | None = None
     if udp is not None:
         addr = parse_address("udp", udp)
@@ -160,6 +177,11 @@ def emulate(
         host = "127.0.0.1" if ":" not in text or text.startswith(":") else addr.host
         port = 0 if ephemeral else addr.port
         how = ""
+    if bind_host is not None:
+        from mavsurv.link.address import _check_host
+
+        _check_host(bind_host, "--bind")
+        host = bind_host
     emu = Emulator(
         autopilot=autopilot,
         speedup=speedup,
@@ -177,6 +199,9 @@ def emulate(
         remote=remote,
         busy_s=busy_s,
         prearm_s=prearm_s,
+        link=link,
+        faults=faults,
+        signing_key=key,
     )
     if log_path is not None and Path(log_path).is_dir():
         raise InputError(f"--log {log_path}: is a directory")
@@ -197,6 +222,14 @@ def emulate(
             eff = emu.effective_speedup
             pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
             click.echo(f"mavsurv emulate: {autopilot} vehicle sysid 1 {how}, {pace}; Ctrl-C stops", err=True)
+            extras = [f"link: {link.describe()}" if not link.transparent else "",
+                      f"faults: {faults.describe()}" if faults.any else "",
+                      "MAVLink 2 signing on (unsigned frames refused)" if key is not None else ""]
+            if any(extras):
+                click.echo("mavsurv emulate: " + "; ".join(e for e in extras if e), err=True)
+            warning = exposure_warning(host)
+            if warning:
+                click.echo(warning, err=True)
             deadline = math.inf if duration_s is None else time.monotonic() + duration_s
             while not stop.is_set() and time.monotonic() < deadline:
                 stop.wait(min(0.2, max(0.0, deadline - time.monotonic())))

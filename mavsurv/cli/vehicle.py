@@ -15,7 +15,7 @@ import click
 from click.core import ParameterSource
 
 from mavsurv.cli import main
-from mavsurv.cli.common import FiniteFloat, Progress, echo_json
+from mavsurv.cli.common import FiniteFloat, Progress, echo_json, signing_key_from, signing_options
 from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
 from mavsurv.cli.plan import METHOD_NAMES
 
@@ -34,6 +34,7 @@ def _address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    fn = signing_options(fn)
     fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar.")(fn)
     fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
                       help="Re-sends of one protocol message before giving up.")(fn)
@@ -98,7 +99,8 @@ def _source(mission_file: str | None, grid: str | None) -> None:
 @_link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
                autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, method: str, seed: int,
-               timeout_s: float, retries: int, quiet: bool, **flags: Any) -> None:
+               timeout_s: float, retries: int, quiet: bool, signing_key_file: str | None,
+               signing_passphrase: str | None, **flags: Any) -> None:
     """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
 
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
@@ -110,6 +112,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
 
     _source(mission_file, grid)
     addr = from_options(udp, udpin, tcp)
+    key = signing_key_from(signing_key_file, signing_passphrase)
     route = None
     if grid is not None:
         # Check the builder flags before learning; the numbering follows the vehicle once connected.
@@ -123,11 +126,13 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     if backend == "mavsdk":
         from mavsurv.link.mavsdk_backend import MavsdkLink
 
+        if key is not None:
+            raise click.UsageError("--backend mavsdk does not sign (MAVSDK-Python has no signing API); use pymavlink")
         link: Any = MavsdkLink.connect(addr, timeout_s=timeout_s, params=params)
     else:
         from mavsurv.link.vehicle_link import VehicleLink
 
-        link = VehicleLink.connect(addr, timeout_s=timeout_s, params=params)
+        link = VehicleLink.connect(addr, timeout_s=timeout_s, params=params, signing_key=key)
     with link:
         flavour = link.autopilot if autopilot == "auto" else autopilot
         if route is not None:
@@ -140,7 +145,11 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
         started = ""
         if start:
-            link.start(arm_timeout_s=timeout_s, status=lambda m: click.echo(f"mavsurv: {m}", err=True))
+            say = lambda m: click.echo(f"mavsurv: {m}", err=True)  # noqa: E731
+            if backend == "mavsdk":
+                link.start(arm_timeout_s=timeout_s, status=say)
+            else:
+                link.start(arm_timeout_s=timeout_s, status=say, expect_items=len(mission.items))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{started}")
 
@@ -152,7 +161,8 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
 @click.option("--fence", is_flag=True, help="Also download the geofence and rally points.")
 @_link_options
 def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: str, fence: bool,
-                 timeout_s: float, retries: int, quiet: bool) -> None:
+                 timeout_s: float, retries: int, quiet: bool, signing_key_file: str | None,
+                 signing_passphrase: str | None) -> None:
     """Download the vehicle's mission into a file (written atomically)."""
     from dataclasses import replace
 
@@ -161,7 +171,8 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
     from mavsurv.mission import formats
 
     addr = from_options(udp, udpin, tcp)
-    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link, \
+    key = signing_key_from(signing_key_file, signing_passphrase)
+    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries), signing_key=key) as link, \
             Progress("downloading", 1, quiet) as bar:
         mission = link.download(fence=fence, progress=None if bar.quiet else bar)
     mission = replace(mission, name=Path(output).stem)
@@ -174,14 +185,15 @@ def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: st
 @_address_options
 @_link_options
 def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: float, retries: int,
-              quiet: bool) -> None:
+              quiet: bool, signing_key_file: str | None, signing_passphrase: str | None) -> None:
     """Clear the vehicle's mission, geofence and rally points."""
     from mavsurv.link.address import from_options
     from mavsurv.link.vehicle_link import VehicleLink
 
     del quiet
     addr = from_options(udp, udpin, tcp)
-    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries)) as link:
+    key = signing_key_from(signing_key_file, signing_passphrase)
+    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries), signing_key=key) as link:
         link.clear()
     click.echo(f"cleared mission, fence and rally points at {addr}")
 
@@ -200,6 +212,7 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
               help="Stop following the flight after this many simulated seconds.")
 @_builder_options
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
+@signing_options
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, quiet: bool, **flags: Any) -> None:
     """Fly a mission (or a plan over --grid MAP) on the bundled emulator; report flight time and time lag.
@@ -211,6 +224,7 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
+    key = signing_key_from(flags.pop("signing_key_file"), flags.pop("signing_passphrase"))
     if flags.get("loop") == -1:
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
     targets = None
@@ -228,7 +242,8 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
             mission = convert_autopilot(mission, cast("Autopilot", autopilot))
         targets = mission_targets(mission)
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
-    report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say)
+    report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
+                 emulator_options={"signing_key": key} if key is not None else None)
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []
     if as_json:
         echo_json(report.to_json())

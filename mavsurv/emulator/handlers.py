@@ -56,6 +56,8 @@ class VehicleHost(Protocol):
 
     commands: CommandHandler
     errors: int
+    parse_errors: int
+    signature_rejects: int
     nav: Navigator
     params: Params
     server: proto.MissionServer
@@ -131,12 +133,14 @@ class Dispatcher:
         peer = self.add_peer(addr)
         try:
             msgs = peer.parser.parse_buffer(data) or []
-        except Exception:  # pymavlink raises assorted errors on hostile input
+        except Exception as exc:  # pymavlink raises assorted errors on hostile input: count, log, go on
             peer.parser = _new_parser()
+            self._parse_error(addr, type(exc).__name__)
             return
         for msg in msgs:
             mtype = msg.get_type()
             if mtype == "BAD_DATA":
+                self._parse_error(addr, str(getattr(msg, "reason", "")))
                 continue
             peer.last_heard_s = now_s
             peer.sysid, peer.compid = msg.get_srcSystem(), msg.get_srcComponent()
@@ -153,6 +157,14 @@ class Dispatcher:
                 # A well-formed frame with absurd content; note it and go on.
                 self.emu.errors += 1
                 self.emu.log_event("bad_message", type=mtype, detail=str(exc))
+
+    def _parse_error(self, addr: Addr, reason: str) -> None:
+        """Count a frame that did not parse (bad CRC, garbage, bad signature) and log it."""
+        emu = self.emu
+        emu.parse_errors += 1
+        if "signature" in reason:
+            emu.signature_rejects += 1
+        emu.log_event("parse_error", address=f"{addr[0]}:{addr[1]}", reason=reason[:80])
 
     def send_to(self, msg: Any, addr: Addr) -> None:
         """Send to one peer."""

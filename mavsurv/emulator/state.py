@@ -31,9 +31,15 @@ class VehicleState:
     speedup: float = 1.0
     """The effective speed-up (simulated s per real s) the clock runs at now: the
     requested one, or lower when position telemetry would exceed its real-time ceiling."""
+    errors: int = 0
+    """Messages that parsed but could not be handled (absurd content), and loop errors."""
+    parse_errors: int = 0
+    """Frames that did not parse: garbage, bad CRC, unknown id, bad or missing signature."""
+    signature_rejects: int = 0
+    """Of the parse errors, frames refused by MAVLink 2 signing (unsigned, wrong key, replayed)."""
 
 
-def vehicle_state(nav: Navigator, geo: Geo, speedup: float) -> VehicleState:
+def vehicle_state(nav: Navigator, geo: Geo, speedup: float, **counters: int) -> VehicleState:
     """A frozen view of the navigator (the caller holds the emulator's lock)."""
     lat, lon = geo.to_latlon(nav.body.e_m, nav.body.n_m)
     return VehicleState(
@@ -50,6 +56,7 @@ def vehicle_state(nav: Navigator, geo: Geo, speedup: float) -> VehicleState:
         ground_speed_m_s=nav.body.ground_speed_m_s,
         mission_finished=nav.finished,
         speedup=speedup,
+        **counters,
     )
 
 

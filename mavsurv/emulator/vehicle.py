@@ -28,15 +28,13 @@ import numpy as np
 from mavsurv.emulator import protocol as proto
 from mavsurv.emulator.commands import CommandHandler, Params
 from mavsurv.emulator.dynamics import Geo, Limits
-from mavsurv.emulator.faults import FaultLine
+from mavsurv.emulator.events import drain_events
+from mavsurv.emulator.fault_modes import FaultModes, FaultyMissionServer
 from mavsurv.emulator.handlers import Dispatcher
-from mavsurv.emulator.nav_state import (
-    CurrentChanged,
-    FlightParams,
-    Reached,
-    StateChanged,
-)
+from mavsurv.emulator.hardened import HardenedDispatcher, reboot
+from mavsurv.emulator.nav_state import FlightParams
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.radio import LinkProfile, lines
 from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission.items import MavFrame, MissionItem, deg_to_e7
@@ -84,6 +82,9 @@ class Emulator:
         prearm_s: refuse arming (TEMPORARILY_REJECTED) for this long after start, real seconds.
         limits: kinematic limits.
         flight: flight parameters (speed, acceptance radius, takeoff/RTL altitude).
+        link: a radio link profile (:mod:`~mavsurv.emulator.radio`); replaces loss/duplicate/reorder/delay_s.
+        faults: failing-vehicle modes (:mod:`~mavsurv.emulator.fault_modes`).
+        signing_key: 32-byte MAVLink 2 signing key: unsigned/badly signed/replayed frames are rejected.
     """
 
     def __init__(
@@ -109,6 +110,9 @@ class Emulator:
         prearm_s: float = 0.0,
         limits: Limits | None = None,
         flight: FlightParams | None = None,
+        link: LinkProfile | None = None,
+        faults: FaultModes | None = None,
+        signing_key: bytes | None = None,
     ) -> None:
         check_arguments(autopilot=autopilot, speedup=speedup, dt_s=dt_s, fault_direction=fault_direction,
                         home=home, port=port)
@@ -123,9 +127,11 @@ class Emulator:
         self.nav = Navigator(
             flavour=autopilot, geo=self.geo, limits=limits or Limits(), params=flight or FlightParams()
         )
-        self.server = proto.MissionServer(
-            capacity=capacity, legacy_requests=legacy_requests, home_slot=autopilot == "ardupilot"
-        )
+        self.faults = faults if faults is not None and faults.any else None
+        self.signing_key = signing_key
+        server_args = {"capacity": capacity, "legacy_requests": legacy_requests, "home_slot": autopilot == "ardupilot"}
+        self.server = (FaultyMissionServer(self.faults, **server_args) if self.faults
+                       else proto.MissionServer(**server_args))  # type: ignore[arg-type]
         self.server.set_home(
             MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]), z=float(home[2]))
         )
@@ -134,10 +140,10 @@ class Emulator:
         self.params = Params(self.nav)
         self.telemetry = Telemetry(self.nav, self.speedup)
         rng = np.random.default_rng(seed)
-        faults = {"loss": loss, "duplicate": duplicate, "reorder": reorder, "delay_s": delay_s}
-        none = {"loss": 0.0, "duplicate": 0.0, "reorder": 0.0, "delay_s": 0.0}
-        self.faults_in = FaultLine(rng=rng, **(faults if fault_direction in ("both", "in") else none))
-        self.faults_out = FaultLine(rng=rng, **(faults if fault_direction in ("both", "out") else none))
+        self.link = link if link is not None else LinkProfile(loss=loss, duplicate=duplicate, reorder=reorder,
+                                                               latency_s=delay_s)
+        self.faults_in, self.faults_out = lines(self.link, fault_direction, rng)
+        self.muted_until_s = 0.0  # a reboot's silence
         self._busy_s = busy_s
         self._prearm_s = prearm_s
         self._lock = threading.RLock()
@@ -153,6 +159,8 @@ class Emulator:
         self.effective_speedup = min(self.speedup, self.telemetry.max_speedup())
         self.telemetry.speedup = self.effective_speedup
         self.errors = 0
+        self.parse_errors = 0
+        self.signature_rejects = 0
         self.frames_in = 0
         self.frames_out = 0
         self.dispatcher: Dispatcher | None = None
@@ -193,7 +201,9 @@ class Emulator:
         self._clock_real_s = self._t0_real
         self._clock_sim_s = self._steps * self.dt_s
         self.server.busy_until_s = self._t0_real + self._busy_s
-        self.dispatcher = Dispatcher(self)
+        self.dispatcher = HardenedDispatcher(self, key=self.signing_key, modes=self.faults)
+        if isinstance(self.server, FaultyMissionServer):
+            self.server.on_reboot = lambda now_s: reboot(self, now_s)
         if self.remote is not None:
             self.dispatcher.add_peer(self.remote)
             self.dispatcher.keep.add(self.remote)
@@ -216,7 +226,8 @@ class Emulator:
             self._sock.close()
             self._sock = None
         if self._log is not None:
-            self.log_event("stop", frames_in=self.frames_in, frames_out=self.frames_out, errors=self.errors)
+            self.log_event("stop", frames_in=self.frames_in, frames_out=self.frames_out, errors=self.errors,
+                           parse_errors=self.parse_errors, signature_rejects=self.signature_rejects)
             self._log.close()
             self._log = None
 
@@ -250,7 +261,8 @@ class Emulator:
     def snapshot(self) -> VehicleState:
         """A frozen, consistent view of the vehicle."""
         with self._lock:
-            return vehicle_state(self.nav, self.geo, self.effective_speedup)
+            return vehicle_state(self.nav, self.geo, self.effective_speedup, errors=self.errors,
+                                 parse_errors=self.parse_errors, signature_rejects=self.signature_rejects)
 
     def wait_until(self, predicate: Callable[[VehicleState], bool], timeout_s: float) -> VehicleState:
         """Poll :meth:`snapshot` until ``predicate`` holds; raise TimeoutError after ``timeout_s`` real s."""
@@ -290,6 +302,8 @@ class Emulator:
         data = self.dispatcher.pack(msg)
         targets = [addr] if addr is not None else list(self.dispatcher.peers)
         now = time.monotonic()
+        if now < self.muted_until_s:
+            return  # rebooting: nothing goes out
         for a in targets:
             self.faults_out.push(data, a, now)
 
@@ -350,6 +364,8 @@ class Emulator:
         with self._lock:
             self.dispatcher.prune(now)
             for data, addr in self.faults_in.pop_ready(now):
+                if now < self.muted_until_s:
+                    continue  # rebooting: nothing is heard
                 self.frames_in += 1
                 self.dispatcher.datagram(data, addr, now)  # type: ignore[arg-type]
             self._advance_sim(now)
@@ -398,22 +414,4 @@ class Emulator:
 
     def drain_events(self) -> None:
         """Send what the navigator queued: reached, current, state changes, status texts."""
-        events, self.nav.events = self.nav.events, []
-        sent_current = False
-        for ev in events:
-            if isinstance(ev, Reached):
-                self.send(mavlink.MAVLink_mission_item_reached_message(seq=ev.seq))
-                self.log_event("reached", seq=ev.seq)
-            elif isinstance(ev, CurrentChanged):
-                if not sent_current:
-                    self.send(self.telemetry.mission_current())
-                    sent_current = True
-                self.log_event("current", seq=self.nav.current_seq, state=self.nav.mission_state)
-            elif isinstance(ev, StateChanged):
-                self.send(self.telemetry.heartbeat())
-                if ev.what == "landed":
-                    self.send(self.telemetry.extended_sys_state())
-                self.log_event(ev.what, value=ev.value)
-            elif isinstance(ev, proto.Note):
-                self.dispatcher.statustext(ev.text, ev.severity) if self.dispatcher else None
-                self.log_event(ev.event, text=ev.text)
+        drain_events(self)

@@ -175,14 +175,15 @@ def fly(
 
     opts = dict(emulator_options or {})
     with Emulator(autopilot=mission.autopilot, speedup=speedup, home=home, **opts) as emu, \
-            VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10.0, params=LinkParams()) as link:
+            VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10.0, params=LinkParams(),
+                                signing_key=opts.get("signing_key")) as link:
         res = link.upload(mission, fence=bool(mission.fence or mission.rally), verify=True)
         say(f"uploaded {res.summary()}")
         if emu.effective_speedup < speedup:
             say(f"speed-up {speedup:g} limited to {emu.effective_speedup:g} by the emulator's position telemetry")
         link.add_listener(listen)
         pre_start = len(samples)
-        link.start(arm_timeout_s=30.0, status=say)
+        link.start(arm_timeout_s=30.0, status=say, expect_items=len(mission.items))
         say("armed and started")
         start_index = len(samples)
         t_start = samples[-1][0] if samples else None

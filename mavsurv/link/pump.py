@@ -22,6 +22,7 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 from mavsurv.errors import LinkError
+from mavsurv.link.health import LinkHealth
 from mavsurv.wire import frames
 from mavsurv.wire.dialect import mavlink, mavutil
 
@@ -57,6 +58,7 @@ class MessagePump:
         self._fast = self._udp and not conn.mav.signing.sign_outgoing
         self._slice_s = READ_SLICE_S if self._udp and _set_read_slice(conn.port, READ_SLICE_S) else 0.0
         self._framer = frames.Framer(conn.mav)
+        self.health = LinkHealth()  # replies from other sysids, reboots, heartbeat gaps
 
     def close(self) -> None:
         """Close the connection."""
@@ -88,6 +90,7 @@ class MessagePump:
         """Whether a message is from our vehicle (before connecting: any) and meant for us."""
         if msg.get_type() == "BAD_DATA":
             return False
+        self.health.note(msg, (self.target_system, self.target_component))
         if self.target_system and (
             msg.get_srcSystem() != self.target_system or msg.get_srcComponent() != self.target_component
         ):
@@ -207,6 +210,7 @@ class MessagePump:
                     fn(req)
                 return req
             if req is not None:
+                self.health.note(req, vehicle)
                 continue  # a request meant for someone else
             msgs = mav.parse_buffer(data)
             if msgs:

@@ -76,7 +76,11 @@ class UploadResult:
     def summary(self) -> str:
         """One line, e.g. ``24 mission + 5 fence items, verified, 0.31 s``."""
         parts = " + ".join(f"{n} {label}" for label, n in self.counts.items())
-        state = "verified" if self.verified else "acknowledged, not verified"
+        if self.verified:
+            # A matching read-back shows the vehicle holds the mission even when its final ACK was lost.
+            state = "verified" if self.acknowledged else "verified (final MISSION_ACK lost; the read-back matches)"
+        else:
+            state = "acknowledged, not verified"
         return f"{parts} items, {state}, {self.elapsed_s:.2f} s"
 
 

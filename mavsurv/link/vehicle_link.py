@@ -29,6 +29,7 @@ from typing import Any
 from mavsurv.errors import LinkError, LinkTimeout, MissionRejected, VerifyError
 from mavsurv.link.address import Address, parse_url
 from mavsurv.link.commands import HOME_TIMEOUT_S, CommandLink
+from mavsurv.link.download import download_items
 from mavsurv.link.records import (
     AUTOPILOT_NAMES,
     GCS_COMPONENT_ID,
@@ -36,14 +37,15 @@ from mavsurv.link.records import (
     LinkParams,
     ProgressFn,
     UploadResult,
-    item_from_msg,
     result_name,
     uses_home_slot,
 )
+from mavsurv.link.retransmit import Retransmit
 from mavsurv.link.verify import mission_differences
 from mavsurv.mission.items import MavMissionResult, Mission, MissionItem, MissionType
 from mavsurv.wire import frames
 from mavsurv.wire.dialect import mavlink, mavutil
+from mavsurv.wire.signing import install
 
 log = logging.getLogger(__name__)
 
@@ -72,6 +74,7 @@ class VehicleLink(CommandLink):
         params: LinkParams | None = None,
         source_system: int = GCS_SYSTEM_ID,
         source_component: int = GCS_COMPONENT_ID,
+        signing_key: bytes | None = None,
     ) -> VehicleLink:
         """Open the link and wait for the vehicle's HEARTBEAT.
 
@@ -81,6 +84,8 @@ class VehicleLink(CommandLink):
             params: protocol timeouts and retries.
             source_system: our sysid.
             source_component: our compid.
+            signing_key: sign every frame with this 32-byte MAVLink 2 key and accept only
+                frames signed with it (see :mod:`mavsurv.wire.signing`).
 
         Raises:
             AddressError: the URL is malformed.
@@ -95,6 +100,8 @@ class VehicleLink(CommandLink):
             )
         except OSError as exc:
             raise LinkError(f"cannot open {addr}: {exc.strerror or exc}") from None
+        if signing_key is not None:
+            install(conn.mav, signing_key)  # before the pump looks at it: no hand-framed (unsigned) frames
         link = cls(conn, str(addr), params or LinkParams())
         try:
             link._wait_vehicle(timeout_s)
@@ -130,10 +137,32 @@ class VehicleLink(CommandLink):
     def _encode_item(self, it: MissionItem) -> Any:
         return self._conn.mav.mission_item_int_encode(**self._ids(), **it.wire_fields())
 
+    _rt: Retransmit | None = None
+
+    @property
+    def _rtt(self) -> Retransmit:
+        """The link's round-trip estimate and re-send clock (kept across transfers)."""
+        if self._rt is None:
+            self._rt = Retransmit(self.params.retries)
+        return self._rt
+
+    def _why(self) -> str:
+        """What the link noticed that may explain a failure (other sysids, a reboot, a heartbeat gap)."""
+        return self.health.explain((self.target_system, self.target_component))
+
+    def _rejected(self, code: int, op: str, detail: str = "") -> MissionRejected:
+        if code == MavMissionResult.MAV_MISSION_DENIED:
+            busy = "the vehicle is busy with another transfer (another ground station?)"
+            detail = f"{detail}; {busy}" if detail else busy
+        return MissionRejected(result_name(code), op, detail=detail + self._why())
+
     def _upload_items(
         self, items: Sequence[MissionItem], mission_type: int, progress: Callable[[int], None]
     ) -> bool:
-        """One upload transaction; returns whether the final ACK arrived (False: all items sent, ACK lost)."""
+        """One upload transaction; returns whether the final ACK arrived (False: all items sent, ACK lost).
+
+        Re-sends follow :class:`~mavsurv.link.retransmit.Retransmit` (adaptive timer, the devguide's give-up time).
+        """
         p = self.params
         op = f"{_TYPE_LABEL[mission_type]} upload"
         count = len(items)
@@ -155,36 +184,41 @@ class VehicleLink(CommandLink):
         def send_count() -> None:
             self._conn.mav.mission_count_send(**self._ids(), count=count, mission_type=mission_type)
 
+        rt = self._rtt
         send_count()
         requested: int | None = None  # the seq last asked for
         highest = -1  # the highest seq sent
-        retries = p.retries
-        deadline = time.monotonic() + p.timeout_s
+        last_send = time.monotonic()
+        first: float | None = last_send  # when the awaited answer's message was sent; None once re-sent (Karn)
+        attempt = 0
+        rt.progress(last_send)
         next_reply = self._next_request_fast if self._fast and self._slice_s else self._recv
         while True:
-            msg = next_reply(deadline, _REQUESTS)
+            wait = p.timeout_s if requested is None or requested == count - 1 else p.item_timeout_s
+            msg = next_reply(last_send + rt.rto_s(wait, attempt), _REQUESTS)
             now = time.monotonic()
             if msg is None:
-                if retries == 0:
+                if rt.given_up(now, wait):
                     if count and highest == count - 1:
                         return False
                     raise LinkTimeout(op, self.address, seq=requested,
-                                      detail="the vehicle stopped answering" if requested is not None
-                                      else "no item request after MISSION_COUNT")
-                retries -= 1
-                log.debug("%s: timeout waiting after item %s; re-sending", op, requested)
+                                      detail=("the vehicle stopped answering" if requested is not None
+                                              else "no item request after MISSION_COUNT") + self._why())
+                log.debug("%s: no answer after item %s; re-sending", op, requested)
                 if requested is None:
                     send_count()
-                    deadline = now + p.timeout_s
                 else:
                     send_item(requested)
-                    deadline = now + (p.timeout_s if requested == count - 1 else p.item_timeout_s)
+                last_send, first, attempt = now, None, attempt + 1
+                rt.resends += 1
                 continue
             if msg.mission_type != mission_type:
                 continue
             if msg.get_type() == "MISSION_ACK":
                 if msg.type == MavMissionResult.MAV_MISSION_ACCEPTED:
                     if count == 0 or highest == count - 1:
+                        if first is not None:
+                            rt.sample(now - first)
                         return True
                     continue  # a stale ACK of an earlier transaction
                 if (msg.type == MavMissionResult.MAV_MISSION_NO_SPACE and requested is None
@@ -193,79 +227,28 @@ class VehicleLink(CommandLink):
                     self._recv(now + 0.5, frozenset())
                     self._drain()
                     send_count()
-                    retries = p.retries
-                    deadline = time.monotonic() + p.timeout_s
+                    last_send, first, attempt = time.monotonic(), None, 0
+                    rt.progress(last_send)
                     continue
-                raise MissionRejected(result_name(msg.type), op,
-                                      detail=f"at item {requested}" if requested is not None else "")
+                raise self._rejected(msg.type, op, f"at item {requested}" if requested is not None else "")
             seq = msg.seq
             if not 0 <= seq < count:
                 continue  # a request left over from an earlier, longer upload
+            if first is not None and seq == (0 if requested is None else requested + 1):
+                rt.sample(now - first)
             send_item(seq)
+            new = seq > highest
             requested = seq
-            if seq > highest:
+            if new:
                 highest = seq
                 progress(seq + 1)
-            retries = p.retries
-            deadline = now + (p.timeout_s if seq == count - 1 else p.item_timeout_s)
+            last_send, first, attempt = now, (now if new else None), 0
+            rt.progress(now)  # the vehicle is alive and asking: the give-up clock starts again
 
-    def _download_items(self, mission_type: int, progress: Callable[[int, int], None] | None) -> list[MissionItem]:
-        p = self.params
-        op = f"{_TYPE_LABEL[mission_type]} download"
-        self._drain()
-        retries = p.retries
-        self._conn.mav.mission_request_list_send(**self._ids(), mission_type=mission_type)
-        deadline = time.monotonic() + p.timeout_s
-        while True:
-            msg = self._recv(deadline, frozenset({"MISSION_COUNT", "MISSION_ACK"}))
-            if msg is None:
-                if retries == 0:
-                    raise LinkTimeout(op, self.address, detail="no MISSION_COUNT")
-                retries -= 1
-                log.debug("%s: timeout waiting for MISSION_COUNT; re-sending the request", op)
-                self._conn.mav.mission_request_list_send(**self._ids(), mission_type=mission_type)
-                deadline = time.monotonic() + p.timeout_s
-                continue
-            if msg.mission_type != mission_type:
-                continue
-            if msg.get_type() == "MISSION_ACK":
-                if msg.type != MavMissionResult.MAV_MISSION_ACCEPTED:
-                    raise MissionRejected(result_name(msg.type), op)
-                continue
-            count = msg.count
-            break
-        items: list[MissionItem] = []
-        want = frozenset({"MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"})
-        while len(items) < count:
-            seq = len(items)
-            retries = p.retries
-            self._conn.mav.mission_request_int_send(**self._ids(), seq=seq, mission_type=mission_type)
-            deadline = time.monotonic() + p.item_timeout_s
-            while True:
-                msg = self._recv(deadline, want)
-                if msg is None:
-                    if retries == 0:
-                        raise LinkTimeout(op, self.address, seq=seq, detail="the vehicle stopped answering")
-                    retries -= 1
-                    log.debug("%s: timeout waiting for item %d; re-requesting", op, seq)
-                    self._conn.mav.mission_request_int_send(**self._ids(), seq=seq, mission_type=mission_type)
-                    deadline = time.monotonic() + p.item_timeout_s
-                    continue
-                if msg.mission_type != mission_type:
-                    continue
-                if msg.get_type() == "MISSION_ACK":
-                    if msg.type != MavMissionResult.MAV_MISSION_ACCEPTED:
-                        raise MissionRejected(result_name(msg.type), op, detail=f"at item {seq}")
-                    continue
-                if msg.seq == seq:
-                    items.append(item_from_msg(msg))
-                    if progress is not None:
-                        progress(len(items), count)
-                    break
-        self._conn.mav.mission_ack_send(
-            **self._ids(), type=MavMissionResult.MAV_MISSION_ACCEPTED, mission_type=mission_type
-        )
-        return items
+    def _download_items(self, mission_type: int, progress: Callable[[int, int], None] | None,
+                        phase: str = "download") -> list[MissionItem]:
+        """Download one plan type; ``phase`` names the step in messages ("download", "read-back")."""
+        return download_items(self, mission_type, progress, phase)
 
     def upload(
         self,
@@ -308,16 +291,19 @@ class VehicleLink(CommandLink):
             acked &= self._upload_items(its, mtype, report)
             done += len(its)
         if not acked and not verify:
-            raise LinkTimeout("upload", self.address, detail="all items sent but no MISSION_ACK; not verified")
+            raise LinkTimeout("mission upload", self.address,
+                              detail="all items sent but no final MISSION_ACK, and not verified (--no-verify)"
+                              + self._why())
         if verify:
             ardupilot = uses_home_slot(self.autopilot, mission)
             for mtype, its in parts:
-                got = self._download_items(mtype, report_down)
+                got = self._download_items(mtype, report_down, phase="read-back")
                 diffs = mission_differences(its, got, home_slot=ardupilot and mtype == MissionType.MISSION,
                                             ardupilot=ardupilot)
                 if diffs:
                     more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
-                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} differs: {diffs[0]}{more}")
+                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} after the upload differs: "
+                                      f"{diffs[0]}{more}{self._why()}")
                 done += len(its)
         return UploadResult(
             counts={_TYPE_LABEL[t]: len(its) for t, its in parts}, verified=verify,
@@ -370,6 +356,38 @@ class VehicleLink(CommandLink):
                     continue
                 if msg.type == MavMissionResult.MAV_MISSION_ACCEPTED:
                     return
-                raise MissionRejected(result_name(msg.type), op)
-        raise LinkTimeout(op, self.address, detail="no MISSION_ACK")
+                raise self._rejected(msg.type, op)
+        raise LinkTimeout(op, self.address, detail="no MISSION_ACK" + self._why())
 
+    def mission_count(self) -> int:
+        """How many mission items the vehicle holds now (MISSION_REQUEST_LIST -> MISSION_COUNT, then ACK)."""
+        p = self.params
+        for _attempt in range(p.retries + 1):
+            self._drain()
+            self._conn.mav.mission_request_list_send(**self._ids(), mission_type=0)
+            msg = self._recv(time.monotonic() + p.timeout_s, frozenset({"MISSION_COUNT"}))
+            if msg is not None and msg.mission_type == 0:
+                self._conn.mav.mission_ack_send(**self._ids(), type=MavMissionResult.MAV_MISSION_ACCEPTED,
+                                                mission_type=0)
+                return int(msg.count)
+        raise LinkTimeout("start (mission check)", self.address, detail="no MISSION_COUNT" + self._why())
+
+    def start(self, *, arm_timeout_s: float = 60.0, status: Any = None, expect_items: int | None = None) -> None:
+        """Arm and start the mission (see :meth:`CommandLink.start`), first checking the vehicle still holds it.
+
+        Args:
+            arm_timeout_s: keep retrying a refused arm this long.
+            status: called with progress lines.
+            expect_items: the number of mission items uploaded; the vehicle must report as many
+                (a mission lost after the upload is refused here, before arming).
+
+        Raises:
+            LinkError: the vehicle holds another number of items (or none).
+        """
+        if expect_items is not None:
+            held = self.mission_count()
+            if held != expect_items:
+                raise LinkError(f"start: the vehicle at {self.address} holds {held} mission items, not the "
+                                f"{expect_items} uploaded; not arming (the mission was lost after the upload?)"
+                                + self._why())
+        super().start(arm_timeout_s=arm_timeout_s, status=status)

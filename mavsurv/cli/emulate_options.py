@@ -1,0 +1,104 @@
+"""``mavsurv emulate`` options for radio link profiles, failing-vehicle modes and exposure.
+
+Thin: the figures become a :class:`~mavsurv.emulator.radio.LinkProfile` and a
+:class:`~mavsurv.emulator.fault_modes.FaultModes`; bad values are one-line input errors.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from mavsurv.errors import InputError
+
+_PRESETS = ("sik-57600", "lte", "wifi")
+
+
+def radio_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--link PRESET and the figures that override it."""
+    opts = [
+        click.option("--link", "link_preset", type=click.Choice(_PRESETS), default=None,
+                     help="A radio link preset (figures in docs/reliability.md); the options below override it."),
+        click.option("--latency-ms", type=float, default=None, help="One-way latency added to every datagram."),
+        click.option("--jitter-ms", type=float, default=None, help="Extra latency, uniform in [0, J] (order kept)."),
+        click.option("--bandwidth-bps", type=float, default=None,
+                     help="Serialise datagrams at this many bits per second (0 = unlimited)."),
+        click.option("--burst-loss", type=float, default=None,
+                     help="Share of datagrams lost in bursts (Gilbert-Elliott), e.g. 0.1."),
+        click.option("--burst-len", type=float, default=None, help="Mean burst length in datagrams [default: 4]."),
+    ]
+    for opt in reversed(opts):
+        fn = opt(fn)
+    return fn
+
+
+def fault_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Failing-vehicle modes (docs/reliability.md, 'Fault modes')."""
+    opts = [
+        click.option("--nack-at", type=int, default=None, metavar="K", help="Answer upload item K with a NACK."),
+        click.option("--silent-from", type=int, default=None, metavar="K",
+                     help="Mission service silent from the request for item K on."),
+        click.option("--reboot-at", type=int, default=None, metavar="K",
+                     help="Reboot when upload item K arrives (heartbeat gap, new boot time, empty mission)."),
+        click.option("--lose-after-s", type=float, default=None, metavar="S",
+                     help="Lose an accepted mission S real seconds after accepting it."),
+        click.option("--answer-sysid", type=int, default=None, metavar="N",
+                     help="Send mission replies from system id N (heartbeat stays 1)."),
+        click.option("--rival-gcs", is_flag=True, help="Another ground station holds the upload: DENIED."),
+        click.option("--bind", "bind_host", default=None, metavar="HOST",
+                     help="Address to bind [default: 127.0.0.1]; anything else is reachable from the network."),
+    ]
+    for opt in reversed(opts):
+        fn = opt(fn)
+    return fn
+
+
+def link_profile(kw: dict[str, Any], loss: float, duplicate: float, reorder: float, delay_s: float) -> Any:
+    """The LinkProfile of the options (popped from ``kw``)."""
+    from mavsurv.emulator.radio import profile
+
+    preset = kw.pop("link_preset")
+    lat, jit, bw = kw.pop("latency_ms"), kw.pop("jitter_ms"), kw.pop("bandwidth_bps")
+    burst, burst_len = kw.pop("burst_loss"), kw.pop("burst_len")
+    if lat is not None and delay_s:
+        raise InputError("give --latency-ms or --delay-s, not both")
+    figures = {
+        "latency_s": lat / 1000 if lat is not None else (delay_s or None),
+        "jitter_s": jit / 1000 if jit is not None else None,
+        "bandwidth_bps": bw, "burst_loss": burst, "burst_len": burst_len,
+        "loss": loss or None, "duplicate": duplicate or None, "reorder": reorder or None,
+    }
+    try:
+        return profile(preset, **figures)
+    except ValueError as exc:
+        raise InputError(f"emulate: link figures: {exc}") from None
+
+
+def fault_modes(kw: dict[str, Any]) -> Any:
+    """The FaultModes of the options (popped from ``kw``)."""
+    from mavsurv.emulator.fault_modes import FaultModes
+
+    names = ("nack_at", "silent_from", "reboot_at", "lose_after_s", "answer_sysid", "rival_gcs")
+    values = {n: kw.pop(n) for n in names}
+    try:
+        return FaultModes(**values)
+    except ValueError as exc:
+        raise InputError(f"emulate: fault mode: {exc}") from None
+
+
+def exposure_warning(host: str) -> str | None:
+    """A warning line when ``host`` is reachable beyond this machine (not loopback)."""
+    try:
+        loopback = ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loopback = host == "localhost"
+    if loopback:
+        return None
+    return (f"mavsurv emulate: warning: listening on {host}, beyond loopback: anyone who can reach this port "
+            "can upload missions and command the vehicle (use --signing-key, or --bind 127.0.0.1)")
+
+
+__all__ = ["exposure_warning", "fault_modes", "fault_options", "link_profile", "radio_options"]

@@ -1,0 +1,69 @@
+"""``mavsurv signing``: make a key file, install a key on a vehicle (SETUP_SIGNING)."""
+
+from __future__ import annotations
+
+import click
+
+from mavsurv.cli import main
+from mavsurv.cli.common import signing_key_from, signing_options
+
+
+@main.group("signing")
+def signing_group() -> None:
+    """MAVLink 2 signing keys: generate one, install one on a vehicle."""
+
+
+@signing_group.command("keygen")
+@click.argument("key_file", type=click.Path(dir_okay=False))
+def keygen_cmd(key_file: str) -> None:
+    """Write a new random 32-byte key to KEY_FILE (mode 0600; an existing file is refused)."""
+    import os
+    import secrets
+    from pathlib import Path
+
+    from mavsurv.errors import InputError
+    from mavsurv.wire.signing import fingerprint, write_key_file
+
+    if Path(key_file).exists():
+        raise InputError(f"{key_file}: exists; not overwriting a key")
+    key = secrets.token_bytes(32)
+    write_key_file(key_file, key)
+    os.chmod(key_file, 0o600)
+    click.echo(f"wrote a new signing key to {key_file} (mode 0600, key id {fingerprint(key)})")
+
+
+@signing_group.command("setup")
+@click.option("--udp", metavar="HOST:PORT", help="Send to a vehicle that listens (mavsurv emulate).")
+@click.option("--udpin", metavar="[HOST:]PORT", help="Listen for a vehicle that sends to us.")
+@click.option("--tcp", metavar="HOST:PORT", help="Connect to a TCP server.")
+@click.option("--new-key", "new_key_file", type=click.Path(dir_okay=False), default=None,
+              help="Install this key file (0600).")
+@click.option("--new-passphrase", default=None, envvar="MAVSURV_NEW_SIGNING_PASSPHRASE",
+              help="Install SHA-256 of this passphrase.")
+@click.option("--disable", is_flag=True, help="Ask the vehicle to stop signing (an all-zero key).")
+@click.option("--timeout-s", default=10.0, show_default=True, type=float, help="Wait for the vehicle this long.")
+@signing_options
+def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file: str | None,
+              new_passphrase: str | None, disable: bool, timeout_s: float, signing_key_file: str | None,
+              signing_passphrase: str | None) -> None:
+    """Install a signing key on a vehicle with SETUP_SIGNING (talk with --signing-key if it signs already).
+
+    The key crosses the link in clear unless the link is already signed: do this over
+    a cable or loopback.  Success is a HEARTBEAT signed with the new key.
+    """
+    from mavsurv.errors import InputError
+    from mavsurv.link.address import from_options
+    from mavsurv.link.signing import setup_signing
+    from mavsurv.link.vehicle_link import VehicleLink
+
+    given = sum(x is not None for x in (new_key_file, new_passphrase)) + int(disable)
+    if given != 1:
+        raise InputError("give exactly one of --new-key, --new-passphrase, --disable")
+    new = bytes(32) if disable else signing_key_from(new_key_file, new_passphrase)
+    assert new is not None
+    current = signing_key_from(signing_key_file, signing_passphrase)
+    addr = from_options(udp, udpin, tcp)
+    with VehicleLink.connect(addr, timeout_s=timeout_s, signing_key=current) as link:
+        key_id = setup_signing(link, new, timeout_s=timeout_s)
+    what = "signing disabled" if key_id == "off" else f"signing key {key_id} installed"
+    click.echo(f"{what} on the vehicle at {addr}")
