@@ -79,7 +79,7 @@ class FaultModes:
     @property
     def any(self) -> bool:
         """Whether any fault is on."""
-        return any(getattr(self, f.name) not in (None, False) for f in fields(self)
+        return any(getattr(self, f.name) is not None and getattr(self, f.name) is not False for f in fields(self)
                    if f.name not in ("nack_result", "reboot_gap_s"))
 
     def describe(self) -> str:
@@ -87,7 +87,7 @@ class FaultModes:
         out = []
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name in ("nack_result", "reboot_gap_s") or v in (None, False):
+            if f.name in ("nack_result", "reboot_gap_s") or v is None or v is False:
                 continue
             out.append(f.name if v is True else f"{f.name}={v:g}" if isinstance(v, float) else f"{f.name}={v}")
         return ", ".join(out)

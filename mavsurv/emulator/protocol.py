@@ -55,6 +55,11 @@ RALLY_COMMANDS = frozenset({5100})
 _NAV_FRAMES = frozenset(int(f) for f in GLOBAL_FRAMES)
 _FENCE_FRAMES = frozenset({0, 3, 5, 6})
 UINT16_MAX = 65535
+#: Upload re-request period (s) and re-requests before giving up, per flavour (facts §1.3):
+#: PX4 re-requests every 250 ms and times out after 5 s (``MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT``,
+#: ``MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT``, ``src/modules/mavlink/mavlink_mission.h``); ArduPilot
+#: every 1 s and aborts after 8 s (``MissionItemProtocol.h`` ``upload_timeout_ms``).
+VEHICLE_TIMERS = {"px4": (0.25, 19), "ardupilot": (1.0, 7)}
 
 
 @dataclass(frozen=True, slots=True)

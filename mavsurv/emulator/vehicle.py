@@ -129,7 +129,9 @@ class Emulator:
         )
         self.faults = faults if faults is not None and faults.any else None
         self.signing_key = signing_key
-        server_args = {"capacity": capacity, "legacy_requests": legacy_requests, "home_slot": autopilot == "ardupilot"}
+        retry_s, retries = proto.VEHICLE_TIMERS[autopilot]
+        server_args = {"capacity": capacity, "legacy_requests": legacy_requests, "home_slot": autopilot == "ardupilot",
+                       "retry_s": retry_s, "retries": retries}
         self.server = (FaultyMissionServer(self.faults, **server_args) if self.faults
                        else proto.MissionServer(**server_args))  # type: ignore[arg-type]
         self.server.set_home(

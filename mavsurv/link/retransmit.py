@@ -9,10 +9,11 @@ and re-sends after ``rto`` (doubled for each further re-send of the same
 message, so a vehicle that never answers is not flooded), clamped to ``[MIN_RTO_S, wait_s]`` so it is never
 slower than the devguide's timer.
 
-What does not change is when we give up: after ``(retries + 1) × wait_s``
-without progress, as with the fixed timer (1.5 s per item and 9 s for the
-MISSION_COUNT and the final ACK by default), so a vehicle that has really gone
-away is reported exactly as before.
+We give up after ``(retries + 1) × max(wait_s, MIN_STALL_STEP_S)`` without
+progress (any request from the vehicle counts): 3 s per item and 9 s for the
+MISSION_COUNT and the final ACK by default — a little more patient than the
+devguide's 6 × 250 ms per item, which a 20 % lossy link defeats about once per
+15,000 items.
 """
 
 from __future__ import annotations
@@ -21,6 +22,10 @@ import math
 
 #: Shortest re-send timer: the emulator (and a busy autopilot) answer within a loop period.
 MIN_RTO_S = 0.03
+#: Shortest step used for the give-up time: a vehicle re-requests a lost item only every
+#: 250 ms (PX4) to 1 s (ArduPilot), so 6 x 250 ms without any request can be mere bad luck
+#: at 20 % loss (0.2^6 per item); 6 x 0.5 s = 3 s cannot, in practice (0.2^12).
+MIN_STALL_STEP_S = 0.5
 
 
 class Retransmit:
@@ -59,8 +64,8 @@ class Retransmit:
         self._progress_s = now_s
 
     def given_up(self, now_s: float, wait_s: float) -> bool:
-        """Whether ``(retries + 1) × wait_s`` passed without progress."""
-        return now_s - self._progress_s >= (self.retries + 1) * wait_s
+        """Whether ``(retries + 1) × max(wait_s, MIN_STALL_STEP_S)`` passed without progress."""
+        return now_s - self._progress_s >= (self.retries + 1) * max(wait_s, MIN_STALL_STEP_S)
 
 
 __all__ = ["MIN_RTO_S", "Retransmit"]

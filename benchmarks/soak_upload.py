@@ -1,0 +1,197 @@
+"""Soak test of mission uploads over bad links: successes, clean failures, silent corruptions.
+
+Scenarios (each a fresh emulator, PX4 flavour, in this process, loopback UDP):
+
+* ``lossy``: ``--uploads`` uploads (1,000 by default) of a ``--items``-item mission
+  (100) at 20 % loss each way with 5 % duplication and 5 % reordering;
+* ``sik-burst``: ``--sik-uploads`` (100) uploads over the ``sik-57600`` profile
+  with 10 % burst loss (Gilbert–Elliott, mean burst 4 frames);
+* ``sik-clean``: ``--sik-clean`` (10) uploads over ``sik-57600`` without loss,
+  timed against the protocol floor:
+  ``items × (RTT + serialisation of one request and one item) + (RTT + COUNT + ACK)``
+  where RTT = 2 × (latency + mean jitter).
+
+Every upload sends a slightly different mission (the altitude moves with the upload
+number) with ``upload(verify=True)`` (``sik-clean``: ``verify=False``, it is timed).  After each one the emulator's *own* stored
+mission is compared with the plan: a success whose stored mission differs is a
+**silent corruption**; a failure (a :class:`~mavsurv.errors.MavsurvError`) is a
+**clean failure** and its message is tallied.  The same scenarios run with MAVSDK
+(MissionRaw upload and download as the read-back) as the client, in the same run, as the anchor
+(``--no-mavsdk`` skips it).
+
+    python benchmarks/soak_upload.py [--uploads 1000] [--sik-uploads 100] [--items 100] [--json]
+    python benchmarks/soak_upload.py --short      # the slice the test suite runs (50 uploads, 6 items)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from collections import Counter
+from dataclasses import replace
+from typing import Any
+
+from mavsurv.emulator import Emulator
+from mavsurv.emulator.radio import PRESETS, LinkProfile
+from mavsurv.errors import MavsurvError
+from mavsurv.link.verify import mission_differences
+from mavsurv.link.vehicle_link import VehicleLink
+from mavsurv.mission.items import MavCmd, Mission, MissionItem, deg_to_e7
+from mavsurv.wire.dialect import mavlink
+
+
+def mission(n_items: int, k: int) -> Mission:
+    """Take-off, waypoints, land; the altitude depends on ``k`` so consecutive uploads differ."""
+    lat0, lon0 = 47.397742, 8.545594
+    alt = 20.0 + (k % 97) * 0.25
+    items = [MissionItem(seq=0, command=MavCmd.NAV_TAKEOFF, x=deg_to_e7(lat0), y=deg_to_e7(lon0), z=alt,
+                         param4=math.nan)]
+    for i in range(1, n_items - 1):
+        row, col = divmod(i, 10)
+        items.append(MissionItem(seq=i, command=MavCmd.NAV_WAYPOINT, param2=2.0, param4=math.nan,
+                                 x=deg_to_e7(lat0 + row * 1e-4), y=deg_to_e7(lon0 + col * 1e-4), z=alt))
+    items.append(MissionItem(seq=n_items - 1, command=MavCmd.NAV_LAND, x=deg_to_e7(lat0), y=deg_to_e7(lon0),
+                             z=0.0, param4=math.nan))
+    return Mission(items=tuple(items), home_lat_deg=lat0, home_lon_deg=lon0, home_alt_m=488.0,
+                   autopilot="px4", name=f"soak{k}")
+
+
+def frame_bytes() -> dict[str, int]:
+    """Wire sizes (MAVLink 2, unsigned) of the frames of an upload, for the floor."""
+    mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+    it = mission(3, 0).items[1]
+    return {
+        "count": len(mavlink.MAVLink_mission_count_message(1, 1, 100, 0).pack(mav)),
+        "request": len(mavlink.MAVLink_mission_request_int_message(1, 1, 57, 0).pack(mav)),
+        "item": len(mavlink.MAVLink_mission_item_int_message(1, 1, **it.wire_fields()).pack(mav)),
+        "ack": len(mavlink.MAVLink_mission_ack_message(255, 190, 0, 0).pack(mav)),
+    }
+
+
+def floor_s(link: LinkProfile, n_items: int) -> float:
+    """The protocol floor of one upload over ``link`` (module docstring)."""
+    b = frame_bytes()
+    rtt = 2 * (link.latency_s + link.jitter_s / 2)
+    per_item = rtt + link.serialisation_s(b["request"]) + link.serialisation_s(b["item"])
+    return n_items * per_item + rtt + link.serialisation_s(b["count"]) + link.serialisation_s(b["ack"])
+
+
+def _stored_ok(emu: Emulator, plan: Mission) -> bool:
+    return not mission_differences(plan.items, emu.mission(0), home_slot=False, ardupilot=False)
+
+
+def soak(client: str, link: LinkProfile, uploads: int, n_items: int, seed: int, speedup: float = 50.0,
+         verify: bool = True) -> dict[str, Any]:
+    """Run ``uploads`` uploads with ``client`` ("mavsurv" or "mavsdk") over ``link``; the tallies."""
+    ok = failed = corrupt = 0
+    messages: Counter[str] = Counter()
+    times: list[float] = []
+    acked_lost = 0
+    with Emulator(autopilot="px4", speedup=speedup, link=link, seed=seed) as emu:
+        if client == "mavsdk":
+            from mavsurv.link.mavsdk_backend import MavsdkLink
+
+            conn: Any = MavsdkLink.connect(f"udpout:{emu.address}", timeout_s=30.0)
+        else:
+            conn = VehicleLink.connect(f"udpout:{emu.address}", timeout_s=30.0)
+        with conn:
+            for k in range(uploads):
+                plan = mission(n_items, k + 1)
+                t0 = time.perf_counter()
+                try:
+                    res = conn.upload(plan, verify=verify)
+                except MavsurvError as exc:
+                    failed += 1
+                    messages[_shape(str(exc))] += 1
+                    continue
+                times.append(time.perf_counter() - t0)
+                acked_lost += not res.acknowledged
+                # Judge from the vehicle's own storage, not from the client's read-back.
+                if _stored_ok(emu, plan):
+                    ok += 1
+                else:
+                    corrupt += 1
+        line = {"in": emu.faults_in.counters(), "out": emu.faults_out.counters()}
+        parse_errors = emu.parse_errors
+    return {
+        "client": client, "uploads": uploads, "items": n_items, "successes": ok, "clean_failures": failed,
+        "silent_corruptions": corrupt, "final_ack_lost": acked_lost, "failure_messages": dict(messages),
+        "median_s": statistics.median(times) if times else math.nan,
+        "p95_s": sorted(times)[max(0, math.ceil(0.95 * len(times)) - 1)] if times else math.nan,
+        "link_counters": line, "emulator_parse_errors": parse_errors,
+    }
+
+
+def _shape(message: str) -> str:
+    """A failure message without its numbers (address, item), for tallying."""
+    out = []
+    for word in message.split():
+        out.append("N" if any(c.isdigit() for c in word) and not word.startswith("MAV_") else word)
+    return " ".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    ap.add_argument("--uploads", type=int, default=1000)
+    ap.add_argument("--sik-uploads", type=int, default=100)
+    ap.add_argument("--sik-clean", type=int, default=10)
+    ap.add_argument("--items", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--no-mavsdk", action="store_true")
+    ap.add_argument("--mavsdk-share", type=float, default=1.0,
+                    help="MAVSDK runs this share of each scenario's uploads (time box).")
+    ap.add_argument("--short", action="store_true", help="The test-suite slice: 50 lossy uploads of 6 items.")
+    ap.add_argument("--json", action="store_true", help="Print one JSON object.")
+    a = ap.parse_args(argv)
+    if a.short:
+        a.uploads, a.sik_uploads, a.sik_clean, a.items, a.no_mavsdk = 50, 0, 0, 6, True
+    lossy = LinkProfile(loss=0.2, duplicate=0.05, reorder=0.05)
+    sik = PRESETS["sik-57600"]
+    sik_burst = replace(sik, burst_loss=0.1)
+    clients = ["mavsurv"] + ([] if a.no_mavsdk else ["mavsdk"])
+    report: dict[str, Any] = {"machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+                              "command": "python benchmarks/soak_upload.py " + " ".join(argv or sys.argv[1:]),
+                              "scenarios": {}}
+    scenarios = [("lossy", lossy, a.uploads, 50.0, True), ("sik-burst", sik_burst, a.sik_uploads, 1.0, True),
+                 ("sik-clean", sik, a.sik_clean, 1.0, False)]
+    for name, link, n, speedup, verify in scenarios:
+        if n <= 0:
+            continue
+        for client in clients:
+            t0 = time.perf_counter()
+            runs = n if client == "mavsurv" else max(1, round(n * a.mavsdk_share))
+            r = soak(client, link, runs, a.items, a.seed, speedup, verify)
+            r["verify"] = verify
+            r["wall_s"] = round(time.perf_counter() - t0, 1)
+            if name.startswith("sik"):
+                r["floor_s"] = floor_s(link, a.items)
+                r["median_over_floor"] = r["median_s"] / r["floor_s"] if r["median_s"] == r["median_s"] else None
+            report["scenarios"][f"{name}/{client}"] = r
+            if not a.json:
+                _print(f"{name}/{client}", r)
+    if a.json:
+        print(json.dumps(report, indent=1, default=str))
+    return 0
+
+
+def _print(label: str, r: dict[str, Any]) -> None:
+    n = r["uploads"]
+    print(f"{label}: {r['successes']}/{n} successes ({100 * r['successes'] / n:.1f} %), "
+          f"{r['clean_failures']} clean failures, {r['silent_corruptions']} silent corruptions, "
+          f"final ACK lost {r['final_ack_lost']}; median {r['median_s']:.3f} s, p95 {r['p95_s']:.3f} s, "
+          f"wall {r['wall_s']} s")
+    if "floor_s" in r:
+        print(f"  floor {r['floor_s']:.3f} s, median/floor {r['median_over_floor']:.2f}")
+    for msg, count in sorted(r["failure_messages"].items(), key=lambda kv: -kv[1])[:5]:
+        print(f"  {count} x {msg}")
+    sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
