@@ -40,8 +40,8 @@ from typing import Any
 from mavsurv.emulator import Emulator
 from mavsurv.emulator.radio import PRESETS, LinkProfile
 from mavsurv.errors import MavsurvError
-from mavsurv.link.verify import mission_differences
 from mavsurv.link.vehicle_link import VehicleLink
+from mavsurv.link.verify import mission_differences
 from mavsurv.mission.items import MavCmd, Mission, MissionItem, deg_to_e7
 from mavsurv.wire.dialect import mavlink
 

@@ -16,8 +16,8 @@ import pytest
 from mavsurv.emulator.fault_modes import FaultModes
 from mavsurv.errors import LinkError, LinkTimeout, MissionRejected, VerifyError
 from mavsurv.link.records import LinkParams
-from mavsurv.link.verify import mission_differences
 from mavsurv.link.vehicle_link import VehicleLink
+from mavsurv.link.verify import mission_differences
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -76,9 +76,9 @@ def test_reboot_mid_upload_is_reported_with_the_reboot_and_leaves_an_empty_vehic
 
 def test_a_mission_lost_after_acceptance_fails_the_read_back_naming_it(emulator, make_mission):
     with emulator(speedup=10, faults=FaultModes(lose_after_s=0.0)) as emu, \
-            VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
-        with pytest.raises(VerifyError, match=r"mission read back .* after the upload differs: count 8 -> 0"):
-            link.upload(make_mission(), verify=True)
+            VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10) as link, \
+            pytest.raises(VerifyError, match=r"mission read back .* after the upload differs: count 8 -> 0"):
+        link.upload(make_mission(), verify=True)
 
 
 def test_a_mission_lost_before_start_is_refused_before_arming(emulator, make_mission):
@@ -103,13 +103,10 @@ def test_replies_from_another_sysid_are_named_in_the_timeout(emulator, make_miss
 
 
 def test_a_rival_ground_station_gets_denied_named(emulator, make_mission):
-    cm, emu, link, previous = _with_previous(emulator, make_mission, FaultModes())
-    cm.__exit__(None, None, None)
-    link.close()
     with emulator(speedup=10, faults=FaultModes(rival_gcs=True)) as emu, \
-            VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10) as link:
-        with pytest.raises(MissionRejected, match=r"MAV_MISSION_DENIED.*another ground station"):
-            link.upload(make_mission(), verify=True)
+            VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10) as link, \
+            pytest.raises(MissionRejected, match=r"MAV_MISSION_DENIED.*another ground station"):
+        link.upload(make_mission(), verify=True)
 
 
 def test_two_ground_stations_uploading_at_once_never_both_think_they_won_wrongly(emulator, make_mission):
