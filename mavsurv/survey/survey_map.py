@@ -93,6 +93,8 @@ class SurveyMap:
                 text = fh.read()
         except OSError as exc:
             raise MapError("file", f"cannot read: {exc.strerror or exc}", p) from None
+        except UnicodeDecodeError as exc:  # found by benchmarks/fuzz_parsers.py
+            raise MapError("file", f"not UTF-8 text (byte {exc.start})", p) from None
         return cls.from_yaml_text(text, path=p)
 
     @classmethod

@@ -1,0 +1,61 @@
+"""Shared driver of the ``benchmarks/fuzz_*.py`` targets: run a hypothesis-driven target N times, seeded.
+
+Each target is a function of one hypothesis-drawn input that returns normally
+for an accepted or cleanly refused input and raises for a crash; hangs are
+caught by a per-input wall-clock limit.  ``run(target, strategy, count, seed)``
+returns a summary (inputs, crashes with their first messages, slowest input).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+from hypothesis import HealthCheck, given, seed, settings
+from hypothesis import strategies as st
+
+#: An input taking longer than this (wall seconds) counts as a hang.
+HANG_S = 2.0
+
+
+def run(target: Callable[[Any], None], strategy: st.SearchStrategy[Any], count: int, rng_seed: int) -> dict[str, Any]:
+    """Feed ``count`` inputs drawn from ``strategy`` (hypothesis, seeded) to ``target``."""
+    crashes: list[str] = []
+    n = 0
+    slowest = 0.0
+
+    @seed(rng_seed)
+    @settings(max_examples=count, deadline=None, database=None, derandomize=False,
+              suppress_health_check=list(HealthCheck), phases=("generate",))
+    @given(strategy)
+    def one(x: Any) -> None:
+        nonlocal n, slowest
+        n += 1
+        t0 = time.perf_counter()
+        try:
+            target(x)
+        except Exception:
+            if len(crashes) < 20:
+                crashes.append(traceback.format_exc(limit=3).strip().splitlines()[-1] + f" <- {x!r:.120}")
+            else:
+                crashes.append("")
+        dt = time.perf_counter() - t0
+        slowest = max(slowest, dt)
+        if dt > HANG_S:
+            crashes.append(f"hang: {dt:.1f} s on {x!r:.120}")
+
+    t0 = time.perf_counter()
+    one()
+    return {"inputs": n, "crashes": len(crashes), "first_crashes": [c for c in crashes if c][:5],
+            "slowest_input_s": round(slowest, 4), "wall_s": round(time.perf_counter() - t0, 1)}
+
+
+def cli(description: str) -> argparse.Namespace:
+    """``--count N --seed S`` for a fuzz script."""
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--count", type=int, default=100_000, help="Inputs per target.")
+    ap.add_argument("--seed", type=int, default=0)
+    return ap.parse_known_args()[0]
