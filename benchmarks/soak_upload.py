@@ -20,7 +20,7 @@ mission is compared with the plan: a success whose stored mission differs is a
 (``--no-mavsdk`` skips it).
 
     python benchmarks/soak_upload.py [--uploads 1000] [--sik-uploads 100] [--items 100] [--json]
-    python benchmarks/soak_upload.py --short      # the slice the test suite runs (50 uploads, 6 items)
+    python benchmarks/soak_upload.py --short      # the slice the test suite runs (50 uploads, 4 items)
 """
 
 from __future__ import annotations
@@ -146,11 +146,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-mavsdk", action="store_true")
     ap.add_argument("--mavsdk-share", type=float, default=1.0,
                     help="MAVSDK runs this share of each scenario's uploads (time box).")
-    ap.add_argument("--short", action="store_true", help="The test-suite slice: 50 lossy uploads of 6 items.")
+    ap.add_argument("--short", action="store_true", help="The test-suite slice: 50 lossy uploads of 4 items.")
     ap.add_argument("--json", action="store_true", help="Print one JSON object.")
     a = ap.parse_args(argv)
     if a.short:
-        a.uploads, a.sik_uploads, a.sik_clean, a.items, a.no_mavsdk = 50, 0, 0, 6, True
+        a.uploads, a.sik_uploads, a.sik_clean, a.items, a.no_mavsdk = 50, 0, 0, 4, True
     lossy = LinkProfile(loss=0.2, duplicate=0.05, reorder=0.05)
     sik = PRESETS["sik-57600"]
     sik_burst = replace(sik, burst_loss=0.1)

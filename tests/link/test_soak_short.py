@@ -1,0 +1,28 @@
+"""The short soak (benchmarks/soak_upload.py --short): 50 uploads at 20 % loss, 5 % duplication and
+reordering; no silent corruption, judged from the emulator's own stored mission."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.timeout(240)
+def test_short_soak_has_no_silent_corruption_and_almost_no_failures():
+    p = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "soak_upload.py"), "--short", "--json"],
+                       capture_output=True, text=True, timeout=230, cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)["scenarios"]["lossy/mavsurv"]
+    assert r["uploads"] == 50 and r["items"] == 4
+    assert r["silent_corruptions"] == 0
+    assert r["successes"] + r["clean_failures"] == 50
+    assert r["successes"] >= 49, r["failure_messages"]  # the full soak's goal is >= 99.5 %
+    line = r["link_counters"]
+    assert line["in"]["dropped"] > 0 and line["out"]["dropped"] > 0  # the faults really were there
+    assert line["in"]["duplicated"] + line["out"]["duplicated"] > 0
