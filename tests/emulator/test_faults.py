@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -82,7 +84,10 @@ def test_a_cancelled_upload_keeps_the_previous_mission(emulator, gcs, square):
     g.mav.mission_count_send(1, 1, 9, 0)
     assert g.recv("MISSION_REQUEST_INT", timeout_s=1).seq == 0
     g.send_item(first[0])
-    # ... and then the ground station goes quiet: the vehicle re-requests, then gives up.
-    ack = g.recv("MISSION_ACK", timeout_s=5)
+    # ... and then the ground station goes quiet: the vehicle re-requests, then gives up
+    # (PX4 flavour: every 250 ms for 5 s, facts §1.3).
+    t0 = time.monotonic()
+    ack = g.recv("MISSION_ACK", timeout_s=20)
+    assert time.monotonic() - t0 > 4.5  # not before PX4's 5 s (less the first re-request period)
     assert ack.type == 15  # OPERATION_CANCELLED
     assert len(emu.mission()) == len(first)
