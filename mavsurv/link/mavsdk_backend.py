@@ -234,11 +234,12 @@ class MavsdkLink:
         if verify:
             ardupilot = uses_home_slot(self.autopilot, mission)
             for mtype, its in parts:
-                got = [_from_raw(r) for r in self._call(downloaders[mtype], f"{_TYPE_LABEL[mtype]} download")]
+                got = [_from_raw(r) for r in self._call(downloaders[mtype], f"{_TYPE_LABEL[mtype]} read-back")]
                 diffs = mission_differences(its, got, home_slot=ardupilot and mtype == MissionType.MISSION,
                                             ardupilot=ardupilot)
                 if diffs:
-                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} differs: {diffs[0]}")
+                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} after the upload differs: "
+                                      f"{diffs[0]}")
                 done += len(its)
                 if progress is not None:
                     progress(done, total)
