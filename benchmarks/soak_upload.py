@@ -5,7 +5,7 @@ Scenarios (each a fresh emulator, PX4 flavour, in this process, loopback UDP):
 * ``lossy``: ``--uploads`` uploads (1,000 by default) of a ``--items``-item mission
   (100) at 20 % loss each way with 5 % duplication and 5 % reordering;
 * ``sik-burst``: ``--sik-uploads`` (100) uploads over the ``sik-57600`` profile
-  with 10 % burst loss (Gilbert–Elliott, mean burst 4 frames);
+  with 10 % burst loss (Gilbert–Elliott, fades of 100 ms on average);
 * ``sik-clean``: ``--sik-clean`` (10) uploads over ``sik-57600`` without loss,
   timed against the protocol floor:
   ``items × (RTT + serialisation of one request and one item) + (RTT + COUNT + ACK)``
@@ -171,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
             r["wall_s"] = round(time.perf_counter() - t0, 1)
             if name.startswith("sik"):
                 r["floor_s"] = floor_s(link, a.items)
-                r["median_over_floor"] = r["median_s"] / r["floor_s"] if r["median_s"] == r["median_s"] else None
+                r["median_over_floor"] = r["median_s"] / r["floor_s"] if math.isfinite(r["median_s"]) else None
             report["scenarios"][f"{name}/{client}"] = r
             if not a.json:
                 _print(f"{name}/{client}", r)
@@ -187,7 +187,8 @@ def _print(label: str, r: dict[str, Any]) -> None:
           f"final ACK lost {r['final_ack_lost']}; median {r['median_s']:.3f} s, p95 {r['p95_s']:.3f} s, "
           f"wall {r['wall_s']} s")
     if "floor_s" in r:
-        print(f"  floor {r['floor_s']:.3f} s, median/floor {r['median_over_floor']:.2f}")
+        ratio = r["median_over_floor"]
+        print(f"  floor {r['floor_s']:.3f} s, median/floor " + (f"{ratio:.2f}" if ratio is not None else "n/a"))
     for msg, count in sorted(r["failure_messages"].items(), key=lambda kv: -kv[1])[:5]:
         print(f"  {count} x {msg}")
     sys.stdout.flush()

@@ -28,7 +28,7 @@ def radio_options(fn: Callable[..., Any]) -> Callable[..., Any]:
                      help="Serialise datagrams at this many bits per second (0 = unlimited)."),
         click.option("--burst-loss", type=float, default=None,
                      help="Share of datagrams lost in bursts (Gilbert-Elliott), e.g. 0.1."),
-        click.option("--burst-len", type=float, default=None, help="Mean burst length in datagrams [default: 4]."),
+        click.option("--burst-ms", type=float, default=None, help="Mean duration of a burst (fade) [default: 100]."),
     ]
     for opt in reversed(opts):
         fn = opt(fn)
@@ -62,13 +62,14 @@ def link_profile(kw: dict[str, Any], loss: float, duplicate: float, reorder: flo
 
     preset = kw.pop("link_preset")
     lat, jit, bw = kw.pop("latency_ms"), kw.pop("jitter_ms"), kw.pop("bandwidth_bps")
-    burst, burst_len = kw.pop("burst_loss"), kw.pop("burst_len")
+    burst, burst_ms = kw.pop("burst_loss"), kw.pop("burst_ms")
     if lat is not None and delay_s:
         raise InputError("give --latency-ms or --delay-s, not both")
     figures = {
         "latency_s": lat / 1000 if lat is not None else (delay_s or None),
         "jitter_s": jit / 1000 if jit is not None else None,
-        "bandwidth_bps": bw, "burst_loss": burst, "burst_len": burst_len,
+        "bandwidth_bps": bw, "burst_loss": burst,
+        "burst_s": burst_ms / 1000 if burst_ms is not None else None,
         "loss": loss or None, "duplicate": duplicate or None, "reorder": reorder or None,
     }
     try:

@@ -7,9 +7,10 @@ time, :meth:`RadioLine.pop_ready` hands back those due.  One datagram's way:
 1. serialisation: bytes queue behind the ones sent before and leave at
    ``bandwidth_bps`` (``bits_per_byte`` bits each: 10 for a UART's 8N1 framing);
 2. loss after it used its air time: independent (``loss``) or in bursts
-   (``burst_loss``, a Gilbert–Elliott two-state chain: every frame in the bad
-   state is lost; the chain spends ``burst_loss`` of the frames there, in runs of
-   ``burst_len`` frames on average);
+   (``burst_loss``, a Gilbert–Elliott two-state chain in continuous time: every
+   frame sent while it is in the bad state is lost; it spends ``burst_loss`` of
+   the time there, in fades of ``burst_s`` seconds on average — in time, not in
+   frames, so a direction that sends little is not stuck in a fade for seconds);
 3. latency plus jitter (uniform in ``[0, jitter_s]``), first in first out like a
    real radio's queue, unless the frame is picked for reordering
    (``reorder``: held back by an extra 5–30 ms so later ones overtake it);
@@ -45,7 +46,7 @@ class LinkProfile:
         bits_per_byte: bits on the line per byte (8; 10 for a UART with 8N1 framing).
         loss: probability that a datagram is lost (independently).
         burst_loss: share of datagrams lost in bursts (Gilbert–Elliott bad state).
-        burst_len: mean length of a burst, in datagrams (>= 1).
+        burst_s: mean duration of a burst (a fade), seconds.
         duplicate: probability that a datagram is delivered twice.
         reorder: probability that a datagram is held back so later ones overtake it.
         queue_s: most backlog (seconds of serialisation) the sender queues; frames beyond are dropped.
@@ -57,7 +58,7 @@ class LinkProfile:
     bits_per_byte: int = 8
     loss: float = 0.0
     burst_loss: float = 0.0
-    burst_len: float = 4.0
+    burst_s: float = 0.1
     duplicate: float = 0.0
     reorder: float = 0.0
     queue_s: float = 2.0
@@ -73,8 +74,8 @@ class LinkProfile:
                 raise ValueError(f"{name}={v} not understood (>= 0).")
         if self.latency_s > 10 or self.jitter_s > 10:
             raise ValueError(f"latency_s={self.latency_s}, jitter_s={self.jitter_s} not understood (<= 10 s).")
-        if not (math.isfinite(self.burst_len) and self.burst_len >= 1.0):
-            raise ValueError(f"burst_len={self.burst_len} not understood (>= 1 datagram).")
+        if not (math.isfinite(self.burst_s) and 0.001 <= self.burst_s <= 60):
+            raise ValueError(f"burst_s={self.burst_s} not understood (0.001 .. 60 s).")
         if self.bits_per_byte not in (8, 9, 10, 11):
             raise ValueError(f"bits_per_byte={self.bits_per_byte} not understood (8 .. 11).")
         if not (math.isfinite(self.queue_s) and self.queue_s > 0):
@@ -160,10 +161,11 @@ class RadioLine:
         self._busy_until_s = -math.inf  # the line is serialising until then
         self._last_fifo_s = -math.inf  # release time of the last in-order frame
         self._bad = False  # Gilbert–Elliott state
+        self._state_s = -math.inf  # when the state was last drawn
         bl = self.link.burst_loss
-        # Bad -> good after burst_len frames on average; good -> bad so that the chain spends bl in bad.
-        self._p_bg = 1.0 / self.link.burst_len
-        self._p_gb = self._p_bg * bl / (1.0 - bl) if bl else 0.0
+        # Rates: leave a fade after burst_s on average; enter one so that the share of time in it is bl.
+        self._rate_bg = 1.0 / self.link.burst_s
+        self._rate_gb = self._rate_bg * bl / (1.0 - bl) if bl else 0.0
         self.dropped = 0
         self.burst_dropped = 0
         self.overflowed = 0
@@ -175,10 +177,16 @@ class RadioLine:
         """No effect configured: datagrams pass straight through."""
         return self.link.transparent
 
-    def _lost(self) -> bool:
+    def _lost(self, t_s: float) -> bool:
         link, rng = self.link, self.rng
         if link.burst_loss:
-            self._bad = rng.random() >= self._p_bg if self._bad else rng.random() < self._p_gb
+            # Two-state Markov chain in continuous time: P(bad at t+dt) given the state at t.
+            pi_bad = link.burst_loss
+            dt = max(0.0, t_s - self._state_s)
+            decay = math.exp(-(self._rate_gb + self._rate_bg) * dt) if math.isfinite(dt) else 0.0
+            p_bad = pi_bad + (1.0 - pi_bad) * decay if self._bad else pi_bad * (1.0 - decay)
+            self._bad = bool(rng.random() < p_bad)
+            self._state_s = t_s
             if self._bad:
                 self.burst_dropped += 1
                 return True
@@ -196,7 +204,7 @@ class RadioLine:
                 return
             t = start + link.serialisation_s(len(data))
             self._busy_until_s = t
-        if self._lost():
+        if self._lost(t):
             self.dropped += 1
             return
         copies = 1

@@ -46,12 +46,13 @@ def test_jitter_keeps_the_order_reordering_breaks_it():
     assert sorted(got) == list(range(500)) and got != list(range(500)) and line.reordered > 50
 
 
-def test_burst_loss_has_the_asked_rate_and_mean_burst_length():
-    line = RadioLine(LinkProfile(burst_loss=0.1, burst_len=4.0), np.random.default_rng(7))
+def test_burst_loss_has_the_asked_rate_and_mean_burst_duration():
+    # A frame every 10 ms, fades of 40 ms on average: runs of about 4 lost frames.
+    line = RadioLine(LinkProfile(burst_loss=0.1, burst_s=0.04), np.random.default_rng(7))
     lost = []
     for i in range(100_000):
         before = line.dropped
-        line.push(b"x", "p", i * 1e-4)
+        line.push(b"x", "p", i * 0.01)
         lost.append(line.dropped > before)
     rate = sum(lost) / len(lost)
     runs, run = [], 0
@@ -62,7 +63,13 @@ def test_burst_loss_has_the_asked_rate_and_mean_burst_length():
             runs.append(run)
             run = 0
     assert rate == pytest.approx(0.1, abs=0.01)
-    assert np.mean(runs) == pytest.approx(4.0, rel=0.1)
+    # Sampled every 10 ms a run ends with probability (1 - 0.1)(1 - exp(-dt (a + b))), a + b = 25 / 0.9 per s.
+    assert np.mean(runs) == pytest.approx(1 / (0.9 * (1 - np.exp(-0.01 * 25 / 0.9))), rel=0.08)
+    # A direction that sends rarely is not stuck in a fade: one frame a second, independent draws.
+    sparse = RadioLine(LinkProfile(burst_loss=0.1, burst_s=0.04), np.random.default_rng(8))
+    for i in range(5000):
+        sparse.push(b"x", "p", float(i))
+    assert sparse.dropped / 5000 == pytest.approx(0.1, abs=0.015)
     # Independent loss at the same rate gives runs of about 1 / (1 - 0.1) = 1.1 frames.
     line = RadioLine(LinkProfile(loss=0.1), np.random.default_rng(7))
     for i in range(20_000):
@@ -87,7 +94,7 @@ def test_presets_and_overrides():
     assert profile("lte", loss=None).loss == PRESETS["lte"].loss
     with pytest.raises(ValueError, match="not understood"):
         profile("sik-9600")
-    for bad in ({"loss": 1.0}, {"latency_s": -1.0}, {"burst_len": 0.5}, {"bandwidth_bps": float("nan")}):
+    for bad in ({"loss": 1.0}, {"latency_s": -1.0}, {"burst_s": 0.0}, {"bandwidth_bps": float("nan")}):
         with pytest.raises(ValueError, match="not understood"):
             LinkProfile(**bad)
     assert "57600 bit/s" in sik.describe() and "burst loss 10 %" in sik.describe()
