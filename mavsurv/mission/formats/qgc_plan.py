@@ -243,6 +243,9 @@ def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
             )
         )
 
+    for key in ("polygons", "circles"):  # found by benchmarks/fuzz_parsers.py: a number here was a TypeError
+        if not isinstance(fence.get(key) or [], list):
+            raise PlanFormatError(path, f"'{key}' must be a list", f"geoFence.{key}")
     for i, poly in enumerate(fence.get("polygons") or []):
         label = f"geoFence.polygons[{i}]"
         pts = poly.get("polygon") if isinstance(poly, dict) else None
