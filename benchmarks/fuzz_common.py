@@ -12,6 +12,7 @@ import argparse
 import time
 import traceback
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from hypothesis import HealthCheck, given, seed, settings
@@ -37,9 +38,11 @@ def run(target: Callable[[Any], None], strategy: st.SearchStrategy[Any], count: 
         t0 = time.perf_counter()
         try:
             target(x)
-        except Exception:
+        except Exception as exc:  # a crash is what we are counting
             if len(crashes) < 20:
-                crashes.append(traceback.format_exc(limit=3).strip().splitlines()[-1] + f" <- {x!r:.120}")
+                where = traceback.extract_tb(exc.__traceback__)[-1]
+                crashes.append(f"{type(exc).__name__}: {exc} at {Path(where.filename).name}:{where.lineno} "
+                               f"<- {x!r:.120}")
             else:
                 crashes.append("")
         dt = time.perf_counter() - t0

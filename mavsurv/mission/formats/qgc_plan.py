@@ -284,6 +284,8 @@ def _rally_items(path: str, rally: dict[str, Any]) -> list[MissionItem]:
             raise PlanFormatError(path, f"rallyPoints version {rally.get('version')!r} not supported (2 expected)")
         return []
     items = []
+    if not isinstance(rally.get("points") or [], list):  # found by benchmarks/fuzz_parsers.py
+        raise PlanFormatError(path, "'points' must be a list", "rallyPoints.points")
     for i, p in enumerate(rally.get("points") or []):
         label = f"rallyPoints.points[{i}]"
         if not (isinstance(p, list) and len(p) == 3 and all(_is_num(v) for v in p)):
