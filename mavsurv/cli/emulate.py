@@ -12,7 +12,7 @@ from typing import Any
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import signing_key_from, signing_options
+from mavsurv.cli.common import SEED, OutputFile, signing_key_from_context, signing_options
 from mavsurv.cli.emulate_options import (
     exposure_warning,
     fault_modes,
@@ -95,7 +95,7 @@ class _OneLineCommand(click.Command):
 @click.option("--duplicate", type=float, default=0.0, show_default=True, help="Duplicate this share of datagrams.")
 @click.option("--reorder", type=float, default=0.0, show_default=True, help="Reorder this share of datagrams.")
 @click.option("--delay-s", type=float, default=0.0, show_default=True, help="Add this latency to every datagram.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the fault injection.")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the fault injection.")
 @click.option("--legacy-requests", is_flag=True, help="Request upload items with MISSION_REQUEST (as ArduPilot).")
 @click.option("--capacity", type=int, default=1000, show_default=True, help="Most items per plan (NO_SPACE beyond).")
 @click.option(
@@ -110,12 +110,23 @@ class _OneLineCommand(click.Command):
     type=float,
     default=0.0,
     show_default=True,
-    help="Refuse arming for this long after start (real seconds).",
+    help="Refuse arming for this long after start (real seconds), as a booting autopilot does (PX4 ~35 s).",
 )
 @click.option(
-    "--log", "log_path", type=click.Path(dir_okay=False), default=None, help="Append a JSON-lines event log here."
+    "--mission-settle-s",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="PX4: refuse to start a new mission for this long after its upload (real PX4: ~0.1 s).",
+)
+@click.option(
+    "--log", "log_path", type=OutputFile(append=True), default=None, help="Append a JSON-lines event log here."
 )
 @click.option("--duration-s", type=float, default=None, help="Stop after this many real seconds (default: Ctrl-C).")
+@click.option("--sysid", type=int, default=1, show_default=True,
+              help="MAVLink system id (give several vehicles on one link distinct ones).")
+@click.option("--serial", "serial_path", metavar="DEVICE", default=None,
+              help="Also serve this serial device or pty end (e.g. one end of a socat pty pair).")
 @radio_options
 @fault_options
 @signing_options
@@ -134,11 +145,16 @@ def emulate(
     capacity: int,
     busy_s: float,
     prearm_s: float,
+    mission_settle_s: float,
     log_path: str | None,
     duration_s: float | None,
+    sysid: int,
+    serial_path: str | None,
     **kw: Any,
 ) -> None:
-    """Run an emulated PX4 or ArduPilot quadcopter (sysid 1, compid 1) speaking MAVLink 2 over UDP."""
+    """Run an emulated PX4 or ArduPilot quadcopter (sysid 1 unless --sysid, compid 1) speaking MAVLink 2 over
+    UDP (and with --serial over a serial line too).
+    """
     from mavsurv.emulator import Emulator
     from mavsurv.link.address import parse_address
 
@@ -148,11 +164,13 @@ def emulate(
         raise InputError(f"--speedup {speedup}: expected 0.1 .. 10000")
     if not (math.isfinite(delay_s) and 0 <= delay_s <= 10):
         raise InputError(f"--delay-s {delay_s}: expected 0 .. 10 seconds")
-    for name, value in (("busy-s", busy_s), ("prearm-s", prearm_s)):
+    for name, value in (("busy-s", busy_s), ("prearm-s", prearm_s), ("mission-settle-s", mission_settle_s)):
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"--{name} {value}: expected a duration >= 0")
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"--duration-s {duration_s}: expected a duration > 0")
+    if not 1 <= sysid <= 255:
+        raise InputError(f"--sysid {sysid}: expected 1 .. 255")
     if not 1 <= capacity < 65535:
         raise InputError(f"--capacity {capacity}: expected 1 .. 65534")
     home = _home(home_text)
@@ -160,7 +178,7 @@ def emulate(
         _probability(name, p)
     link = link_profile(kw, loss, duplicate, reorder, delay_s)
     faults = fault_modes(kw)
-    key = signing_key_from(kw.pop("signing_key_file"), kw.pop("signing_passphrase"))
+    key = signing_key_from_context()
     bind_host = kw.pop("bind_host")
     remote: tuple[str, int] | None = None
     if udp is not None:
@@ -202,6 +220,8 @@ def emulate(
         link=link,
         faults=faults,
         signing_key=key,
+        sysid=sysid,
+        mission_settle_s=mission_settle_s,
     )
     if log_path is not None and Path(log_path).is_dir():
         raise InputError(f"--log {log_path}: is a directory")
@@ -216,12 +236,22 @@ def emulate(
             if exc.filename is not None:  # the log file
                 raise InputError(f"--log {log_path}: {exc.strerror or exc}") from None
             raise LinkError(f"cannot bind {host}:{port}: {exc.strerror or exc}") from None
+        bridge = None
+        if serial_path is not None:
+            from mavsurv.emulator.serial_bridge import SerialBridge
+
+            try:
+                bridge = SerialBridge.open(serial_path, ("::1" if ":" in host else "127.0.0.1", emu.port)).start()
+            except OSError as exc:
+                emu.stop()
+                raise InputError(f"--serial {serial_path}: {exc.strerror or exc}") from None
+            how = f"on serial {serial_path} (and UDP {emu.address})"
         try:
             if not how:
                 how = f"listening on {emu.address} (connect with udpout:{emu.address})"
             eff = emu.effective_speedup
             pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
-            click.echo(f"mavsurv emulate: {autopilot} vehicle sysid 1 {how}, {pace}; Ctrl-C stops", err=True)
+            click.echo(f"mavsurv emulate: {autopilot} vehicle sysid {sysid} {how}, {pace}; Ctrl-C stops", err=True)
             extras = [f"link: {link.describe()}" if not link.transparent else "",
                       f"faults: {faults.describe()}" if faults.any else "",
                       "MAVLink 2 signing on (unsigned frames refused)" if key is not None else ""]
@@ -234,6 +264,8 @@ def emulate(
             while not stop.is_set() and time.monotonic() < deadline:
                 stop.wait(min(0.2, max(0.0, deadline - time.monotonic())))
         finally:
+            if bridge is not None:
+                bridge.stop()
             emu.stop()
     finally:
         for sig, handler in previous.items():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import signing_key_from, signing_options
+from mavsurv.cli.common import signing_key_from, signing_key_from_context, signing_options
 
 
 @main.group("signing")
@@ -44,8 +44,7 @@ def keygen_cmd(key_file: str) -> None:
 @click.option("--timeout-s", default=10.0, show_default=True, type=float, help="Wait for the vehicle this long.")
 @signing_options
 def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file: str | None,
-              new_passphrase: str | None, disable: bool, timeout_s: float, signing_key_file: str | None,
-              signing_passphrase: str | None) -> None:
+              new_passphrase: str | None, disable: bool, timeout_s: float) -> None:
     """Install a signing key on a vehicle with SETUP_SIGNING (talk with --signing-key if it signs already).
 
     The key crosses the link in clear unless the link is already signed: do this over
@@ -61,7 +60,7 @@ def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file:
         raise InputError("give exactly one of --new-key, --new-passphrase, --disable")
     new = bytes(32) if disable else signing_key_from(new_key_file, new_passphrase)
     assert new is not None
-    current = signing_key_from(signing_key_file, signing_passphrase)
+    current = signing_key_from_context()
     addr = from_options(udp, udpin, tcp)
     with VehicleLink.connect(addr, timeout_s=timeout_s, signing_key=current) as link:
         key_id = setup_signing(link, new, timeout_s=timeout_s)

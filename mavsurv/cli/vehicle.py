@@ -15,8 +15,21 @@ import click
 from click.core import ParameterSource
 
 from mavsurv.cli import main
-from mavsurv.cli.common import FiniteFloat, Progress, echo_json, signing_key_from, signing_options
-from mavsurv.cli.files import BUILDER_KEYS, builder_flags, options_from_flags
+from mavsurv.cli.check import offline_preflight, pop_preflight, preflight, preflight_flags
+from mavsurv.cli.common import (
+    SEED,
+    FiniteFloat,
+    OutputDir,
+    OutputFile,
+    Progress,
+    echo_json,
+    echo_notes,
+    plural,
+    signing_key_from_context,
+    signing_options,
+)
+from mavsurv.cli.files import BUILDER_KEYS, MISSION_SUFFIXES, builder_flags, options_from_flags
+from mavsurv.cli.link_options import address, address_options, link_options, link_params, open_link
 from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
@@ -24,34 +37,10 @@ if TYPE_CHECKING:
 
 
 
-def _address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    fn = click.option("--tcp", metavar="HOST:PORT",
-                      help="Connect to a TCP server (ArduPilot SITL: 127.0.0.1:5760).")(fn)
-    fn = click.option("--udpin", metavar="[HOST:]PORT",
-                      help="Listen for a vehicle that sends to us (PX4 SITL: 14540; sim_vehicle.py: 14550).")(fn)
-    return click.option("--udp", metavar="HOST:PORT",
-                        help="Send to a vehicle that listens (mavsurv emulate, PX4 SITL: 127.0.0.1:14580).")(fn)
-
-
-def _link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    fn = signing_options(fn)
-    fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar.")(fn)
-    fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
-                      help="Re-sends of one protocol message before giving up.")(fn)
-    return click.option("--timeout-s", default=15.0, show_default=True, type=FiniteFloat(0.1, 3600),
-                        help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
-
-
-def _params(timeout_s: float, retries: int) -> Any:
-    from mavsurv.link.records import LinkParams
-
-    return LinkParams(retries=retries, ready_timeout_s=min(timeout_s, 10.0))
-
-
 def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     """The planner flags plus the mission-builder flags of ``export``/``plan`` (all with --grid only)."""
     fn = builder_flags(fn)
-    fn = click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")(fn)
+    fn = click.option("--seed", default=0, show_default=True, type=SEED, help="Planner seed (with --grid).")(fn)
     return click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
                         help="Planner method (with --grid).")(fn)
 
@@ -88,31 +77,49 @@ def _source(mission_file: str | None, grid: str | None) -> None:
 @main.command("upload")
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
 @click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and upload the result.")
-@_address_options
+@address_options
 @click.option("--autopilot", type=click.Choice(["auto", "px4", "ardupilot"]), default="auto", show_default=True,
               help="Mission numbering; auto = from the vehicle's HEARTBEAT (12 PX4, 3 ArduPilot).")
 @click.option("--fence", is_flag=True, help="Also upload the geofence and rally points.")
+@click.option("--fence-enable", is_flag=True,
+              help="With --fence: arm the fence on the vehicle (ArduPilot FENCE_ENABLE=1, PX4 GF_ACTION), read back.")
+@click.option("--fence-action", type=click.Choice(["rtl", "hold"]), default="rtl", show_default=True,
+              help="With --fence-enable: what a breach does.")
 @click.option("--start", is_flag=True, help="Arm and start the mission after the upload.")
 @click.option("--no-verify", is_flag=True, help="Do not read the mission back (success = the vehicle's ACK).")
 @click.option("--backend", type=click.Choice(["pymavlink", "mavsdk"]), default="pymavlink", show_default=True)
+@click.option("--ready-timeout-s", default=120.0, show_default=True, type=FiniteFloat(0.0, 3600),
+              help="With --start: wait this long for the vehicle to be ready to arm (a fresh PX4 needs ~35 s).")
+@click.option("--set-param", "set_params", multiple=True, metavar="NAME=VALUE",
+              help="Set a vehicle parameter before the upload, checked by read-back (repeatable), "
+                   "e.g. WPNAV_RADIUS=375 (ArduCopter's waypoint radius, cm).")
 @_builder_options
-@_link_options
+@preflight_flags
+@link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
-               autopilot: str, fence: bool, start: bool, no_verify: bool, backend: str, method: str, seed: int,
-               timeout_s: float, retries: int, quiet: bool, signing_key_file: str | None,
-               signing_passphrase: str | None, **flags: Any) -> None:
+               serial: str | None, target_sysid: int | None, target_compid: int | None,
+               autopilot: str, fence: bool, fence_enable: bool, fence_action: str, start: bool, no_verify: bool,
+               backend: str, method: str, seed: int, timeout_s: float, retries: int, quiet: bool,
+               ready_timeout_s: float, set_params: tuple[str, ...],
+               **flags: Any) -> None:
     """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
 
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
     """
     from dataclasses import replace
 
-    from mavsurv.link.address import from_options
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
-    addr = from_options(udp, udpin, tcp)
-    key = signing_key_from(signing_key_file, signing_passphrase)
+    pre = pop_preflight(flags)
+    if fence_enable and not fence:
+        raise click.UsageError("--fence-enable needs --fence (the fence must be on the vehicle to be enabled)")
+    link_opts = {"udp": udp, "udpin": udpin, "tcp": tcp, "serial": serial, "target_sysid": target_sysid,
+                 "target_compid": target_compid}
+    addr = address(link_opts)
+    if backend == "mavsdk" and (addr.kind == "serial" or addr.ipv6 or target_sysid is not None):
+        raise click.UsageError("--serial, IPv6 addresses and --target-sysid work with --backend pymavlink only")
+    param_values = _parse_set_params(set_params)
     route = None
     if grid is not None:
         # Check the builder flags before learning; the numbering follows the vehicle once connected.
@@ -122,17 +129,15 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         from mavsurv.mission import formats
 
         mission = formats.read(str(mission_file))
-    params = _params(timeout_s, retries)
+    params = link_params(timeout_s, retries)
     if backend == "mavsdk":
         from mavsurv.link.mavsdk_backend import MavsdkLink
 
-        if key is not None:
+        if signing_key_from_context() is not None:
             raise click.UsageError("--backend mavsdk does not sign (MAVSDK-Python has no signing API); use pymavlink")
         link: Any = MavsdkLink.connect(addr, timeout_s=timeout_s, params=params)
     else:
-        from mavsurv.link.vehicle_link import VehicleLink
-
-        link = VehicleLink.connect(addr, timeout_s=timeout_s, params=params, signing_key=key)
+        link = open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet)
     with link:
         flavour = link.autopilot if autopilot == "auto" else autopilot
         if route is not None:
@@ -140,60 +145,124 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             mission = build_mission(route, replace(options, autopilot=numbering))
         elif flavour in ("px4", "ardupilot"):
             mission = convert_autopilot(mission, cast("Autopilot", flavour))
+        echo_notes(mission)
+        # Exits 1 before anything (parameters included) is changed; --set-param values count as set.
+        planned = mission
+        preflight(link, planned, "upload", pre, dict(param_values))
+        for name, value in param_values:
+            got = link.set_param(name, value)
+            click.echo(f"mavsurv: set {name} = {got:g} (read back)", err=True)
+        mission = _keepable(mission, flavour, {name for name, _ in param_values})
         n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
         with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
+        fenced = ""
+        if fence_enable:
+            from mavsurv.link.vehicle_commands import enable_fence
+
+            if backend == "mavsdk":
+                raise click.UsageError("--fence-enable works with --backend pymavlink only")
+            fence_params = enable_fence(link, fence_action)
+            fenced = "; fence enabled (" + ", ".join(f"{k}={v:g}" for k, v in fence_params.items()) + ")"
         started = ""
         if start:
-            say = lambda m: click.echo(f"mavsurv: {m}", err=True)  # noqa: E731
+            preflight(link, planned, "start", pre)  # again: home or state may have changed meanwhile
+            status = lambda m: click.echo(f"mavsurv: {m}", err=True)  # noqa: E731
             if backend == "mavsdk":
-                link.start(arm_timeout_s=timeout_s, status=say)
-            else:
-                link.start(arm_timeout_s=timeout_s, status=say, expect_items=len(mission.items))
+                link.start(arm_timeout_s=ready_timeout_s, status=status)
+            else:  # the vehicle must still hold what was uploaded (a mission lost meanwhile is refused)
+                link.start(arm_timeout_s=ready_timeout_s, status=status, expect_items=len(mission.items))
             started = "; armed and started"
-    click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{started}")
+    click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{fenced}{started}")
+
+
+def _parse_set_params(given: tuple[str, ...]) -> list[tuple[str, float]]:
+    """``NAME=VALUE`` options -> (name, value), checked before connecting."""
+    import math
+
+    out: list[tuple[str, float]] = []
+    for text in given:
+        name, sep, raw = text.partition("=")
+        name = name.strip()
+        try:
+            value = float(raw)
+        except ValueError:
+            value = math.nan
+        if not sep or not name or not math.isfinite(value) or len(name) > 16 or not name.isascii():
+            raise click.BadParameter(f"{text!r}: expected NAME=VALUE (a name of up to 16 characters, a finite number)",
+                                     param_hint="--set-param")
+        out.append((name, value))
+    return out
+
+
+def _keepable(mission: Any, flavour: str, params_set: set[str]) -> Any:
+    """Leave out what the autopilot cannot keep (ArduCopter: a waypoint's acceptance radius), with a note."""
+    from dataclasses import replace
+
+    from mavsurv.mission.storage import dropped_fields, without_dropped
+
+    dropped = dropped_fields(mission.items, flavour)
+    if not dropped:
+        return mission
+    radius = [d for d in dropped if d.command == 16 and d.field == "param2"]
+    if radius and "WPNAV_RADIUS" not in params_set:
+        cm = round(radius[0].value * 100)
+        click.echo(f"mavsurv: note: ArduCopter keeps no acceptance radius per waypoint (param2 of {len(radius)} "
+                   f"waypoints not sent); its WPNAV_RADIUS parameter governs it: --set-param WPNAV_RADIUS={cm} "
+                   f"for {radius[0].value:g} m", err=True)
+    others = sorted({(d.command, d.field) for d in dropped if d not in radius})
+    if others:
+        what = ", ".join(f"{field} of command {cmd}" for cmd, field in others)
+        click.echo(f"mavsurv: note: ArduPilot does not keep {what}; not sent", err=True)
+    return replace(mission, items=tuple(without_dropped(it, flavour) for it in mission.items))
 
 
 @main.command("download")
-@_address_options
-@click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False),
+@address_options
+@click.option("-o", "--output", "output", required=True, type=OutputFile(MISSION_SUFFIXES),
               help="Write here; format from the suffix (.plan, .waypoints, .geojson, .kml).")
 @click.option("--fence", is_flag=True, help="Also download the geofence and rally points.")
-@_link_options
-def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, output: str, fence: bool,
-                 timeout_s: float, retries: int, quiet: bool, signing_key_file: str | None,
-                 signing_passphrase: str | None) -> None:
+@link_options
+def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str | None,
+                 target_sysid: int | None, target_compid: int | None, output: str, fence: bool,
+                 timeout_s: float, retries: int, quiet: bool) -> None:
     """Download the vehicle's mission into a file (written atomically)."""
     from dataclasses import replace
 
-    from mavsurv.link.address import from_options
-    from mavsurv.link.vehicle_link import VehicleLink
     from mavsurv.mission import formats
 
-    addr = from_options(udp, udpin, tcp)
-    key = signing_key_from(signing_key_file, signing_passphrase)
-    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries), signing_key=key) as link, \
+    if fence and formats.format_for(output) == "wpl":
+        # Refused rather than written beside the file: one command, one file (docs/flying.md).
+        raise click.UsageError(f"--fence: {output} cannot hold a fence (QGC WPL has no place for one); "
+                               "write a .plan, or drop --fence")
+    link_opts = {"udp": udp, "udpin": udpin, "tcp": tcp, "serial": serial, "target_sysid": target_sysid,
+                 "target_compid": target_compid}
+    addr = address(link_opts)
+    with open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet) as link, \
             Progress("downloading", 1, quiet) as bar:
         mission = link.download(fence=fence, progress=None if bar.quiet else bar)
     mission = replace(mission, name=Path(output).stem)
     formats.write(output, mission)
-    extra = f" + {len(mission.fence)} fence + {len(mission.rally)} rally" if fence else ""
-    click.echo(f"downloaded {len(mission.items)} mission{extra} items from {mission.autopilot} at {addr} to {output}")
+    items = plural(len(mission.items), "mission item")
+    if fence:
+        rally = plural(len(mission.rally), "rally item")
+        items = f"{len(mission.items)} mission + {len(mission.fence)} fence + {rally}"
+    click.echo(f"downloaded {items} from {mission.autopilot} at {addr} to {output}")
 
 
 @main.command("clear")
-@_address_options
-@_link_options
-def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: float, retries: int,
-              quiet: bool, signing_key_file: str | None, signing_passphrase: str | None) -> None:
+@address_options
+@click.option("--force", is_flag=True, help="Clear even an armed or flying vehicle's mission.")
+@link_options
+def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str | None,
+              target_sysid: int | None, target_compid: int | None, timeout_s: float, retries: int,
+              quiet: bool, force: bool = False) -> None:
     """Clear the vehicle's mission, geofence and rally points."""
-    from mavsurv.link.address import from_options
-    from mavsurv.link.vehicle_link import VehicleLink
-
-    del quiet
-    addr = from_options(udp, udpin, tcp)
-    key = signing_key_from(signing_key_file, signing_passphrase)
-    with VehicleLink.connect(addr, timeout_s=timeout_s, params=_params(timeout_s, retries), signing_key=key) as link:
+    link_opts = {"udp": udp, "udpin": udpin, "tcp": tcp, "serial": serial, "target_sysid": target_sysid,
+                 "target_compid": target_compid}
+    addr = address(link_opts)
+    with open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet) as link:
+        preflight(link, None, "clear", {"force": force})
         link.clear()
     click.echo(f"cleared mission, fence and rally points at {addr}")
 
@@ -206,11 +275,12 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, timeout_s: fl
 @click.option("--speedup", default=20.0, show_default=True, type=FiniteFloat(0.1, 1000),
               help="Simulated seconds per wall second.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False),
+@click.option("--out", "out_dir", type=OutputDir(),
               help="Write the flown track (GeoJSON) and a planned-vs-flown PNG here.")
 @click.option("--max-sim-s", default=3600.0, show_default=True, type=FiniteFloat(1, 1e6),
               help="Stop following the flight after this many simulated seconds.")
 @_builder_options
+@preflight_flags
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
 @signing_options
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
@@ -224,7 +294,7 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
-    key = signing_key_from(flags.pop("signing_key_file"), flags.pop("signing_passphrase"))
+    pre = pop_preflight(flags)
     if flags.get("loop") == -1:
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
     targets = None
@@ -235,13 +305,19 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
         smap = route.survey_map
         targets = {t.name: smap.grid.cell_to_latlon(t.cell) for t in smap.targets}
     else:
+        from mavsurv.cli.files import require_wpl_autopilot
         from mavsurv.mission import formats
 
+        require_wpl_autopilot(str(mission_file), autopilot, "fly (the emulated autopilot)")
         mission = formats.read(str(mission_file))
         if autopilot is not None:
             mission = convert_autopilot(mission, cast("Autopilot", autopilot))
         targets = mission_targets(mission)
+    if not as_json:
+        echo_notes(mission)
+    offline_preflight(mission, pre)  # the emulator's home is the mission's planned home
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
+    key = signing_key_from_context()
     report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
                  emulator_options={"signing_key": key} if key is not None else None)
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []

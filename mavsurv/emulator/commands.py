@@ -35,6 +35,7 @@ ARM_FORCE_MAGIC = 21196
 #: Messages the emulator can send on request (ids from common.xml).
 MSG_HEARTBEAT = 0
 MSG_SYS_STATUS = 1
+MSG_GPS_RAW_INT = 24
 MSG_ATTITUDE = 30
 MSG_GLOBAL_POSITION_INT = 33
 MSG_MISSION_CURRENT = 42
@@ -45,6 +46,7 @@ SENDABLE = frozenset(
     {
         MSG_HEARTBEAT,
         MSG_SYS_STATUS,
+        MSG_GPS_RAW_INT,
         MSG_ATTITUDE,
         MSG_GLOBAL_POSITION_INT,
         MSG_MISSION_CURRENT,
@@ -96,6 +98,7 @@ PX4_PARAMS = (
     ParamSpec("MPC_ACC_HOR", "limit:accel_m_s2"),
     ParamSpec("MPC_Z_V_AUTO_UP", "limit:climb_m_s"),
     ParamSpec("MPC_Z_V_AUTO_DN", "limit:descend_m_s"),
+    ParamSpec("GF_ACTION", "fence:GF_ACTION"),
 )
 ARDUPILOT_PARAMS = (
     ParamSpec("WPNAV_SPEED", "cruise_speed_m_s", 100.0),
@@ -106,6 +109,8 @@ ARDUPILOT_PARAMS = (
     ParamSpec("WPNAV_ACCEL", "limit:accel_m_s2", 100.0),
     ParamSpec("WPNAV_SPEED_UP", "limit:climb_m_s", 100.0),
     ParamSpec("WPNAV_SPEED_DN", "limit:descend_m_s", 100.0),
+    ParamSpec("FENCE_ENABLE", "fence:FENCE_ENABLE"),
+    ParamSpec("FENCE_ACTION", "fence:FENCE_ACTION"),
 )
 
 
@@ -132,6 +137,8 @@ class Params:
     def set(self, name: str, value: float) -> bool:
         """Set by name; False for an unknown name or a value that is not positive and finite."""
         i = self._index.get(name)
+        if i is not None and self.specs[i].target.startswith("fence:"):  # small integers, 0 allowed
+            return self.nav.geofence.set_param(self.specs[i].target[6:], value)
         if i is None or not (math.isfinite(value) and value > 0):
             return False
         spec = self.specs[i]
@@ -143,6 +150,8 @@ class Params:
         return True
 
     def _read(self, target: str) -> float:
+        if target.startswith("fence:"):
+            return self.nav.geofence.params[target[6:]]
         if target.startswith("limit:"):
             return float(getattr(self.nav.limits, target[6:]))
         return float(getattr(self.nav.params, target))

@@ -6,6 +6,7 @@ from typing import Any
 
 from mavsurv.emulator import protocol as proto
 from mavsurv.emulator.nav_state import CurrentChanged, Reached, StateChanged
+from mavsurv.emulator.payload import Captured
 from mavsurv.wire.dialect import mavlink
 
 
@@ -27,6 +28,9 @@ def drain_events(emu: Any) -> None:
             if ev.what == "landed":
                 emu.send(emu.telemetry.extended_sys_state())
             emu.log_event(ev.what, value=ev.value)
+        elif isinstance(ev, Captured):
+            emu.send(emu.telemetry.camera_image_captured(ev))
+            emu.log_event("capture", index=ev.index, seq=ev.seq)
         elif isinstance(ev, proto.Note):
             emu.dispatcher.statustext(ev.text, ev.severity) if emu.dispatcher else None
             emu.log_event(ev.event, text=ev.text)

@@ -19,7 +19,7 @@ from __future__ import annotations
 from typing import Any
 
 from mavsurv.emulator.fault_modes import FaultModes, FaultyMissionServer
-from mavsurv.emulator.handlers import COMPID, SYSID, Addr, Dispatcher, Peer, VehicleHost
+from mavsurv.emulator.handlers import COMPID, Addr, Dispatcher, Peer, VehicleHost
 from mavsurv.wire.dialect import mavlink
 from mavsurv.wire.signing import fingerprint, install
 
@@ -66,7 +66,7 @@ class HardenedDispatcher(Dispatcher):
 
     def _setup_signing(self, msg: Any, addr: Addr, now_s: float) -> None:
         """SETUP_SIGNING: install the new key (all zeros: signing off) on every parser and packer."""
-        if msg.target_system != SYSID:
+        if msg.target_system != self.sysid:
             return
         raw = bytes(msg.secret_key)
         key = None if not any(raw) else raw

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from mavsurv.emulator.dynamics import Body
+from mavsurv.emulator.geofence import Geofence
+from mavsurv.emulator.payload import Captured, Payload
 from mavsurv.emulator.protocol import Note
 from mavsurv.mission.items import MissionItem
 
@@ -60,7 +62,7 @@ class StateChanged:
     value: str
 
 
-Event = Reached | CurrentChanged | StateChanged | Note
+Event = Reached | CurrentChanged | StateChanged | Note | Captured
 
 
 @dataclass(slots=True)
@@ -85,6 +87,9 @@ class MissionCursor(Protocol):
     leg: Leg
     sim_time_s: float
     speed_m_s: float | None
+    payload: Payload
+    geofence: Geofence
+    events: list[Event]
 
     @property
     def landed(self) -> bool: ...

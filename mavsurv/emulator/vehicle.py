@@ -35,6 +35,7 @@ from mavsurv.emulator.hardened import HardenedDispatcher, reboot
 from mavsurv.emulator.nav_state import FlightParams
 from mavsurv.emulator.navigator import Navigator
 from mavsurv.emulator.radio import LinkProfile, lines
+from mavsurv.emulator.readiness import Readiness
 from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission.items import MavFrame, MissionItem, deg_to_e7
@@ -54,7 +55,7 @@ _MIN_WAIT_S = 0.001
 
 
 class Emulator:
-    """A point-mass autopilot speaking MAVLink 2 over UDP (sysid 1, compid 1).
+    """A point-mass autopilot speaking MAVLink 2 over UDP (compid 1, sysid ``sysid``).
 
     Use as a context manager; the UDP loop runs in a background thread::
 
@@ -67,9 +68,8 @@ class Emulator:
         home: (lat_deg, lon_deg, alt_m AMSL) of home / the takeoff point.
         host: address to bind (loopback by default).
         port: UDP port to bind (0 = ephemeral).
-        loss: probability a datagram is dropped (each direction, see ``fault_direction``).
-        duplicate: probability a datagram is duplicated.
-        reorder: probability a datagram is held back and overtaken.
+        loss, duplicate, reorder: probability a datagram is dropped, duplicated, or held back and
+            overtaken (each direction, see ``fault_direction``).
         delay_s: latency added to every datagram.
         legacy_requests: request uploads with MISSION_REQUEST, as ArduPilot does.
         capacity: maximum items per plan type (NO_SPACE beyond).
@@ -79,12 +79,16 @@ class Emulator:
         dt_s: physics step in simulated seconds.
         fault_direction: "both", "in" (received) or "out" (sent) datagrams get the faults.
         busy_s: answer uploads with NO_SPACE for this long after start (ArduPilot boot).
-        prearm_s: refuse arming (TEMPORARILY_REJECTED) for this long after start, real seconds.
+        prearm_s: refuse arming (TEMPORARILY_REJECTED) for this long after start, real seconds
+            (SYS_STATUS pre-arm check unhealthy meanwhile; see :mod:`~mavsurv.emulator.readiness`).
+        mission_settle_s: PX4: a new mission cannot be started for this long after its final ACK.
+        udp_lock: send only to the first peer ever heard (None: PX4 with ``remote``, as PX4 SITL).
         limits: kinematic limits.
         flight: flight parameters (speed, acceptance radius, takeoff/RTL altitude).
         link: a radio link profile (:mod:`~mavsurv.emulator.radio`); replaces loss/duplicate/reorder/delay_s.
         faults: failing-vehicle modes (:mod:`~mavsurv.emulator.fault_modes`).
         signing_key: 32-byte MAVLink 2 signing key: unsigned/badly signed/replayed frames are rejected.
+        sysid: the vehicle's MAVLink system id (1..255; several emulators need distinct ones).
     """
 
     def __init__(
@@ -108,15 +112,20 @@ class Emulator:
         fault_direction: str = "both",
         busy_s: float = 0.0,
         prearm_s: float = 0.0,
+        mission_settle_s: float = 0.0,
+        udp_lock: bool | None = None,
         limits: Limits | None = None,
         flight: FlightParams | None = None,
         link: LinkProfile | None = None,
         faults: FaultModes | None = None,
         signing_key: bytes | None = None,
+        sysid: int = 1,
     ) -> None:
         check_arguments(autopilot=autopilot, speedup=speedup, dt_s=dt_s, fault_direction=fault_direction,
                         home=home, port=port)
-        self.autopilot = autopilot
+        if not 1 <= sysid <= 255:
+            raise ValueError(f"sysid={sysid} not understood (1..255).")
+        self.autopilot, self.sysid = autopilot, sysid
         self.speedup = float(speedup)
         self.dt_s = float(dt_s)
         self.host = host
@@ -124,14 +133,13 @@ class Emulator:
         self.remote = remote
         self.log_path = Path(log_path) if log_path is not None else None
         self.geo = Geo(lat_deg=home[0], lon_deg=home[1], alt_m=home[2])
-        self.nav = Navigator(
-            flavour=autopilot, geo=self.geo, limits=limits or Limits(), params=flight or FlightParams()
-        )
+        self.nav = Navigator(flavour=autopilot, geo=self.geo, limits=limits or Limits(),
+                             params=flight or FlightParams())
         self.faults = faults if faults is not None and faults.any else None
         self.signing_key = signing_key
         retry_s, retries = proto.VEHICLE_TIMERS[autopilot]
         server_args = {"capacity": capacity, "legacy_requests": legacy_requests, "home_slot": autopilot == "ardupilot",
-                       "retry_s": retry_s, "retries": retries}
+                       "storage": autopilot, "retry_s": retry_s, "retries": retries}
         self.server = (FaultyMissionServer(self.faults, **server_args) if self.faults
                        else proto.MissionServer(**server_args))  # type: ignore[arg-type]
         self.server.set_home(
@@ -147,7 +155,9 @@ class Emulator:
         self.faults_in, self.faults_out = lines(self.link, fault_direction, rng)
         self.muted_until_s = 0.0  # a reboot's silence
         self._busy_s = busy_s
-        self._prearm_s = prearm_s
+        lock = autopilot == "px4" and remote is not None if udp_lock is None else udp_lock
+        self.readiness = Readiness(autopilot, prearm_s, mission_settle_s, lock)
+        self.telemetry.prearm_ok = self.readiness.prearm_ok
         self._lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -156,15 +166,11 @@ class Emulator:
         self._t0_real = 0.0
         self._steps = 0
         # The simulated clock: target sim time = _clock_sim_s + (now - _clock_real_s) * effective_speedup.
-        self._clock_real_s = 0.0
-        self._clock_sim_s = 0.0
+        self._clock_real_s = self._clock_sim_s = 0.0
         self.effective_speedup = min(self.speedup, self.telemetry.max_speedup())
         self.telemetry.speedup = self.effective_speedup
-        self.errors = 0
-        self.parse_errors = 0
-        self.signature_rejects = 0
-        self.frames_in = 0
-        self.frames_out = 0
+        self.errors = self.frames_in = self.frames_out = 0
+        self.parse_errors = self.signature_rejects = 0
         self.dispatcher: Dispatcher | None = None
 
     # ------------------------------------------------------------ lifecycle
@@ -188,7 +194,7 @@ class Emulator:
         if self.log_path is not None:
             self.log_path.parent.mkdir(parents=True, exist_ok=True)
             log = self.log_path.open("a", encoding="utf-8")
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock = socket.socket(socket.AF_INET6 if ":" in self.host else socket.AF_INET, socket.SOCK_DGRAM)
         try:
             sock.bind((self.host, self._req_port))
         except OSError:
@@ -200,6 +206,7 @@ class Emulator:
         self._sock = sock
         self._log = log
         self._t0_real = time.monotonic()
+        self.readiness.start(self._t0_real)
         self._clock_real_s = self._t0_real
         self._clock_sim_s = self._steps * self.dt_s
         self.server.busy_until_s = self._t0_real + self._busy_s
@@ -252,8 +259,8 @@ class Emulator:
 
     @property
     def address(self) -> str:
-        """``HOST:PORT`` for clients (``udpout:`` + this)."""
-        return f"{self.host}:{self.port}"
+        """``HOST:PORT`` (``[HOST]:PORT`` for IPv6) for clients (``udpout:`` + this)."""
+        return f"[{self.host}]:{self.port}" if ":" in self.host else f"{self.host}:{self.port}"
 
     def mission(self, mission_type: int = 0) -> tuple[MissionItem, ...]:
         """The stored items of one plan type, as on the wire (ArduPilot: home at seq 0)."""
@@ -285,7 +292,7 @@ class Emulator:
     @property
     def prearm_ok(self) -> bool:
         """Whether the optional pre-arm delay has passed."""
-        return self.real_elapsed_s >= self._prearm_s
+        return self.readiness.prearm_ok()
 
     # --------------------------------------------------------------- logging
     def log_event(self, event: str, **data: Any) -> None:
@@ -302,7 +309,7 @@ class Emulator:
         """Queue ``msg`` to one peer, or to every peer when ``addr`` is None."""
         assert self.dispatcher is not None
         data = self.dispatcher.pack(msg)
-        targets = [addr] if addr is not None else list(self.dispatcher.peers)
+        targets = self.readiness.targets(addr, self.dispatcher.peers)
         now = time.monotonic()
         if now < self.muted_until_s:
             return  # rebooting: nothing goes out
@@ -336,15 +343,8 @@ class Emulator:
             # Wake often enough that position samples go out in small bursts.
             pos_hz = self.telemetry.position_real_hz()
             idle_s = max(_MIN_WAIT_S, min(_IDLE_WAIT_S, _POSITION_PER_WAKE / pos_hz)) if pos_hz > 0 else _IDLE_WAIT_S
-            wait = (
-                min(
-                    self.telemetry.next_due_s(),
-                    self.faults_in.next_release_s(),
-                    self.faults_out.next_release_s(),
-                    now + idle_s,
-                )
-                - time.monotonic()
-            )
+            wait = min(self.telemetry.next_due_s(), self.faults_in.next_release_s(),
+                       self.faults_out.next_release_s(), now + idle_s) - time.monotonic()
             if wait > 0:
                 try:
                     select.select([sock], [], [], min(wait, idle_s))

@@ -81,7 +81,8 @@ class UploadResult:
             state = "verified" if self.acknowledged else "verified (final MISSION_ACK lost; the read-back matches)"
         else:
             state = "acknowledged, not verified"
-        return f"{parts} items, {state}, {self.elapsed_s:.2f} s"
+        one = len(self.counts) == 1 and sum(self.counts.values()) == 1
+        return f"{parts} item{'' if one else 's'}, {state}, {self.elapsed_s:.2f} s"
 
 
 def result_name(code: int) -> str:

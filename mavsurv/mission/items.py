@@ -39,10 +39,14 @@ class MavCmd(IntEnum):
     DO_SET_HOME = 179
     DO_SET_SERVO = 183
     DO_LAND_START = 189
+    DO_PAUSE_CONTINUE = 193
+    DO_SET_ROI_LOCATION = 195
+    DO_SET_ROI_NONE = 197
     DO_SET_ROI = 201
     DO_DIGICAM_CONTROL = 203
     DO_MOUNT_CONTROL = 205
     DO_SET_CAM_TRIGG_DIST = 206
+    DO_FENCE_ENABLE = 207
     DO_SET_MISSION_CURRENT = 224
     COMPONENT_ARM_DISARM = 400
     MISSION_START = 300
@@ -51,6 +55,8 @@ class MavCmd(IntEnum):
     DO_GIMBAL_MANAGER_PITCHYAW = 1000
     IMAGE_START_CAPTURE = 2000
     IMAGE_STOP_CAPTURE = 2001
+    VIDEO_START_CAPTURE = 2500
+    VIDEO_STOP_CAPTURE = 2501
     NAV_FENCE_RETURN_POINT = 5000
     NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
     NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
@@ -336,6 +342,8 @@ class Mission:
     name: str = "mission"
     target_seqs: dict[str, int] = field(default_factory=dict, compare=False)
     """Optional: target name -> seq of its waypoint (filled by the route builder)."""
+    notes: tuple[str, ...] = field(default=(), compare=False)
+    """Optional: what the builder changed to keep the mission safe (e.g. capped acceptance radii), one line each."""
 
     def __post_init__(self) -> None:
         if self.autopilot not in AUTOPILOTS:

@@ -122,7 +122,10 @@ class Route:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise PlanFormatError(path, f"not valid JSON ({exc.msg} at line {exc.lineno})") from None
+            msg = exc.msg.removesuffix(" at")  # json's "Unterminated string starting at"
+            raise PlanFormatError(path, f"not valid JSON ({msg} at line {exc.lineno})") from None
+        except RecursionError:
+            raise PlanFormatError(path, "not a mavsurv route file (JSON nested too deeply)") from None
         if not isinstance(data, dict) or data.get("file_type") != "mavsurv-route":
             raise PlanFormatError(path, "not a mavsurv route file (file_type != 'mavsurv-route')")
         if data.get("version") != ROUTE_FILE_VERSION:
@@ -142,7 +145,13 @@ class Route:
 
         def num(key: str) -> float:
             v = data.get(key)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                raise PlanFormatError(path, f"'{key}' {v!r} is not a number or null")
             return math.nan if v is None else float(v)
+
+        iterations = data.get("iterations", 0)
+        if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 0:
+            raise PlanFormatError(path, f"'iterations' {iterations!r} is not a whole number >= 0")
 
         try:
             return cls(
@@ -152,10 +161,10 @@ class Route:
                 seed=data.get("seed"),
                 reward=num("reward"),
                 optimal_reward=num("optimal_reward"),
-                iterations=int(data.get("iterations", 0)),
+                iterations=iterations,
                 extra=data.get("extra", {}) or {},
             )
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError, OverflowError) as exc:
             raise PlanFormatError(path, str(exc).rstrip(".")) from None
 
     @classmethod
@@ -167,6 +176,8 @@ class Route:
                 text = fh.read()
         except OSError as exc:
             raise PlanFormatError(p, f"cannot read: {exc.strerror or exc}") from None
+        except UnicodeDecodeError as exc:
+            raise PlanFormatError(p, f"not UTF-8 text at byte {exc.start} (corrupt?)") from None
         return cls.from_json(text, path=p)
 
 

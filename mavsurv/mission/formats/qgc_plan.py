@@ -32,6 +32,7 @@ from mavsurv.errors import PlanFormatError
 from mavsurv.mission.builder import home_item
 from mavsurv.mission.fence import split_polygons
 from mavsurv.mission.items import (
+    MAX_ABS_ALT_M,
     POSITION_COMMANDS,
     MavCmd,
     MavFrame,
@@ -51,6 +52,21 @@ VEHICLE_TYPE_QUADROTOR = 2
 ALTITUDE_MODE_RELATIVE = 1
 ALTITUDE_MODE_ABSOLUTE = 2
 TRANSECT_TYPES = ("survey", "CorridorScan")
+#: Commands whose params 5-7 are a location: the position items plus the camera's region of interest
+#: (QGC marks DO_SET_ROI_LOCATION as specifying a coordinate, and writes its altitude keys too).
+_LOCATED = POSITION_COMMANDS | {MavCmd.DO_SET_ROI_LOCATION}
+
+
+ALTITUDE_MODE_TERRAIN_FRAME = 4
+
+
+def _altitude_mode(frame: int) -> int:
+    """QGC's AltitudeMode for a frame: 1 relative, 4 terrain frame, 2 absolute (AMSL)."""
+    if frame == MavFrame.GLOBAL_RELATIVE_ALT_INT:
+        return ALTITUDE_MODE_RELATIVE
+    if frame == MavFrame.GLOBAL_TERRAIN_ALT_INT:
+        return ALTITUDE_MODE_TERRAIN_FRAME
+    return ALTITUDE_MODE_ABSOLUTE
 
 
 def _num_or_null(v: float) -> float | None:
@@ -70,12 +86,11 @@ def _item_json(it: MissionItem, do_jump_id: int) -> dict[str, Any]:
         "params": [_num_or_null(p) for p in params],
         "type": "SimpleItem",
     }
-    if glob and it.command in POSITION_COMMANDS:
+    if glob and it.command in _LOCATED:
         # QGC's extra altitude keys, written for items that carry an altitude.
-        relative = it.frame == MavFrame.GLOBAL_RELATIVE_ALT_INT
         out["AMSLAltAboveTerrain"] = None
         out["Altitude"] = _num_or_null(it.z)
-        out["AltitudeMode"] = ALTITUDE_MODE_RELATIVE if relative else ALTITUDE_MODE_ABSOLUTE
+        out["AltitudeMode"] = _altitude_mode(it.frame)
     return out
 
 
@@ -128,7 +143,9 @@ def dumps(mission: Mission, ground_station: str = "mavsurv") -> str:
         "mission": {
             "cruiseSpeed": mission.cruise_speed_m_s,
             "firmwareType": FIRMWARE_TYPE[mission.autopilot],
-            "globalPlanAltitudeMode": ALTITUDE_MODE_RELATIVE,
+            "globalPlanAltitudeMode": next(
+                (_altitude_mode(it.frame) for it in body if it.command in POSITION_COMMANDS), ALTITUDE_MODE_RELATIVE
+            ),
             "hoverSpeed": mission.cruise_speed_m_s,
             "items": items,
             "plannedHomePosition": [mission.home_lat_deg, mission.home_lon_deg, mission.home_alt_m],
@@ -187,9 +204,9 @@ def _simple_item(path: str, raw: Any, label: str) -> tuple[dict[str, Any], int |
     frame_m = canonical_frame(frame)
     if frame_m in GLOBAL_FRAME_INTS:
         lat, lon = vals[4], vals[5]
-        if command in POSITION_COMMANDS and (params[4] is None or params[5] is None):
+        if command in _LOCATED and (params[4] is None or params[5] is None):
             raise PlanFormatError(path, "latitude/longitude missing (null) on a position item", label)
-        if command in POSITION_COMMANDS and params[6] is None:
+        if command in _LOCATED and params[6] is None:
             raise PlanFormatError(path, "altitude missing (null) on a position item", label)
         lat, lon = (0.0 if math.isnan(lat) else lat), (0.0 if math.isnan(lon) else lon)
         check_latlon(path, label, lat, lon)
@@ -214,13 +231,23 @@ def _flatten(path: str, raw_items: list[Any]) -> list[tuple[str, Any]]:
                 raise PlanFormatError(
                     path, f"ComplexItem {kind!r} not supported (only survey and CorridorScan are read)", label
                 )
-            inner = (raw.get("TransectStyleComplexItem") or {}).get("Items")
+            transect = raw.get("TransectStyleComplexItem")
+            inner = transect.get("Items") if isinstance(transect, dict) else None
             if not isinstance(inner, list) or not inner:
                 raise PlanFormatError(path, f"{kind} has no saved TransectStyleComplexItem.Items", label)
             out.extend((f"{label}.Items[{k}]", it) for k, it in enumerate(inner))
         else:
             out.append((label, raw))
     return out
+
+
+def _list(path: str, parent: dict[str, Any], key: str, where: str) -> list[Any]:
+    v = parent.get(key)
+    if v is None:
+        return []
+    if not isinstance(v, list):
+        raise PlanFormatError(path, f"'{where}{key}' is not a list")
+    return v
 
 
 def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
@@ -236,17 +263,17 @@ def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
         if not (_is_num(lat) and _is_num(lon)):
             raise PlanFormatError(path, "a fence point needs [lat, lon] numbers", label)
         check_latlon(path, label, float(lat), float(lon))
-        items.append(
-            MissionItem(
-                seq=len(items), frame=MavFrame.GLOBAL_INT, command=cmd, autocontinue=0, param1=p1,
-                x=deg_to_e7(lat), y=deg_to_e7(lon), z=z, mission_type=MissionType.FENCE,
+        try:
+            items.append(
+                MissionItem(
+                    seq=len(items), frame=MavFrame.GLOBAL_INT, command=cmd, autocontinue=0, param1=p1,
+                    x=deg_to_e7(lat), y=deg_to_e7(lon), z=z, mission_type=MissionType.FENCE,
+                )
             )
-        )
+        except ValueError as exc:
+            raise PlanFormatError(path, str(exc).rstrip("."), label) from None
 
-    for key in ("polygons", "circles"):  # found by benchmarks/fuzz_parsers.py: a number here was a TypeError
-        if not isinstance(fence.get(key) or [], list):
-            raise PlanFormatError(path, f"'{key}' must be a list", f"geoFence.{key}")
-    for i, poly in enumerate(fence.get("polygons") or []):
+    for i, poly in enumerate(_list(path, fence, "polygons", "geoFence.")):
         label = f"geoFence.polygons[{i}]"
         pts = poly.get("polygon") if isinstance(poly, dict) else None
         if not isinstance(pts, list) or len(pts) < 3 or not isinstance(poly.get("inclusion"), bool):
@@ -257,7 +284,7 @@ def _fence_items(path: str, fence: dict[str, Any]) -> list[MissionItem]:
             if not (isinstance(p, list) and len(p) >= 2):
                 raise PlanFormatError(path, f"vertex {p!r} is not [lat, lon]", label)
             add(cmd, p[0], p[1], label, float(len(pts)))
-    for i, circ in enumerate(fence.get("circles") or []):
+    for i, circ in enumerate(_list(path, fence, "circles", "geoFence.")):
         label = f"geoFence.circles[{i}]"
         c = circ.get("circle") if isinstance(circ, dict) else None
         centre = c.get("center") if isinstance(c, dict) else None
@@ -284,19 +311,20 @@ def _rally_items(path: str, rally: dict[str, Any]) -> list[MissionItem]:
             raise PlanFormatError(path, f"rallyPoints version {rally.get('version')!r} not supported (2 expected)")
         return []
     items = []
-    if not isinstance(rally.get("points") or [], list):  # found by benchmarks/fuzz_parsers.py
-        raise PlanFormatError(path, "'points' must be a list", "rallyPoints.points")
-    for i, p in enumerate(rally.get("points") or []):
+    for i, p in enumerate(_list(path, rally, "points", "rallyPoints.")):
         label = f"rallyPoints.points[{i}]"
         if not (isinstance(p, list) and len(p) == 3 and all(_is_num(v) for v in p)):
             raise PlanFormatError(path, "a rally point must be [lat, lon, alt]", label)
         check_latlon(path, label, float(p[0]), float(p[1]))
-        items.append(
-            MissionItem(
-                seq=i, frame=MavFrame.GLOBAL_RELATIVE_ALT_INT, command=MavCmd.NAV_RALLY_POINT, autocontinue=0,
-                x=deg_to_e7(p[0]), y=deg_to_e7(p[1]), z=float(p[2]), mission_type=MissionType.RALLY,
+        try:
+            items.append(
+                MissionItem(
+                    seq=i, frame=MavFrame.GLOBAL_RELATIVE_ALT_INT, command=MavCmd.NAV_RALLY_POINT, autocontinue=0,
+                    x=deg_to_e7(p[0]), y=deg_to_e7(p[1]), z=float(p[2]), mission_type=MissionType.RALLY,
+                )
             )
-        )
+        except ValueError as exc:
+            raise PlanFormatError(path, str(exc).rstrip("."), label) from None
     return items
 
 
@@ -309,9 +337,13 @@ def loads(text: str, path: str = "<plan>") -> Mission:
     try:
         doc = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
-        raise PlanFormatError(path, f"not valid JSON ({exc.msg} at line {exc.lineno}); truncated or corrupt?") from None
+        # exc.msg may end in "starting at" (json's "Unterminated string starting at")
+        msg = exc.msg.removesuffix(" at")
+        raise PlanFormatError(path, f"not valid JSON ({msg} at line {exc.lineno}); truncated or corrupt?") from None
     except ValueError as exc:
         raise PlanFormatError(path, str(exc)) from None
+    except RecursionError:
+        raise PlanFormatError(path, "not a QGC plan (JSON nested too deeply)") from None
     if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
         raise PlanFormatError(path, "not a QGC plan (fileType 'Plan' expected)")
     if doc.get("version") != 1:
@@ -320,15 +352,16 @@ def loads(text: str, path: str = "<plan>") -> Mission:
     if mission_js.get("version") != 2:
         raise PlanFormatError(path, f"mission version {mission_js.get('version')!r} not supported (2 expected)")
     fw = mission_js.get("firmwareType")
-    if fw not in _AUTOPILOT_OF or isinstance(fw, bool):
+    if not isinstance(fw, int) or isinstance(fw, bool) or fw not in _AUTOPILOT_OF:
         raise PlanFormatError(path, f"firmwareType {fw!r} not supported (12 PX4, 3 ArduPilot, 0 generic)")
     autopilot = _AUTOPILOT_OF[fw]
     home = mission_js.get("plannedHomePosition")
     if not (isinstance(home, list) and len(home) == 3 and all(_is_num(v) for v in home)):
         raise PlanFormatError(path, "mission.plannedHomePosition must be [lat, lon, alt]")
     check_latlon(path, "mission.plannedHomePosition", float(home[0]), float(home[1]))
-    if not math.isfinite(home[2]):
-        raise PlanFormatError(path, "home altitude not finite", "mission.plannedHomePosition")
+    if not (math.isfinite(home[2]) and abs(home[2]) <= MAX_ABS_ALT_M):
+        raise PlanFormatError(path, f"home altitude {home[2]!r} not in ±{MAX_ABS_ALT_M:g} m",
+                              "mission.plannedHomePosition")
     raw_items = mission_js.get("items")
     if not isinstance(raw_items, list):
         raise PlanFormatError(path, "mission.items missing or not a list")
