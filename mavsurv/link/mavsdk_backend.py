@@ -243,7 +243,7 @@ class MavsdkLink:
                 diffs = mission_differences(its, got, home_slot=ardupilot and mtype == MissionType.MISSION,
                                             ardupilot=ardupilot)
                 if diffs:
-                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} after the upload differs: "
+                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} differs: "
                                       f"{diffs[0]}")
                 done += len(its)
                 if progress is not None:

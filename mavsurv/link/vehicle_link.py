@@ -317,7 +317,7 @@ class VehicleLink(CommandLink):
                                             ardupilot=ardupilot)
                 if diffs:
                     more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
-                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} after the upload differs: "
+                    raise VerifyError(f"{_TYPE_LABEL[mtype]} read back from {self.address} differs: "
                                       f"{diffs[0]}{more}{self._why()}")
                 done += len(its)
         return UploadResult(

@@ -77,7 +77,7 @@ def test_reboot_mid_upload_is_reported_with_the_reboot_and_leaves_an_empty_vehic
 def test_a_mission_lost_after_acceptance_fails_the_read_back_naming_it(emulator, make_mission):
     with emulator(speedup=10, faults=FaultModes(lose_after_s=0.0)) as emu, \
             VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10) as link, \
-            pytest.raises(VerifyError, match=r"mission read back .* after the upload differs: count 8 -> 0"):
+            pytest.raises(VerifyError, match=r"mission read back .* differs: count 8 -> 0"):
         link.upload(make_mission(), verify=True)
 
 
@@ -154,7 +154,7 @@ def test_cli_names_the_read_back_phase(emulator, make_mission, tmp_path):
         p = subprocess.run([sys.executable, "-m", "mavsurv", "upload", str(path), "--udp", emu.address, "-q"],
                            capture_output=True, text=True, timeout=60)
     assert p.returncode == 1
-    assert p.stderr.startswith("mavsurv: error: mission read back from udp ") and "after the upload differs" in p.stderr
+    assert p.stderr.startswith("mavsurv: error: mission read back from udp ") and "differs" in p.stderr
     assert "download" not in p.stderr and "Traceback" not in p.stderr
 
 
