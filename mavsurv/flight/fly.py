@@ -74,6 +74,8 @@ class FlightReport:
         landed: the vehicle landed and disarmed at the end.
         photos: target name -> photos taken within the acceptance radius of it.
         photos_elsewhere: photos taken near no target.
+        reached_times_s: track time of each ``reached_seqs`` entry (the position sample last
+            received before the MISSION_ITEM_REACHED; NaN before any).
     """
 
     flight_time_s: float
@@ -86,6 +88,7 @@ class FlightReport:
     landed: bool
     photos: dict[str, int] = field(default_factory=dict)
     photos_elsewhere: int = 0
+    reached_times_s: tuple[float, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
         """The ``--json`` object: flight_time_s, distance_m, items_reached, targets (with photos)."""
@@ -180,6 +183,7 @@ def fly(
     samples: list[_Sample] = []
     reached: list[int] = []
     shots: dict[int, tuple[float, float]] = {}  # image_index -> where (repeats are duplicated packets)
+    reached_at: list[float] = []
 
     def listen(msg: Any) -> None:
         kind = msg.get_type()
@@ -190,6 +194,7 @@ def fly(
             shots.setdefault(msg.image_index, (msg.lat / 1e7, msg.lon / 1e7))
         elif kind == "MISSION_ITEM_REACHED" and (not reached or reached[-1] != msg.seq):
             reached.append(msg.seq)  # (a repeat of the last seq is a duplicated packet, not an arrival)
+            reached_at.append(samples[-1][0] if samples else math.nan)
 
     opts = dict(emulator_options or {})
     with Emulator(autopilot=mission.autopilot, speedup=speedup, home=home, **opts) as emu, \
@@ -249,6 +254,7 @@ def fly(
         landed=landed,
         photos=photos,
         photos_elsewhere=elsewhere,
+        reached_times_s=tuple(t - t_start for t in reached_at),
     )
 
 

@@ -19,6 +19,17 @@ import yaml
 
 from mavsurv.errors import MapError
 from mavsurv.survey.grid import Cell, GeoGrid, king_distance_grid, reachable
+from mavsurv.survey.map_fields import (
+    OBJECTIVES,
+    DuplicateKeyError,
+    StrictLoader,
+    cell_field,
+    get_field,
+    int_field,
+    num_field,
+    read_objective,
+    read_weight,
+)
 
 DEFAULT_HORIZON = 30
 """The paper's N_TS (Table I)."""
@@ -26,7 +37,6 @@ DEFAULT_NO_FLY_MARGIN_M = 2.0
 """How far every flown segment stays outside every no-fly cell (``no_fly_margin_m``), metres."""
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
-_YAML12_FLOAT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 
 MIN_CELL_SIZE_M = 0.5
 """Smallest cell: finer than a GNSS fix can tell apart (and than the 1e-7 degree of a waypoint makes sense)."""
@@ -37,30 +47,10 @@ MAX_CELLS = 12_500_000
 is at least 2 states), so a larger map could never be planned; refused before its arrays are allocated."""
 
 
-class _DuplicateKey(Exception):
-    def __init__(self, key: str, first_line: int, line: int) -> None:
-        super().__init__(key)
-        self.key, self.first_line, self.line = key, first_line, line
-
-
-class _StrictLoader(yaml.SafeLoader):
-    """PyYAML's SafeLoader, refusing a key given twice in one mapping (SafeLoader keeps the last)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: dict[Any, int] = {}
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":  # '<<' merges may override, as YAML says
-                continue
-            key = self.construct_object(key_node, deep=True)
-            line = key_node.start_mark.line + 1
-            try:
-                first = seen.get(key)
-            except TypeError:  # unhashable key: SafeLoader reports it below
-                continue
-            if first is not None:
-                raise _DuplicateKey(str(key), first, line)
-            seen[key] = line
-        return super().construct_mapping(node, deep=deep)
+MAX_ROUTE_TARGETS = 16
+"""Targets the dense ``route`` table can hold (it has ``2^targets`` masks)."""
+MAX_LOOP_TARGETS = 200
+"""Targets a ``tour`` or ``patrol`` map may have."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -69,10 +59,13 @@ class Target:
 
     name: str
     cell: Cell
+    weight: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.name:
             raise ValueError("target name '' not understood.")
+        if not (math.isfinite(self.weight) and self.weight > 0):
+            raise ValueError(f"target weight={self.weight} not understood.")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -90,6 +83,9 @@ class SurveyMap:
         horizon: the episode length N_TS in actions.
         no_fly_margin_m: distance every flown segment keeps from every no-fly cell
             (and inside the grid edge), >= 0 and below half a cell.
+        objective: "route" (default), "tour" or "patrol" (:data:`OBJECTIVES`).  For tour and
+            patrol ``end`` may equal ``start`` (the map gave none: the drone lands where it
+            took off) and ``horizon`` is not used.
     """
 
     name: str
@@ -103,6 +99,7 @@ class SurveyMap:
     no_fly_margin_m: float = DEFAULT_NO_FLY_MARGIN_M
     source: str | None = field(default=None, compare=False)
     """The file it was read from, for error messages (None when built in code)."""
+    objective: str = "route"
 
     def __post_init__(self) -> None:
         _validate(self, None)
@@ -127,8 +124,8 @@ class SurveyMap:
 
     # -- (de)serialisation ---------------------------------------------------------
     @classmethod
-    def from_yaml(cls, path: str | os.PathLike[str]) -> SurveyMap:
-        """Read and validate a ``map.yaml``."""
+    def from_yaml(cls, path: str | os.PathLike[str], *, objective: str | None = None) -> SurveyMap:
+        """Read and validate a ``map.yaml`` (``objective`` overrides the file's)."""
         p = os.fspath(path)
         try:
             with open(p, encoding="utf-8") as fh:
@@ -137,14 +134,14 @@ class SurveyMap:
             raise MapError("file", f"cannot read: {exc.strerror or exc}", p) from None
         except UnicodeDecodeError as exc:
             raise MapError("file", f"not UTF-8 text (byte {exc.start})", p) from None
-        return cls.from_yaml_text(text, path=p)
+        return cls.from_yaml_text(text, path=p, objective=objective)
 
     @classmethod
-    def from_yaml_text(cls, text: str, path: str | None = None) -> SurveyMap:
+    def from_yaml_text(cls, text: str, path: str | None = None, *, objective: str | None = None) -> SurveyMap:
         """Parse and validate map YAML text."""
         try:
-            data = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass: safe
-        except _DuplicateKey as exc:
+            data = yaml.load(text, Loader=StrictLoader)  # a SafeLoader subclass: safe
+        except DuplicateKeyError as exc:
             lines = f"on line {exc.line}" if exc.line == exc.first_line else f"lines {exc.first_line} and {exc.line}"
             raise MapError(exc.key, f"given twice ({lines})", path) from None
         except yaml.YAMLError as exc:
@@ -154,53 +151,55 @@ class SurveyMap:
             raise MapError("yaml", f"malformed YAML{where}" + (f": {problem}" if problem else ""), path) from None
         except RecursionError:
             raise MapError("yaml", "nested too deeply", path) from None
-        return cls.from_dict(data, path=path)
+        return cls.from_dict(data, path=path, objective=objective)
 
     @classmethod
-    def from_dict(cls, data: Any, path: str | None = None) -> SurveyMap:
-        """Build a map from the mapping form of ``map.yaml``."""
+    def from_dict(cls, data: Any, path: str | None = None, *, objective: str | None = None) -> SurveyMap:
+        """Build a map from the mapping form of ``map.yaml`` (``objective`` overrides its own)."""
         if data is None:
             raise MapError("(top level)", "the file is empty", path)
         if not isinstance(data, Mapping):
             raise MapError("(top level)", "expected a mapping of fields", path)
         known = {
             "name", "origin", "cell_size_m", "rows", "cols", "rotation_deg", "altitude_m",
-            "start", "end", "targets", "no_fly", "horizon", "description",
+            "start", "end", "targets", "no_fly", "horizon", "description", "objective",
             "no_fly_margin_m",
         }
         unknown = sorted(set(map(str, data)) - known)
         if unknown:
             raise MapError(unknown[0], "unknown field", path)
 
-        name = _get(data, "name", str, path)
+        name = get_field(data, "name", str, path)
         origin = data.get("origin")
         if not isinstance(origin, Mapping):
             raise MapError("origin", "missing or not a mapping {lat_deg, lon_deg, alt_m}", path)
-        lat = _num(origin, "lat_deg", path, prefix="origin.")
-        lon = _num(origin, "lon_deg", path, prefix="origin.")
-        alt = _num(origin, "alt_m", path, prefix="origin.", default=0.0)
+        lat = num_field(origin, "lat_deg", path, prefix="origin.")
+        lon = num_field(origin, "lon_deg", path, prefix="origin.")
+        alt = num_field(origin, "alt_m", path, prefix="origin.", default=0.0)
         if not -90.0 < lat < 90.0:
             raise MapError("origin.lat_deg", f"{lat} is not a latitude in (-90, 90)", path)
         if not -180.0 <= lon <= 180.0:
             raise MapError("origin.lon_deg", f"{lon} is not a longitude in [-180, 180]", path)
-        cell_size = _num(data, "cell_size_m", path)
-        rows = _int(data, "rows", path)
-        cols = _int(data, "cols", path)
+        cell_size = num_field(data, "cell_size_m", path)
+        rows = int_field(data, "rows", path)
+        cols = int_field(data, "cols", path)
         _check_size(cell_size, rows, cols, path)
-        rotation = _num(data, "rotation_deg", path, default=0.0)
-        altitude = _num(data, "altitude_m", path)
+        rotation = num_field(data, "rotation_deg", path, default=0.0)
+        altitude = num_field(data, "altitude_m", path)
         if altitude <= 0:
             raise MapError("altitude_m", f"must be positive, got {altitude}", path)
-        horizon = _int(data, "horizon", path, default=DEFAULT_HORIZON)
+        horizon = int_field(data, "horizon", path, default=DEFAULT_HORIZON)
         if horizon <= 0:
             raise MapError("horizon", f"must be positive, got {horizon}", path)
-        margin = _num(data, "no_fly_margin_m", path, default=DEFAULT_NO_FLY_MARGIN_M)
+        margin = num_field(data, "no_fly_margin_m", path, default=DEFAULT_NO_FLY_MARGIN_M)
         grid = GeoGrid(
             lat_deg=lat, lon_deg=lon, alt_m=alt, cell_size_m=cell_size,
             rows=rows, cols=cols, rotation_deg=rotation,
         )
-        start = _cell(data.get("start"), "start", grid, path)
-        end = _cell(data.get("end"), "end", grid, path)
+        goal = read_objective(data, objective, path)
+        start = cell_field(data.get("start"), "start", grid, path)
+        # A loop (tour, patrol) needs no end: the drone then lands where it took off.
+        end = start if goal != "route" and data.get("end") is None else cell_field(data.get("end"), "end", grid, path)
 
         raw_targets = data.get("targets")
         if not isinstance(raw_targets, list) or not raw_targets:
@@ -216,27 +215,27 @@ class SurveyMap:
             if "cell" in t and ("lat_deg" in t or "lon_deg" in t):
                 raise MapError(key, "give either 'cell' or 'lat_deg'/'lon_deg', not both", path)
             if "cell" in t:
-                tcell = _cell(t["cell"], f"{key}.cell", grid, path)
+                tcell = cell_field(t["cell"], f"{key}.cell", grid, path)
             elif "lat_deg" in t or "lon_deg" in t:
-                tlat = _num(t, "lat_deg", path, prefix=f"{key}.")
-                tlon = _num(t, "lon_deg", path, prefix=f"{key}.")
+                tlat = num_field(t, "lat_deg", path, prefix=f"{key}.")
+                tlon = num_field(t, "lon_deg", path, prefix=f"{key}.")
                 try:
                     tcell = grid.latlon_to_cell(tlat, tlon)
                 except ValueError as exc:
                     raise MapError(key, str(exc).rstrip("."), path) from None
             else:
                 raise MapError(key, "needs 'cell' or 'lat_deg'/'lon_deg'", path)
-            targets.append(Target(name=tname, cell=tcell))
+            targets.append(Target(name=tname, cell=tcell, weight=read_weight(t, key, path)))
 
         raw_nofly = data.get("no_fly", []) or []
         if not isinstance(raw_nofly, list):
             raise MapError("no_fly", "expected a list of [row, col]", path)
-        no_fly = frozenset(_cell(c, f"no_fly[{i}]", grid, path) for i, c in enumerate(raw_nofly))
+        no_fly = frozenset(cell_field(c, f"no_fly[{i}]", grid, path) for i, c in enumerate(raw_nofly))
 
         try:
             return cls(
                 name=name, grid=grid, altitude_m=altitude, start=start, end=end,
-                targets=tuple(targets), no_fly=no_fly, horizon=horizon, source=path,
+                targets=tuple(targets), no_fly=no_fly, horizon=horizon, source=path, objective=goal,
                 no_fly_margin_m=margin,
             )
         except MapError as exc:
@@ -255,10 +254,12 @@ class SurveyMap:
             "altitude_m": self.altitude_m,
             "start": list(self.start),
             "end": list(self.end),
-            "targets": [{"name": t.name, "cell": list(t.cell)} for t in self.targets],
+            "targets": [{"name": t.name, "cell": list(t.cell), **({"weight": t.weight} if t.weight != 1.0 else {})}
+                        for t in self.targets],
             "no_fly": [list(c) for c in sorted(self.no_fly)],
             "horizon": self.horizon,
             "no_fly_margin_m": self.no_fly_margin_m,
+            **({"objective": self.objective} if self.objective != "route" else {}),
         }
 
 
@@ -303,12 +304,19 @@ def _validate(m: SurveyMap, path: str | None) -> None:
             raise MapError(key, f"cell {list(cell)} is outside the {grid.rows}x{grid.cols} grid", path)
         if cell in m.no_fly:
             raise MapError(key, f"cell {list(cell)} is a no-fly cell", path)
-    if m.start == m.end:
+    if m.objective not in OBJECTIVES:
+        raise MapError("objective", f"{m.objective!r} is not one of {', '.join(OBJECTIVES)}", path)
+    loop = m.objective != "route"
+    if m.start == m.end and not loop:
         raise MapError("end", f"start and end are the same cell {list(m.start)}", path)
     if not m.targets:
         raise MapError("targets", "at least one target is needed", path)
-    if len(m.targets) > 16:
-        raise MapError("targets", f"{len(m.targets)} targets; at most 16 are supported", path)
+    if loop and len(m.targets) < 2:
+        raise MapError("targets", f"objective {m.objective} needs at least 2 targets to make a loop", path)
+    limit = MAX_LOOP_TARGETS if loop else MAX_ROUTE_TARGETS
+    if len(m.targets) > limit:
+        raise MapError("targets", f"{len(m.targets)} targets; at most {limit} are supported"
+                       f"{'' if loop else ' for objective route (tour and patrol take up to 200)'}", path)
     seen_cells: dict[Cell, int] = {}
     seen_names: set[str] = set()
     for i, t in enumerate(m.targets):
@@ -336,7 +344,8 @@ def _validate(m: SurveyMap, path: str | None) -> None:
     if not reach[m.end]:
         raise MapError("end", f"cell {list(m.end)} is unreachable from the start", path)
     # Bounded search: at most `horizon` levels, so a huge grid costs no more than a small one.
-    if king_distance_grid(grid, m.start, m.no_fly, max_distance=m.horizon)[m.end] < 0:
+    # A loop (tour, patrol) has no horizon.
+    if not loop and king_distance_grid(grid, m.start, m.no_fly, max_distance=m.horizon)[m.end] < 0:
         need = king_distance_grid(grid, m.start, m.no_fly)[m.end] if grid.n_cells <= 1_000_000 else None
         raise MapError(
             "horizon",
@@ -344,53 +353,3 @@ def _validate(m: SurveyMap, path: str | None) -> None:
             + (f"at least {need})" if need is not None else f"more than {m.horizon})"),
             path,
         )
-
-
-def _get(data: Mapping[str, Any], key: str, typ: type, path: str | None) -> Any:
-    if key not in data or data[key] is None:
-        raise MapError(key, "missing", path)
-    val = data[key]
-    if not isinstance(val, typ):
-        raise MapError(key, f"expected {typ.__name__}, got {val!r}", path)
-    return val
-
-
-def _num(
-    data: Mapping[str, Any], key: str, path: str | None, *, prefix: str = "", default: float | None = None
-) -> float:
-    if key not in data or data[key] is None:
-        if default is not None:
-            return default
-        raise MapError(prefix + key, "missing", path)
-    val = data[key]
-    if isinstance(val, str) and _YAML12_FLOAT.fullmatch(val.strip()):
-        val = float(val)  # YAML 1.2 reads 1e7 as a number; PyYAML (YAML 1.1) as text
-    if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-        raise MapError(prefix + key, f"expected a finite number, got {val!r}", path)
-    return float(val)
-
-
-def _int(data: Mapping[str, Any], key: str, path: str | None, *, default: int | None = None) -> int:
-    if key not in data or data[key] is None:
-        if default is not None:
-            return default
-        raise MapError(key, "missing", path)
-    val = data[key]
-    if isinstance(val, bool) or not isinstance(val, int):
-        raise MapError(key, f"expected a whole number, got {val!r}", path)
-    return val
-
-
-def _cell(val: Any, key: str, grid: GeoGrid, path: str | None) -> Cell:
-    if val is None:
-        raise MapError(key, "missing", path)
-    if (
-        not isinstance(val, (list, tuple))
-        or len(val) != 2
-        or not all(isinstance(v, int) and not isinstance(v, bool) for v in val)
-    ):
-        raise MapError(key, f"expected [row, col], got {val!r}", path)
-    cell = (int(val[0]), int(val[1]))
-    if not grid.contains(cell):
-        raise MapError(key, f"cell {list(cell)} is outside the {grid.rows}x{grid.cols} grid", path)
-    return cell
