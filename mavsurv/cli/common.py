@@ -220,3 +220,45 @@ def plural(n: int, word: str, many: str | None = None) -> str:
     ('1 action', '3 mission items', '2 children')
     """
     return f"{n} {word if n == 1 else (many or word + 's')}"
+def _remember(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+    if value is not None:
+        ctx.meta[f"mavsurv.{param.name}"] = value
+    return value
+
+
+def signing_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``--signing-key FILE`` / ``--signing-passphrase TEXT`` (MAVLink 2 signing) for any vehicle command.
+
+    The values go to the click context, not to the command's arguments, so a command
+    only needs this decorator: :func:`signing_key_from_context` (and ``open_link``,
+    which calls it) turns them into the key.  The passphrase may also come from the
+    ``MAVSURV_SIGNING_PASSPHRASE`` environment variable (kept out of shell history).
+    """
+    fn = click.option("--signing-passphrase", "signing_passphrase", metavar="TEXT", default=None,
+                      envvar="MAVSURV_SIGNING_PASSPHRASE", show_envvar=True, expose_value=False,
+                      callback=_remember,
+                      help="Sign with SHA-256(TEXT) as the key, as MAVProxy's 'signing setup TEXT' does.")(fn)
+    return click.option("--signing-key", "signing_key_file", metavar="FILE", default=None,
+                        type=click.Path(dir_okay=False), expose_value=False, callback=_remember,
+                        help="Sign MAVLink 2 frames with this 32-byte key file (mode 0600); refuse unsigned ones.")(fn)
+
+
+def signing_key_from_context() -> bytes | None:
+    """The key given to the current command with :func:`signing_options` (None: no signing)."""
+    ctx = click.get_current_context(silent=True)
+    meta = ctx.meta if ctx is not None else {}
+    return signing_key_from(meta.get("mavsurv.signing_key_file"), meta.get("mavsurv.signing_passphrase"))
+
+
+def signing_key_from(signing_key_file: str | None, signing_passphrase: str | None) -> bytes | None:
+    """The key of a key file or a passphrase (None: no signing); both at once is a usage error."""
+    from mavsurv.errors import InputError
+    from mavsurv.wire.signing import key_from_passphrase, read_key_file
+
+    if signing_key_file is not None and signing_passphrase is not None:
+        raise InputError("give --signing-key or --signing-passphrase, not both")
+    if signing_key_file is not None:
+        return read_key_file(signing_key_file)
+    if signing_passphrase is not None:
+        return key_from_passphrase(signing_passphrase)
+    return None

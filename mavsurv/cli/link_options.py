@@ -11,7 +11,7 @@ from typing import Any
 
 import click
 
-from mavsurv.cli.common import FiniteFloat
+from mavsurv.cli.common import FiniteFloat, signing_key_from_context, signing_options
 
 #: Without --target-sysid, listen this long after the first vehicle HEARTBEAT for others
 #: (vehicles send one a second), so that a second vehicle on the link is noticed.
@@ -37,7 +37,8 @@ def address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """``-q``, ``--retries``, ``--timeout-s``."""
+    """``-q``, ``--retries``, ``--timeout-s``, and the signing options (read by :func:`open_link`)."""
+    fn = signing_options(fn)
     fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar or waiting message.")(fn)
     fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
                       help="Re-sends of one protocol message before giving up.")(fn)
@@ -69,7 +70,7 @@ def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int
     from mavsurv.link.vehicle_link import VehicleLink
 
     return VehicleLink.connect(
-        addr, timeout_s=timeout_s, params=link_params(timeout_s, retries),
+        addr, timeout_s=timeout_s, params=link_params(timeout_s, retries), signing_key=signing_key_from_context(),
         target_sysid=opts.get("target_sysid"), target_compid=opts.get("target_compid"),
         discover_s=0.0 if opts.get("target_sysid") is not None else DISCOVER_S, status=say(quiet),
     )

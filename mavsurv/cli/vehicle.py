@@ -16,7 +16,18 @@ from click.core import ParameterSource
 
 from mavsurv.cli import main
 from mavsurv.cli.check import offline_preflight, pop_preflight, preflight, preflight_flags
-from mavsurv.cli.common import SEED, FiniteFloat, OutputDir, OutputFile, Progress, echo_json, echo_notes, plural
+from mavsurv.cli.common import (
+    SEED,
+    FiniteFloat,
+    OutputDir,
+    OutputFile,
+    Progress,
+    echo_json,
+    echo_notes,
+    plural,
+    signing_key_from_context,
+    signing_options,
+)
 from mavsurv.cli.files import BUILDER_KEYS, MISSION_SUFFIXES, builder_flags, options_from_flags
 from mavsurv.cli.link_options import address, address_options, link_options, link_params, open_link
 from mavsurv.cli.plan import METHOD_NAMES
@@ -133,6 +144,8 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     if backend == "mavsdk":
         from mavsurv.link.mavsdk_backend import MavsdkLink
 
+        if signing_key_from_context() is not None:
+            raise click.UsageError("--backend mavsdk does not sign (MAVSDK-Python has no signing API); use pymavlink")
         link: Any = MavsdkLink.connect(addr, timeout_s=timeout_s, params=params)
     else:
         link = open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet)
@@ -165,7 +178,11 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         started = ""
         if start:
             preflight(link, planned, "start", pre)  # again: home or state may have changed meanwhile
-            link.start(arm_timeout_s=ready_timeout_s, status=lambda m: click.echo(f"mavsurv: {m}", err=True))
+            status = lambda m: click.echo(f"mavsurv: {m}", err=True)  # noqa: E731
+            if backend == "mavsdk":
+                link.start(arm_timeout_s=ready_timeout_s, status=status)
+            else:  # the vehicle must still hold what was uploaded (a mission lost meanwhile is refused)
+                link.start(arm_timeout_s=ready_timeout_s, status=status, expect_items=len(mission.items))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{fenced}{started}")
 
@@ -276,6 +293,7 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str |
 @_builder_options
 @preflight_flags
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
+@signing_options
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, objective: str | None, quiet: bool,
             **flags: Any) -> None:
@@ -312,7 +330,9 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
         echo_notes(mission)
     offline_preflight(mission, pre)  # the emulator's home is the mission's planned home
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
-    report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say)
+    key = signing_key_from_context()
+    report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
+                 emulator_options={"signing_key": key} if key is not None else None)
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []
     loops = None
     if lp is not None:

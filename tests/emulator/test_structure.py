@@ -19,8 +19,8 @@ from mavsurv.emulator.telemetry import (
 
 PKG = Path(mavsurv.emulator.__file__).parent
 ALLOWED_MAVSURV = {"mavsurv.mission.items", "mavsurv.mission.storage", "mavsurv.mission", "mavsurv.wire.dialect",
-                   "mavsurv.errors", "mavsurv.atomic"}
-PURE = ("dynamics", "protocol", "modes", "navigator", "execution", "commands", "faults")
+                   "mavsurv.wire.signing", "mavsurv.errors", "mavsurv.atomic"}
+PURE = ("dynamics", "protocol", "modes", "navigator", "execution", "commands", "faults", "radio", "fault_modes")
 
 
 def _imports(path: Path) -> set[str]:
