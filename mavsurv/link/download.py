@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 from mavsurv.errors import LinkTimeout
@@ -22,26 +23,27 @@ log = logging.getLogger(__name__)
 _TYPE_LABEL = {0: "mission", 1: "fence", 2: "rally", 255: "all"}
 
 
-def download_items(link: Any, mission_type: int, progress: Callable[[int, int], None] | None,
-                   phase: str = "download") -> list[MissionItem]:
-    """Download one plan type over ``link`` (a VehicleLink); ``phase`` names the step in messages."""
-    p = link.params
-    op = f"{_TYPE_LABEL[mission_type]} {phase}"
+def _exchange(link: Any, mission_type: int, op: str, send: Callable[[], None], wait_s: float,
+              want: frozenset[str], accept: Callable[[Any], bool], *, seq: int | None, silent: str) -> Any:
+    """Send, then wait for the answer ``accept`` takes, re-sending on the link's adaptive timer.
+
+    Messages of another mission type and accepting MISSION_ACKs are skipped; an error
+    MISSION_ACK is raised as the vehicle's refusal.  Giving up raises :class:`LinkTimeout`.
+    """
     rt = link._rtt
-    link._drain()
-    link._conn.mav.mission_request_list_send(**link._ids(), mission_type=mission_type)
+    send()
     last_send = time.monotonic()
-    first: float | None = last_send
+    first: float | None = last_send  # an RTT sample only from an answer to a first send
     attempt = 0
     rt.progress(last_send)
     while True:
-        msg = link._recv(last_send + rt.rto_s(p.timeout_s, attempt), frozenset({"MISSION_COUNT", "MISSION_ACK"}))
+        msg = link._recv(last_send + rt.rto_s(wait_s, attempt), want)
         now = time.monotonic()
         if msg is None:
-            if rt.given_up(now, p.timeout_s):
-                raise LinkTimeout(op, link.address, detail="no MISSION_COUNT" + link._why())
-            log.debug("%s: no MISSION_COUNT; re-sending the request", op)
-            link._conn.mav.mission_request_list_send(**link._ids(), mission_type=mission_type)
+            if rt.given_up(now, wait_s):
+                raise LinkTimeout(op, link.address, seq=seq, detail=silent + link._why())
+            log.debug("%s: no answer (%s); re-sending", op, "count" if seq is None else f"item {seq}")
+            send()
             last_send, first, attempt = now, None, attempt + 1
             rt.resends += 1
             continue
@@ -49,45 +51,45 @@ def download_items(link: Any, mission_type: int, progress: Callable[[int, int], 
             continue
         if msg.get_type() == "MISSION_ACK":
             if msg.type != MavMissionResult.MAV_MISSION_ACCEPTED:
-                raise link._rejected(msg.type, op)
+                raise link._rejected(msg.type, op, *(() if seq is None else (f"at item {seq}",)))
             continue
-        if first is not None:
-            rt.sample(now - first)
-        count = msg.count
-        break
+        if accept(msg):
+            if first is not None:
+                rt.sample(now - first)
+            return msg
+
+
+def _is_item(seq: int, msg: Any) -> bool:
+    return bool(msg.seq == seq)
+
+
+def download_items(link: Any, mission_type: int, progress: Callable[[int, int], None] | None,
+                   phase: str = "download") -> list[MissionItem]:
+    """Download one plan type over ``link`` (a VehicleLink); ``phase`` names the step in messages."""
+    p = link.params
+    op = f"{_TYPE_LABEL[mission_type]} {phase}"
+    ids = link._ids()
+    link._drain()
+    count_msg = _exchange(
+        link, mission_type, op,
+        lambda: link._conn.mav.mission_request_list_send(**ids, mission_type=mission_type),
+        p.timeout_s, frozenset({"MISSION_COUNT", "MISSION_ACK"}), lambda m: True,
+        seq=None, silent="no MISSION_COUNT",
+    )
+    count = count_msg.count
     items: list[MissionItem] = []
     want = frozenset({"MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK"})
     while len(items) < count:
         seq = len(items)
-        link._conn.mav.mission_request_int_send(**link._ids(), seq=seq, mission_type=mission_type)
-        last_send = time.monotonic()
-        first, attempt = last_send, 0
-        rt.progress(last_send)
-        while True:
-            msg = link._recv(last_send + rt.rto_s(p.item_timeout_s, attempt), want)
-            now = time.monotonic()
-            if msg is None:
-                if rt.given_up(now, p.item_timeout_s):
-                    raise LinkTimeout(op, link.address, seq=seq,
-                                      detail="the vehicle stopped answering" + link._why())
-                log.debug("%s: no item %d; re-requesting", op, seq)
-                link._conn.mav.mission_request_int_send(**link._ids(), seq=seq, mission_type=mission_type)
-                last_send, first, attempt = now, None, attempt + 1
-                rt.resends += 1
-                continue
-            if msg.mission_type != mission_type:
-                continue
-            if msg.get_type() == "MISSION_ACK":
-                if msg.type != MavMissionResult.MAV_MISSION_ACCEPTED:
-                    raise link._rejected(msg.type, op, f"at item {seq}")
-                continue
-            if msg.seq == seq:
-                if first is not None:
-                    rt.sample(now - first)
-                items.append(item_from_msg(msg))
-                if progress is not None:
-                    progress(len(items), count)
-                break
+        msg = _exchange(
+            link, mission_type, op,
+            partial(link._conn.mav.mission_request_int_send, **ids, seq=seq, mission_type=mission_type),
+            p.item_timeout_s, want, partial(_is_item, seq),
+            seq=seq, silent="the vehicle stopped answering",
+        )
+        items.append(item_from_msg(msg))
+        if progress is not None:
+            progress(len(items), count)
     link._conn.mav.mission_ack_send(
         **link._ids(), type=MavMissionResult.MAV_MISSION_ACCEPTED, mission_type=mission_type
     )
