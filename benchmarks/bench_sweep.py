@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     from distributed import Client, LocalCluster
 
     with LocalCluster(n_workers=args.workers, threads_per_worker=1, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
         client.gather([client.submit(_noop, i, pure=False) for i in range(20)])
         t0 = time.perf_counter()
         client.gather([client.submit(_noop, i, pure=False) for i in range(400)])

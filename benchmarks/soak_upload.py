@@ -19,7 +19,7 @@ mission is compared with the plan: a success whose stored mission differs is a
 (MissionRaw upload and download as the read-back) as the client, in the same run, as the anchor
 (``--no-mavsdk`` skips it).
 
-    python benchmarks/soak_upload.py [--uploads 1000] [--sik-uploads 100] [--items 100] [--json]
+    python benchmarks/soak_upload.py [--uploads 1000] [--sik-uploads 100] [--items 100] [--jobs N] [--json]
     python benchmarks/soak_upload.py --short      # the slice the test suite runs (50 uploads, 4 items)
 """
 
@@ -87,8 +87,11 @@ def _stored_ok(emu: Emulator, plan: Mission) -> bool:
 
 
 def soak(client: str, link: LinkProfile, uploads: int, n_items: int, seed: int, speedup: float = 50.0,
-         verify: bool = True) -> dict[str, Any]:
-    """Run ``uploads`` uploads with ``client`` ("mavsurv" or "mavsdk") over ``link``; the tallies."""
+         verify: bool = True, first: int = 0) -> dict[str, Any]:
+    """Run ``uploads`` uploads with ``client`` ("mavsurv" or "mavsdk") over ``link``; the tallies.
+
+    ``first`` numbers the uploads (``first + 1`` onwards), so shards send different missions.
+    """
     ok = failed = corrupt = 0
     messages: Counter[str] = Counter()
     times: list[float] = []
@@ -102,7 +105,7 @@ def soak(client: str, link: LinkProfile, uploads: int, n_items: int, seed: int, 
             conn = VehicleLink.connect(f"udpout:{emu.address}", timeout_s=30.0)
         with conn:
             for k in range(uploads):
-                plan = mission(n_items, k + 1)
+                plan = mission(n_items, first + k + 1)
                 t0 = time.perf_counter()
                 try:
                     res = conn.upload(plan, verify=verify)
@@ -122,10 +125,55 @@ def soak(client: str, link: LinkProfile, uploads: int, n_items: int, seed: int, 
     return {
         "client": client, "uploads": uploads, "items": n_items, "successes": ok, "clean_failures": failed,
         "silent_corruptions": corrupt, "final_ack_lost": acked_lost, "failure_messages": dict(messages),
-        "median_s": statistics.median(times) if times else math.nan,
-        "p95_s": sorted(times)[max(0, math.ceil(0.95 * len(times)) - 1)] if times else math.nan,
-        "link_counters": line, "emulator_parse_errors": parse_errors,
+        "times_s": times, "link_counters": line, "emulator_parse_errors": parse_errors,
     }
+
+
+def _add_counters(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
+    return {k: (_add_counters(a[k], b[k]) if isinstance(a[k], dict) else a[k] + b[k]) for k in a}
+
+
+def merge(parts: list[dict[str, Any]]) -> dict[str, Any]:
+    """One tally from the tallies of several shards (sums; median and p95 over all upload times)."""
+    out = dict(parts[0])
+    for key in ("uploads", "successes", "clean_failures", "silent_corruptions", "final_ack_lost",
+                "emulator_parse_errors"):
+        out[key] = sum(p[key] for p in parts)
+    messages: Counter[str] = Counter()
+    for p in parts:
+        messages.update(p["failure_messages"])
+    out["failure_messages"] = dict(messages)
+    out["times_s"] = [t for p in parts for t in p["times_s"]]
+    out["link_counters"] = parts[0]["link_counters"]
+    for p in parts[1:]:
+        out["link_counters"] = _add_counters(out["link_counters"], p["link_counters"])
+    times = sorted(out["times_s"])
+    out["median_s"] = statistics.median(times) if times else math.nan
+    out["p95_s"] = times[max(0, math.ceil(0.95 * len(times)) - 1)] if times else math.nan
+    out["shards"] = len(parts)
+    return out
+
+
+def soak_sharded(client: str, link: LinkProfile, uploads: int, n_items: int, seed: int, speedup: float,
+                 verify: bool, jobs: int) -> dict[str, Any]:
+    """:func:`soak` split over ``jobs`` processes, each with its own emulator and link seed.
+
+    The uploads wait on the vehicle's timers far more than they compute (a lossy session
+    uses ~16 % of a core), so several sessions at once shorten the soak without changing
+    what one session sees; the CPU they share only makes each link slower.
+    """
+    jobs = max(1, min(jobs, uploads))
+    if jobs == 1:
+        return merge([soak(client, link, uploads, n_items, seed, speedup, verify)])
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    sizes = [uploads // jobs + (i < uploads % jobs) for i in range(jobs)]
+    starts = [sum(sizes[:i]) for i in range(jobs)]
+    with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futs = [pool.submit(soak, client, link, n, n_items, seed * 1000 + i, speedup, verify, first)
+                for i, (n, first) in enumerate(zip(sizes, starts, strict=True))]
+        return merge([f.result() for f in futs])
 
 
 def _shape(message: str) -> str:
@@ -146,6 +194,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-mavsdk", action="store_true")
     ap.add_argument("--mavsdk-share", type=float, default=1.0,
                     help="MAVSDK runs this share of each scenario's uploads (time box).")
+    ap.add_argument("--jobs", type=int, default=1,
+                    help="Concurrent sessions (processes, each with its own emulator) for the lossy and "
+                         "burst scenarios; sik-clean, which is timed, always runs alone.")
+    ap.add_argument("--mavsdk-jobs", type=int, default=None,
+                    help="Concurrent MAVSDK sessions (default: --jobs); its lossy uploads take ~3x longer.")
     ap.add_argument("--short", action="store_true", help="The test-suite slice: 50 lossy uploads of 4 items.")
     ap.add_argument("--json", action="store_true", help="Print one JSON object.")
     a = ap.parse_args(argv)
@@ -166,7 +219,8 @@ def main(argv: list[str] | None = None) -> int:
         for client in clients:
             t0 = time.perf_counter()
             runs = n if client == "mavsurv" else max(1, round(n * a.mavsdk_share))
-            r = soak(client, link, runs, a.items, a.seed, speedup, verify)
+            jobs = a.jobs if client == "mavsurv" or a.mavsdk_jobs is None else a.mavsdk_jobs
+            r = soak_sharded(client, link, runs, a.items, a.seed, speedup, verify, jobs if verify else 1)
             r["verify"] = verify
             r["wall_s"] = round(time.perf_counter() - t0, 1)
             if name.startswith("sik"):
@@ -176,6 +230,8 @@ def main(argv: list[str] | None = None) -> int:
             if not a.json:
                 _print(f"{name}/{client}", r)
     if a.json:
+        for r in report["scenarios"].values():
+            r.pop("times_s")
         print(json.dumps(report, indent=1, default=str))
     return 0
 
@@ -185,7 +241,7 @@ def _print(label: str, r: dict[str, Any]) -> None:
     print(f"{label}: {r['successes']}/{n} successes ({100 * r['successes'] / n:.1f} %), "
           f"{r['clean_failures']} clean failures, {r['silent_corruptions']} silent corruptions, "
           f"final ACK lost {r['final_ack_lost']}; median {r['median_s']:.3f} s, p95 {r['p95_s']:.3f} s, "
-          f"wall {r['wall_s']} s")
+          f"wall {r['wall_s']} s ({r['shards']} concurrent session(s))")
     if "floor_s" in r:
         ratio = r["median_over_floor"]
         print(f"  floor {r['floor_s']:.3f} s, median/floor " + (f"{ratio:.2f}" if ratio is not None else "n/a"))

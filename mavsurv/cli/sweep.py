@@ -17,7 +17,8 @@ from mavsurv.cli import main
 from mavsurv.cli.common import echo_json
 from mavsurv.errors import InputError
 
-_ADDRESS_RE = re.compile(r"^(tcp|tls|ws|wss|ucx)://[^\s/:]+:\d{1,5}$")
+#: scheme://HOST:PORT, an IPv6 host in brackets as Dask writes it (tcp://[::1]:8786)
+_ADDRESS_RE = re.compile(r"^(tcp|tls|ws|wss|ucx)://(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+):(\d{1,5})$")
 
 
 def _names(values: tuple[str, ...]) -> list[str] | None:
@@ -30,8 +31,12 @@ def _names(values: tuple[str, ...]) -> list[str] | None:
 def _check_address(scheduler: str | None, workers: int | None) -> None:
     if scheduler is None:
         return
-    if not _ADDRESS_RE.match(scheduler):
-        raise InputError(f"--scheduler {scheduler}: not a Dask scheduler address such as tcp://HOST:PORT")
+    m = _ADDRESS_RE.match(scheduler)
+    if not m:
+        raise InputError(f"--scheduler {scheduler}: not a Dask scheduler address such as tcp://HOST:PORT "
+                         "(an IPv6 host in brackets: tcp://[::1]:8786)")
+    if not 1 <= int(m.group(3)) <= 65535:
+        raise InputError(f"--scheduler {scheduler}: port {int(m.group(3))} is not in 1-65535")
     if workers is not None:
         raise InputError("--workers sizes the local cluster; a cluster given by --scheduler has its own workers")
 
@@ -77,7 +82,7 @@ class _Bar:
 @click.option("--out", "out_dir", default="sweep-results", show_default=True, type=click.Path(),
               help="Directory for results.parquet, results.csv, summary.md and plots.")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="A running Dask scheduler, tcp://HOST:PORT (default: a local cluster).")
+              help="A running Dask scheduler, tcp://HOST:PORT or tcp://[IPv6]:PORT (default: a local cluster).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Worker processes of the local cluster (default: one per core).")
 @click.option("--resume", is_flag=True, help="Keep results already in --out and run only the missing jobs.")

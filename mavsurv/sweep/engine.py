@@ -313,7 +313,7 @@ def _client(scheduler: str | None, n_workers: int, given: Any, fast_close: threa
             # ignored (the disposition survives exec), so only this process handles it and stops them.
             with _sigint_ignored():
                 cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR)
+                                       dashboard_address=None, silence_logs=logging.CRITICAL)
             client = Client(cluster)
         else:
             client = connect(scheduler)

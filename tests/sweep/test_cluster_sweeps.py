@@ -115,23 +115,27 @@ def test_ctrl_c_keeps_what_finished_a_kill_loses_only_the_batches_in_flight_and_
 @pytest.fixture()
 def dask_cluster(tmp_path: Path):
     """A real `dask scheduler` and two `dask worker` processes on loopback (ephemeral port)."""
+    yield from _external_cluster(tmp_path, "127.0.0.1", 2)
+
+
+def _external_cluster(tmp_path: Path, host: str, n_workers: int):
     dask = shutil.which("dask")
     if dask is None:
         pytest.fail("the `dask` command is not installed (dask[distributed] is in the [test] extra)")
     sched_file = tmp_path / "scheduler.json"
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+    procs = [subprocess.Popen([dask, "scheduler", "--host", host, "--port", "0", "--no-dashboard",
                                "--scheduler-file", str(sched_file)], env=cli_env(), cwd=ROOT,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
         _wait_for(lambda: sched_file.exists() and sched_file.stat().st_size > 0, 60, "the scheduler file")
         address = json.loads(sched_file.read_text())["address"]
         procs += [subprocess.Popen([dask, "worker", "--scheduler-file", str(sched_file), "--nthreads", "1",
-                                    "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"], env=cli_env(), cwd=ROOT,
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for _ in range(2)]
+                                    "--no-nanny", "--no-dashboard", "--host", host], env=cli_env(), cwd=ROOT,
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for _ in range(n_workers)]
         from distributed import Client
 
         with Client(address, timeout="30s") as c:
-            c.wait_for_workers(2, timeout=90)
+            c.wait_for_workers(n_workers, timeout=90)
         yield address
     finally:
         for p in reversed(procs):
@@ -166,6 +170,18 @@ def test_sweep_and_tune_on_an_external_scheduler(dask_cluster: str, tmp_path: Pa
     assert a == b and a["evaluations"] == 4 and a["converged"] is False
 
 
+def test_a_scheduler_on_ipv6_loopback(tmp_path: Path) -> None:
+    # dask wants the brackets on --host too
+    for address in _external_cluster(tmp_path, "[::1]", 1):
+        assert address.startswith("tcp://[::1]:")
+        out = tmp_path / "v6"
+        proc = run_cli("sweep", PAPER, "--methods", "exact", "--seeds", "2", "--scheduler", address,
+                       "--out", str(out), "-q")
+        assert proc.returncode == 0, proc.stderr
+        assert "2 jobs, 0 already done, 2 run, 0 failed, on 1 worker(s)" in proc.stdout
+        assert len(pd.read_parquet(out / "results.parquet")) == 2
+
+
 def test_inputs_are_checked_before_any_work(tmp_path: Path) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("")
@@ -174,6 +190,8 @@ def test_inputs_are_checked_before_any_work(tmp_path: Path) -> None:
         (("sweep", PAPER, "--methods", "greedy"), "--methods: 'greedy' not offered"),
         (("sweep", PAPER, "--out", str(blocker / "sub")), "not writable"),
         (("sweep", PAPER, "--scheduler", "127.0.0.1"), "not a Dask scheduler address"),
+        (("sweep", PAPER, "--scheduler", "tcp://::1:8786"), "an IPv6 host in brackets"),
+        (("sweep", PAPER, "--scheduler", "tcp://[::1]:99999"), "port 99999 is not in 1-65535"),
         (("sweep", PAPER, "--seeds", "2", "--seed-list", "1"), "not both"),
     ]
     for args, msg in cases:

@@ -84,20 +84,42 @@ def test_a_failing_job_is_a_row_with_its_error(too_big_map: Path) -> None:
     assert math.isnan(rows[0]["value"]) and rows[1]["error"] == "" and rows[1]["value"] == 42.0
 
 
+def _row(group: str, wall_s: float) -> dict[str, object]:
+    return {"map_sha256": group, "objective": "route", "method": "improved", "wall_s": wall_s}
+
+
 def test_batches_follow_measured_cost() -> None:
     jobs = [Job(map_path="m", map_name="m", map_sha256=f"h{g}", objective="route", method="improved", seed=s)
             for g in range(2) for s in range(400)]
     b = Batcher(jobs, 2, target_s=0.5)
     assert [len(b.next_batch()) for _ in range(2)] == [1, 1]  # one probe per group
-    b.observe([{"map_sha256": "h0", "objective": "route", "method": "improved", "wall_s": 0.002}])
-    assert len(b.next_batch()) == 200  # 0.5 s / 2 ms = 250 jobs, capped by the tail share ceil(798 / 4)
-    b.observe([{"map_sha256": "h1", "objective": "route", "method": "improved", "wall_s": 0.25}])
-    # group h0 first (grid order): the tail share ceil(598 / 4), then its last 49; then slow h1: 0.5 s / 0.25 s
-    assert [len(b.next_batch()) for _ in range(3)] == [150, 49, 2]
-    sizes = []
+    b.observe([_row("h0", 0.002)])
+    # h1 unknown counts at h0's cost: 798 x 2 ms left, a batch takes a quarter (2 workers x 2): 0.399 s
+    first = b.next_batch()
+    assert len(first) == 199 and {j.map_sha256 for j in first} == {"h0"}
+    b.observe([_row("h1", 0.25)])
+    # now h1 has by far the most compute left (399 x 0.25 s), so it goes first: 0.5 s / 0.25 s
+    batch = b.next_batch()
+    assert len(batch) == 2 and batch[0].map_sha256 == "h1"
+    seen = first + batch
+    groups = []
     while batch := b.next_batch():
-        sizes.append(len(batch))
-    assert set(sizes) <= {1, 2} and sum(sizes) + 1 + 1 + 200 + 150 + 49 + 2 == 800 and b.remaining == 0
+        seen += batch
+        groups.append(batch[0].map_sha256)
+    assert len(seen) + 2 == 800 and len(set(seen)) == len(seen) and b.remaining == 0
+    assert groups.index("h0") > 100  # cheap h0 waits for the tail
+
+
+def test_a_slow_first_job_does_not_set_the_batch_size() -> None:
+    jobs = [Job(map_path="m", map_name="m", map_sha256="h0", objective="route", method="improved", seed=s)
+            for s in range(1000)]
+    b = Batcher(jobs, 1, target_s=0.5)
+    assert len(b.next_batch()) == 1
+    b.observe([_row("h0", 0.05)])  # the probe paid the map's parsing: 50 ms
+    assert len(b.next_batch()) == 10  # 0.5 s / 50 ms
+    b.observe([_row("h0", 0.005)] * 10)  # the real cost: 5 ms a job
+    assert b.job_seconds(("h0", "route", "improved")) == pytest.approx(0.005, rel=1e-12)  # a mean of floats
+    assert len(b.next_batch()) == 100
 
 
 def test_store_keeps_rows_through_a_torn_journal(tmp_path: Path) -> None:
