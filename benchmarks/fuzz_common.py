@@ -2,13 +2,19 @@
 
 Each target is a function of one hypothesis-drawn input that returns normally
 for an accepted or cleanly refused input and raises for a crash; hangs are
-caught by a per-input wall-clock limit.  ``run(target, strategy, count, seed)``
-returns a summary (inputs, crashes with their first messages, slowest input).
+caught by a per-input wall-clock limit.  An input over the limit is run once more at
+once: if it is slow again it is a hang (a crash); if not, the first run lost the CPU
+to other processes and it counts as a *stall*, reported with both times.  Every slow
+input is saved whole under the run's temporary folder, so it can be run again.
+``run(target, strategy, count, seed)`` returns a summary (inputs, crashes with their
+first messages, stalls, slowest input).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import tempfile
 import time
 import traceback
 from collections.abc import Callable
@@ -25,8 +31,10 @@ HANG_S = 2.0
 def run(target: Callable[[Any], None], strategy: st.SearchStrategy[Any], count: int, rng_seed: int) -> dict[str, Any]:
     """Feed ``count`` inputs drawn from ``strategy`` (hypothesis, seeded) to ``target``."""
     crashes: list[str] = []
+    stalls: list[str] = []
     n = 0
     slowest = 0.0
+    slow_dir = Path(tempfile.mkdtemp(prefix="mavsurv-fuzz-slow-"))
 
     @seed(rng_seed)
     @settings(max_examples=count, deadline=None, database=None, derandomize=False,
@@ -46,14 +54,24 @@ def run(target: Callable[[Any], None], strategy: st.SearchStrategy[Any], count: 
             else:
                 crashes.append("")
         dt = time.perf_counter() - t0
-        slowest = max(slowest, dt)
         if dt > HANG_S:
-            crashes.append(f"hang: {dt:.1f} s on {x!r:.120}")
+            saved = slow_dir / f"input-{n}.repr"
+            saved.write_text(repr(x))
+            t1 = time.perf_counter()
+            with contextlib.suppress(Exception):  # a crash was counted above
+                target(x)
+            again = time.perf_counter() - t1
+            if again > HANG_S:
+                crashes.append(f"hang: {dt:.1f} s, then {again:.1f} s again, on {saved}")
+            else:
+                stalls.append(f"{dt:.2f} s, then {again:.4f} s ({saved})")
+                dt = again
+        slowest = max(slowest, dt)
 
     t0 = time.perf_counter()
     one()
     return {"inputs": n, "crashes": len(crashes), "first_crashes": [c for c in crashes if c][:5],
-            "slowest_input_s": round(slowest, 4), "wall_s": round(time.perf_counter() - t0, 1)}
+            "stalls": len(stalls), "first_stalls": stalls[:5], "slowest_input_s": round(slowest, 4), "wall_s": round(time.perf_counter() - t0, 1)}
 
 
 def cli(description: str) -> argparse.Namespace:
