@@ -1,6 +1,7 @@
 """Soak test of mission uploads over bad links: successes, clean failures, silent corruptions.
 
-Scenarios (each a fresh emulator, PX4 flavour, in this process, loopback UDP):
+Scenarios (each a fresh emulator, PX4 flavour, loopback UDP; in this process, or with ``--jobs N``
+in N processes at once, each with its own emulator, link seed and share of the uploads):
 
 * ``lossy``: ``--uploads`` uploads (1,000 by default) of a ``--items``-item mission
   (100) at 20 % loss each way with 5 % duplication and 5 % reordering;
