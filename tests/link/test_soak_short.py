@@ -26,3 +26,17 @@ def test_short_soak_has_no_silent_corruption_and_almost_no_failures():
     line = r["link_counters"]
     assert line["in"]["dropped"] > 0 and line["out"]["dropped"] > 0  # the faults really were there
     assert line["in"]["duplicated"] + line["out"]["duplicated"] > 0
+
+
+@pytest.mark.timeout(120)
+def test_soak_shards_over_processes_add_up():
+    args = ["--uploads", "6", "--items", "4", "--jobs", "2", "--no-mavsdk", "--sik-uploads", "0", "--sik-clean", "0",
+            "--json"]
+    p = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "soak_upload.py"), *args],
+                       capture_output=True, text=True, timeout=110, cwd=ROOT)
+    assert p.returncode == 0, p.stderr
+    r = json.loads(p.stdout)["scenarios"]["lossy/mavsurv"]
+    assert r["shards"] == 2 and r["uploads"] == 6
+    assert r["successes"] + r["clean_failures"] == 6 and r["silent_corruptions"] == 0
+    sent = r["link_counters"]["in"]
+    assert sent["dropped"] > 0 and all(isinstance(v, int) for v in sent.values())
