@@ -8,7 +8,7 @@ group's measured job time to take about ``target_s`` of compute (0.5 s by defaul
 about 1 % overhead, and a kill or Ctrl-C loses at most that much per worker).
 
 - A group's first batch is a single job that measures it.  That job also pays the
-  worker's one-off costs for the group (parsing the map, building its model: 2-30
+  worker's one-off costs for the group (parsing the map, building its model: 2.5-12
   times a later job on the paper map), so once a batch of several jobs has come back,
   only such batches set the estimate.
 - Then the group with the most compute left goes first: long jobs early, cheap ones
