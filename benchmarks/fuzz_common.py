@@ -71,7 +71,17 @@ def run(target: Callable[[Any], None], strategy: st.SearchStrategy[Any], count: 
     t0 = time.perf_counter()
     one()
     return {"inputs": n, "crashes": len(crashes), "first_crashes": [c for c in crashes if c][:5],
-            "stalls": len(stalls), "first_stalls": stalls[:5], "slowest_input_s": round(slowest, 4), "wall_s": round(time.perf_counter() - t0, 1)}
+            "stalls": len(stalls), "first_stalls": stalls[:5], "slowest_input_s": round(slowest, 4),
+            "wall_s": round(time.perf_counter() - t0, 1)}
+
+
+def mutate_frame(frame: bytes, edits: list[tuple[int, int]], cut: int) -> bytes:
+    """``frame`` with bytes replaced (``edits``: position modulo the length, new value), then
+    ``cut`` bytes cut off its end (at least one byte is kept)."""
+    b = bytearray(frame)
+    for i, v in edits:
+        b[i % len(b)] = v
+    return bytes(b[: max(1, len(b) - cut)])
 
 
 def cli(description: str) -> argparse.Namespace:

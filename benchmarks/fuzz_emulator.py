@@ -19,7 +19,7 @@ from typing import Any
 from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).parent))
-from fuzz_common import cli, run
+from fuzz_common import cli, mutate_frame, run
 
 from mavsurv.emulator import Emulator
 from mavsurv.emulator.hardened import HardenedDispatcher
@@ -56,16 +56,9 @@ VALID = [
 ]
 
 
-def _mutate(frame: bytes, edits: list[tuple[int, int]], cut: int) -> bytes:
-    b = bytearray(frame)
-    for i, v in edits:
-        b[i % len(b)] = v
-    return bytes(b[: max(1, len(b) - cut)])
-
-
 STRATEGY = st.one_of(
     st.binary(max_size=300).map(lambda b: [b]),
-    st.builds(lambda f, e, c: [_mutate(f, e, c)], st.sampled_from(VALID),
+    st.builds(lambda f, e, c: [mutate_frame(f, e, c)], st.sampled_from(VALID),
               st.lists(st.tuples(st.integers(0, 300), st.integers(0, 255)), max_size=4), st.integers(0, 8)),
     st.permutations(VALID[:5]),
     st.lists(st.sampled_from(VALID), min_size=1, max_size=6).map(lambda fs: [b"".join(fs)]),

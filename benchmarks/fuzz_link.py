@@ -20,7 +20,7 @@ from typing import Any
 from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).parent))
-from fuzz_common import cli, run
+from fuzz_common import cli, mutate_frame, run
 
 from mavsurv.errors import MavsurvError
 from mavsurv.link.records import LinkParams, item_from_msg
@@ -52,16 +52,9 @@ VALID = [
 ]
 
 
-def _mutate(frame: bytes, edits: list[tuple[int, int]], cut: int) -> bytes:
-    b = bytearray(frame)
-    for i, v in edits:
-        b[i % len(b)] = v
-    return bytes(b[: max(1, len(b) - cut)])
-
-
 STRATEGY = st.one_of(
     st.binary(max_size=280),
-    st.builds(_mutate, st.sampled_from(VALID), st.lists(st.tuples(st.integers(0, 300), st.integers(0, 255)),
+    st.builds(mutate_frame, st.sampled_from(VALID), st.lists(st.tuples(st.integers(0, 300), st.integers(0, 255)),
                                                        max_size=4), st.integers(0, 8)),
     st.lists(st.sampled_from(VALID), min_size=1, max_size=5).map(b"".join),
 )
