@@ -246,6 +246,21 @@ class CommandLink(MessagePump):
             return None
         return self._param_decode(msg.param_value, msg.param_type), int(msg.param_type)
 
+    def require_param(self, name: str) -> tuple[float, int]:
+        """:meth:`get_param` of a parameter that must exist.
+
+        Raises:
+            InputError: a malformed name.
+            LinkTimeout: no PARAM_VALUE (the vehicle has no such parameter).
+        """
+        if not 1 <= len(name) <= 16 or not name.isascii():
+            raise InputError(f"parameter name {name!r} not understood (1-16 ASCII characters)")
+        got = self.get_param(name)
+        if got is None:
+            raise LinkTimeout(f"parameter {name}", self.address,
+                              detail=f"no PARAM_VALUE: the vehicle has no parameter {name}")
+        return got
+
     def set_param(self, name: str, value: float) -> float:
         """Set a parameter (PARAM_SET) and check the PARAM_VALUE the vehicle answers with.
 
@@ -260,13 +275,7 @@ class CommandLink(MessagePump):
             LinkTimeout: no PARAM_VALUE (the vehicle has no such parameter).
             VerifyError: the vehicle reports another value than the one set.
         """
-        if not 1 <= len(name) <= 16 or not name.isascii():
-            raise InputError(f"--set-param {name}: a parameter name has 1-16 ASCII characters")
-        current = self.get_param(name)
-        if current is None:
-            raise LinkTimeout(f"parameter {name}", self.address,
-                              detail=f"no PARAM_VALUE: the vehicle has no parameter {name}")
-        ptype = current[1]
+        ptype = self.require_param(name)[1]
         if ptype != _PARAM_REAL32 and value != int(value):
             raise InputError(f"--set-param {name}={value:g}: {name} is an integer parameter")
         wire = self._param_encode(value, ptype)

@@ -192,18 +192,12 @@ def status(link: CommandLink, *, timeout_s: float = 3.0) -> VehicleStatus:
 
 # -- parameters ------------------------------------------------------------------------
 def get_param(link: CommandLink, name: str) -> float:
-    """Read one parameter as the vehicle reports it (:meth:`CommandLink.get_param`, typed).
+    """Read one parameter as the vehicle reports it (:meth:`CommandLink.require_param`, typed).
 
     Raises:
         LinkTimeout: the vehicle sent no PARAM_VALUE for it (it has no such parameter).
     """
-    if not 1 <= len(name) <= 16 or not name.isascii():
-        raise InputError(f"parameter name {name!r} not understood (1-16 ASCII characters)")
-    got = link.get_param(name)
-    if got is None:
-        raise LinkTimeout(f"parameter {name}", link.address,
-                          detail=f"no PARAM_VALUE: the vehicle has no parameter {name}")
-    return got[0]
+    return link.require_param(name)[0]
 
 
 def set_param(link: CommandLink, name: str, value: float) -> float:
