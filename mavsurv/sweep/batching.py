@@ -30,7 +30,7 @@ _TAIL_SHARE = 2.0  # a tail batch takes at most 1 / (2 x workers) of the compute
 
 
 class Batcher:
-    """Hands out batches of jobs in grid order, sized by the measured cost of their group.
+    """Hands out batches of jobs of one group each, sized and ordered by the group's measured cost.
 
     Args:
         jobs: the jobs to run.
@@ -100,9 +100,9 @@ class Batcher:
 
     def observe(self, rows: Sequence[dict[str, Any]]) -> None:
         """Learn job costs from the finished rows of one batch (their ``wall_s``)."""
+        tables = (self._cost, self._bulk) if len(rows) > 1 else (self._cost,)
         for r in rows:
             group = (r["map_sha256"], r["objective"], r["method"])
-            for table, counts in ((self._cost, True), (self._bulk, len(rows) > 1)):
-                if counts:
-                    s, n = table.get(group, (0.0, 0))
-                    table[group] = (s + float(r["wall_s"]), n + 1)
+            for table in tables:
+                s, n = table.get(group, (0.0, 0))
+                table[group] = (s + float(r["wall_s"]), n + 1)
