@@ -179,13 +179,31 @@ document.querySelectorAll('[data-kind="item"]').forEach(el=>{
 _ORDER = ("area", "grid", "fence", "no-fly", "leg", "item", "target")
 
 
-def render_html(scene: Scene, tiles: str | None = None) -> str:
+@dataclass(frozen=True, slots=True)
+class LiveParts:
+    """What the live page (:mod:`mavsurv.view.live_page`) adds: SVG layers, side panel, script."""
+
+    svg: str
+    aside: str
+    script: str
+    style: str
+
+
+#: An empty scene's projection: zoom 18 (about 0.6 m a pixel at 45°), placed by the page's script.
+_AUTO = Projection(zoom=18, x0=0.0, y0=0.0, width=1000.0, height=800.0, lat_deg=0.0)
+
+
+def render_html(scene: Scene, tiles: str | None = None, live: LiveParts | None = None) -> str:
     """The page.  ``tiles``: an XYZ URL template (``https://host/{z}/{x}/{y}.png``) drawn underneath.
 
+    ``live``: the live page's parts; an empty scene is then placed around the first vehicle heard.
+
     Raises:
-        ValueError: ``tiles`` is not a usable template.
+        ValueError: ``tiles`` is not a usable template, or the scene is empty without ``live``.
     """
-    proj = Projection.fit(scene)
+    if not scene.shapes and live is None:
+        raise ValueError("an empty scene has nothing to draw")
+    proj = Projection.fit(scene) if scene.shapes else _AUTO
     img_src = "data:"
     under: list[str] = []
     if tiles is not None:
@@ -199,6 +217,9 @@ def render_html(scene: Scene, tiles: str | None = None) -> str:
         body.append("</g>")
     counts = {k: len(scene.of_kind(k)) for k in _ORDER}
     csp = f"default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-inline'; img-src {img_src}"
+    if live is not None:
+        csp += "; connect-src 'self'"
+    auto = ' data-auto="1"' if not scene.shapes else ""
     listed = "".join(f'<li {_attrs(s, {"class": "item"})} tabindex="0">'
                      f'{html.escape(s.name or "")}</li>' for s in scene.shapes if s.geometry == "listed")
     legend = "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in counts.items() if v and k != "grid")
@@ -207,16 +228,18 @@ def render_html(scene: Scene, tiles: str | None = None) -> str:
 <html lang="en"><head><meta charset="utf-8">
 <meta http-equiv="Content-Security-Policy" content="{csp}">
 <meta name="viewport" content="width=device-width,initial-scale=1">
-<title>mavsurv: {title}</title><link rel="icon" href="data:,"><style>{_STYLE}</style></head>
+<title>mavsurv: {title}</title><link rel="icon" href="data:,">
+<style>{_STYLE}{live.style if live else ""}</style></head>
 <body><div id="map"><svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {proj.width:.0f} {proj.height:.0f}"
- data-zoom="{proj.zoom}">
+ data-zoom="{proj.zoom}" data-x0="{proj.x0:.3f}" data-y0="{proj.y0:.3f}"{auto}>
 <defs><marker id="arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" markerHeight="5" orient="auto">
 <path d="M0,0L10,5L0,10z" fill="#1565c0"/></marker></defs>
 <g data-layer="tiles">{"".join(under)}</g>
 {chr(10).join(body)}
+{live.svg if live else ""}
 </svg></div>
-<aside><h2>{title}</h2><table>{legend}</table><p>Hover a target for its planned time lag;
+<aside><h2>{title}</h2>{live.aside if live else ""}<table>{legend}</table><p>Hover a target for its planned time lag;
 click a mission item for its fields.</p><div id="fields"></div>
 <h3>Items without a position</h3><ol id="listed">{listed}</ol></aside><div id="tip"></div>
-<script>{_SCRIPT}</script></body></html>
+<script>{_SCRIPT}</script>{f"<script>{live.script}</script>" if live else ""}</body></html>
 """

@@ -1,0 +1,133 @@
+"""``mavsurv watch``: a live map page of every vehicle on a link, with each target's time since its last pass."""
+
+from __future__ import annotations
+
+import secrets
+import threading
+import time
+from typing import Any
+
+import click
+
+from mavsurv.cli import main
+from mavsurv.cli.link_options import address, address_options
+
+
+def _http(text: str) -> tuple[str, int]:
+    host, sep, port = text.strip().rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise click.UsageError(f"--http {text!r} not understood (HOST:PORT, e.g. 127.0.0.1:8765)")
+    return host, int(port)
+
+
+def _scene_and_targets(grid: str | None, plan: str | None) -> tuple[Any, tuple[Any, ...], float]:
+    """The drawing, the watched targets and the pass radius for ``--grid``/``--plan`` (or neither)."""
+    from mavsurv.mission.builder import MissionOptions
+    from mavsurv.planning.route import Route
+    from mavsurv.survey.survey_map import SurveyMap
+    from mavsurv.view.scene import Scene, scene_from_map, scene_from_route
+    from mavsurv.view.tracker import WatchedTarget
+
+    if plan is not None:
+        route = Route.read(plan)
+        m, scene = route.survey_map, scene_from_route(route)
+        lags = (route.extra or {}).get("time_lags_s") or {}
+    elif grid is not None:
+        m = SurveyMap.from_yaml(grid)
+        scene, lags = scene_from_map(m), {}
+    else:
+        return Scene(title="live", shapes=()), (), 5.0
+    targets = tuple(WatchedTarget(name=t.name, lat_deg=lat, lon_deg=lon, weight=t.weight,
+                                  planned_lag_s=float(lags[t.name]) if t.name in lags else None)
+                    for t in m.targets for lat, lon in [m.grid.cell_to_latlon(t.cell)])
+    radius_m = MissionOptions().acceptance_radius_m or m.grid.cell_size_m / 4
+    return scene, targets, radius_m
+
+
+def _controller(opts: dict[str, Any]) -> Any:
+    """Pause, resume, RTL and goto-item through the same functions as the CLI commands."""
+    from mavsurv.cli.link_options import open_link
+    from mavsurv.link import vehicle_commands as vc
+
+    def run(action: str, sysid: int, seq: int) -> str:
+        o = {**opts, "target_sysid": sysid, "target_compid": None}
+        with open_link(address(o), o, timeout_s=5.0, retries=3, quiet=True) as link:
+            if action == "pause":
+                vc.pause(link)
+            elif action == "resume":
+                vc.resume(link)
+            elif action == "rtl":
+                vc.rtl(link)
+            else:
+                return f"vehicle {sysid}: current item now {vc.goto_item(link, seq)}"
+        return f"vehicle {sysid}: {action} accepted"
+
+    return run
+
+
+@main.command("watch", short_help="Serve a live map page of the vehicles on a link.")
+@address_options
+@click.option("--grid", "grid", metavar="MAP", type=click.Path(dir_okay=False), help="Draw this map.yaml.")
+@click.option("--plan", "plan", metavar="ROUTE_JSON", type=click.Path(dir_okay=False),
+              help="Draw this plan (route.json) and show each target's wait against its planned time lag.")
+@click.option("--fleet", "fleet", metavar="FLEET_JSON", type=click.Path(dir_okay=False),
+              help="A fleet plan (not supported yet).")
+@click.option("--http", "http", default="127.0.0.1:8765", show_default=True, metavar="HOST:PORT",
+              help="Where the page is served (port 0: a free one).")
+@click.option("--allow-remote", is_flag=True, help="Allow a non-loopback --http address; a token is then "
+                                                   "printed and required on every request.")
+@click.option("--control", is_flag=True, help="Show pause, resume, RTL and goto-item buttons (each asks for "
+                                              "confirmation). Without it the page never commands a vehicle.")
+@click.option("--rate-hz", default=10.0, show_default=True, type=click.FloatRange(0.5, 50),
+              help="Snapshots pushed to the page per second.")
+@click.option("-q", "--quiet", is_flag=True, help="Only the address line.")
+def watch_cmd(grid: str | None, plan: str | None, fleet: str | None, http: str, allow_remote: bool, control: bool,
+              rate_hz: float, quiet: bool, **opts: Any) -> None:
+    """Listen to every vehicle on the link and serve a live page: positions, trails, modes, battery, GPS,
+    and per target the time since it was last passed (amber from 80 % of its planned time lag, red when
+    overdue).  A vehicle silent for 5 s is shown lost.  Stops with Ctrl-C.
+    """
+    from mavsurv.errors import InputError
+    from mavsurv.link.monitor import Monitor
+    from mavsurv.view.html import render_html
+    from mavsurv.view.live import LiveServer, check_bind, serve
+    from mavsurv.view.live_page import live_parts
+    from mavsurv.view.tracker import Tracker
+
+    if fleet is not None:
+        raise InputError(f"--fleet {fleet}: fleets are not planned yet; watch one plan with --plan")
+    if grid is not None and plan is not None:
+        raise click.UsageError("--grid and --plan: give one")
+    host, port = _http(http)
+    check_bind(host, allow_remote)
+    addr = address(opts)
+    scene, targets, radius_m = _scene_and_targets(grid, plan)
+    page = render_html(scene, live=live_parts(control=control))
+    lock = threading.Lock()
+    tracker = Tracker(targets, time.monotonic(), pass_radius_m=radius_m)
+    only = opts.get("target_sysid")
+
+    def feed(rec: Any) -> None:
+        if only is None or rec.sysid == only:
+            with lock:
+                tracker.update(rec)
+
+    token = secrets.token_urlsafe(18) if allow_remote else None
+    server = LiveServer(page, tracker, lock, token=token, rate_hz=rate_hz,
+                        controller=_controller({**opts, "quiet": True}) if control else None)
+
+    def ready(url: str) -> None:
+        shown = f"{url}?token={token}" if token else url
+        click.echo(f"mavsurv: watching {addr} at {shown}", err=True)
+        if token and not quiet:
+            click.echo(f"mavsurv: token {token} (required on every request)", err=True)
+        if not quiet:
+            click.echo("mavsurv: read-only" if not control else "mavsurv: --control: the page can command vehicles",
+                       err=True)
+
+    with Monitor(addr, feed):
+        try:
+            serve(server, host, port, ready)
+        except KeyboardInterrupt:
+            click.echo("mavsurv: stopped", err=True)
