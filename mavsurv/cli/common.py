@@ -88,6 +88,8 @@ class FiniteFloat(click.FloatRange):
 def _opt_name(param: click.Parameter | None) -> str:
     if param is None:
         return "path"
+    if isinstance(param, click.Argument):
+        return param.human_readable_name  # KEY_FILE, as the usage line names it
     opts = getattr(param, "opts", None) or [param.name or "path"]
     return "/".join(opts)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import signing_key_from, signing_key_from_context, signing_options
+from mavsurv.cli.common import OutputFile, signing_key_from, signing_key_from_context, signing_options
 
 
 @main.group("signing")
@@ -14,9 +14,12 @@ def signing_group() -> None:
 
 
 @signing_group.command("keygen")
-@click.argument("key_file", type=click.Path(dir_okay=False))
+@click.argument("key_file", type=OutputFile())
 def keygen_cmd(key_file: str) -> None:
-    """Write a new random 32-byte key to KEY_FILE (mode 0600; an existing file is refused)."""
+    """Write a new random 32-byte key to KEY_FILE (mode 0600; an existing file is refused).
+
+    KEY_FILE's folder must exist and be writable (checked first, as for every output file).
+    """
     import os
     import secrets
     from pathlib import Path
@@ -24,11 +27,11 @@ def keygen_cmd(key_file: str) -> None:
     from mavsurv.errors import InputError
     from mavsurv.wire.signing import fingerprint, write_key_file
 
-    if Path(key_file).exists():
+    if os.path.lexists(key_file):
         raise InputError(f"{key_file}: exists; not overwriting a key")
     key = secrets.token_bytes(32)
-    write_key_file(key_file, key)
-    os.chmod(key_file, 0o600)
+    write_key_file(key_file, key)  # O_EXCL, mode 0600 from creation; removed again if the write fails
+    Path(key_file).chmod(0o600)  # the umask may have taken bits away, never added any
     click.echo(f"wrote a new signing key to {key_file} (mode 0600, key id {fingerprint(key)})")
 
 

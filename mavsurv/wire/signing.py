@@ -21,6 +21,7 @@ SHA-256 of the key) may be shown.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import hmac
 import os
@@ -75,12 +76,31 @@ def read_key_file(path: str | Path) -> bytes:
 
 
 def write_key_file(path: str | Path, key: bytes) -> None:
-    """Write ``key`` (32 raw bytes) to a new file created with mode 0600."""
+    """Write ``key`` (32 raw bytes) to a new file created with mode 0600.
+
+    An existing file is never overwritten (``O_EXCL``), and a write that fails
+    (disk full, I/O error) removes the file it created: no half-written key.
+
+    Raises:
+        InputError: the file exists or cannot be created or written (one line naming it).
+    """
     if len(key) != KEY_BYTES:
         raise ValueError(f"key of {len(key)} bytes not understood ({KEY_BYTES}).")
-    fd = os.open(str(path), os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    with os.fdopen(fd, "wb") as f:
-        f.write(key)
+    try:
+        fd = os.open(str(path), os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        raise InputError(f"{path}: exists; not overwriting a key") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot create the key file ({exc.strerror or exc})") from None
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(key)
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+        raise InputError(f"{path}: cannot write the key file ({exc.strerror or exc})") from None
 
 
 def fingerprint(key: bytes) -> str:
