@@ -15,7 +15,7 @@ from typing import Any
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import FiniteFloat, echo_notes
+from mavsurv.cli.common import SEED, FiniteFloat, echo_notes
 
 PREFLIGHT_KEYS = ("max_first_wp_m", "max_leg_m", "min_alt_m", "max_alt_m", "max_speed_m_s", "max_hold_s",
                   "max_flight_s")
@@ -129,11 +129,9 @@ def _builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _vehicle_address(text: str) -> Any:
-    from mavsurv.link.address import parse_address, parse_url, resolve
+    from mavsurv.link.address import parse_vehicle, resolve
 
-    if text.split(":", 1)[0] in ("udpout", "udpin", "tcp", "udp"):
-        return resolve(parse_url(text))
-    return resolve(parse_address("udp", text))
+    return resolve(parse_vehicle(text))
 
 
 @main.command("check")
@@ -141,10 +139,10 @@ def _vehicle_address(text: str) -> Any:
 @click.option("--grid", type=click.Path(dir_okay=False), help="Check the mission planned over this map.yaml.")
 @click.option("--method", default="exact", show_default=True,
               type=click.Choice(["improved", "paper", "scheduled", "exact"]), help="Planner method (with --grid).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")
+@click.option("--seed", default=0, show_default=True, type=SEED, help="Planner seed (with --grid).")
 @click.option("--vehicle", metavar="ADDRESS",
               help="Check against this vehicle's home and parameters: HOST:PORT (UDP, as --udp) or "
-                   "udpout:/udpin:/tcp:HOST:PORT.")
+                   "udpout:/udpin:/tcp:HOST:PORT (as --udp/--udpin/--tcp).")
 @click.option("--timeout-s", default=10.0, show_default=True, type=FiniteFloat(0.1, 3600),
               help="Wait this long for the vehicle's HEARTBEAT.")
 @preflight_flags
@@ -184,7 +182,10 @@ def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int
         from mavsurv.link.vehicle_facts import fetch_vehicle_facts
         from mavsurv.link.vehicle_link import VehicleLink
 
-        with VehicleLink.connect(addr, timeout_s=timeout_s, params=LinkParams()) as link:
+        from mavsurv.cli.link_options import refused_give_up_s, say
+
+        with VehicleLink.connect(addr, timeout_s=timeout_s, params=LinkParams(), status=say(False),
+                                 refused_give_up_s=refused_give_up_s()) as link:
             facts = fetch_vehicle_facts(link)
         mission = _check_mission(source, method, seed, options, facts.autopilot)
         findings = pf.check_mission(mission, facts, limits) + pf.check_vehicle_state(

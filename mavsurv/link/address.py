@@ -13,6 +13,15 @@ Three forms, named from *our* side of the link:
 IPv6 addresses go in brackets, ``--udp [::1]:14550`` (UDP only: pymavlink's
 own UDP and TCP links are IPv4, so :mod:`mavsurv.wire.udp6` carries UDP over IPv6).
 
+One syntax for every command: each option also takes pymavlink's prefixed form of
+the same direction, so what the emulator's banner, MAVProxy or a pymavlink script
+shows can be pasted as it is: ``--udp udpout:H:P``, ``--udpin udpin:H:P``,
+``--tcp tcp:H:P``; ``check --vehicle`` (one string, no option to say the kind)
+takes ``H:P`` (as ``--udp``) or any of these prefixed forms (:func:`parse_vehicle`).
+A prefix of the other direction (``--udp udpin:...``), pymavlink's ambiguous
+``udp:`` (it means *listen* there) and MAVSDK's ``udpin://`` forms are refused,
+with the option to write instead.
+
 A malformed address raises :class:`~mavsurv.errors.AddressError` (exit code 2).
 
 >>> parse_address("udp", "127.0.0.1:14540").url
@@ -23,6 +32,10 @@ A malformed address raises :class:`~mavsurv.errors.AddressError` (exit code 2).
 'udp [::1]:14550'
 >>> parse_address("serial", "/dev/ttyUSB0:115200").url
 '/dev/ttyUSB0'
+>>> parse_address("udp", "udpout:127.0.0.1:14540") == parse_address("udp", "127.0.0.1:14540")
+True
+>>> str(parse_vehicle("tcp:127.0.0.1:5760")), str(parse_vehicle("127.0.0.1:14540"))
+('tcp 127.0.0.1:5760', 'udp 127.0.0.1:14540')
 """
 
 from __future__ import annotations
@@ -44,6 +57,11 @@ BAUDS = (1200, 2400, 4800, 9600, 19200, 38400, 57600, 111100, 115200, 230400, 25
 
 _URL_SCHEME = {"udp": "udpout", "udpin": "udpin", "tcp": "tcp"}
 _SCHEME_KIND = {"udpout": "udp", "udpin": "udpin", "tcp": "tcp", "udp": "udpin"}
+#: The pymavlink prefixes a command-line address may carry, and the option each one goes with.
+_PREFIX_KIND = {"udpout": "udp", "udpin": "udpin", "tcp": "tcp"}
+_PREFIX_MEANS = {"udp": "send to HOST:PORT, where the peer listens", "udpin": "listen on HOST:PORT",
+                 "tcp": "connect to a TCP server"}
+_MAVSDK_RE = re.compile(r"^([A-Za-z]+)://")
 
 # A host name (RFC 1123 labels), a dotted IPv4 address, or (in brackets) an IPv6 address.
 _LABEL = r"[A-Za-z0-9](?:[A-Za-z0-9-]{0,61}[A-Za-z0-9])?"
@@ -93,6 +111,21 @@ class Address:
     def _hostport(self) -> str:
         return f"[{self.host}]:{self.port}" if self.ipv6 else f"{self.host}:{self.port}"
 
+    def silence_hint(self) -> str:
+        """What to check when no vehicle answers at this address (the end of a timeout message).
+
+        >>> parse_address("udp", "127.0.0.1:14540").silence_hint()
+        'check the address and port: does a vehicle listen at 127.0.0.1:14540? (mavsurv emulate prints its port)'
+        """
+        if self.kind == "serial":
+            return f"check the device and its baud rate (now {self.port}; --serial DEVICE:BAUD)"
+        if self.kind == "udpin":
+            return f"check the port: does the vehicle send to {self._hostport}? (or use --udp if it listens)"
+        if self.kind == "tcp":
+            return f"check the address and port: is the vehicle's TCP server at {self._hostport}?"
+        return (f"check the address and port: does a vehicle listen at {self._hostport}? "
+                "(mavsurv emulate prints its port)")
+
     def __str__(self) -> str:
         if self.kind == "serial":
             return f"serial {self.host} at {self.port} baud"
@@ -123,12 +156,14 @@ def _parse_port(text: str, what: str, whole: str) -> int:
     return port
 
 
-def parse_address(kind: str, text: str) -> Address:
+def parse_address(kind: str, text: str, option: str | None = None) -> Address:
     """Parse the value of ``--udp``, ``--udpin`` or ``--tcp``.
 
     Args:
         kind: ``"udp"``, ``"udpin"`` or ``"tcp"``.
-        text: ``HOST:PORT`` (``udpin`` also takes a bare ``PORT``).
+        text: ``HOST:PORT`` (``udpin`` also takes a bare ``PORT``), optionally with the pymavlink
+            prefix of the same kind (``udpout:``, ``udpin:``, ``tcp:``).
+        option: the option's name in messages (default ``--KIND``).
 
     Returns:
         The address.
@@ -138,12 +173,13 @@ def parse_address(kind: str, text: str) -> Address:
     """
     if kind not in KINDS:
         raise AddressError(f"address kind {kind!r} not understood (expected one of {', '.join(KINDS)})")
-    what = f"--{kind}"
+    what = option or f"--{kind}"
     raw = text.strip()
     if not raw:
         raise AddressError(f"{what}: empty address (expected HOST:PORT)")
     if kind == "serial":
         return _parse_serial(raw, text)
+    raw = _strip_prefix(kind, raw, what, text)
     if raw.startswith("["):
         host6, sep, rest = raw[1:].partition("]")
         if not sep or not rest.startswith(":"):
@@ -168,6 +204,51 @@ def parse_address(kind: str, text: str) -> Address:
     port = _parse_port(port_text, what, text)
     _check_host(host, f"{what} {text!r}")
     return Address(kind=kind, host=host, port=port)  # type: ignore[arg-type]
+
+
+def _prefix(raw: str) -> str | None:
+    """The scheme of ``scheme:rest`` when it is one of pymavlink's (``udpout``, ``udpin``, ``tcp``, ``udp``)."""
+    scheme, sep, _ = raw.partition(":")
+    return scheme.lower() if sep and scheme.lower() in (*_PREFIX_KIND, "udp") else None
+
+
+def _strip_prefix(kind: str, raw: str, what: str, text: str) -> str:
+    """``raw`` without a pymavlink prefix of ``kind``'s direction; any other prefix is refused with a hint."""
+    mavsdk = _MAVSDK_RE.match(raw)
+    if mavsdk:
+        raise AddressError(f"{what} {text!r}: MAVSDK's {mavsdk.group(1)}:// form is not used here; "
+                           f"write {what} HOST:PORT ({_PREFIX_MEANS[kind]})")
+    scheme = _prefix(raw)
+    if scheme is None:
+        return raw
+    rest = raw[len(scheme) + 1:]
+    if scheme == "udp":
+        raise AddressError(f"{what} {text!r}: 'udp:' is ambiguous (pymavlink listens there, MAVProxy's --out "
+                           f"sends there); write --udp {rest} to send to a vehicle that listens, or --udpin {rest} "
+                           "to listen for one")
+    if _PREFIX_KIND[scheme] != kind:
+        other = _PREFIX_KIND[scheme]
+        raise AddressError(f"{what} {text!r}: {scheme}: means {_PREFIX_MEANS[other]}; write --{other} {rest} "
+                           f"({what} is to {_PREFIX_MEANS[kind]})")
+    return rest
+
+
+def parse_vehicle(text: str, default_kind: str = "udp", option: str = "--vehicle") -> Address:
+    """An address given as one string (``check --vehicle``): ``HOST:PORT`` as ``--{default_kind}``,
+    or a pymavlink-prefixed ``udpout:``/``udpin:``/``tcp:HOST:PORT`` (the prefix names the kind).
+
+    Raises:
+        AddressError: the text is not a usable address (the same messages as :func:`parse_address`).
+    """
+    raw = text.strip()
+    scheme = _prefix(raw)
+    if scheme == "udp":
+        rest = raw[4:]
+        raise AddressError(f"{option} {text!r}: 'udp:' is ambiguous (pymavlink listens there, MAVProxy's --out "
+                           f"sends there); write {rest} or udpout:{rest} to send to a vehicle that listens, "
+                           f"or udpin:{rest} to listen for one")
+    kind = _PREFIX_KIND[scheme] if scheme is not None else default_kind
+    return parse_address(kind, text, option)
 
 
 def _parse_serial(raw: str, text: str) -> Address:
