@@ -14,6 +14,7 @@ import click
 from mavsurv.cli import main
 from mavsurv.cli.common import SEED, OutputFile, signing_key_from_context, signing_options
 from mavsurv.cli.emulate_options import (
+    check_exposure,
     exposure_warning,
     fault_modes,
     fault_options,
@@ -67,7 +68,8 @@ class _OneLineCommand(click.Command):
     "--udpin",
     metavar="[HOST:]PORT",
     default=None,
-    help=f"Listen here; clients connect with udpout:HOST:PORT. [default: {DEFAULT_UDPIN}]",
+    help=f"Listen here; clients connect with --udp HOST:PORT (pymavlink udpout:HOST:PORT). "
+         f"[default: {DEFAULT_UDPIN}]",
 )
 @click.option(
     "--udp",
@@ -180,12 +182,15 @@ def emulate(
     faults = fault_modes(kw)
     key = signing_key_from_context()
     bind_host = kw.pop("bind_host")
+    allow_remote = kw.pop("allow_remote")
     remote: tuple[str, int] | None = None
     if udp is not None:
         addr = parse_address("udp", udp)
         remote = (addr.host, addr.port)
         host, port = ("127.0.0.1" if addr.host in ("127.0.0.1", "localhost") else "0.0.0.0"), 0
-        how = f"sending to {addr.host}:{addr.port} (clients listen there, e.g. udpin:{addr.host}:{addr.port})"
+        why = f"--udp {udp.strip()}"
+        how = (f"sending to {addr.host}:{addr.port} (clients listen there: --udpin {addr.host}:{addr.port}, "
+               f"pymavlink udpin:{addr.host}:{addr.port})")
     else:
         text = (udpin if udpin is not None else DEFAULT_UDPIN).strip()
         ephemeral = text == "0" or text.endswith(":0")  # port 0: let the OS pick (printed below)
@@ -195,11 +200,14 @@ def emulate(
         host = "127.0.0.1" if ":" not in text or text.startswith(":") else addr.host
         port = 0 if ephemeral else addr.port
         how = ""
+        why = f"--udpin {text}"
     if bind_host is not None:
         from mavsurv.link.address import _check_host
 
         _check_host(bind_host, "--bind")
         host = bind_host
+        why = f"--bind {bind_host}"
+    check_exposure(host, allow_remote, why)  # opening the vehicle to the network must be meant
     emu = Emulator(
         autopilot=autopilot,
         speedup=speedup,
@@ -248,7 +256,9 @@ def emulate(
             how = f"on serial {serial_path} (and UDP {emu.address})"
         try:
             if not how:
-                how = f"listening on {emu.address} (connect with udpout:{emu.address})"
+                # a form every command takes: --udp H:P (and check --vehicle H:P), or pymavlink's udpout:H:P
+                here = emu.address.replace("0.0.0.0:", "127.0.0.1:").replace("[::]:", "[::1]:")  # from this machine
+                how = f"listening on {emu.address} (connect with --udp {here}, pymavlink udpout:{here})"
             eff = emu.effective_speedup
             pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
             click.echo(f"mavsurv emulate: {autopilot} vehicle sysid {sysid} {how}, {pace}; Ctrl-C stops", err=True)

@@ -49,7 +49,10 @@ def fault_options(fn: Callable[..., Any]) -> Callable[..., Any]:
                      help="Send mission replies from system id N (heartbeat stays 1)."),
         click.option("--rival-gcs", is_flag=True, help="Another ground station holds the upload: DENIED."),
         click.option("--bind", "bind_host", default=None, metavar="HOST",
-                     help="Address to bind [default: 127.0.0.1]; anything else is reachable from the network."),
+                     help="Address to bind [default: 127.0.0.1]; beyond loopback needs --allow-remote."),
+        click.option("--allow-remote", is_flag=True,
+                     help="Allow binding beyond loopback (--bind/--udpin 0.0.0.0, --udp to another host): anyone "
+                          "who reaches the port can command the vehicle."),
     ]
     for opt in reversed(opts):
         fn = opt(fn)
@@ -90,16 +93,43 @@ def fault_modes(kw: dict[str, Any]) -> Any:
         raise InputError(f"emulate: fault mode: {exc}") from None
 
 
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` is this machine only (127.0.0.0/8, ::1, localhost).
+
+    >>> is_loopback("127.0.0.1"), is_loopback("::1"), is_loopback("0.0.0.0"), is_loopback("192.168.1.5")
+    (True, True, False, False)
+    """
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host == "localhost"
+
+
+def check_exposure(host: str, allow_remote: bool, why: str) -> None:
+    """Refuse to bind ``host`` beyond loopback unless ``--allow-remote`` was given.
+
+    Args:
+        host: the address the emulator would bind.
+        allow_remote: ``--allow-remote`` given.
+        why: the option that asked for it, for the message (``--bind 0.0.0.0``).
+
+    Raises:
+        InputError: ``host`` is not loopback and ``allow_remote`` is false.
+    """
+    if allow_remote or is_loopback(host):
+        return
+    raise InputError(f"emulate: {why} would bind {host}, beyond loopback, where anyone who can reach the port "
+                     "can upload missions and command the vehicle; add --allow-remote to mean it "
+                     "(and consider --signing-key)")
+
+
 def exposure_warning(host: str) -> str | None:
     """A warning line when ``host`` is reachable beyond this machine (not loopback)."""
-    try:
-        loopback = ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        loopback = host == "localhost"
-    if loopback:
+    if is_loopback(host):
         return None
     return (f"mavsurv emulate: warning: listening on {host}, beyond loopback: anyone who can reach this port "
             "can upload missions and command the vehicle (use --signing-key, or --bind 127.0.0.1)")
 
 
-__all__ = ["exposure_warning", "fault_modes", "fault_options", "link_profile", "radio_options"]
+__all__ = ["check_exposure", "exposure_warning", "fault_modes", "fault_options", "is_loopback", "link_profile",
+           "radio_options"]

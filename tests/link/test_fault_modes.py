@@ -175,7 +175,7 @@ def test_emulate_options_reach_the_vehicle():
     assert p.returncode == 0, p.stderr
     assert "link: latency 30 ms, jitter 10 ms, 57600 bit/s, burst loss 10 %; faults: nack_at=3, rival_gcs" in p.stderr
     assert "listening on 127.0.0.1:" in p.stderr and "warning" not in p.stderr
-    p = run("--bind", "0.0.0.0")
+    p = run("--bind", "0.0.0.0", "--allow-remote")
     assert p.returncode == 0 and "listening on 0.0.0.0:" in p.stderr
     assert "warning: listening on 0.0.0.0, beyond loopback" in p.stderr
     for bad, why in ((("--link", "sik-9600"), "sik-9600"), (("--burst-loss", "1.5"), "burst_loss=1.5"),
