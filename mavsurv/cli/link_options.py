@@ -10,6 +10,7 @@ from collections.abc import Callable
 from typing import Any
 
 import click
+from click.core import ParameterSource
 
 from mavsurv.cli.common import FiniteFloat, signing_key_from_context, signing_options
 
@@ -65,6 +66,21 @@ def say(quiet: bool) -> Callable[[str], None] | None:
     return None if quiet else (lambda m: click.echo(f"mavsurv: {m}", err=True))
 
 
+def refused_give_up_s() -> float | None:
+    """How soon to give up on a ``--udp`` port whose host answers "port unreachable".
+
+    With the default ``--timeout-s``: :data:`~mavsurv.link.discovery.REFUSED_GIVE_UP_S`
+    (a wrong port fails in seconds, not after the whole timeout); an explicit
+    ``--timeout-s`` is waited in full (e.g. for a vehicle that is still booting).
+    """
+    from mavsurv.link.discovery import REFUSED_GIVE_UP_S
+
+    ctx = click.get_current_context(silent=True)
+    if ctx is None or "timeout_s" not in ctx.params:
+        return None
+    return REFUSED_GIVE_UP_S if ctx.get_parameter_source("timeout_s") == ParameterSource.DEFAULT else None
+
+
 def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int, quiet: bool) -> Any:
     """Connect a VehicleLink to ``addr`` with the target and link options, saying that it waits."""
     from mavsurv.link.vehicle_link import VehicleLink
@@ -73,4 +89,5 @@ def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int
         addr, timeout_s=timeout_s, params=link_params(timeout_s, retries), signing_key=signing_key_from_context(),
         target_sysid=opts.get("target_sysid"), target_compid=opts.get("target_compid"),
         discover_s=0.0 if opts.get("target_sysid") is not None else DISCOVER_S, status=say(quiet),
+        refused_give_up_s=refused_give_up_s(),
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import OutputFile, signing_key_from, signing_key_from_context, signing_options
+from mavsurv.cli.common import FiniteFloat, OutputFile, signing_key_from, signing_key_from_context, signing_options
 
 
 @main.group("signing")
@@ -44,7 +44,8 @@ def keygen_cmd(key_file: str) -> None:
 @click.option("--new-passphrase", default=None, envvar="MAVSURV_NEW_SIGNING_PASSPHRASE",
               help="Install SHA-256 of this passphrase.")
 @click.option("--disable", is_flag=True, help="Ask the vehicle to stop signing (an all-zero key).")
-@click.option("--timeout-s", default=10.0, show_default=True, type=float, help="Wait for the vehicle this long.")
+@click.option("--timeout-s", default=10.0, show_default=True, type=FiniteFloat(0.1, 3600),
+              help="Wait this long for the vehicle's HEARTBEAT, and for its answer.")
 @signing_options
 def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file: str | None,
               new_passphrase: str | None, disable: bool, timeout_s: float) -> None:
@@ -53,6 +54,7 @@ def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file:
     The key crosses the link in clear unless the link is already signed: do this over
     a cable or loopback.  Success is a HEARTBEAT signed with the new key.
     """
+    from mavsurv.cli.link_options import refused_give_up_s, say
     from mavsurv.errors import InputError
     from mavsurv.link.address import from_options
     from mavsurv.link.signing import setup_signing
@@ -65,7 +67,8 @@ def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file:
     assert new is not None
     current = signing_key_from_context()
     addr = from_options(udp, udpin, tcp)
-    with VehicleLink.connect(addr, timeout_s=timeout_s, signing_key=current) as link:
+    with VehicleLink.connect(addr, timeout_s=timeout_s, signing_key=current, status=say(False),
+                             refused_give_up_s=refused_give_up_s()) as link:
         key_id = setup_signing(link, new, timeout_s=timeout_s)
     what = "signing disabled" if key_id == "off" else f"signing key {key_id} installed"
     click.echo(f"{what} on the vehicle at {addr}")

@@ -21,6 +21,12 @@ from mavsurv.wire.dialect import mavlink
 
 #: Say that we wait after this long without a vehicle HEARTBEAT.
 ANNOUNCE_AFTER_S = 0.5
+#: How often the wait looks whether our datagrams are being refused.
+REFUSAL_POLL_S = 0.25
+#: A CLI wait with the default --timeout-s ends this long after the first "port unreachable"
+#: when nothing was received meanwhile: nothing listens at that port.  Long enough for a
+#: vehicle started at the same moment (``mavsurv emulate ... &``) to bind its port first.
+REFUSED_GIVE_UP_S = 5.0
 
 
 def vehicle_list(heard: dict[tuple[int, int], Any]) -> str:
@@ -31,24 +37,52 @@ def vehicle_list(heard: dict[tuple[int, int], Any]) -> str:
 
 def wait_for_vehicle(
     pump: MessagePump, timeout_s: float, *, sysid: int | None = None, compid: int | None = None,
-    discover_s: float = 0.0, status: Callable[[str], None] | None = None,
+    discover_s: float = 0.0, status: Callable[[str], None] | None = None, hint: str = "",
+    refused_give_up_s: float | None = None,
 ) -> Any:
     """The HEARTBEAT of the vehicle to talk to.
 
+    Args:
+        pump: the link.
+        timeout_s: the longest wait for the vehicle's HEARTBEAT.
+        sysid: talk to this system only.
+        compid: and to this component of it.
+        discover_s: after the first vehicle HEARTBEAT, listen this long for others.
+        status: told ``waiting for a heartbeat from ADDRESS (up to N s)…`` when none came in
+            the first :data:`ANNOUNCE_AFTER_S`.
+        hint: appended to the timeout message (what to check: see ``Address.silence_hint``).
+        refused_give_up_s: give up this long after the first of our datagrams came back
+            "port unreachable" when nothing at all was received meanwhile (nothing listens
+            there: a wrong port); None waits the whole ``timeout_s``.  Only links that see
+            such refusals (:meth:`MessagePump.watch_refusals`) can end early.
+
     Raises:
-        LinkTimeout: no (matching) vehicle within ``timeout_s``; names the vehicles heard.
+        LinkTimeout: no (matching) vehicle within ``timeout_s`` (or refused for ``refused_give_up_s``);
+            names the address, the vehicles heard and ``hint``.
         InputError: several vehicles heard in the discovery window and no ``sysid`` given.
     """
-    deadline = time.monotonic() + timeout_s
-    announce_at = time.monotonic() + ANNOUNCE_AFTER_S if status is not None else math.inf
+    began = time.monotonic()
+    deadline = began + timeout_s
+    announce_at = began + ANNOUNCE_AFTER_S if status is not None else math.inf
     heard: dict[tuple[int, int], Any] = {}
     chosen: Any = None
+    tail = f"; {hint}" if hint else ""
     while True:
-        msg = pump._recv(min(deadline, announce_at), frozenset({"HEARTBEAT"}))
-        if msg is None and chosen is None and time.monotonic() < deadline and announce_at < math.inf:
-            announce_at = math.inf
-            if status is not None:
-                status(f"waiting for a heartbeat from {pump.address}…")
+        wake = min(deadline, announce_at)
+        if refused_give_up_s is not None and chosen is None:
+            wake = min(wake, time.monotonic() + REFUSAL_POLL_S)
+        msg = pump._recv(wake, frozenset({"HEARTBEAT"}))
+        now = time.monotonic()
+        if msg is None and chosen is None and now < deadline:
+            if now >= announce_at:
+                announce_at = math.inf
+                if status is not None:
+                    status(f"waiting for a heartbeat from {pump.address} (up to {timeout_s:g} s)…")
+            refused = pump.refused_for_s(now)
+            if refused_give_up_s is not None and refused is not None and refused >= refused_give_up_s:
+                raise LinkTimeout("heartbeat", pump.address,
+                                  detail=f"nothing listens there (our datagrams came back 'port unreachable' "
+                                         f"for {refused:.0f} s){tail}")
             continue
         if msg is None:
             if chosen is not None:
@@ -57,7 +91,7 @@ def wait_for_vehicle(
             which += "" if compid is None else f" compid {compid}"
             others = f"; heard only {vehicle_list(heard)}" if heard else ""
             raise LinkTimeout("heartbeat", pump.address,
-                              detail=f"no vehicle HEARTBEAT{which} in {timeout_s:g} s{others}")
+                              detail=f"no vehicle HEARTBEAT{which} in {timeout_s:g} s{others}{tail}")
         if msg.type == mavlink.MAV_TYPE_GCS or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
             continue
         key = (msg.get_srcSystem(), msg.get_srcComponent())
@@ -68,6 +102,7 @@ def wait_for_vehicle(
             return msg
         if chosen is None:
             chosen = msg
+            announce_at = math.inf  # a vehicle answered: no "waiting" line, and the window runs to its end
             deadline = min(deadline, time.monotonic() + discover_s)
     if len(heard) > 1:
         raise InputError(f"{len(heard)} vehicles heard at {pump.address}: {vehicle_list(heard)}; "

@@ -162,7 +162,8 @@ class MavsdkLink:
                 raise LinkError(f"cannot open {addr}: MAVSDK {getattr(res, 'name', res)}")
             system = sdk.first_autopilot(timeout_s)
             if system is None:
-                raise LinkTimeout("heartbeat", str(addr), detail=f"no vehicle HEARTBEAT in {timeout_s:g} s")
+                raise LinkTimeout("heartbeat", str(addr),
+                                  detail=f"no vehicle HEARTBEAT in {timeout_s:g} s; {addr.silence_hint()}")
             return cls(sdk, system, str(addr), params or LinkParams())
         except BaseException:
             sdk.destroy()

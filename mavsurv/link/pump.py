@@ -16,6 +16,7 @@ import contextlib
 import math
 import socket
 import struct
+import sys
 import time
 from collections import deque
 from collections.abc import Callable, Iterable
@@ -63,11 +64,59 @@ class MessagePump:
         self._slice_s = READ_SLICE_S if self._udp and _set_read_slice(conn.port, READ_SLICE_S) else 0.0
         self._framer = frames.Framer(conn.mav)
         self.health = LinkHealth()  # replies from other sysids, reboots, heartbeat gaps
+        self._refused_since: float | None = None  # first "port unreachable" since the last datagram received
+        self._watching = False
 
     def close(self) -> None:
         """Close the connection."""
         with contextlib.suppress(OSError):  # closing a socket the OS already dropped is harmless
             self._conn.close()
+
+    # -- "port unreachable": nothing listens where we send ---------------------------
+    def watch_refusals(self, on: bool) -> bool:
+        """Have the kernel report our datagrams refused by the peer's host ("port unreachable").
+
+        Linux reports ICMP errors on an unconnected UDP socket only with ``IP_RECVERR``,
+        and then also queues each one; so this is on only while waiting for the first
+        HEARTBEAT, and the queue is emptied when it is switched off.  Only an IPv4
+        ``--udp`` link (we send first) can see refusals.
+
+        Returns:
+            Whether refusals are now watched.
+        """
+        recverr = getattr(socket, "IP_RECVERR", 11 if sys.platform.startswith("linux") else None)
+        conn = self._conn
+        if recverr is None or not self._udp or conn.udp_server or conn.port.family != socket.AF_INET:
+            return False
+        try:
+            conn.port.setsockopt(socket.IPPROTO_IP, recverr, 1 if on else 0)
+        except OSError:
+            return False
+        self._watching = on
+        if not on:
+            self._refused_since = None
+            self._drain_errors()
+        return on
+
+    def refused_for_s(self, now: float) -> float | None:
+        """How long our datagrams have been refused with nothing received since (None: not refused)."""
+        return None if self._refused_since is None else now - self._refused_since
+
+    def _note_refused(self) -> None:
+        if self._refused_since is None:
+            self._refused_since = time.monotonic()
+        self._drain_errors()
+
+    def _drain_errors(self) -> None:
+        """Empty the socket's error queue (IP_RECVERR keeps every ICMP error until read)."""
+        flags = getattr(socket, "MSG_ERRQUEUE", 0)
+        if not flags:
+            return
+        for _ in range(1000):
+            try:
+                self._conn.port.recvmsg(512, 512, flags | socket.MSG_DONTWAIT)
+            except OSError:
+                return
 
     # -- message pump -----------------------------------------------------------
     def add_listener(self, fn: Callable[[Any], None]) -> None:
@@ -158,7 +207,9 @@ class MessagePump:
             except (TimeoutError, BlockingIOError, InterruptedError):
                 return False
             except ConnectionRefusedError:  # ICMP port unreachable from an earlier send
+                self._note_refused()
                 return False
+            self._refused_since = None  # something answers there
             if conn.udp_server:  # keep pymavlink's peer list, so replies go to whoever spoke
                 conn.clients.add(addr)
                 conn.clients_last_alive[addr] = time.time()

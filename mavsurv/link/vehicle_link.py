@@ -81,6 +81,7 @@ class VehicleLink(CommandLink):
         discover_s: float = 0.0,
         status: Callable[[str], None] | None = None,
         signing_key: bytes | None = None,
+        refused_give_up_s: float | None = None,
     ) -> VehicleLink:
         """Open the link and wait for the vehicle's HEARTBEAT.
 
@@ -97,12 +98,15 @@ class VehicleLink(CommandLink):
             status: told "waiting for a heartbeat from ADDRESS..." when none came in the first 0.5 s.
             signing_key: sign every frame with this 32-byte MAVLink 2 key and accept only
                 frames signed with it (see :mod:`mavsurv.wire.signing`).
+            refused_give_up_s: over IPv4 ``--udp``, stop waiting this long after our datagrams
+                start coming back "port unreachable" (nothing listens there); None waits ``timeout_s``.
 
         Raises:
             InputError: several vehicles answered and no target was given (the message lists them).
             AddressError: the URL is malformed.
             LinkError: the port cannot be opened or connected.
-            LinkTimeout: no vehicle HEARTBEAT within ``timeout_s`` (message names the address).
+            LinkTimeout: no vehicle HEARTBEAT within ``timeout_s`` (message names the address and
+                what to check).
         """
         addr = url if isinstance(url, Address) else parse_url(url)
         for label, ident in (("--target-sysid", target_sysid), ("--target-compid", target_compid)):
@@ -125,11 +129,15 @@ class VehicleLink(CommandLink):
         if signing_key is not None:
             install(conn.mav, signing_key)  # before the pump looks at it: no hand-framed (unsigned) frames
         link = cls(conn, str(addr), params or LinkParams())
+        watching = refused_give_up_s is not None and link.watch_refusals(True)
         try:
-            link._wait_vehicle(timeout_s, target_sysid, target_compid, discover_s, status)
+            link._wait_vehicle(timeout_s, target_sysid, target_compid, discover_s, status, hint=addr.silence_hint(),
+                               refused_give_up_s=refused_give_up_s if watching else None)
         except BaseException:
             link.close()
             raise
+        if watching:
+            link.watch_refusals(False)
         return link
 
     def __enter__(self) -> VehicleLink:
@@ -139,8 +147,10 @@ class VehicleLink(CommandLink):
         self.close()
 
     def _wait_vehicle(self, timeout_s: float, sysid: int | None = None, compid: int | None = None,
-                      discover_s: float = 0.0, status: Callable[[str], None] | None = None) -> None:
-        msg = wait_for_vehicle(self, timeout_s, sysid=sysid, compid=compid, discover_s=discover_s, status=status)
+                      discover_s: float = 0.0, status: Callable[[str], None] | None = None, *, hint: str = "",
+                      refused_give_up_s: float | None = None) -> None:
+        msg = wait_for_vehicle(self, timeout_s, sysid=sysid, compid=compid, discover_s=discover_s, status=status,
+                               hint=hint, refused_give_up_s=refused_give_up_s)
         self.target_system = msg.get_srcSystem()
         self.target_component = msg.get_srcComponent()
         self.autopilot_id = msg.autopilot

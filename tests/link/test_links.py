@@ -129,7 +129,7 @@ def test_waiting_message_while_no_vehicle_answers() -> None:
     res = _invoke("status", "--udp", f"127.0.0.1:{port}", "--timeout-s", "1.5")
     assert res.exit_code == 1
     lines = res.stderr.splitlines()
-    assert lines[0] == f"mavsurv: waiting for a heartbeat from udp 127.0.0.1:{port}…"
+    assert lines[0] == f"mavsurv: waiting for a heartbeat from udp 127.0.0.1:{port} (up to 1.5 s)…"
     assert lines[-1].startswith("mavsurv: error: timeout during heartbeat")
 
 

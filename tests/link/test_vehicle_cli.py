@@ -107,7 +107,8 @@ def test_no_heartbeat_is_one_line_naming_the_address(make_mission, tmp_path) -> 
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1
     assert proc.stderr.strip() == (f"mavsurv: error: timeout during heartbeat at udp 127.0.0.1:{port}"
-                                   ": no vehicle HEARTBEAT in 1 s")
+                                   f": no vehicle HEARTBEAT in 1 s; check the address and port: does a vehicle "
+                                   f"listen at 127.0.0.1:{port}? (mavsurv emulate prints its port)")
     assert proc.stdout == ""
 
 
