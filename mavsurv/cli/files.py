@@ -31,23 +31,27 @@ BUILDER_KEYS = (
 
 
 class LoopParam(click.ParamType):  # type: ignore[type-arg]  # generic only in click's stubs
-    """``--loop N`` (repeats after the first pass, N >= 0) or ``--loop forever`` (-1)."""
+    """``--loop N`` (repeats after the first pass, N >= 0) or ``--loop forever`` (the value -1).
+
+    A negative count, ``-1`` included, is refused: it reads as a typo, not as "forever".
+    """
 
     name = "N|forever"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> int:
-        """``forever``/``-1``/``inf`` -> -1, else a non-negative integer."""
+        """``forever``/``inf`` -> -1, else a non-negative integer."""
         if isinstance(value, int):
             return value
         text = str(value).strip().lower()
-        if text in ("forever", "-1", "inf"):
+        if text in ("forever", "inf"):
             return -1
         try:
             n = int(text)
         except ValueError:
             self.fail(f"{value!r} is not a whole number or 'forever'", param, ctx)
         if n < 0:
-            self.fail(f"{n} is negative (use 'forever' for an endless patrol)", param, ctx)
+            self.fail(f"{n} is negative: give a repeat count N >= 0, or 'forever' for an endless patrol "
+                      "(ArduPilot only)", param, ctx)
         return n
 
 
@@ -103,11 +107,24 @@ def options_from_flags(autopilot: str, **flags: Any) -> Any:
     if flags.get("simplify"):
         kw["simplify"] = True
     if flags.get("no_fence"):
+        if flags.get("fence_margin_m") is not None:
+            # Refused, not warned: a margin for a fence that is not written would be ignored silently,
+            # and the operator who typed it expects a fence (docs/bad-input.md: contradictory options).
+            raise click.UsageError("--fence-margin-m sets the geofence that --no-fence leaves out; give one of them")
         kw["fence"] = False
     try:
         return MissionOptions(**kw)
     except ValueError as exc:
         raise click.UsageError(f"mission options: {exc}".rstrip(".")) from None
+
+
+def require_expressible_loop(options: Any, autopilot: str) -> None:
+    """Refuse ``--loop forever`` for PX4 numbering before any planning (its DO_JUMP needs a count)."""
+    from mavsurv.mission.builder import LOOP_FOREVER
+
+    if options.loop == LOOP_FOREVER and autopilot == "px4":
+        raise click.UsageError("--loop forever cannot be expressed for PX4: its DO_JUMP needs a repeat count "
+                               "(use e.g. --loop 1000, or --autopilot ardupilot)")
 
 
 def _given_builder_flags(flags: dict[str, Any]) -> list[str]:

@@ -12,7 +12,7 @@ import click
 from mavsurv import atomic
 from mavsurv.cli import main
 from mavsurv.cli.common import SEED, OutputDir, Progress, echo_json, plural
-from mavsurv.cli.files import builder_flags, options_from_flags
+from mavsurv.cli.files import builder_flags, options_from_flags, require_expressible_loop
 from mavsurv.survey.survey_map import SurveyMap
 
 #: The planner's methods (checked against mavsurv.planning.planner.METHODS by a test); kept
@@ -62,6 +62,7 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
 
     smap = _load_map(grid_path, objective)
     options = options_from_flags(autopilot, **flags)  # checked before learning, not after
+    require_expressible_loop(options, autopilot)  # with or without --out: the same answer
     if smap.objective != "route":
         _plan_loop(smap, method, seed, out_dir, options, as_json, quiet)
         return

@@ -28,7 +28,13 @@ from mavsurv.cli.common import (
     signing_key_from_context,
     signing_options,
 )
-from mavsurv.cli.files import BUILDER_KEYS, MISSION_SUFFIXES, builder_flags, options_from_flags
+from mavsurv.cli.files import (
+    BUILDER_KEYS,
+    MISSION_SUFFIXES,
+    builder_flags,
+    options_from_flags,
+    require_expressible_loop,
+)
 from mavsurv.cli.link_options import address, address_options, link_options, link_params, open_link
 from mavsurv.cli.plan import METHOD_NAMES
 
@@ -135,6 +141,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     if grid is not None:
         # Check the builder flags before learning; the numbering follows the vehicle once connected.
         options = options_from_flags("ardupilot" if autopilot == "auto" else autopilot, **flags)
+        require_expressible_loop(options, autopilot)  # --autopilot px4 --loop forever: refused before planning
         route, _ = _planned(grid, method, seed, objective, options)
     else:
         from mavsurv.mission import formats

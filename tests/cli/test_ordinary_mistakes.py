@@ -66,3 +66,85 @@ def test_write_key_file_refuses_an_existing_file_and_a_missing_folder(tmp_path):
     assert key.read_bytes() == b"keep me"
     with pytest.raises(InputError, match=r"cannot create the key file \(No such file or directory\)"):
         signing.write_key_file(tmp_path / "no" / "k", bytes(32))
+
+
+# -- --seed: a non-negative integer on every command that takes one -----------------------------
+def _seeded_commands():
+    """(path, command) of every command with a --seed option, found by walking the CLI."""
+    import click
+
+    out = []
+
+    def walk(path, cmd):
+        if isinstance(cmd, click.Group):
+            for name, sub in cmd.commands.items():
+                walk([*path, name], sub)
+        elif any("--seed" in getattr(p, "opts", ()) for p in cmd.params):
+            out.append(path)
+
+    walk([], main)
+    return out
+
+
+#: What each command needs besides --seed to get as far as parsing it.
+_SEED_ARGS = {"plan": ["--grid", MAP], "reproduce": ["--grid", MAP], "check": ["--grid", MAP],
+              "upload": ["--grid", MAP, "--udp", "127.0.0.1:9"], "fly": ["--grid", MAP], "emulate": [],
+              "tune": [MAP], "sweep": [MAP]}
+
+
+def test_every_seed_option_refuses_a_negative_seed():
+    found = _seeded_commands()
+    assert {"plan", "check", "upload", "fly", "emulate"} <= {p[0] for p in found}
+    for path in found:
+        line = _one_line(_invoke(*path, *_SEED_ARGS[path[0]], "--seed", "-5"))
+        assert "'--seed': -5 is not in the range x>=0" in line, (path, line)
+
+
+# -- emulate: never beyond loopback unless meant ------------------------------------------------
+@pytest.mark.parametrize(("args", "why"), [
+    (["--udpin", "127.0.0.1:0", "--bind", "0.0.0.0"], "--bind 0.0.0.0 would bind 0.0.0.0, beyond loopback"),
+    (["--udpin", "0.0.0.0:0"], "--udpin 0.0.0.0:0 would bind 0.0.0.0, beyond loopback"),
+    (["--udp", "192.0.2.7:14550"], "--udp 192.0.2.7:14550 would bind 0.0.0.0, beyond loopback"),
+])
+def test_emulate_refuses_to_bind_beyond_loopback_without_allow_remote(args, why):
+    line = _one_line(_invoke("emulate", *args, "--duration-s", "0.2"))
+    assert why in line and "--allow-remote" in line
+
+
+def test_emulate_binds_beyond_loopback_with_allow_remote_and_warns():
+    res = _invoke("emulate", "--udpin", "127.0.0.1:0", "--bind", "0.0.0.0", "--allow-remote", "--duration-s", "0.2")
+    assert res.exit_code == 0, res.output
+    assert "listening on 0.0.0.0:" in res.stderr and "warning: listening on 0.0.0.0, beyond loopback" in res.stderr
+    # the banner's address is one a client on this machine can use
+    assert "(connect with --udp 127.0.0.1:" in res.stderr
+
+
+# -- plan: contradictory or impossible builder options, refused before planning ------------------
+def test_no_fence_with_a_fence_margin_is_refused(tmp_path):
+    out = tmp_path / "out"
+    for extra in ([], ["--out", str(out)]):
+        line = _one_line(_invoke("plan", "--grid", MAP, "-q", "--no-fence", "--fence-margin-m", "5", *extra))
+        assert line == "mavsurv: error: --fence-margin-m sets the geofence that --no-fence leaves out; give one of them"
+    assert not out.exists()
+    # each alone is fine
+    assert _invoke("plan", "--grid", MAP, "-q", "--no-fence", "--method", "exact").exit_code == 0
+
+
+@pytest.mark.parametrize("extra", [[], ["--out", "{out}"]])
+def test_loop_minus_one_is_one_line_with_and_without_out(tmp_path, extra):
+    out = tmp_path / "out"
+    args = [a.format(out=out) for a in extra]
+    line = _one_line(_invoke("plan", "--grid", MAP, "-q", "--loop", "-1", *args))
+    assert line == ("mavsurv: error: Invalid value for '--loop': -1 is negative: give a repeat count N >= 0, "
+                    "or 'forever' for an endless patrol (ArduPilot only)")
+    # forever on PX4 numbering: the same answer with or without --out, and before any planning
+    line = _one_line(_invoke("plan", "--grid", MAP, "-q", "--loop", "forever", *args))
+    assert "--loop forever cannot be expressed for PX4" in line
+    assert not out.exists()
+
+
+def test_loop_forever_for_ardupilot_still_plans(tmp_path):
+    res = _invoke("plan", "--grid", MAP, "-q", "--method", "exact", "--loop", "forever", "--autopilot", "ardupilot",
+                  "--out", str(tmp_path / "o"))
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "o" / "paper-6x6.waypoints").exists()
