@@ -21,8 +21,25 @@ PREFLIGHT_KEYS = ("max_first_wp_m", "max_leg_m", "min_alt_m", "max_alt_m", "max_
                   "max_flight_s")
 
 
-def preflight_flags(f: Callable[..., Any]) -> Callable[..., Any]:
-    """Add the pre-flight limit options (defaults in :class:`mavsurv.mission.preflight.Limits`) and ``--force``."""
+#: ``--force`` of upload: it lets the command change an armed or flying vehicle's mission.
+UPLOAD_FORCE_HELP = "Replace the mission even of an armed or flying vehicle (and start it, with --start)."
+#: ``--force`` of check, which changes nothing: it judges the vehicle's state as ``upload --force`` would.
+CHECK_FORCE_HELP = ("With --vehicle: judge an armed or flying vehicle as upload --force does, not as an error "
+                    "(check itself changes nothing).")
+
+
+def preflight_flags(f: Callable[..., Any] | None = None, *, force_help: str | None = UPLOAD_FORCE_HELP) -> Any:
+    """Add the pre-flight limit options (defaults in :class:`mavsurv.mission.preflight.Limits`) and ``--force``.
+
+    ``@preflight_flags`` or ``@preflight_flags(force_help=...)``; ``force_help=None`` adds no
+    ``--force`` (``fly``: the emulated vehicle starts disarmed on the ground, there is nothing to override).
+    """
+    if f is None:
+        return lambda fn: _preflight_flags(fn, force_help)
+    return _preflight_flags(f, force_help)
+
+
+def _preflight_flags(f: Callable[..., Any], force_help: str | None) -> Callable[..., Any]:
     pos = FiniteFloat(min=0, min_open=True)
     opts = [
         click.option("--max-first-wp-m", type=pos, default=None,
@@ -37,9 +54,9 @@ def preflight_flags(f: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--max-hold-s", type=pos, default=None, help="Longest hold at a waypoint [s] (default 600)."),
         click.option("--max-flight-s", type=pos, default=None,
                      help="Battery budget for the estimated mission time [s] (default: not checked)."),
-        click.option("--force", is_flag=True, default=False,
-                     help="Change the mission even of an armed or flying vehicle."),
     ]
+    if force_help is not None:
+        opts.append(click.option("--force", is_flag=True, default=False, help=force_help))
     for o in reversed(opts):
         f = o(f)
     return f
@@ -145,12 +162,13 @@ def _vehicle_address(text: str) -> Any:
                    "udpout:/udpin:/tcp:HOST:PORT (as --udp/--udpin/--tcp).")
 @click.option("--timeout-s", default=10.0, show_default=True, type=FiniteFloat(0.1, 3600),
               help="Wait this long for the vehicle's HEARTBEAT.")
-@preflight_flags
+@preflight_flags(force_help=CHECK_FORCE_HELP)
 @_builder_flags
 def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int, vehicle: str | None,
               timeout_s: float, **flags: Any) -> None:
-    """Run the pre-flight checks on a mission file (or a plan over --grid MAP) and list the findings.
+    """Run the pre-flight checks and list the findings.
 
+    On a mission file, or on the plan over --grid MAP.
     Without --vehicle the mission's planned home is home and the speed limit is
     --max-speed-m-s; with it, the vehicle's home, parameters and state are used
     (and nothing is uploaded).  Exit 1 if any check fails.

@@ -67,7 +67,22 @@ ProgressFn = Callable[[int, int], None]
 
 
 class FiniteFloat(click.FloatRange):
-    """A FloatRange that also refuses NaN and infinities (click lets them through)."""
+    """A FloatRange that also refuses NaN and infinities (click lets them through).
+
+    Without bounds the help shows ``FLOAT`` and no range (click's own text would be ``[x<=None]``).
+    """
+
+    def __init__(self, min: float | None = None, max: float | None = None,  # noqa: A002  # click's names
+                 min_open: bool = False, max_open: bool = False, clamp: bool = False) -> None:
+        super().__init__(min, max, min_open, max_open, clamp)
+        if min is None and max is None:
+            self.name = "float"
+
+    def _describe_range(self) -> str:
+        """click's ``x>0``, ``0<=x<=3600``; empty (no bracket in the help) when unbounded."""
+        if self.min is None and self.max is None:
+            return ""
+        return str(super()._describe_range())
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         """Parse as click's FloatRange does, then refuse NaN and infinities."""

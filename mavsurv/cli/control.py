@@ -36,7 +36,10 @@ def rtl_cmd(**opts: Any) -> None:
 @address_options
 @link_options
 def pause_cmd(**opts: Any) -> None:
-    """Hold position (PX4 AUTO.LOITER, ArduCopter LOITER); the mission keeps its current item."""
+    """Hold position; the mission keeps its current item.
+
+    PX4 AUTO.LOITER, ArduCopter LOITER.
+    """
     from mavsurv.link.vehicle_commands import HOLD_MODE, pause
 
     addr, link, _ = _run(opts, pause)
@@ -47,7 +50,10 @@ def pause_cmd(**opts: Any) -> None:
 @address_options
 @link_options
 def resume_cmd(**opts: Any) -> None:
-    """Continue the mission from its current item (PX4 AUTO.MISSION, ArduCopter AUTO)."""
+    """Continue the mission from its current item.
+
+    PX4 AUTO.MISSION, ArduCopter AUTO.
+    """
     from mavsurv.link.vehicle_commands import MISSION_MODE, resume
 
     addr, link, _ = _run(opts, resume)
@@ -59,8 +65,9 @@ def resume_cmd(**opts: Any) -> None:
 @address_options
 @link_options
 def goto_item_cmd(seq: int, **opts: Any) -> None:
-    """Make mission item SEQ current (the vehicle's numbering: ArduPilot's first item after home is 1).
+    """Make mission item SEQ current.
 
+    SEQ is in the vehicle's numbering: ArduPilot's first item after home is 1.
     Sends MAV_CMD_DO_SET_MISSION_CURRENT (MISSION_SET_CURRENT if the command is not
     supported) and waits for MISSION_CURRENT to name SEQ.
     """
@@ -75,7 +82,10 @@ def goto_item_cmd(seq: int, **opts: Any) -> None:
 @link_options
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 def status_cmd(as_json: bool, **opts: Any) -> None:
-    """Mode, armed, position, current item, battery and GPS fix of the vehicle."""
+    """Show the vehicle's mode, position, battery and GPS fix.
+
+    Also whether it is armed and its current mission item.
+    """
     from mavsurv.link.vehicle_commands import status
 
     addr, _link, st = _run(opts, status)
@@ -89,7 +99,10 @@ def status_cmd(as_json: bool, **opts: Any) -> None:
 
 @main.group("params")
 def params_group() -> None:
-    """Read or set vehicle parameters (PARAM_REQUEST_READ / PARAM_SET, each read back)."""
+    """Read or set vehicle parameters (each read back).
+
+    PARAM_REQUEST_READ / PARAM_SET.
+    """
 
 
 @params_group.command("get")
@@ -120,7 +133,10 @@ def _assignment(text: str) -> tuple[str, float]:
 @address_options
 @link_options
 def params_set_cmd(assignments: tuple[str, ...], **opts: Any) -> None:
-    """Set each NAME=VALUE and check the value the vehicle reports back."""
+    """Set each NAME=VALUE and check the value read back.
+
+    The value the vehicle reports back must be the one set.
+    """
     from mavsurv.link.vehicle_commands import set_param
 
     pairs = [_assignment(a) for a in assignments]  # all checked before anything is sent

@@ -154,8 +154,10 @@ def emulate(
     serial_path: str | None,
     **kw: Any,
 ) -> None:
-    """Run an emulated PX4 or ArduPilot quadcopter (sysid 1 unless --sysid, compid 1) speaking MAVLink 2 over
-    UDP (and with --serial over a serial line too).
+    """Run the bundled emulated PX4 or ArduPilot quadcopter.
+
+    It is sysid 1 (unless --sysid), compid 1, and speaks MAVLink 2 over UDP (and with
+    --serial over a serial line too) until Ctrl-C.
     """
     from mavsurv.emulator import Emulator
     from mavsurv.link.address import parse_address

@@ -173,8 +173,9 @@ def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any
               help="Output file, '-' for stdout (default: INPUT's name with the format's suffix, beside it).")
 @builder_flags
 def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | None, **flags: Any) -> None:
-    """Convert a route.json or a mission file (.plan, .waypoints) to another format.
+    """Convert a route.json or mission file to another format.
 
+    Inputs: route.json, .plan, .waypoints.
     A route.json is built into a mission with the builder options below; a
     mission file is converted item for item (--autopilot renumbers it).
     """
@@ -230,7 +231,10 @@ def item_table(items: Any, title: str) -> list[str]:
 @click.option("--png", "png_path", type=OutputFile((".png",)), default=None,
               help="Also render the mission (path, waypoints, fence) to this PNG.")
 def show_cmd(mission_path: str, autopilot: str | None, png_path: str | None) -> None:
-    """Print a mission file (.plan, .waypoints or route.json) as a table of items."""
+    """Print a mission file as a table of items.
+
+    A .plan, .waypoints or route.json file.
+    """
     mission = load_mission(mission_path, autopilot, {})
     unrecorded = autopilot is None and Path(mission_path).suffix.lower() in (".waypoints", ".txt")
     flavour = "rows as in the file (autopilot not recorded)" if unrecorded else mission.autopilot

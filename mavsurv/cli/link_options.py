@@ -37,14 +37,29 @@ def address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
                              "for the first client after boot; IPv6 as [::1]:14550).")(fn)
 
 
-def link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """``-q``, ``--retries``, ``--timeout-s``, and the signing options (read by :func:`open_link`)."""
-    fn = signing_options(fn)
-    fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar or waiting message.")(fn)
-    fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
-                      help="Re-sends of one protocol message before giving up.")(fn)
-    return click.option("--timeout-s", default=15.0, show_default=True, type=FiniteFloat(0.1, 3600),
-                        help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
+#: ``--timeout-s`` of every vehicle command but upload: the wait for the vehicle's first HEARTBEAT.
+TIMEOUT_HELP = ("Wait this long for the vehicle's first HEARTBEAT (with this default, a --udp port where "
+                "nothing listens fails after 5 s).")
+#: ``--timeout-s`` of upload, where it also bounds the retries of a vehicle not ready to store a mission.
+UPLOAD_TIMEOUT_HELP = (TIMEOUT_HELP[:-1] + "; also retry MAV_MISSION_NO_SPACE (storage not ready after boot) "
+                       "for up to 10 s of it. Arming waits --ready-timeout-s.")
+
+
+def link_options(fn: Callable[..., Any] | None = None, *,
+                 timeout_help: str = TIMEOUT_HELP) -> Any:
+    """``-q``, ``--retries``, ``--timeout-s``, and the signing options (read by :func:`open_link`).
+
+    ``@link_options`` or ``@link_options(timeout_help=...)`` (what ``--timeout-s`` bounds in that command).
+    """
+    def add(f: Callable[..., Any]) -> Callable[..., Any]:
+        f = signing_options(f)
+        f = click.option("-q", "--quiet", is_flag=True, help="No progress bar or waiting message.")(f)
+        f = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
+                         help="Re-sends of one protocol message before giving up.")(f)
+        return click.option("--timeout-s", default=15.0, show_default=True, type=FiniteFloat(0.1, 3600),
+                            help=timeout_help)(f)
+
+    return add(fn) if fn is not None else add
 
 
 def link_params(timeout_s: float, retries: int) -> Any:

@@ -48,7 +48,9 @@ def _fmt_route(cells: Any) -> str:
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_dir: str | None, autopilot: str,
              no_smooth: bool, as_json: bool, quiet: bool, **flags: Any) -> None:
-    """Learn a patrol route over a map and print it (optionally write files).
+    """Plan a route, tour or patrol over a map and print it.
+
+    Optionally writes files (--out).
 
     Prints the route, its reward, the exact optimum, the gap and the learner's
     iterations.  Among routes of equal reward it flies the straightest one
@@ -191,7 +193,10 @@ def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def reproduce_cmd(grid_path: str, trials: int, seed: int, tune: bool, workers: int | None,
                   out_dir: str | None, as_json: bool, quiet: bool) -> None:
-    """Reproduce the paper's Table II (proposed vs scheduled) on a map."""
+    """Reproduce the paper's Table II on a map.
+
+    The proposed method against the scheduled one.
+    """
     import json
 
     from mavsurv.planning.reproduce import reproduce

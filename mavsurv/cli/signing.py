@@ -10,14 +10,15 @@ from mavsurv.cli.common import FiniteFloat, OutputFile, signing_key_from, signin
 
 @main.group("signing")
 def signing_group() -> None:
-    """MAVLink 2 signing keys: generate one, install one on a vehicle."""
+    """MAVLink 2 signing keys: make one, install one."""
 
 
 @signing_group.command("keygen")
 @click.argument("key_file", type=OutputFile())
 def keygen_cmd(key_file: str) -> None:
-    """Write a new random 32-byte key to KEY_FILE (mode 0600; an existing file is refused).
+    """Write a new random signing key to KEY_FILE.
 
+    32 bytes, mode 0600; an existing file is refused.
     KEY_FILE's folder must exist and be writable (checked first, as for every output file).
     """
     import os
@@ -49,8 +50,9 @@ def keygen_cmd(key_file: str) -> None:
 @signing_options
 def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file: str | None,
               new_passphrase: str | None, disable: bool, timeout_s: float) -> None:
-    """Install a signing key on a vehicle with SETUP_SIGNING (talk with --signing-key if it signs already).
+    """Install a signing key on a vehicle (SETUP_SIGNING).
 
+    Talk with --signing-key if the vehicle signs already.
     The key crosses the link in clear unless the link is already signed: do this over
     a cable or loopback.  Success is a HEARTBEAT signed with the new key.
     """

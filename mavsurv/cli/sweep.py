@@ -90,8 +90,9 @@ class _Bar:
 def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple[str, ...], n_seeds: int | None,
               seed_list: str | None, out_dir: str, scheduler: str | None, workers: int | None, resume: bool,
               quiet: bool) -> None:
-    """Run every (map, objective, method, seed) job on Dask; write one row per job.
+    """Run a study over maps, methods and seeds on Dask.
 
+    Every (map, objective, method, seed) job; one row per job.
     MAPS_OR_GLOBS are map files or globs ('maps/**/*.yaml').  Results go to
     results.parquet and results.csv as jobs finish; summary.md and two plots are
     written at the end.  A failing job is recorded with its error and the sweep
@@ -159,8 +160,9 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 def tune_cmd(maps: tuple[str, ...], scheduler: str | None, workers: int | None, trials_per_eval: int,
              max_evaluations: int, seed: int, as_json: bool) -> None:
-    """Tune the paper method's (C_lr, C_avg, C_std) by Nelder-Mead on each map.
+    """Tune the paper method's constants on each map.
 
+    (C_lr, C_avg, C_std) by Nelder-Mead.
     Trials are seeded from the tuning stream, disjoint from the seeds of
     reproduce and sweep.  With --scheduler each evaluation's trials fan out over
     the cluster; the result is the same as on local threads.

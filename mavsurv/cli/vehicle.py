@@ -35,7 +35,14 @@ from mavsurv.cli.files import (
     options_from_flags,
     require_expressible_loop,
 )
-from mavsurv.cli.link_options import address, address_options, link_options, link_params, open_link
+from mavsurv.cli.link_options import (
+    UPLOAD_TIMEOUT_HELP,
+    address,
+    address_options,
+    link_options,
+    link_params,
+    open_link,
+)
 from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
@@ -112,15 +119,16 @@ def _source(mission_file: str | None, grid: str | None) -> None:
                    "e.g. WPNAV_RADIUS=375 (ArduCopter's waypoint radius, cm).")
 @_builder_options
 @preflight_flags
-@link_options
+@link_options(timeout_help=UPLOAD_TIMEOUT_HELP)
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
                serial: str | None, target_sysid: int | None, target_compid: int | None,
                autopilot: str, fence: bool, fence_enable: bool, fence_action: str, start: bool, no_verify: bool,
                backend: str, method: str, seed: int, objective: str | None, timeout_s: float, retries: int, quiet: bool,
                ready_timeout_s: float, set_params: tuple[str, ...],
                **flags: Any) -> None:
-    """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
+    """Upload a mission to a vehicle and verify it.
 
+    A mission file, or the plan over --grid MAP; --start then arms and starts it.
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
     """
     from dataclasses import replace
@@ -244,7 +252,10 @@ def _keepable(mission: Any, flavour: str, params_set: set[str]) -> Any:
 def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str | None,
                  target_sysid: int | None, target_compid: int | None, output: str, fence: bool,
                  timeout_s: float, retries: int, quiet: bool) -> None:
-    """Download the vehicle's mission into a file (written atomically)."""
+    """Download the vehicle's mission into a file.
+
+    The format follows the suffix; the file is written atomically.
+    """
     from dataclasses import replace
 
     from mavsurv.mission import formats
@@ -298,14 +309,15 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str |
 @click.option("--max-sim-s", default=3600.0, show_default=True, type=FiniteFloat(1, 1e6),
               help="Stop following the flight after this many simulated seconds.")
 @_builder_options
-@preflight_flags
+@preflight_flags(force_help=None)
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
 @signing_options
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, objective: str | None, quiet: bool,
             **flags: Any) -> None:
-    """Fly a mission (or a plan over --grid MAP) on the bundled emulator; report flight time and time lag.
+    """Fly a mission on the bundled emulator and report on it.
 
+    A mission file, or the plan over --grid MAP; the report gives flight time and time lags.
     Targets are the map's (with --grid); for a MISSION_FILE the waypoints that
     hold (param1 > 0), or every waypoint when none holds, named wp<seq>.
     """
