@@ -196,11 +196,10 @@ def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int
         mission = _check_mission(source, method, seed, options, None)
         findings = pf.check_mission(mission, pf.VehicleFacts.offline(mission), limits)
     else:
+        from mavsurv.cli.link_options import refused_give_up_s, say
         from mavsurv.link.records import LinkParams
         from mavsurv.link.vehicle_facts import fetch_vehicle_facts
         from mavsurv.link.vehicle_link import VehicleLink
-
-        from mavsurv.cli.link_options import refused_give_up_s, say
 
         with VehicleLink.connect(addr, timeout_s=timeout_s, params=LinkParams(), status=say(False),
                                  refused_give_up_s=refused_give_up_s()) as link:

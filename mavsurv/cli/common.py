@@ -1,4 +1,4 @@
-"""Helpers shared by CLI commands: progress bars on stderr, JSON output, output-path checks."""
+"""Helpers shared by CLI commands: progress bars and live status lines on stderr, JSON output, output-path checks."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import math
 import os
 import sys
 import tempfile
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -66,20 +67,84 @@ class Progress:
 ProgressFn = Callable[[int, int], None]
 
 
+class LiveLine:
+    """A status line on stderr that follows long work (``fly``): redrawn in place on a terminal.
+
+    Like :class:`Progress` it draws only on a terminal (on a pipe click's bar prints just its
+    label; this prints nothing, so logs and the docs' examples stay as they are) and is silent
+    when ``quiet``.  ``lines=True`` (``--progress``) also reports on a pipe: one plain line each
+    time ``key`` changes, at most one per ``every_s``.  On a terminal it redraws at most every
+    ``every_s`` and :meth:`close` erases the line, so the next message starts on a clean line.
+    """
+
+    def __init__(self, quiet: bool, *, lines: bool = False, every_s: float = 0.5, stream: Any = None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.on = not quiet and (self.tty or lines)
+        self.every_s = every_s
+        self._last_s = -math.inf
+        self._key: Any = object()
+        self._width = 0
+
+    def __call__(self, text: str, key: Any = None) -> None:
+        """Show ``text`` (on a pipe only when ``key`` differs from the last one shown)."""
+        if not self.on:
+            return
+        now = time.monotonic()
+        if now - self._last_s < self.every_s or (not self.tty and key == self._key):
+            return
+        self._last_s, self._key = now, key
+        if self.tty:
+            self.stream.write("\r" + text.ljust(self._width))
+            self._width = max(self._width, len(text))
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """Erase the line on a terminal (idempotent)."""
+        if self.tty and self._width:
+            self.stream.write("\r" + " " * self._width + "\r")
+            self.stream.flush()
+            self._width = 0
+
+    def __enter__(self) -> LiveLine:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def flight_progress(live: LiveLine, mission: Any) -> Callable[[int, float], None] | None:
+    """``fly``'s progress callback: ``mavsurv: flying item 7 of 23 (NAV_WAYPOINT), sim 42.0 s`` on ``live``."""
+    if not live.on:
+        return None
+    from mavsurv.mission.formats._common import command_name
+
+    items = mission.items
+
+    def show(seq: int, sim_s: float) -> None:
+        what = f"item {seq} of {len(items)} ({command_name(items[seq].command)})" if 0 <= seq < len(items) \
+            else "starting"
+        live(f"mavsurv: flying {what}, sim {sim_s:.1f} s", key=seq)
+
+    return show
+
+
 class FiniteFloat(click.FloatRange):
     """A FloatRange that also refuses NaN and infinities (click lets them through).
 
     Without bounds the help shows ``FLOAT`` and no range (click's own text would be ``[x<=None]``).
     """
 
-    def __init__(self, min: float | None = None, max: float | None = None,  # noqa: A002  # click's names
+    def __init__(self, min: float | None = None, max: float | None = None,  # click's names
                  min_open: bool = False, max_open: bool = False, clamp: bool = False) -> None:
         super().__init__(min, max, min_open, max_open, clamp)
         if min is None and max is None:
             self.name = "float"
 
     def _describe_range(self) -> str:
-        """click's ``x>0``, ``0<=x<=3600``; empty (no bracket in the help) when unbounded."""
+        """Click's ``x>0``, ``0<=x<=3600``; empty (no bracket in the help) when unbounded."""
         if self.min is None and self.max is None:
             return ""
         return str(super()._describe_range())

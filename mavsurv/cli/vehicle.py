@@ -19,11 +19,13 @@ from mavsurv.cli.check import offline_preflight, pop_preflight, preflight, prefl
 from mavsurv.cli.common import (
     SEED,
     FiniteFloat,
+    LiveLine,
     OutputDir,
     OutputFile,
     Progress,
     echo_json,
     echo_notes,
+    flight_progress,
     plural,
     signing_key_from_context,
     signing_options,
@@ -311,10 +313,13 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str |
 @_builder_options
 @preflight_flags(force_help=None)
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
+@click.option("--progress", "progress_lines", is_flag=True,
+              help="Report the current item and sim time on stderr even when it is not a terminal "
+                   "(on a terminal a live line shows them anyway).")
 @signing_options
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, objective: str | None, quiet: bool,
-            **flags: Any) -> None:
+            progress_lines: bool, **flags: Any) -> None:
     """Fly a mission on the bundled emulator and report on it.
 
     A mission file, or the plan over --grid MAP; the report gives flight time and time lags.
@@ -350,8 +355,10 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     offline_preflight(mission, pre)  # the emulator's home is the mission's planned home
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     key = signing_key_from_context()
-    report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
-                 emulator_options={"signing_key": key} if key is not None else None)
+    with LiveLine(quiet or as_json, lines=progress_lines, every_s=0.5 if not progress_lines else 0.25) as live:
+        report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
+                     emulator_options={"signing_key": key} if key is not None else None,
+                     progress=flight_progress(live, mission))
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []
     loops = None
     if lp is not None:
@@ -378,3 +385,4 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
             click.echo(f"  {name}: worst revisit {got}, planned time lag {row['planned_time_lag_s']:.1f} s")
     for p in written:
         click.echo(f"wrote {p}")
+

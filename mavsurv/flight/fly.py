@@ -158,6 +158,7 @@ def fly(
     stall_timeout_s: float = 10.0,
     status: StatusFn | None = None,
     emulator_options: Mapping[str, Any] | None = None,
+    progress: Callable[[int, float], None] | None = None,
 ) -> FlightReport:
     """Fly ``mission`` on the bundled emulator and report flight time, distance and target visits.
 
@@ -170,6 +171,9 @@ def fly(
         stall_timeout_s: wall seconds without telemetry before the flight counts as lost.
         status: progress lines ("uploaded ...", "armed", ...).
         emulator_options: extra :class:`~mavsurv.emulator.Emulator` keyword arguments.
+        progress: told ``(current mission seq, sim seconds since the start)`` while flying, after
+            every telemetry read (several times a wall second: the caller throttles).  The seq is
+            the vehicle's MISSION_CURRENT, or the item after the last one reached if that came later.
 
     Raises:
         LinkError: upload, start or telemetry failed.
@@ -184,6 +188,7 @@ def fly(
     reached: list[int] = []
     shots: dict[int, tuple[float, float]] = {}  # image_index -> where (repeats are duplicated packets)
     reached_at: list[float] = []
+    current = [-1]  # the vehicle's current mission item, as it last said
 
     def listen(msg: Any) -> None:
         kind = msg.get_type()
@@ -195,6 +200,9 @@ def fly(
         elif kind == "MISSION_ITEM_REACHED" and (not reached or reached[-1] != msg.seq):
             reached.append(msg.seq)  # (a repeat of the last seq is a duplicated packet, not an arrival)
             reached_at.append(samples[-1][0] if samples else math.nan)
+            current[0] = min(msg.seq + 1, len(mission.items) - 1)
+        elif kind == "MISSION_CURRENT":
+            current[0] = msg.seq
 
     opts = dict(emulator_options or {})
     with Emulator(autopilot=mission.autopilot, speedup=speedup, home=home, **opts) as emu, \
@@ -222,6 +230,8 @@ def fly(
                                   detail=f"no GLOBAL_POSITION_INT for {stall_timeout_s:g} s")
             if t_start is None and samples:
                 t_start = samples[start_index][0] if len(samples) > start_index else samples[0][0]
+            if progress is not None and t_start is not None and samples:
+                progress(current[0], max(0.0, samples[-1][0] - t_start))
             if link.armed:
                 was_armed = True
             elif was_armed and len(samples) > start_index + 1:
