@@ -10,7 +10,7 @@ vehicle facts come from :mod:`mavsurv.link.vehicle_facts`.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, overload
 
 import click
 
@@ -28,7 +28,14 @@ CHECK_FORCE_HELP = ("With --vehicle: judge an armed or flying vehicle as upload 
                     "(check itself changes nothing).")
 
 
-def preflight_flags(f: Callable[..., Any] | None = None, *, force_help: str | None = UPLOAD_FORCE_HELP) -> Any:
+_Fn = Callable[..., Any]
+
+
+@overload
+def preflight_flags(f: _Fn, *, force_help: str | None = ...) -> _Fn: ...
+@overload
+def preflight_flags(f: None = None, *, force_help: str | None = ...) -> Callable[[_Fn], _Fn]: ...
+def preflight_flags(f: _Fn | None = None, *, force_help: str | None = UPLOAD_FORCE_HELP) -> Any:
     """Add the pre-flight limit options (defaults in :class:`mavsurv.mission.preflight.Limits`) and ``--force``.
 
     ``@preflight_flags`` or ``@preflight_flags(force_help=...)``; ``force_help=None`` adds no

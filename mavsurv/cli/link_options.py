@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, overload
 
 import click
 from click.core import ParameterSource
@@ -45,8 +45,14 @@ UPLOAD_TIMEOUT_HELP = (TIMEOUT_HELP[:-1] + "; also retry MAV_MISSION_NO_SPACE (s
                        "for up to 10 s of it. Arming waits --ready-timeout-s.")
 
 
-def link_options(fn: Callable[..., Any] | None = None, *,
-                 timeout_help: str = TIMEOUT_HELP) -> Any:
+_Fn = Callable[..., Any]
+
+
+@overload
+def link_options(fn: _Fn, *, timeout_help: str = ...) -> _Fn: ...
+@overload
+def link_options(fn: None = None, *, timeout_help: str = ...) -> Callable[[_Fn], _Fn]: ...
+def link_options(fn: _Fn | None = None, *, timeout_help: str = TIMEOUT_HELP) -> Any:
     """``-q``, ``--retries``, ``--timeout-s``, and the signing options (read by :func:`open_link`).
 
     ``@link_options`` or ``@link_options(timeout_help=...)`` (what ``--timeout-s`` bounds in that command).
