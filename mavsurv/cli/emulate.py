@@ -18,6 +18,7 @@ from mavsurv.cli.emulate_options import (
     exposure_warning,
     fault_modes,
     fault_options,
+    is_loopback,
     link_profile,
     radio_options,
 )
@@ -189,10 +190,12 @@ def emulate(
     if udp is not None:
         addr = parse_address("udp", udp)
         remote = (addr.host, addr.port)
-        host, port = ("127.0.0.1" if addr.host in ("127.0.0.1", "localhost") else "0.0.0.0"), 0
+        # bind where the datagrams can go: this machine's loopback for a local peer, else every interface
+        local = is_loopback(addr.host)
+        host, port = (("::1" if local else "::") if addr.ipv6 else ("127.0.0.1" if local else "0.0.0.0")), 0
         why = f"--udp {udp.strip()}"
-        how = (f"sending to {addr.host}:{addr.port} (clients listen there: --udpin {addr.host}:{addr.port}, "
-               f"pymavlink udpin:{addr.host}:{addr.port})")
+        there = f"[{addr.host}]:{addr.port}" if addr.ipv6 else f"{addr.host}:{addr.port}"
+        how = f"sending to {there} (clients listen there: --udpin {there}, pymavlink udpin:{there})"
     else:
         text = (udpin if udpin is not None else DEFAULT_UDPIN).strip()
         ephemeral = text == "0" or text.endswith(":0")  # port 0: let the OS pick (printed below)

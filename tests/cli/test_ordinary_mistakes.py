@@ -148,3 +148,18 @@ def test_loop_forever_for_ardupilot_still_plans(tmp_path):
                   "--out", str(tmp_path / "o"))
     assert res.exit_code == 0, res.output
     assert (tmp_path / "o" / "paper-6x6.waypoints").exists()
+
+
+@pytest.mark.parametrize("dest", ["127.0.0.1:14551", "localhost:14551", "[::1]:14551"])
+def test_emulate_sending_to_this_machine_needs_no_allow_remote(dest):
+    res = _invoke("emulate", "--udp", dest, "--duration-s", "0.2")
+    assert res.exit_code == 0, res.output
+    assert f"sending to {dest} (clients listen there: --udpin {dest}, pymavlink udpin:{dest})" in res.stderr
+    assert "warning" not in res.stderr
+
+
+@pytest.mark.parametrize("command", [["fly", "--grid", MAP], ["check", "--grid", MAP],
+                                     ["upload", "--grid", MAP, "--udp", "127.0.0.1:9"]])
+def test_no_fence_with_a_fence_margin_is_refused_by_every_builder_command(command):
+    line = _one_line(_invoke(*command, "--no-fence", "--fence-margin-m", "5"))
+    assert line == "mavsurv: error: --fence-margin-m sets the geofence that --no-fence leaves out; give one of them"
