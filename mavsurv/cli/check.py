@@ -10,19 +10,43 @@ vehicle facts come from :mod:`mavsurv.link.vehicle_facts`.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, overload
 
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import FiniteFloat, echo_notes
+from mavsurv.cli.common import SEED, FiniteFloat, echo_notes
 
 PREFLIGHT_KEYS = ("max_first_wp_m", "max_leg_m", "min_alt_m", "max_alt_m", "max_speed_m_s", "max_hold_s",
                   "max_flight_s")
 
 
-def preflight_flags(f: Callable[..., Any]) -> Callable[..., Any]:
-    """Add the pre-flight limit options (defaults in :class:`mavsurv.mission.preflight.Limits`) and ``--force``."""
+#: ``--force`` of upload: it lets the command change an armed or flying vehicle's mission.
+UPLOAD_FORCE_HELP = "Replace the mission even of an armed or flying vehicle (and start it, with --start)."
+#: ``--force`` of check, which changes nothing: it judges the vehicle's state as ``upload --force`` would.
+CHECK_FORCE_HELP = ("With --vehicle: judge an armed or flying vehicle as upload --force does, not as an error "
+                    "(check itself changes nothing).")
+
+
+_Fn = Callable[..., Any]
+
+
+@overload
+def preflight_flags(f: _Fn, *, force_help: str | None = ...) -> _Fn: ...
+@overload
+def preflight_flags(f: None = None, *, force_help: str | None = ...) -> Callable[[_Fn], _Fn]: ...
+def preflight_flags(f: _Fn | None = None, *, force_help: str | None = UPLOAD_FORCE_HELP) -> Any:
+    """Add the pre-flight limit options (defaults in :class:`mavsurv.mission.preflight.Limits`) and ``--force``.
+
+    ``@preflight_flags`` or ``@preflight_flags(force_help=...)``; ``force_help=None`` adds no
+    ``--force`` (``fly``: the emulated vehicle starts disarmed on the ground, there is nothing to override).
+    """
+    if f is None:
+        return lambda fn: _preflight_flags(fn, force_help)
+    return _preflight_flags(f, force_help)
+
+
+def _preflight_flags(f: Callable[..., Any], force_help: str | None) -> Callable[..., Any]:
     pos = FiniteFloat(min=0, min_open=True)
     opts = [
         click.option("--max-first-wp-m", type=pos, default=None,
@@ -37,9 +61,9 @@ def preflight_flags(f: Callable[..., Any]) -> Callable[..., Any]:
         click.option("--max-hold-s", type=pos, default=None, help="Longest hold at a waypoint [s] (default 600)."),
         click.option("--max-flight-s", type=pos, default=None,
                      help="Battery budget for the estimated mission time [s] (default: not checked)."),
-        click.option("--force", is_flag=True, default=False,
-                     help="Change the mission even of an armed or flying vehicle."),
     ]
+    if force_help is not None:
+        opts.append(click.option("--force", is_flag=True, default=False, help=force_help))
     for o in reversed(opts):
         f = o(f)
     return f
@@ -129,11 +153,9 @@ def _builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _vehicle_address(text: str) -> Any:
-    from mavsurv.link.address import parse_address, parse_url, resolve
+    from mavsurv.link.address import parse_vehicle, resolve
 
-    if text.split(":", 1)[0] in ("udpout", "udpin", "tcp", "udp"):
-        return resolve(parse_url(text))
-    return resolve(parse_address("udp", text))
+    return resolve(parse_vehicle(text))
 
 
 @main.command("check")
@@ -141,18 +163,19 @@ def _vehicle_address(text: str) -> Any:
 @click.option("--grid", type=click.Path(dir_okay=False), help="Check the mission planned over this map.yaml.")
 @click.option("--method", default="exact", show_default=True,
               type=click.Choice(["improved", "paper", "scheduled", "exact"]), help="Planner method (with --grid).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")
+@click.option("--seed", default=0, show_default=True, type=SEED, help="Planner seed (with --grid).")
 @click.option("--vehicle", metavar="ADDRESS",
               help="Check against this vehicle's home and parameters: HOST:PORT (UDP, as --udp) or "
-                   "udpout:/udpin:/tcp:HOST:PORT.")
+                   "udpout:/udpin:/tcp:HOST:PORT (as --udp/--udpin/--tcp).")
 @click.option("--timeout-s", default=10.0, show_default=True, type=FiniteFloat(0.1, 3600),
               help="Wait this long for the vehicle's HEARTBEAT.")
-@preflight_flags
+@preflight_flags(force_help=CHECK_FORCE_HELP)
 @_builder_flags
 def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int, vehicle: str | None,
               timeout_s: float, **flags: Any) -> None:
-    """Run the pre-flight checks on a mission file (or a plan over --grid MAP) and list the findings.
+    """Run the pre-flight checks and list the findings.
 
+    On a mission file, or on the plan over --grid MAP.
     Without --vehicle the mission's planned home is home and the speed limit is
     --max-speed-m-s; with it, the vehicle's home, parameters and state are used
     (and nothing is uploaded).  Exit 1 if any check fails.
@@ -180,11 +203,13 @@ def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int
         mission = _check_mission(source, method, seed, options, None)
         findings = pf.check_mission(mission, pf.VehicleFacts.offline(mission), limits)
     else:
+        from mavsurv.cli.link_options import refused_give_up_s, say
         from mavsurv.link.records import LinkParams
         from mavsurv.link.vehicle_facts import fetch_vehicle_facts
         from mavsurv.link.vehicle_link import VehicleLink
 
-        with VehicleLink.connect(addr, timeout_s=timeout_s, params=LinkParams()) as link:
+        with VehicleLink.connect(addr, timeout_s=timeout_s, params=LinkParams(), status=say(False),
+                                 refused_give_up_s=refused_give_up_s()) as link:
             facts = fetch_vehicle_facts(link)
         mission = _check_mission(source, method, seed, options, facts.autopilot)
         findings = pf.check_mission(mission, facts, limits) + pf.check_vehicle_state(

@@ -14,9 +14,11 @@ import click
 from mavsurv.cli import main
 from mavsurv.cli.common import SEED, OutputFile, signing_key_from_context, signing_options
 from mavsurv.cli.emulate_options import (
+    check_exposure,
     exposure_warning,
     fault_modes,
     fault_options,
+    is_loopback,
     link_profile,
     radio_options,
 )
@@ -67,7 +69,8 @@ class _OneLineCommand(click.Command):
     "--udpin",
     metavar="[HOST:]PORT",
     default=None,
-    help=f"Listen here; clients connect with udpout:HOST:PORT. [default: {DEFAULT_UDPIN}]",
+    help=f"Listen here; clients connect with --udp HOST:PORT (pymavlink udpout:HOST:PORT). "
+         f"[default: {DEFAULT_UDPIN}]",
 )
 @click.option(
     "--udp",
@@ -152,8 +155,10 @@ def emulate(
     serial_path: str | None,
     **kw: Any,
 ) -> None:
-    """Run an emulated PX4 or ArduPilot quadcopter (sysid 1 unless --sysid, compid 1) speaking MAVLink 2 over
-    UDP (and with --serial over a serial line too).
+    """Run the bundled emulated PX4 or ArduPilot quadcopter.
+
+    It is sysid 1 (unless --sysid), compid 1, and speaks MAVLink 2 over UDP (and with
+    --serial over a serial line too) until Ctrl-C.
     """
     from mavsurv.emulator import Emulator
     from mavsurv.link.address import parse_address
@@ -180,12 +185,17 @@ def emulate(
     faults = fault_modes(kw)
     key = signing_key_from_context()
     bind_host = kw.pop("bind_host")
+    allow_remote = kw.pop("allow_remote")
     remote: tuple[str, int] | None = None
     if udp is not None:
         addr = parse_address("udp", udp)
         remote = (addr.host, addr.port)
-        host, port = ("127.0.0.1" if addr.host in ("127.0.0.1", "localhost") else "0.0.0.0"), 0
-        how = f"sending to {addr.host}:{addr.port} (clients listen there, e.g. udpin:{addr.host}:{addr.port})"
+        # bind where the datagrams can go: this machine's loopback for a local peer, else every interface
+        local = is_loopback(addr.host)
+        host, port = (("::1" if local else "::") if addr.ipv6 else ("127.0.0.1" if local else "0.0.0.0")), 0
+        why = f"--udp {udp.strip()}"
+        there = f"[{addr.host}]:{addr.port}" if addr.ipv6 else f"{addr.host}:{addr.port}"
+        how = f"sending to {there} (clients listen there: --udpin {there}, pymavlink udpin:{there})"
     else:
         text = (udpin if udpin is not None else DEFAULT_UDPIN).strip()
         ephemeral = text == "0" or text.endswith(":0")  # port 0: let the OS pick (printed below)
@@ -195,11 +205,14 @@ def emulate(
         host = "127.0.0.1" if ":" not in text or text.startswith(":") else addr.host
         port = 0 if ephemeral else addr.port
         how = ""
+        why = f"--udpin {text}"
     if bind_host is not None:
         from mavsurv.link.address import _check_host
 
         _check_host(bind_host, "--bind")
         host = bind_host
+        why = f"--bind {bind_host}"
+    check_exposure(host, allow_remote, why)  # opening the vehicle to the network must be meant
     emu = Emulator(
         autopilot=autopilot,
         speedup=speedup,
@@ -248,7 +261,9 @@ def emulate(
             how = f"on serial {serial_path} (and UDP {emu.address})"
         try:
             if not how:
-                how = f"listening on {emu.address} (connect with udpout:{emu.address})"
+                # a form every command takes: --udp H:P (and check --vehicle H:P), or pymavlink's udpout:H:P
+                here = emu.address.replace("0.0.0.0:", "127.0.0.1:").replace("[::]:", "[::1]:")  # from this machine
+                how = f"listening on {emu.address} (connect with --udp {here}, pymavlink udpout:{here})"
             eff = emu.effective_speedup
             pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
             click.echo(f"mavsurv emulate: {autopilot} vehicle sysid {sysid} {how}, {pace}; Ctrl-C stops", err=True)

@@ -31,23 +31,27 @@ BUILDER_KEYS = (
 
 
 class LoopParam(click.ParamType):  # type: ignore[type-arg]  # generic only in click's stubs
-    """``--loop N`` (repeats after the first pass, N >= 0) or ``--loop forever`` (-1)."""
+    """``--loop N`` (repeats after the first pass, N >= 0) or ``--loop forever`` (the value -1).
+
+    A negative count, ``-1`` included, is refused: it reads as a typo, not as "forever".
+    """
 
     name = "N|forever"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> int:
-        """``forever``/``-1``/``inf`` -> -1, else a non-negative integer."""
+        """``forever``/``inf`` -> -1, else a non-negative integer."""
         if isinstance(value, int):
             return value
         text = str(value).strip().lower()
-        if text in ("forever", "-1", "inf"):
+        if text in ("forever", "inf"):
             return -1
         try:
             n = int(text)
         except ValueError:
             self.fail(f"{value!r} is not a whole number or 'forever'", param, ctx)
         if n < 0:
-            self.fail(f"{n} is negative (use 'forever' for an endless patrol)", param, ctx)
+            self.fail(f"{n} is negative: give a repeat count N >= 0, or 'forever' for an endless patrol "
+                      "(ArduPilot only)", param, ctx)
         return n
 
 
@@ -103,11 +107,24 @@ def options_from_flags(autopilot: str, **flags: Any) -> Any:
     if flags.get("simplify"):
         kw["simplify"] = True
     if flags.get("no_fence"):
+        if flags.get("fence_margin_m") is not None:
+            # Refused, not warned: a margin for a fence that is not written would be ignored silently,
+            # and the operator who typed it expects a fence (docs/bad-input.md: contradictory options).
+            raise click.UsageError("--fence-margin-m sets the geofence that --no-fence leaves out; give one of them")
         kw["fence"] = False
     try:
         return MissionOptions(**kw)
     except ValueError as exc:
         raise click.UsageError(f"mission options: {exc}".rstrip(".")) from None
+
+
+def require_expressible_loop(options: Any, autopilot: str) -> None:
+    """Refuse ``--loop forever`` for PX4 numbering before any planning (its DO_JUMP needs a count)."""
+    from mavsurv.mission.builder import LOOP_FOREVER
+
+    if options.loop == LOOP_FOREVER and autopilot == "px4":
+        raise click.UsageError("--loop forever cannot be expressed for PX4: its DO_JUMP needs a repeat count "
+                               "(use e.g. --loop 1000, or --autopilot ardupilot)")
 
 
 def _given_builder_flags(flags: dict[str, Any]) -> list[str]:
@@ -156,8 +173,9 @@ def load_mission(path: str, autopilot: str | None, flags: dict[str, Any]) -> Any
               help="Output file, '-' for stdout (default: INPUT's name with the format's suffix, beside it).")
 @builder_flags
 def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | None, **flags: Any) -> None:
-    """Convert a route.json or a mission file (.plan, .waypoints) to another format.
+    """Convert a route.json or mission file to another format.
 
+    Inputs: route.json, .plan, .waypoints.
     A route.json is built into a mission with the builder options below; a
     mission file is converted item for item (--autopilot renumbers it).
     """
@@ -213,7 +231,10 @@ def item_table(items: Any, title: str) -> list[str]:
 @click.option("--png", "png_path", type=OutputFile((".png",)), default=None,
               help="Also render the mission (path, waypoints, fence) to this PNG.")
 def show_cmd(mission_path: str, autopilot: str | None, png_path: str | None) -> None:
-    """Print a mission file (.plan, .waypoints or route.json) as a table of items."""
+    """Print a mission file as a table of items.
+
+    A .plan, .waypoints or route.json file.
+    """
     mission = load_mission(mission_path, autopilot, {})
     unrecorded = autopilot is None and Path(mission_path).suffix.lower() in (".waypoints", ".txt")
     flavour = "rows as in the file (autopilot not recorded)" if unrecorded else mission.autopilot

@@ -7,9 +7,10 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, overload
 
 import click
+from click.core import ParameterSource
 
 from mavsurv.cli.common import FiniteFloat, signing_key_from_context, signing_options
 
@@ -36,14 +37,35 @@ def address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
                              "for the first client after boot; IPv6 as [::1]:14550).")(fn)
 
 
-def link_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """``-q``, ``--retries``, ``--timeout-s``, and the signing options (read by :func:`open_link`)."""
-    fn = signing_options(fn)
-    fn = click.option("-q", "--quiet", is_flag=True, help="No progress bar or waiting message.")(fn)
-    fn = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
-                      help="Re-sends of one protocol message before giving up.")(fn)
-    return click.option("--timeout-s", default=15.0, show_default=True, type=FiniteFloat(0.1, 3600),
-                        help="Wait for the vehicle's HEARTBEAT, and keep retrying a refused arm, this long.")(fn)
+#: ``--timeout-s`` of every vehicle command but upload: the wait for the vehicle's first HEARTBEAT.
+TIMEOUT_HELP = ("Wait this long for the vehicle's first HEARTBEAT (with this default, a --udp port where "
+                "nothing listens fails after 5 s).")
+#: ``--timeout-s`` of upload, where it also bounds the retries of a vehicle not ready to store a mission.
+UPLOAD_TIMEOUT_HELP = (TIMEOUT_HELP[:-1] + "; also retry MAV_MISSION_NO_SPACE (storage not ready after boot) "
+                       "for up to 10 s of it. Arming waits --ready-timeout-s.")
+
+
+_Fn = Callable[..., Any]
+
+
+@overload
+def link_options(fn: _Fn, *, timeout_help: str = ...) -> _Fn: ...
+@overload
+def link_options(fn: None = None, *, timeout_help: str = ...) -> Callable[[_Fn], _Fn]: ...
+def link_options(fn: _Fn | None = None, *, timeout_help: str = TIMEOUT_HELP) -> Any:
+    """``-q``, ``--retries``, ``--timeout-s``, and the signing options (read by :func:`open_link`).
+
+    ``@link_options`` or ``@link_options(timeout_help=...)`` (what ``--timeout-s`` bounds in that command).
+    """
+    def add(f: Callable[..., Any]) -> Callable[..., Any]:
+        f = signing_options(f)
+        f = click.option("-q", "--quiet", is_flag=True, help="No progress bar or waiting message.")(f)
+        f = click.option("--retries", default=5, show_default=True, type=click.IntRange(0, 100),
+                         help="Re-sends of one protocol message before giving up.")(f)
+        return click.option("--timeout-s", default=15.0, show_default=True, type=FiniteFloat(0.1, 3600),
+                            help=timeout_help)(f)
+
+    return add(fn) if fn is not None else add
 
 
 def link_params(timeout_s: float, retries: int) -> Any:
@@ -65,6 +87,21 @@ def say(quiet: bool) -> Callable[[str], None] | None:
     return None if quiet else (lambda m: click.echo(f"mavsurv: {m}", err=True))
 
 
+def refused_give_up_s() -> float | None:
+    """How soon to give up on a ``--udp`` port whose host answers "port unreachable".
+
+    With the default ``--timeout-s``: :data:`~mavsurv.link.discovery.REFUSED_GIVE_UP_S`
+    (a wrong port fails in seconds, not after the whole timeout); an explicit
+    ``--timeout-s`` is waited in full (e.g. for a vehicle that is still booting).
+    """
+    from mavsurv.link.discovery import REFUSED_GIVE_UP_S
+
+    ctx = click.get_current_context(silent=True)
+    if ctx is None or "timeout_s" not in ctx.params:
+        return None
+    return REFUSED_GIVE_UP_S if ctx.get_parameter_source("timeout_s") == ParameterSource.DEFAULT else None
+
+
 def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int, quiet: bool) -> Any:
     """Connect a VehicleLink to ``addr`` with the target and link options, saying that it waits."""
     from mavsurv.link.vehicle_link import VehicleLink
@@ -73,4 +110,5 @@ def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int
         addr, timeout_s=timeout_s, params=link_params(timeout_s, retries), signing_key=signing_key_from_context(),
         target_sysid=opts.get("target_sysid"), target_compid=opts.get("target_compid"),
         discover_s=0.0 if opts.get("target_sysid") is not None else DISCOVER_S, status=say(quiet),
+        refused_give_up_s=refused_give_up_s(),
     )

@@ -5,18 +5,22 @@ from __future__ import annotations
 import click
 
 from mavsurv.cli import main
-from mavsurv.cli.common import signing_key_from, signing_key_from_context, signing_options
+from mavsurv.cli.common import FiniteFloat, OutputFile, signing_key_from, signing_key_from_context, signing_options
 
 
 @main.group("signing")
 def signing_group() -> None:
-    """MAVLink 2 signing keys: generate one, install one on a vehicle."""
+    """MAVLink 2 signing keys: make one, install one."""
 
 
 @signing_group.command("keygen")
-@click.argument("key_file", type=click.Path(dir_okay=False))
+@click.argument("key_file", type=OutputFile())
 def keygen_cmd(key_file: str) -> None:
-    """Write a new random 32-byte key to KEY_FILE (mode 0600; an existing file is refused)."""
+    """Write a new random signing key to KEY_FILE.
+
+    32 bytes, mode 0600; an existing file is refused.
+    KEY_FILE's folder must exist and be writable (checked first, as for every output file).
+    """
     import os
     import secrets
     from pathlib import Path
@@ -24,11 +28,11 @@ def keygen_cmd(key_file: str) -> None:
     from mavsurv.errors import InputError
     from mavsurv.wire.signing import fingerprint, write_key_file
 
-    if Path(key_file).exists():
+    if os.path.lexists(key_file):
         raise InputError(f"{key_file}: exists; not overwriting a key")
     key = secrets.token_bytes(32)
-    write_key_file(key_file, key)
-    os.chmod(key_file, 0o600)
+    write_key_file(key_file, key)  # O_EXCL, mode 0600 from creation; removed again if the write fails
+    Path(key_file).chmod(0o600)  # the umask may have taken bits away, never added any
     click.echo(f"wrote a new signing key to {key_file} (mode 0600, key id {fingerprint(key)})")
 
 
@@ -41,15 +45,18 @@ def keygen_cmd(key_file: str) -> None:
 @click.option("--new-passphrase", default=None, envvar="MAVSURV_NEW_SIGNING_PASSPHRASE",
               help="Install SHA-256 of this passphrase.")
 @click.option("--disable", is_flag=True, help="Ask the vehicle to stop signing (an all-zero key).")
-@click.option("--timeout-s", default=10.0, show_default=True, type=float, help="Wait for the vehicle this long.")
+@click.option("--timeout-s", default=10.0, show_default=True, type=FiniteFloat(0.1, 3600),
+              help="Wait this long for the vehicle's HEARTBEAT, and for its answer.")
 @signing_options
 def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file: str | None,
               new_passphrase: str | None, disable: bool, timeout_s: float) -> None:
-    """Install a signing key on a vehicle with SETUP_SIGNING (talk with --signing-key if it signs already).
+    """Install a signing key on a vehicle (SETUP_SIGNING).
 
+    Talk with --signing-key if the vehicle signs already.
     The key crosses the link in clear unless the link is already signed: do this over
     a cable or loopback.  Success is a HEARTBEAT signed with the new key.
     """
+    from mavsurv.cli.link_options import refused_give_up_s, say
     from mavsurv.errors import InputError
     from mavsurv.link.address import from_options
     from mavsurv.link.signing import setup_signing
@@ -62,7 +69,8 @@ def setup_cmd(udp: str | None, udpin: str | None, tcp: str | None, new_key_file:
     assert new is not None
     current = signing_key_from_context()
     addr = from_options(udp, udpin, tcp)
-    with VehicleLink.connect(addr, timeout_s=timeout_s, signing_key=current) as link:
+    with VehicleLink.connect(addr, timeout_s=timeout_s, signing_key=current, status=say(False),
+                             refused_give_up_s=refused_give_up_s()) as link:
         key_id = setup_signing(link, new, timeout_s=timeout_s)
     what = "signing disabled" if key_id == "off" else f"signing key {key_id} installed"
     click.echo(f"{what} on the vehicle at {addr}")

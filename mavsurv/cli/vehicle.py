@@ -19,17 +19,32 @@ from mavsurv.cli.check import offline_preflight, pop_preflight, preflight, prefl
 from mavsurv.cli.common import (
     SEED,
     FiniteFloat,
+    LiveLine,
     OutputDir,
     OutputFile,
     Progress,
     echo_json,
     echo_notes,
+    flight_progress,
     plural,
     signing_key_from_context,
     signing_options,
 )
-from mavsurv.cli.files import BUILDER_KEYS, MISSION_SUFFIXES, builder_flags, options_from_flags
-from mavsurv.cli.link_options import address, address_options, link_options, link_params, open_link
+from mavsurv.cli.files import (
+    BUILDER_KEYS,
+    MISSION_SUFFIXES,
+    builder_flags,
+    options_from_flags,
+    require_expressible_loop,
+)
+from mavsurv.cli.link_options import (
+    UPLOAD_TIMEOUT_HELP,
+    address,
+    address_options,
+    link_options,
+    link_params,
+    open_link,
+)
 from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
@@ -106,15 +121,16 @@ def _source(mission_file: str | None, grid: str | None) -> None:
                    "e.g. WPNAV_RADIUS=375 (ArduCopter's waypoint radius, cm).")
 @_builder_options
 @preflight_flags
-@link_options
+@link_options(timeout_help=UPLOAD_TIMEOUT_HELP)
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
                serial: str | None, target_sysid: int | None, target_compid: int | None,
                autopilot: str, fence: bool, fence_enable: bool, fence_action: str, start: bool, no_verify: bool,
                backend: str, method: str, seed: int, objective: str | None, timeout_s: float, retries: int, quiet: bool,
                ready_timeout_s: float, set_params: tuple[str, ...],
                **flags: Any) -> None:
-    """Upload a mission file (or a plan over --grid MAP) to a vehicle, verify it, optionally start it.
+    """Upload a mission to a vehicle and verify it.
 
+    A mission file, or the plan over --grid MAP; --start then arms and starts it.
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
     """
     from dataclasses import replace
@@ -135,6 +151,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     if grid is not None:
         # Check the builder flags before learning; the numbering follows the vehicle once connected.
         options = options_from_flags("ardupilot" if autopilot == "auto" else autopilot, **flags)
+        require_expressible_loop(options, autopilot)  # --autopilot px4 --loop forever: refused before planning
         route, _ = _planned(grid, method, seed, objective, options)
     else:
         from mavsurv.mission import formats
@@ -237,7 +254,10 @@ def _keepable(mission: Any, flavour: str, params_set: set[str]) -> Any:
 def download_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str | None,
                  target_sysid: int | None, target_compid: int | None, output: str, fence: bool,
                  timeout_s: float, retries: int, quiet: bool) -> None:
-    """Download the vehicle's mission into a file (written atomically)."""
+    """Download the vehicle's mission into a file.
+
+    The format follows the suffix; the file is written atomically.
+    """
     from dataclasses import replace
 
     from mavsurv.mission import formats
@@ -291,14 +311,18 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str |
 @click.option("--max-sim-s", default=3600.0, show_default=True, type=FiniteFloat(1, 1e6),
               help="Stop following the flight after this many simulated seconds.")
 @_builder_options
-@preflight_flags
+@preflight_flags(force_help=None)
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
+@click.option("--progress", "progress_lines", is_flag=True,
+              help="Report the current item and sim time on stderr even when it is not a terminal "
+                   "(on a terminal a live line shows them anyway).")
 @signing_options
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, objective: str | None, quiet: bool,
-            **flags: Any) -> None:
-    """Fly a mission (or a plan over --grid MAP) on the bundled emulator; report flight time and time lag.
+            progress_lines: bool, **flags: Any) -> None:
+    """Fly a mission on the bundled emulator and report on it.
 
+    A mission file, or the plan over --grid MAP; the report gives flight time and time lags.
     Targets are the map's (with --grid); for a MISSION_FILE the waypoints that
     hold (param1 > 0), or every waypoint when none holds, named wp<seq>.
     """
@@ -331,8 +355,10 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     offline_preflight(mission, pre)  # the emulator's home is the mission's planned home
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     key = signing_key_from_context()
-    report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
-                 emulator_options={"signing_key": key} if key is not None else None)
+    with LiveLine(quiet or as_json, lines=progress_lines, every_s=0.5 if not progress_lines else 0.25) as live:
+        report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
+                     emulator_options={"signing_key": key} if key is not None else None,
+                     progress=flight_progress(live, mission))
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []
     loops = None
     if lp is not None:
@@ -359,3 +385,4 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
             click.echo(f"  {name}: worst revisit {got}, planned time lag {row['planned_time_lag_s']:.1f} s")
     for p in written:
         click.echo(f"wrote {p}")
+
