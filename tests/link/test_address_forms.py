@@ -89,8 +89,23 @@ def _address_commands():
 
 
 def test_the_table_names_every_command_that_takes_an_address():
-    # emulate is the vehicle side (its --udp/--udpin go through the same parser: see the banner test)
-    assert sorted(_address_commands()) == sorted([*COMMANDS, "emulate"])
+    # emulate is the vehicle side (its --udp/--udpin go through the same parser: see the banner test);
+    # watch waits for no HEARTBEAT (it serves a page at once): see test_watch_takes_every_form
+    assert sorted(_address_commands()) == sorted([*COMMANDS, "emulate", "watch"])
+
+
+@pytest.mark.parametrize(("option", "form"), FORMS)
+def test_watch_takes_every_form(peers, option, form):
+    addr = form.format(**peers)
+    proc = subprocess.Popen([sys.executable, "-m", "mavsurv", "watch", f"--{option}", addr, "--http", "127.0.0.1:0"],
+                            cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stderr.readline()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+    port = addr.rsplit(":", 1)[1]
+    assert f"mavsurv: watching {option} 127.0.0.1:{port} at http://127.0.0.1:" in line, line
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
