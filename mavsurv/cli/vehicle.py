@@ -316,17 +316,23 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str |
 @click.option("--progress", "progress_lines", is_flag=True,
               help="Report the current item and sim time on stderr even when it is not a terminal "
                    "(on a terminal a live line shows them anyway).")
+@click.option("--view", is_flag=True,
+              help="Serve the live map page (mavsurv watch's) of the flight on a free loopback port; "
+                   "its address is printed, and a browser is opened where there is a display.")
+@click.option("--view-hold-s", default=30.0, show_default=True, type=FiniteFloat(0, 86400),
+              help="With --view: keep the page up this long after the flight (Ctrl-C ends it sooner).")
 @signing_options
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, objective: str | None, quiet: bool,
-            progress_lines: bool, **flags: Any) -> None:
+            progress_lines: bool, view: bool, view_hold_s: float, **flags: Any) -> None:
     """Fly a mission on the bundled emulator and report on it.
 
     A mission file, or the plan over --grid MAP; the report gives flight time and time lags.
     Targets are the map's (with --grid); for a MISSION_FILE the waypoints that
     hold (param1 > 0), or every waypoint when none holds, named wp<seq>.
     """
-    from mavsurv.flight.fly import fly, mission_targets, write_flight_outputs
+    from mavsurv.cli.watch import FlightPage
+    from mavsurv.flight.fly import fly, mission_targets
     from mavsurv.mission.builder import build_mission, convert_autopilot
 
     _source(mission_file, grid)
@@ -335,6 +341,7 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
     targets = None
     lp = None
+    route = None
     if grid is not None:
         options = options_from_flags(autopilot or "px4", **flags)
         route, lp = _planned(grid, method, seed, objective, options)
@@ -355,10 +362,25 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     offline_preflight(mission, pre)  # the emulator's home is the mission's planned home
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     key = signing_key_from_context()
-    with LiveLine(quiet or as_json, lines=progress_lines, every_s=0.5 if not progress_lines else 0.25) as live:
-        report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
-                     emulator_options={"signing_key": key} if key is not None else None,
-                     progress=flight_progress(live, mission))
+    page = FlightPage(mission, route, options if route is not None else None, targets,
+                     lp.evaluation.time_lags_s if lp is not None else None) if view else None
+    try:
+        with LiveLine(quiet or as_json, lines=progress_lines, every_s=0.5 if not progress_lines else 0.25) as live:
+            report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,
+                         emulator_options={"signing_key": key} if key is not None else None,
+                         progress=flight_progress(live, mission), on_emulator=page.start if page else None)
+        _fly_outputs(report, mission, targets, lp, out_dir, as_json)
+        if page is not None:
+            page.hold(view_hold_s)
+    finally:
+        if page is not None:
+            page.close()
+
+
+def _fly_outputs(report: Any, mission: Any, targets: Any, lp: Any, out_dir: str | None, as_json: bool) -> None:
+    """``fly``'s report (text or JSON), its files and the loop revisits."""
+    from mavsurv.flight.fly import write_flight_outputs
+
     written = write_flight_outputs(out_dir, report, mission, targets) if out_dir is not None else []
     loops = None
     if lp is not None:
@@ -385,4 +407,3 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
             click.echo(f"  {name}: worst revisit {got}, planned time lag {row['planned_time_lag_s']:.1f} s")
     for p in written:
         click.echo(f"wrote {p}")
-

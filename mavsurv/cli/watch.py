@@ -66,6 +66,90 @@ def _controller(opts: dict[str, Any]) -> Any:
     return run
 
 
+def start_live_page(vehicle: str, scene: Any, targets: tuple[Any, ...], radius_m: float,
+                    ready_timeout_s: float = 30.0) -> tuple[str, Any]:
+    """Serve the live page of the vehicle at ``vehicle`` (``HOST:PORT``, we send to it) on a free
+    loopback port, in background threads.  Returns the page's URL and a function that stops it all.
+    """
+    from mavsurv.errors import LinkError
+    from mavsurv.link.address import parse_url
+    from mavsurv.link.monitor import Monitor
+    from mavsurv.view.html import render_html
+    from mavsurv.view.live import LiveServer, serve
+    from mavsurv.view.live_page import live_parts
+    from mavsurv.view.tracker import Tracker
+
+    lock = threading.Lock()
+    tracker = Tracker(targets, time.monotonic(), pass_radius_m=radius_m)
+
+    def feed(rec: Any) -> None:
+        with lock:
+            tracker.update(rec)
+
+    server = LiveServer(render_html(scene, live=live_parts(control=False)), tracker, lock)
+    monitor = Monitor(parse_url(f"udpout:{vehicle}"), feed).start()
+    stop, up, url = threading.Event(), threading.Event(), [""]
+
+    def ready(u: str) -> None:
+        url[0] = u
+        up.set()
+
+    thread = threading.Thread(target=serve, args=(server, "127.0.0.1", 0, ready, stop), daemon=True,
+                              name="mavsurv-live-page")
+    thread.start()
+
+    def close() -> None:
+        stop.set()
+        thread.join(timeout=5.0)
+        monitor.close()
+
+    if not up.wait(ready_timeout_s):
+        close()
+        raise LinkError("the live page did not start")
+    return url[0], close
+
+
+class FlightPage:
+    """``fly --view``: the live page of the emulated flight, started once the emulator listens."""
+
+    def __init__(self, mission: Any, route: Any, options: Any, targets: Any, lags_s: Any) -> None:
+        self.args = (mission, route, options, targets, lags_s)
+        self._close: Any = None
+
+    def start(self, emulator: str) -> None:
+        """Serve the page for the emulator at ``emulator`` (HOST:PORT) and say where."""
+        import os
+        import webbrowser
+
+        from mavsurv.flight.fly import mission_acceptance_radius_m
+        from mavsurv.view.scene import scene_from_mission, scene_from_route
+        from mavsurv.view.tracker import WatchedTarget
+
+        mission, route, options, targets, lags = self.args
+        scene = scene_from_route(route, options) if route is not None else scene_from_mission(mission, mission.name)
+        watched = tuple(WatchedTarget(name=n, lat_deg=lat, lon_deg=lon,
+                                      planned_lag_s=float(lags[n]) if lags and n in lags else None)
+                        for n, (lat, lon) in (targets or {}).items())
+        url, self._close = start_live_page(emulator, scene, watched, mission_acceptance_radius_m(mission))
+        click.echo(f"mavsurv: live page at {url}", err=True)
+        if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+            webbrowser.open(url)
+
+    def hold(self, hold_s: float) -> None:
+        """Keep the page up ``hold_s`` more seconds."""
+        import time
+
+        if hold_s > 0 and self._close is not None:
+            click.echo(f"mavsurv: the live page stays up {hold_s:g} s (Ctrl-C ends it)", err=True)
+            time.sleep(hold_s)
+
+    def close(self) -> None:
+        """Stop the page and its monitor."""
+        if self._close is not None:
+            self._close()
+            self._close = None
+
+
 @main.command("watch", short_help="Serve a live map page of the vehicles on a link.")
 @address_options
 @click.option("--grid", "grid", metavar="MAP", type=click.Path(dir_okay=False), help="Draw this map.yaml.")

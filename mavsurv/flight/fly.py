@@ -159,6 +159,7 @@ def fly(
     status: StatusFn | None = None,
     emulator_options: Mapping[str, Any] | None = None,
     progress: Callable[[int, float], None] | None = None,
+    on_emulator: Callable[[str], None] | None = None,
 ) -> FlightReport:
     """Fly ``mission`` on the bundled emulator and report flight time, distance and target visits.
 
@@ -174,6 +175,8 @@ def fly(
         progress: told ``(current mission seq, sim seconds since the start)`` while flying, after
             every telemetry read (several times a wall second: the caller throttles).  The seq is
             the vehicle's MISSION_CURRENT, or the item after the last one reached if that came later.
+        on_emulator: told the emulator's ``HOST:PORT`` once it listens, before the upload (e.g. to
+            watch the flight with ``mavsurv fly --view``).
 
     Raises:
         LinkError: upload, start or telemetry failed.
@@ -208,6 +211,8 @@ def fly(
     with Emulator(autopilot=mission.autopilot, speedup=speedup, home=home, **opts) as emu, \
             VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10.0, params=LinkParams(),
                                 signing_key=opts.get("signing_key")) as link:
+        if on_emulator is not None:
+            on_emulator(emu.address)
         res = link.upload(mission, fence=bool(mission.fence or mission.rally), verify=True)
         say(f"uploaded {res.summary()}")
         if emu.effective_speedup < speedup:

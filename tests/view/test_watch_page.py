@@ -222,3 +222,34 @@ def test_the_page_keeps_up_with_200_targets_and_3_vehicles(open_page, tmp_path):
             for e in emus:
                 with contextlib.suppress(Exception):
                     e.__exit__(None, None, None)
+
+
+def test_fly_view_serves_the_live_page_of_the_emulated_flight(open_page):
+    proc = subprocess.Popen([sys.executable, "-m", "mavsurv", "fly", "--grid", "missions/harbour-patrol-12x12.yaml",
+                             "--objective", "tour", "--speedup", "10", "--view", "--view-hold-s", "3"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        while url is None:
+            line = proc.stderr.readline()
+            assert line, f"fly gave no page (exit {proc.poll()})"
+            m = re.search(r"live page at (http://127\.0\.0\.1:\d+/)", line)
+            url = m.group(1) if m else None
+        lp = open_page(url)
+        page = lp.page
+        page.wait_for_selector('[data-kind="vehicle"][data-sysid="1"][data-lat]', timeout=30_000)
+        assert page.locator('[data-kind="lag"]').count() == 5
+        planned = page.locator('[data-kind="lag"][data-name="crane"]').get_attribute("data-planned-s")
+        assert planned and float(planned) > 0
+        seen = set()
+        for _ in range(30):
+            seen.add(_position(page, 1))
+            page.wait_for_timeout(200)
+        assert len(seen) >= 5
+        out, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err
+        assert "flight time" in out
+        assert lp.errors == []
+    finally:
+        if proc.poll() is None:
+            proc.kill()
