@@ -253,3 +253,40 @@ def test_fly_view_serves_the_live_page_of_the_emulated_flight(open_page):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_control_buttons_ask_first_and_use_the_vehicle_commands_only_with_control(open_page):
+    emu = Emulator(home=_home(PAPER), speedup=2.0).__enter__()
+    try:
+        with watch("--udp", emu.address, "--plan", str(PAPER)) as (_p, url):
+            assert _post(url + "control/pause", "sysid=1") == 404  # read-only: no control route at all
+            page = open_page(url).page
+            assert page.locator("#controls").count() == 0
+        up = subprocess.run([sys.executable, "-m", "mavsurv", "upload", str(PAPER), "--udp", emu.address, "--start",
+                             "-q"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+        assert up.returncode == 0, up.stderr
+        with watch("--udp", emu.address, "--plan", str(PAPER), "--control") as (_p, url):
+            page = open_page(url).page
+            page.wait_for_selector('[data-kind="vehicle"][data-sysid="1"][data-lat]', timeout=20_000)
+            page.once("dialog", lambda d: d.dismiss())  # asked, and declined: nothing is sent
+            page.locator('#controls button[data-action="pause"]').click()
+            page.wait_for_timeout(1_000)
+            assert page.locator("#ctl-result").inner_text() == ""
+            assert emu.snapshot().mode != "LOITER"
+            asked = []
+            page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
+            page.locator('#controls button[data-action="pause"]').click()
+            page.wait_for_function("document.getElementById('ctl-result').textContent.length > 0", timeout=30_000)
+            assert asked == ['Send "pause" to vehicle 1?']
+            assert page.locator("#ctl-result").inner_text().strip() == "vehicle 1: pause accepted"
+            emu.wait_until(lambda s: s.mode == "LOITER", timeout_s=10)
+    finally:
+        emu.__exit__(None, None, None)
+
+
+def _post(url: str, body: str) -> int:
+    try:
+        with urllib.request.urlopen(urllib.request.Request(url, data=body.encode(), method="POST"), timeout=10) as r:
+            return int(r.status)
+    except urllib.error.HTTPError as exc:
+        return int(exc.code)
