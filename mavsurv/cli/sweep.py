@@ -98,9 +98,11 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
     goes on (exit 1 at the end).  Ctrl-C stops within seconds and keeps what
     finished; --resume runs only the jobs without a successful row.
     """
+    from mavsurv.sweep import require_cluster
     from mavsurv.sweep.jobs import MapSource, build_grid, expand_maps, parse_seeds
     from mavsurv.sweep.results import check_out_dir
 
+    require_cluster("mavsurv sweep")
     paths = expand_maps(maps)
     seeds = parse_seeds(n_seeds, seed_list)
     _check_address(scheduler, workers)
@@ -165,8 +167,11 @@ def tune_cmd(maps: tuple[str, ...], scheduler: str | None, workers: int | None, 
     reproduce and sweep.  With --scheduler each evaluation's trials fan out over
     the cluster; the result is the same as on local threads.
     """
+    from mavsurv.sweep import require_cluster
     from mavsurv.sweep.jobs import MapSource, expand_maps
 
+    if scheduler is not None:
+        require_cluster("mavsurv tune --scheduler", ("distributed",))
     _check_address(scheduler, workers)
     sources = [MapSource.read(p) for p in expand_maps(maps)]
 

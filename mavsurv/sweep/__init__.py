@@ -14,7 +14,10 @@ sweep runs; names here are re-exported lazily.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from typing import TYPE_CHECKING, Any
+
+from mavsurv.errors import InputError
 
 if TYPE_CHECKING:
     from mavsurv.sweep.engine import SweepReport as SweepReport
@@ -37,8 +40,26 @@ _EXPORTS = {
     "register_objective": "objectives",
 }
 
-__all__ = ["OBJECTIVES", "Job", "MapSource", "Objective", "SweepReport", "build_grid", "register_objective",
-           "run_sweep"]
+__all__ = ["CLUSTER_MODULES", "OBJECTIVES", "Job", "MapSource", "Objective", "SweepReport", "build_grid",
+           "register_objective", "require_cluster", "run_sweep"]
+
+#: The modules of the ``cluster`` extra (pyproject.toml): Dask distributed, pandas and pyarrow.
+CLUSTER_MODULES: tuple[str, ...] = ("distributed", "pandas", "pyarrow")
+
+
+def require_cluster(command: str, modules: tuple[str, ...] = CLUSTER_MODULES) -> None:
+    """Refuse to run ``command`` without the ``cluster`` extra, in one line naming what is missing.
+
+    Checked before any input is read or any cluster starts (found, not imported: no cost).
+
+    Raises:
+        InputError: ``mavsurv sweep: distributed, pandas not installed; it needs the 'cluster'
+            extra: pip install 'mavsurv[cluster]'``.
+    """
+    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    if missing:
+        raise InputError(f"{command}: {', '.join(missing)} not installed; it needs the 'cluster' extra: "
+                         "pip install 'mavsurv[cluster]'")
 
 
 def __getattr__(name: str) -> Any:
