@@ -16,6 +16,14 @@ import click
 
 from mavsurv.cli import main
 from mavsurv.cli.common import FiniteFloat, echo_notes
+from mavsurv.cli.grid_options import (
+    AUTOPILOT_NUMBERING,
+    check_source,
+    grid_options,
+    numbering,
+    options_autopilot,
+    plan_grid,
+)
 
 PREFLIGHT_KEYS = ("max_first_wp_m", "max_leg_m", "min_alt_m", "max_alt_m", "max_speed_m_s", "max_hold_s",
                   "max_flight_s")
@@ -104,28 +112,12 @@ def offline_preflight(mission: Any, pre: dict[str, Any]) -> None:
         refuse(failed)
 
 
-def _check_mission(source: Any, method: str, seed: int, options: Any, autopilot: str | None) -> Any:
-    """The mission to check (``source`` a SurveyMap to plan over, or a Mission), in the vehicle's numbering."""
-    from dataclasses import replace
+def _file_mission(mission: Any, autopilot: str | None, vehicle: str | None) -> Any:
+    """A mission file in the numbering ``upload --autopilot`` would send it in."""
+    from mavsurv.mission.builder import convert_autopilot
 
-    from mavsurv.mission.builder import build_mission, convert_autopilot
-    from mavsurv.mission.items import Mission
-
-    numbering = autopilot if autopilot in ("px4", "ardupilot") else None
-    if isinstance(source, Mission):
-        return convert_autopilot(source, numbering) if numbering else source  # type: ignore[arg-type]
-    from mavsurv.planning.planner import plan
-
-    mission = build_mission(plan(source, method=method, seed=seed).route,
-                            replace(options, autopilot=numbering or "px4"))
-    echo_notes(mission)
-    return mission
-
-
-def _builder_flags(f: Callable[..., Any]) -> Callable[..., Any]:
-    from mavsurv.cli.files import builder_flags
-
-    return builder_flags(f)
+    flavour = vehicle if autopilot in (None, "auto") else autopilot
+    return convert_autopilot(mission, flavour) if flavour in ("px4", "ardupilot") else mission  # type: ignore[arg-type]
 
 
 def _vehicle_address(text: str) -> Any:
@@ -139,54 +131,57 @@ def _vehicle_address(text: str) -> Any:
 @main.command("check")
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
 @click.option("--grid", type=click.Path(dir_okay=False), help="Check the mission planned over this map.yaml.")
-@click.option("--method", default="exact", show_default=True,
-              type=click.Choice(["improved", "paper", "scheduled", "exact"]), help="Planner method (with --grid).")
-@click.option("--seed", default=0, show_default=True, type=int, help="Planner seed (with --grid).")
+@click.option("--autopilot", type=AUTOPILOT_NUMBERING, default="auto", show_default=True,
+              help="Mission numbering, as upload's; auto = the vehicle's with --vehicle, px4 without.")
 @click.option("--vehicle", metavar="ADDRESS",
               help="Check against this vehicle's home and parameters: HOST:PORT (UDP, as --udp) or "
                    "udpout:/udpin:/tcp:HOST:PORT.")
 @click.option("--timeout-s", default=10.0, show_default=True, type=FiniteFloat(0.1, 3600),
               help="Wait this long for the vehicle's HEARTBEAT.")
 @preflight_flags
-@_builder_flags
-def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int, vehicle: str | None,
-              timeout_s: float, **flags: Any) -> None:
+@grid_options
+def check_cmd(mission_file: str | None, grid: str | None, autopilot: str, vehicle: str | None, timeout_s: float,
+              method: str, seed: int, objective: str | None, **flags: Any) -> None:
     """Run the pre-flight checks on a mission file (or a plan over --grid MAP) and list the findings.
 
-    Without --vehicle the mission's planned home is home and the speed limit is
-    --max-speed-m-s; with it, the vehicle's home, parameters and state are used
-    (and nothing is uploaded).  Exit 1 if any check fails.
+    With --grid the mission is planned and built exactly as ``upload --grid`` and
+    ``fly --grid`` do with the same options (the map's objective, --method improved,
+    seed 0 by default).  Without --vehicle the mission's planned home is home and the
+    speed limit is --max-speed-m-s; with it, the vehicle's home, parameters and state
+    are used (and nothing is uploaded).  Exit 1 if any check fails.
     """
-    from mavsurv.cli.files import BUILDER_KEYS, options_from_flags
+    from mavsurv.cli.files import options_from_flags
     from mavsurv.mission import preflight as pf
 
-    if (mission_file is None) == (grid is None):
-        raise click.UsageError("give either a MISSION_FILE or --grid MAP (exactly one)")
-    if mission_file is not None and any(flags.get(k) not in (None, False) for k in BUILDER_KEYS):
-        raise click.UsageError(f"mission-builder options only apply to --grid, not to {mission_file}")
+    check_source(mission_file, grid)
     limits = limits_from_flags(flags)
-    options = options_from_flags("px4", **flags)
+    options = options_from_flags(options_autopilot(autopilot), **flags)
     addr = _vehicle_address(vehicle) if vehicle is not None else None
-    # Read the input before asking the vehicle anything: a bad file is exit 2 at once.
+    # Read the input (and plan, as upload does before it connects) before asking the vehicle
+    # anything: a bad file is exit 2 at once.
     if grid is not None:
-        from mavsurv.survey.survey_map import SurveyMap
-
-        source: Any = SurveyMap.from_yaml(grid)
+        source: Any = plan_grid(grid, method, seed, objective, options)
     else:
         from mavsurv.mission import formats
 
         source = formats.read(str(mission_file))
-    if addr is None:
-        mission = _check_mission(source, method, seed, options, None)
-        findings = pf.check_mission(mission, pf.VehicleFacts.offline(mission), limits)
-    else:
+    facts = None
+    if addr is not None:
         from mavsurv.link.records import LinkParams
         from mavsurv.link.vehicle_facts import fetch_vehicle_facts
         from mavsurv.link.vehicle_link import VehicleLink
 
         with VehicleLink.connect(addr, timeout_s=timeout_s, params=LinkParams()) as link:
             facts = fetch_vehicle_facts(link)
-        mission = _check_mission(source, method, seed, options, facts.autopilot)
+    vehicle_ap = facts.autopilot if facts is not None else None
+    if grid is not None:
+        mission = source.mission(numbering(autopilot, vehicle_ap))
+        echo_notes(mission)
+    else:
+        mission = _file_mission(source, autopilot, vehicle_ap)
+    if facts is None:
+        findings = pf.check_mission(mission, pf.VehicleFacts.offline(mission), limits)
+    else:
         findings = pf.check_mission(mission, facts, limits) + pf.check_vehicle_state(
             facts, "upload", force=bool(flags.get("force")))
     label = grid if grid is not None else str(mission_file)

@@ -97,13 +97,13 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
 
 
 def loop_plan(smap: SurveyMap, method: str, seed: int, options: Any) -> Any:
-    """The tour/patrol plan of a map at the mission's speed and holds (refuses route-only methods)."""
-    from mavsurv.errors import InputError
-    from mavsurv.planning.patrol import plan_loop
+    """The tour/patrol plan of a map at the mission's speed and holds (refuses route-only methods).
 
-    if method not in ("improved", "exact"):
-        raise InputError(f"--method {method} is for the route objective; {smap.objective} takes improved or exact")
-    return plan_loop(smap, method=method, seed=seed, speed_m_s=options.speed_m_s, hold_s=options.hold_s)
+    The plan ``upload``, ``fly`` and ``check`` make (:func:`mavsurv.mission.planned.plan_mission`).
+    """
+    from mavsurv.mission.planned import plan_mission
+
+    return plan_mission(smap, method=method, seed=seed, options=options).loop
 
 
 def _plan_loop(smap: SurveyMap, method: str, seed: int, out_dir: str | None, options: Any, as_json: bool,

@@ -7,17 +7,14 @@ line and an exit code in :mod:`mavsurv.cli`.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 import click
-from click.core import ParameterSource
 
 from mavsurv.cli import main
 from mavsurv.cli.check import offline_preflight, pop_preflight, preflight, preflight_flags
 from mavsurv.cli.common import (
-    SEED,
     FiniteFloat,
     OutputDir,
     OutputFile,
@@ -28,68 +25,26 @@ from mavsurv.cli.common import (
     signing_key_from_context,
     signing_options,
 )
-from mavsurv.cli.files import BUILDER_KEYS, MISSION_SUFFIXES, builder_flags, options_from_flags
+from mavsurv.cli.files import MISSION_SUFFIXES, options_from_flags
+from mavsurv.cli.grid_options import (
+    AUTOPILOT_NUMBERING,
+    check_source,
+    grid_options,
+    numbering,
+    options_autopilot,
+    plan_grid,
+)
 from mavsurv.cli.link_options import address, address_options, link_options, link_params, open_link
-from mavsurv.cli.plan import METHOD_NAMES
 
 if TYPE_CHECKING:
     from mavsurv.mission.items import Autopilot
-
-
-
-def _builder_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """The planner flags plus the mission-builder flags of ``export``/``plan`` (all with --grid only)."""
-    fn = builder_flags(fn)
-    fn = click.option("--seed", default=0, show_default=True, type=SEED, help="Planner seed (with --grid).")(fn)
-    fn = click.option("--objective", type=click.Choice(["route", "tour", "patrol"]), default=None,
-                      help="Planner objective (with --grid; default the map's).")(fn)
-    return click.option("--method", default="improved", show_default=True, type=click.Choice(METHOD_NAMES),
-                        help="Planner method (with --grid).")(fn)
-
-
-def _planned(grid: str, method: str, seed: int, objective: str | None, options: Any) -> tuple[Any, Any]:
-    """The route the planner learns over a map (``route.survey_map`` is the map), and its loop plan.
-
-    The loop plan is None for the route objective.
-    """
-    from mavsurv.cli.plan import loop_plan
-    from mavsurv.planning.planner import plan
-    from mavsurv.survey.survey_map import SurveyMap
-
-    smap = SurveyMap.from_yaml(grid, objective=objective)
-    if smap.objective != "route":
-        lp = loop_plan(smap, method, seed, options)
-        return lp.route, lp
-    return plan(smap, method=method, seed=seed).route, None
-
-
-# Named in this order in the refusal message (the commonest first).
-_GRID_ONLY = ("loop", "hold_s", "method", "seed", "objective",
-              *(k for k in BUILDER_KEYS if k not in ("loop", "hold_s")))
-_GIVEN = (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)
-
-
-def _source(mission_file: str | None, grid: str | None) -> None:
-    """Exactly one mission source; the planner/builder flags only with --grid (a file is used as it is)."""
-    if (mission_file is None) == (grid is None):
-        raise click.UsageError("give either a MISSION_FILE or --grid MAP (exactly one)")
-    if mission_file is None:
-        return
-    ctx = click.get_current_context()
-    # Given on the command line (or by an env var), even when equal to the default: still ignored, so refused.
-    given = [f"--{name.replace('_', '-')}" for name in _GRID_ONLY
-             if ctx.get_parameter_source(name) in _GIVEN]
-    if given:
-        verb = "applies" if len(given) == 1 else "apply"
-        raise click.UsageError(f"{', '.join(given)} only {verb} to --grid, not to a MISSION_FILE ({mission_file}), "
-                               "which is used as it is")
 
 
 @main.command("upload")
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
 @click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and upload the result.")
 @address_options
-@click.option("--autopilot", type=click.Choice(["auto", "px4", "ardupilot"]), default="auto", show_default=True,
+@click.option("--autopilot", type=AUTOPILOT_NUMBERING, default="auto", show_default=True,
               help="Mission numbering; auto = from the vehicle's HEARTBEAT (12 PX4, 3 ArduPilot).")
 @click.option("--fence", is_flag=True, help="Also upload the geofence and rally points.")
 @click.option("--fence-enable", is_flag=True,
@@ -104,7 +59,7 @@ def _source(mission_file: str | None, grid: str | None) -> None:
 @click.option("--set-param", "set_params", multiple=True, metavar="NAME=VALUE",
               help="Set a vehicle parameter before the upload, checked by read-back (repeatable), "
                    "e.g. WPNAV_RADIUS=375 (ArduCopter's waypoint radius, cm).")
-@_builder_options
+@grid_options
 @preflight_flags
 @link_options
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
@@ -117,11 +72,9 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
 
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
     """
-    from dataclasses import replace
+    from mavsurv.mission.builder import convert_autopilot
 
-    from mavsurv.mission.builder import build_mission, convert_autopilot
-
-    _source(mission_file, grid)
+    check_source(mission_file, grid)
     pre = pop_preflight(flags)
     if fence_enable and not fence:
         raise click.UsageError("--fence-enable needs --fence (the fence must be on the vehicle to be enabled)")
@@ -131,11 +84,11 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     if backend == "mavsdk" and (addr.kind == "serial" or addr.ipv6 or target_sysid is not None):
         raise click.UsageError("--serial, IPv6 addresses and --target-sysid work with --backend pymavlink only")
     param_values = _parse_set_params(set_params)
-    route = None
+    grid_plan: Any = None
     if grid is not None:
         # Check the builder flags before learning; the numbering follows the vehicle once connected.
-        options = options_from_flags("ardupilot" if autopilot == "auto" else autopilot, **flags)
-        route, _ = _planned(grid, method, seed, objective, options)
+        options = options_from_flags(options_autopilot(autopilot), **flags)
+        grid_plan = plan_grid(grid, method, seed, objective, options)
     else:
         from mavsurv.mission import formats
 
@@ -151,9 +104,8 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         link = open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet)
     with link:
         flavour = link.autopilot if autopilot == "auto" else autopilot
-        if route is not None:
-            numbering = flavour if flavour in ("px4", "ardupilot") else "px4"
-            mission = build_mission(route, replace(options, autopilot=numbering))
+        if grid_plan is not None:
+            mission = grid_plan.mission(numbering(autopilot, link.autopilot))
         elif flavour in ("px4", "ardupilot"):
             mission = convert_autopilot(mission, cast("Autopilot", flavour))
         echo_notes(mission)
@@ -290,7 +242,7 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str |
               help="Write the flown track (GeoJSON) and a planned-vs-flown PNG here.")
 @click.option("--max-sim-s", default=3600.0, show_default=True, type=FiniteFloat(1, 1e6),
               help="Stop following the flight after this many simulated seconds.")
-@_builder_options
+@grid_options
 @preflight_flags
 @click.option("-q", "--quiet", is_flag=True, help="No status lines on stderr.")
 @signing_options
@@ -303,9 +255,9 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     hold (param1 > 0), or every waypoint when none holds, named wp<seq>.
     """
     from mavsurv.flight.fly import fly, mission_targets, write_flight_outputs
-    from mavsurv.mission.builder import build_mission, convert_autopilot
+    from mavsurv.mission.builder import convert_autopilot
 
-    _source(mission_file, grid)
+    check_source(mission_file, grid)
     pre = pop_preflight(flags)
     if flags.get("loop") == -1:
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
@@ -313,9 +265,10 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     lp = None
     if grid is not None:
         options = options_from_flags(autopilot or "px4", **flags)
-        route, lp = _planned(grid, method, seed, objective, options)
-        mission = build_mission(route, options)
-        smap = route.survey_map
+        grid_plan = plan_grid(grid, method, seed, objective, options)
+        lp = grid_plan.loop
+        mission = grid_plan.mission(numbering(autopilot, None))
+        smap = grid_plan.route.survey_map
         targets = {t.name: smap.grid.cell_to_latlon(t.cell) for t in smap.targets}
     else:
         from mavsurv.cli.files import require_wpl_autopilot
