@@ -1,7 +1,7 @@
 """The worked example of docs/sweeps.md: a sweep of the bundled maps, its table and plots.
 
-Runs ``mavsurv sweep missions/*.yaml --seeds 20 --out out/sweep-example`` (every
-route method), prints summary.md and copies the two plots to docs/figures/.
+Runs ``mavsurv sweep missions/*.yaml --seeds 20 --out out/sweep-example`` (each map's own
+objective, every method of it), prints summary.md and copies the two plots to docs/figures/.
 
     python benchmarks/sweep_example.py
 """

@@ -76,7 +76,8 @@ class _Bar:
 @click.argument("maps", nargs=-1, required=True)
 @click.option("--methods", multiple=True, metavar="M[,M...]",
               help="Methods to run (default: every method of each objective).")
-@click.option("--objectives", multiple=True, metavar="O[,O...]", help="Objectives (default: route).")
+@click.option("--objectives", multiple=True, metavar="O[,O...]",
+              help="Objectives for every map (default: each map's own objective: field).")
 @click.option("--seeds", "n_seeds", type=int, default=None, help="Seeds 0..N-1 (default 10).")
 @click.option("--seed-list", default=None, metavar="S[,S...]", help="Explicit seeds instead of --seeds.")
 @click.option("--out", "out_dir", default="sweep-results", show_default=True, type=click.Path(),
@@ -98,16 +99,19 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
     goes on (exit 1 at the end).  Ctrl-C stops within seconds and keeps what
     finished; --resume runs only the jobs without a successful row.
     """
+    import time
+
     from mavsurv.sweep import require_cluster
     from mavsurv.sweep.jobs import MapSource, build_grid, expand_maps, parse_seeds
     from mavsurv.sweep.results import check_out_dir
 
+    t0 = time.perf_counter()  # the summary's wall time counts from here: cluster start-up included
     require_cluster("mavsurv sweep")
     paths = expand_maps(maps)
     seeds = parse_seeds(n_seeds, seed_list)
     _check_address(scheduler, workers)
     sources = [MapSource.read(p) for p in paths]
-    jobs = build_grid(sources, _names(objectives) or ["route"], _names(methods), seeds)
+    jobs = build_grid(sources, _names(objectives), _names(methods), seeds)
     out = Path(out_dir)
     check_out_dir(out)
 
@@ -130,7 +134,8 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
     written = write_reports(ResultsStore(out).load(), out)
     if report.batches:
         click.echo(f"sweep: {report.total} jobs, {report.skipped} already done, {report.done} run, "
-                   f"{report.failed} failed, on {report.workers} worker(s) in {report.wall_s:.1f} s")
+                   f"{report.failed} failed, on {report.workers} worker(s) in {time.perf_counter() - t0:.1f} s "
+                   f"(cluster start-up {report.startup_s:.1f} s, jobs {report.wall_s:.1f} s)")
     else:
         click.echo(f"sweep: {report.total} jobs, {report.skipped} already done, nothing to run")
     if report.batches:

@@ -58,6 +58,8 @@ class SweepReport:
         kept: rows now in results.parquet (one per job that has a result or an error).
         workers: Dask workers used.
         wall_s: from the first submission to the last result (cluster start-up and shut-down excluded).
+        startup_s: from the call to the workers being warm (cluster start-up and the kernels' load);
+            the command's own wall time, start-up included, is what ``mavsurv sweep`` prints.
         compute_s: sum of the jobs' own ``wall_s``.
         batches: batches submitted.
         warm_up: per worker, what :func:`~mavsurv.sweep.runner.warm_up` returned.
@@ -76,6 +78,7 @@ class SweepReport:
     batches: int
     warm_up: tuple[dict[str, Any], ...]
     out: Path
+    startup_s: float = 0.0
 
     @property
     def overhead_share(self) -> float:
@@ -144,6 +147,7 @@ def run_sweep(
         SweepInterrupted: on Ctrl-C, after storing what finished.
         MavsurvError: the scheduler cannot be reached (exit 1).
     """
+    t_call = time.perf_counter()
     import pandas  # noqa: F401 - loaded now, so the first write after a Ctrl-C does not pay for it
     import pyarrow.parquet  # noqa: F401
 
@@ -225,6 +229,7 @@ def run_sweep(
         total=len(jobs), skipped=skipped, done=done, failed=failed, interrupted=interrupted, kept=kept,
         workers=n_workers, wall_s=t_last - t_first, compute_s=compute_s,
         batches=len(batcher.sizes) if batcher else 0, warm_up=warm, out=out,
+        startup_s=(t_first - t_call) if batcher else time.perf_counter() - t_call,
     )
     if interrupted:
         raise SweepInterrupted(report, terminated=signal.SIGTERM in caught)
@@ -312,8 +317,11 @@ def _client(scheduler: str | None, n_workers: int, given: Any, fast_close: threa
             # Ctrl-C in a terminal signals the whole process group: the workers start with SIGINT
             # ignored (the disposition survives exec), so only this process handles it and stops them.
             with _sigint_ignored():
+                # The scheduler's HTTP server on an ephemeral loopback port, no dashboard: with
+                # dashboard_address=None it takes 8787 and warns on stdout when another cluster holds it.
                 cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.CRITICAL)
+                                       dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                                       silence_logs=logging.CRITICAL)
             client = Client(cluster)
         else:
             client = connect(scheduler)

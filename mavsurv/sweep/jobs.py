@@ -28,12 +28,14 @@ class MapSource:
         name: the map's ``name`` field.
         sha256: hex SHA-256 of the file's bytes.
         text: the file's text (sent to the workers with each batch).
+        objective: the map's own ``objective`` (route unless the file names tour or patrol).
     """
 
     path: str
     name: str
     sha256: str
     text: str
+    objective: str = "route"
 
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> MapSource:
@@ -48,7 +50,8 @@ class MapSource:
         except UnicodeDecodeError:
             raise InputError(f"{p}: not a UTF-8 text file") from None
         smap = SurveyMap.from_yaml_text(text, path=p)
-        return cls(path=p, name=smap.name, sha256=hashlib.sha256(data).hexdigest(), text=text)
+        return cls(path=p, name=smap.name, sha256=hashlib.sha256(data).hexdigest(), text=text,
+                   objective=smap.objective)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -133,24 +136,59 @@ def parse_seeds(n: int | None, seed_list: str | None) -> list[int]:
     return seeds
 
 
-def build_grid(maps: Iterable[MapSource], objectives: Sequence[str], methods: Sequence[str] | None,
+def build_grid(maps: Iterable[MapSource], objectives: Sequence[str] | None, methods: Sequence[str] | None,
                seeds: Sequence[int]) -> list[Job]:
     """Every (map, objective, method, seed) job, grouped by map, objective and method.
 
-    ``methods=None`` runs every method of each objective.
+    ``objectives=None`` runs each map's own objective (its ``objective:`` field); a list
+    runs those objectives on every map.  ``methods=None`` runs every method of each objective.
 
     A method runs under every objective that offers it (see
     :data:`mavsurv.sweep.objectives.OBJECTIVES`); a map listed twice (same bytes) runs once.
-    """
-    from mavsurv.sweep.objectives import check_methods
+    Every (map, objective) is checked here, before any cluster starts: the map under that
+    objective (a route needs an end apart from its start, a loop two targets) and the
+    objective's own limits (the route planner's table size).
 
-    pairs = check_methods(objectives, methods)
-    jobs: list[Job] = []
+    Raises:
+        InputError: an unknown objective or method, a map that cannot be planned under an
+            objective, or a map for which no requested method applies.
+    """
+    from mavsurv.sweep.objectives import OBJECTIVES, check_methods
+
+    unique: list[MapSource] = []
     seen: set[str] = set()
     for src in maps:
-        if src.sha256 in seen:
-            continue
-        seen.add(src.sha256)
+        if src.sha256 not in seen:
+            seen.add(src.sha256)
+            unique.append(src)
+    wanted = {src.sha256: list(objectives) if objectives is not None else [src.objective] for src in unique}
+    check_methods(list(dict.fromkeys(o for objs in wanted.values() for o in objs)), methods)
+    jobs: list[Job] = []
+    for src in unique:
+        pairs = [(o, m) for o in wanted[src.sha256] for m in OBJECTIVES[o].methods if methods is None or m in methods]
+        if not pairs:
+            offered = ", ".join(dict.fromkeys(m for o in wanted[src.sha256] for m in OBJECTIVES[o].methods))
+            raise InputError(f"{src.path}: --methods {', '.join(methods or ())} not offered by its objective "
+                             f"{', '.join(wanted[src.sha256])} (which takes {offered})")
+        for obj in wanted[src.sha256]:
+            check_map(src, obj)
         jobs += [Job(map_path=src.path, map_name=src.name, map_sha256=src.sha256, objective=obj,
                      method=meth, seed=s) for obj, meth in pairs for s in seeds]
     return jobs
+
+
+def check_map(src: MapSource, objective: str) -> None:
+    """Refuse a map that ``objective`` cannot plan: its rules for the map and its size limits.
+
+    Raises:
+        InputError: e.g. a route over estate-50x50 (its tables would not fit), naming the file.
+    """
+    from mavsurv.survey.map_fields import OBJECTIVES as MAP_OBJECTIVES
+    from mavsurv.sweep.objectives import OBJECTIVES
+
+    # a registered objective that is not a map's (route, tour, patrol) reads the map as it is
+    smap = SurveyMap.from_yaml_text(src.text, path=src.path,
+                                    objective=objective if objective in MAP_OBJECTIVES else None)
+    check = OBJECTIVES[objective].check
+    if check is not None:
+        check(smap)

@@ -73,6 +73,8 @@ class Objective:
         run: ``run(survey_map, map_sha256, method, seed) -> Outcome``; pure in its arguments.
         params: ``params(method)``: the parameters a method runs with (JSON-able), hashed into
             each row so a change of defaults shows.
+        check: ``check(survey_map)`` raises :class:`~mavsurv.errors.InputError` for a map the
+            objective cannot plan (e.g. too large); run on the client before a cluster starts.
     """
 
     name: str
@@ -82,6 +84,7 @@ class Objective:
     higher_is_better: bool
     run: Callable[[SurveyMap, str, str, int], Outcome]
     params: Callable[[str], dict[str, Any]]
+    check: Callable[[SurveyMap], None] | None = None
 
     def gap(self, value: float, reference: float) -> float:
         """Relative distance from the reference; 0 is best, NaN when the reference is not positive."""
@@ -171,9 +174,15 @@ def _run_route(survey_map: SurveyMap, map_sha256: str, method: str, seed: int) -
     return Outcome(value=float(rewards[0]), reference=best, iterations=int(iters[0]))
 
 
+def _check_route(survey_map: SurveyMap) -> None:
+    from mavsurv.planning.limits import check_size
+
+    check_size(survey_map)
+
+
 register_objective(Objective(
     name="route", methods=ROUTE_METHODS, metric="reward", reference="optimum", higher_is_better=True,
-    run=_run_route, params=_route_params,
+    run=_run_route, params=_route_params, check=_check_route,
 ))
 
 

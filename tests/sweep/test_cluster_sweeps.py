@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -37,29 +38,69 @@ def _journal_lines(out: Path) -> int:
     return j.read_text().count("\n") if j.exists() else 0
 
 
-def test_same_rows_on_1_and_4_workers_and_a_failing_map_does_not_stop_the_sweep(tmp_path: Path, too_big_map: Path) -> None:
+def test_same_rows_on_1_and_4_workers(tmp_path: Path) -> None:
     frames = []
     for n in (1, 4):
         out = tmp_path / f"w{n}"
-        proc = run_cli("sweep", PAPER, NOFLY, str(too_big_map), "--methods", "improved,exact", "--seeds", "3",
+        t0 = time.perf_counter()
+        proc = run_cli("sweep", PAPER, NOFLY, "--methods", "improved,exact", "--seeds", "3",
                        "--workers", str(n), "--out", str(out), "-q")
-        assert proc.returncode == 1, proc.stderr  # failures are reported by the exit code, after all jobs
-        assert f"on {n} worker(s)" in proc.stdout
-        assert proc.stderr.strip().endswith("6 job(s) failed; their errors are in " + str(out / "summary.md")
-                                            + " and the error column")
+        elapsed_s = time.perf_counter() - t0
+        assert proc.returncode == 0, proc.stderr
+        # the wall time shown is the command's, start-up included: it holds start-up and jobs, and
+        # no more than the process took
+        m = re.search(rf"on {n} worker\(s\) in ([\d.]+) s \(cluster start-up ([\d.]+) s, jobs ([\d.]+) s\)$",
+                      proc.stdout.splitlines()[0])
+        assert m, proc.stdout
+        wall_s, startup_s, jobs_s = (float(x) for x in m.groups())
+        assert startup_s > 0 and wall_s + 0.1 >= startup_s + jobs_s and wall_s <= elapsed_s + 0.05
         df = pd.read_parquet(out / "results.parquet")
-        assert len(df) == 18 and df.duplicated(["map_sha256", "objective", "method", "seed"]).sum() == 0
-        bad = df[df["map"] == "too-big"]
-        assert len(bad) == 6 and bad["error"].str.contains("over its limit").all()
-        good = df[df["map"] != "too-big"]
-        assert (good["error"] == "").all() and good["optimal"].all()
-        assert set(good[good["map"] == "paper-6x6"]["value"]) == {42.0}
+        assert len(df) == 12 and df.duplicated(["map_sha256", "objective", "method", "seed"]).sum() == 0
+        assert (df["error"] == "").all() and df["optimal"].all()
+        assert set(df[df["map"] == "paper-6x6"]["value"]) == {42.0}
         csv = pd.read_csv(out / "results.csv", keep_default_na=False)
-        assert len(csv) == 18 and list(csv.columns) == list(df.columns)
+        assert len(csv) == 12 and list(csv.columns) == list(df.columns)
         assert "| paper-6x6 | improved | 3 | 0 | 42.00 ± 0.00 | 42.00 | 0.00 % | 100 % |" in (out / "summary.md").read_text()
         assert (out / "quality_vs_time.png").stat().st_size > 1000 and (out / "quality_per_map.png").exists()
         frames.append(comparable(df))
     pd.testing.assert_frame_equal(frames[0], frames[1])
+
+
+def _boom_on_odd_seeds(survey_map, map_sha256: str, method: str, seed: int):
+    from mavsurv.sweep.objectives import Outcome
+
+    if seed % 2:
+        raise ValueError(f"seed {seed} fails on purpose")
+    return Outcome(value=1.0, reference=1.0, iterations=0)
+
+
+def test_a_failing_job_is_a_row_and_the_sweep_goes_on(tmp_path: Path) -> None:
+    """Every input a client can check is refused before the cluster starts, so the failures left are
+    the worker's; an objective that fails for odd seeds stands in for one (on an in-process cluster,
+    where the objective registered here exists on the worker too)."""
+    from distributed import Client, LocalCluster
+
+    from mavsurv.sweep.engine import run_sweep
+    from mavsurv.sweep.jobs import MapSource, build_grid
+    from mavsurv.sweep.objectives import OBJECTIVES, Objective, register_objective
+
+    register_objective(Objective(name="flaky", methods=("boom",), metric="reward", reference="optimum",
+                                 higher_is_better=True, run=_boom_on_odd_seeds, params=lambda m: {}))
+    try:
+        src = MapSource.read(PAPER)
+        jobs = build_grid([src], ["route", "flaky"], ["exact", "boom"], [0, 1, 2, 3])
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0",
+                          scheduler_kwargs={"dashboard": False}) as cluster, \
+                Client(cluster) as client:
+            report = run_sweep(jobs, {src.sha256: src.text}, tmp_path, client=client)
+    finally:
+        OBJECTIVES.pop("flaky")
+    assert (report.total, report.done, report.failed) == (8, 6, 2)
+    df = pd.read_parquet(tmp_path / "results.parquet")
+    bad = df[df["error"] != ""]
+    assert sorted(bad["seed"]) == [1, 3] and set(bad["objective"]) == {"flaky"}
+    assert bad["error"].str.startswith("ValueError: seed ").all()
+    assert (df[df["objective"] == "route"]["value"] == 42.0).all()
 
 
 def test_ctrl_c_keeps_what_finished_a_kill_loses_only_the_batches_in_flight_and_resume_completes(tmp_path: Path) -> None:
@@ -182,10 +223,17 @@ def test_a_scheduler_on_ipv6_loopback(tmp_path: Path) -> None:
         assert len(pd.read_parquet(out / "results.parquet")) == 2
 
 
-def test_inputs_are_checked_before_any_work(tmp_path: Path) -> None:
+def test_inputs_are_checked_before_any_work(tmp_path: Path, too_big_map: Path) -> None:
     blocker = tmp_path / "file"
     blocker.write_text("")
+    estate = str(MISSIONS / "estate-50x50.yaml")
     cases = [
+        (("sweep", PAPER, str(too_big_map), "--out", str(tmp_path / "o1")), "over its limit"),
+        (("sweep", estate, "--objectives", "route", "--out", str(tmp_path / "o2")),
+         "estate-50x50.yaml: field 'end': missing"),
+        (("sweep", estate, "--methods", "paper", "--out", str(tmp_path / "o3")), "--methods: 'paper' not offered"),
+        (("sweep", PAPER, estate, "--methods", "paper", "--out", str(tmp_path / "o4")),
+         "estate-50x50.yaml: --methods paper not offered by its objective tour (which takes improved, exact)"),
         (("sweep", str(MISSIONS / "none-*.yaml")), "none-*.yaml: matches no map file"),
         (("sweep", PAPER, "--methods", "greedy"), "--methods: 'greedy' not offered"),
         (("sweep", PAPER, "--out", str(blocker / "sub")), "not writable"),
@@ -198,6 +246,7 @@ def test_inputs_are_checked_before_any_work(tmp_path: Path) -> None:
         proc = run_cli(*args)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and msg in proc.stderr, (args, proc.stderr)
         assert proc.stderr.startswith("mavsurv: error: ")
+    assert not any((tmp_path / f"o{i}").exists() for i in range(1, 5))  # refused before anything was written
 
 
 def test_other_commands_do_not_load_dask_or_pandas() -> None:

@@ -144,7 +144,10 @@ def test_store_keeps_rows_through_a_torn_journal(tmp_path: Path) -> None:
 
 def test_summary_counts_means_and_failures(tmp_path: Path, too_big_map: Path) -> None:
     srcs = [MapSource.read(MISSIONS / "paper-6x6.yaml"), MapSource.read(too_big_map)]
-    jobs = build_grid(srcs, ["route"], ["improved", "exact"], [0, 1, 2])
+    # build_grid refuses the too-big map up front; its jobs are made by hand to fail on the worker
+    jobs = build_grid(srcs[:1], ["route"], ["improved", "exact"], [0, 1, 2]) + [
+        Job(map_path=srcs[1].path, map_name=srcs[1].name, map_sha256=srcs[1].sha256, objective="route",
+            method=m, seed=s) for m in ("exact", "improved") for s in range(3)]
     df = to_frame(run_batch(jobs, {s.sha256: s.text for s in srcs}))
     md = summary_markdown(df)
     assert "12 jobs on 2 maps, 6 failed" in md
