@@ -5,9 +5,13 @@ Convention for a fenced ```console block (the README's "Documentation" section s
 * A line starting with ``$ `` is a command; the lines after it, up to the next ``$ `` line or
   the end of the block, are its expected output.  A command may continue on the next line
   after a trailing backslash.
-* Each command runs in its own ``bash -c`` from the repository root, with ``mavsurv`` meaning
-  ``sys.executable -m mavsurv`` and ``python``/``python3`` meaning ``sys.executable``, and the
-  repository root first on PYTHONPATH, so the code under test is the checkout's own.
+* Each command runs in its own ``bash -c`` in a temporary workspace that looks like the
+  repository root (``missions/`` copied, the rest of the top level linked, an empty ``out/``
+  of its own; one workspace per document, so its blocks see each other's files), with
+  ``mavsurv`` meaning ``sys.executable -m mavsurv`` and ``python``/``python3`` meaning
+  ``sys.executable``, and the repository root first on PYTHONPATH, so the code under test is
+  the checkout's own.  So the examples never write into the user's ``out/``
+  (``tests/docs/test_doc_workspace.py`` checks it).
 * The output compared is what a terminal shows: **stdout and stderr merged** in the order the
   program wrote them (PYTHONUNBUFFERED=1).  The CLI's progress bars are drawn only on a
   terminal; on a pipe click prints just the bar's label (``learning (improved)``,
@@ -25,7 +29,7 @@ Convention for a fenced ```console block (the README's "Documentation" section s
   (``127.0.0.1:PORT``, e.g. an emulator) is replaced, everywhere in that block (commands
   and shown output), by a free ephemeral port picked when the block runs, so parallel
   test runs never share a port; the block reads as a user would type it.
-* Commands that write files write under ``out/`` (git-ignored) or a temporary directory.
+* Commands that write files write under ``out/`` (the workspace's) or a temporary directory.
 
 Blocks that show no output are written as ```sh and are not run.  A wrong shown output
 fails: ``tests/docs/test_console_parser.py`` runs this parser on small bad snippets.
@@ -33,12 +37,15 @@ fails: ``tests/docs/test_console_parser.py`` runs this parser on small bad snipp
 
 from __future__ import annotations
 
+import atexit
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -128,8 +135,44 @@ def _env() -> dict[str, str]:
     return env
 
 
-def run_console_block(source: str, first_line: int, cwd: Path = ROOT) -> str | None:
-    """Run every command of a console block; None if all outputs match, else a report."""
+#: Top-level entries of the repository a workspace does not link: its own out/ and no git.
+_NOT_LINKED = ("out", ".git")
+
+
+def make_workspace() -> Path:
+    """A temporary directory that looks like the repository root to the examples, removed at exit.
+
+    ``missions/`` is copied (the examples read it, and a slip that writes there stays in the
+    copy); every other top-level entry but ``out`` and ``.git`` is a symbolic link to the
+    repository's; ``out/`` is empty and the workspace's own.
+    """
+    ws = Path(tempfile.mkdtemp(prefix="mavsurv-docs-"))
+    atexit.register(shutil.rmtree, ws, True)
+    for entry in ROOT.iterdir():
+        if entry.name in _NOT_LINKED:
+            continue
+        if entry.name == "missions":
+            shutil.copytree(entry, ws / entry.name, symlinks=True)
+        else:
+            (ws / entry.name).symlink_to(entry, target_is_directory=entry.is_dir())
+    (ws / "out").mkdir()
+    return ws
+
+
+_WORKSPACES: dict[str, Path] = {}
+
+
+def workspace_for(key: str) -> Path:
+    """The workspace of one document (made on first use), so its blocks run in order in one place."""
+    if key not in _WORKSPACES:
+        _WORKSPACES[key] = make_workspace()
+    return _WORKSPACES[key]
+
+
+def run_console_block(source: str, first_line: int, cwd: Path | None = None) -> str | None:
+    """Run every command of a console block (in ``cwd``, default a shared workspace); None if all
+    outputs match, else a report."""
+    cwd = cwd if cwd is not None else workspace_for("")
     env = _env()
     background: list[subprocess.Popen[bytes]] = []
     failures: list[str] = []
@@ -193,7 +236,7 @@ class ConsoleCodeBlockParser(CodeBlockParser):
     language = "console"
 
     def evaluate(self, example: Example) -> str | None:
-        return run_console_block(example.parsed, example.line + 1)
+        return run_console_block(example.parsed, example.line + 1, cwd=workspace_for(str(example.path)))
 
 
 #: The Sybil that the doc tests use; ``parse(path)`` gives a document whose examples run in order.

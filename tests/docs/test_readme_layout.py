@@ -73,7 +73,9 @@ def test_readme_starts_with_the_two_set_up_commands() -> None:
     head = (ROOT / "README.md").read_text(encoding="utf-8").split("```sh\n", 1)[1].split("```", 1)[0]
     lines = head.strip().splitlines()
     assert len(lines) == 2
-    assert lines[0].startswith("python3 -m pip install -e . && mavsurv plan --grid missions/")
-    assert lines[1] == 'python3 -m pip install -q -e ".[test]" && python3 -m pytest -n 2 -q'
-    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
-    assert lines[1] in ci
+    # a fresh machine's two commands: both make and use a venv (PEP 668 refuses the system Python)
+    venv = "python3 -m venv .venv && . .venv/bin/activate && "
+    assert lines[0].startswith(venv + "python -m pip install -e . && mavsurv plan --grid missions/")
+    assert lines[1] == venv + 'python -m pip install -q -e ".[test]" && python -m pytest -n 2 -q'
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").strip().splitlines()
+    assert ci[-1] == lines[1]  # CI runs exactly the README's test line, and it is CI's last command
