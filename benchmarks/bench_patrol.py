@@ -115,7 +115,13 @@ def targets(seeds: int, ortools_s: float) -> list[str]:
             for eps in (0.0, 0.2):
                 lines.append(_row(f"RL, ε = {eps}", [sub({**s, "method": "improved", "epsilon": eps})
                                                      for s in specs], base))
-        print("\n".join(lines[-6:]), flush=True)
+        if base_spec["objective"] == "patrol":
+            trials = [r["trials"] for r in rl if r.get("trials") is not None]
+            if trials:
+                lines.append(f"\nRL trials until the learner stopped: {min(trials):,}–{max(trials):,} "
+                             f"(maps {', '.join(f'{t:,}' for t in trials)})")
+        # progress on stderr: stdout is the report alone, printed once at the end (paste it as it is)
+        print(f"done: {title}", file=sys.stderr, flush=True)
     return lines
 
 
@@ -135,7 +141,7 @@ def scaling(ortools_s: float) -> tuple[list[str], list[dict[str, Any]]]:
         out.append(f"| {n}x{n} | {k} | {rl['time_s']:.1f} | {rl['rss_mb']:.0f} | {rl['states']:,} | "
                    f"{rl['value'] / bl['value']:.4f} | {bl['time_s']:.1f} | {bl['rss_mb']:.0f} | "
                    f"{bl['states'] if bl['states'] is not None else '–'} |")
-        print(out[-1], flush=True)
+        print(out[-1], file=sys.stderr, flush=True)
     return out, rows
 
 
@@ -178,7 +184,7 @@ def main() -> None:
         return
     seeds, ortools_s = (2, 10.0) if a.quick else (3, 60.0)
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}; "
-          f"seeds {seeds}, OR-Tools {ortools_s:g} s", flush=True)
+          f"seeds {seeds}, OR-Tools {ortools_s:g} s", file=sys.stderr, flush=True)
     lines = targets(seeds, ortools_s)
     if not a.no_scaling:
         more, rows = scaling(10.0)
