@@ -18,16 +18,17 @@ from typing import TYPE_CHECKING, Any
 from mavsurv.errors import InputError
 from mavsurv.mission.builder import MissionOptions, build_mission
 from mavsurv.mission.items import Autopilot, Mission
+from mavsurv.planning.patrol.plan import LOOP_METHODS as PLANNER_LOOP_METHODS
+from mavsurv.planning.planner import METHODS
 from mavsurv.planning.route import Route
 from mavsurv.survey.survey_map import SurveyMap
 
 if TYPE_CHECKING:
     from mavsurv.planning.patrol.plan import LoopPlan
 
-#: Methods of the route objective (mavsurv.planning.planner.METHODS).
-ROUTE_METHODS: tuple[str, ...] = ("improved", "paper", "scheduled", "exact")
-#: Methods of the tour and patrol objectives (mavsurv.planning.patrol.LOOP_METHODS).
-LOOP_METHODS: tuple[str, ...] = ("improved", "exact")
+#: Methods of the route objective, and of the tour and patrol objectives: the planners' own tables.
+ROUTE_METHODS: tuple[str, ...] = tuple(METHODS)
+LOOP_METHODS: tuple[str, ...] = tuple(PLANNER_LOOP_METHODS)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
