@@ -132,7 +132,8 @@ def _vehicle_address(text: str) -> Any:
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
 @click.option("--grid", type=click.Path(dir_okay=False), help="Check the mission planned over this map.yaml.")
 @click.option("--autopilot", type=AUTOPILOT_NUMBERING, default="auto", show_default=True,
-              help="Mission numbering, as upload's; auto = the vehicle's with --vehicle, px4 without.")
+              help="Mission numbering, as upload's; auto = the vehicle's with --vehicle, else PX4 for --grid "
+                   "and the file's own for a MISSION_FILE.")
 @click.option("--vehicle", metavar="ADDRESS",
               help="Check against this vehicle's home and parameters: HOST:PORT (UDP, as --udp) or "
                    "udpout:/udpin:/tcp:HOST:PORT.")
