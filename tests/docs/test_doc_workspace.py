@@ -10,9 +10,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from tests.conftest import out_snapshot
-
 from .conftest import DOC_FILES, ROOT, make_workspace, run_console_block, workspace_for
+
+
+def out_snapshot(path: Path) -> object:
+    """Every path under ``path`` with its size and modification time (None: absent), as tests/conftest.py notes."""
+    if not path.exists():
+        return None
+    return sorted((str(p.relative_to(path)), st.st_size, st.st_mtime_ns) for p in path.rglob("*") for st in [p.lstat()])
 
 
 def test_a_block_that_writes_out_leaves_the_repositorys_out_alone() -> None:
