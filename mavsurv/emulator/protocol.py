@@ -26,7 +26,9 @@ Behaviour (MAVLink devguide, services/mission):
 * Storage (``storage``): every mission item is kept as the autopilot keeps it
   (:mod:`mavsurv.mission.storage`: ArduPilot's lossy 15-byte records, facts §1.6a;
   PX4's MISSION_ITEM_INT, §1.6b), so downloads return what a real vehicle returns;
-  ArduPilot refuses NaN params it cannot take (``INVALID_PARAMn``).
+  each refuses what its parser refuses (:func:`mavsurv.mission.storage.check_item`).
+  ``storage="as-sent"`` keeps every item exactly as it arrived (a vehicle that echoes
+  uploads bit for bit, e.g. a pymavlink/MAVProxy-based one; the soak's judge uses it).
 """
 
 from __future__ import annotations
@@ -60,6 +62,8 @@ RALLY_COMMANDS = frozenset({5100})
 _NAV_FRAMES = frozenset(int(f) for f in GLOBAL_FRAMES)
 _FENCE_FRAMES = frozenset({0, 3, 5, 6})
 UINT16_MAX = 65535
+#: MissionServer storage that keeps every item exactly as it arrived (no autopilot's rule).
+AS_SENT = "as-sent"
 #: Upload re-request period (s) and re-requests before giving up, per flavour (facts §1.3):
 #: PX4 re-requests every 250 ms and times out after 5 s (``MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT``,
 #: ``MAVLINK_MISSION_PROTOCOL_TIMEOUT_DEFAULT``, ``src/modules/mavlink/mavlink_mission.h``); ArduPilot
@@ -190,7 +194,8 @@ class MissionServer:
         retry_s: re-request a missing item after this long.
         retries: re-requests before the upload is cancelled.
         busy_until_s: answer uploads with NO_SPACE until this time (ArduPilot's start-up).
-        storage: whose item storage to play: "ardupilot" (lossy packing) or "px4".
+        storage: whose item storage to play: "ardupilot" (lossy packing), "px4", or "as-sent"
+            (:data:`AS_SENT`: every item kept exactly as it arrived).
     """
 
     def __init__(
@@ -234,7 +239,14 @@ class MissionServer:
 
     def set_home(self, item: MissionItem) -> None:
         """The home item returned at seq 0 in ArduPilot flavour."""
-        self._home = store.stored_item(replace(item, seq=0, mission_type=0, current=0), self.storage)
+        home = replace(item, seq=0, mission_type=0, current=0)
+        self._home = home if self.storage == AS_SENT else store.stored_item(home, self.storage)
+
+    def _keep(self, item: MissionItem) -> MissionItem | MavMissionResult:
+        """What the vehicle stores of an uploaded item, or the MISSION_ACK error refusing it."""
+        if self.storage == AS_SENT:
+            return item
+        return store.check_item(item, self.storage) or store.stored_item(item, self.storage)
 
     def tamper(self, mission_type: int, items: tuple[MissionItem, ...]) -> None:
         """Replace the stored items behind the protocol's back (a fault hook: corrupted storage)."""
@@ -301,7 +313,7 @@ class MissionServer:
         else:
             got = item_from_fields(fields, mission_type)
             if isinstance(got, MissionItem):
-                got = store.check_item(got, self.storage) or store.stored_item(got, self.storage)
+                got = self._keep(got)
         if isinstance(got, MavMissionResult):
             self._upload = None
             return [

@@ -3,8 +3,9 @@
 For tests of the ground station's read-back verification: a real vehicle may lose
 or garble an item (flash wear, a firmware bug, an upload from another ground
 station in between); the verifier must notice.  How items are *stored* in the first
-place (ArduPilot's lossy packing, PX4's MISSION_ITEM_INT) is :mod:`mavsurv.mission.storage`,
-applied by :class:`~mavsurv.emulator.protocol.MissionServer`.
+place (ArduPilot's lossy packing, PX4's zeroed params of positional items) is
+:mod:`mavsurv.mission.storage`, applied by :class:`~mavsurv.emulator.protocol.MissionServer`;
+:func:`store_as_sent` turns that off (an exact echo).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
+from mavsurv.emulator.protocol import AS_SENT
 from mavsurv.mission.items import MissionItem
 
 Corruption = Callable[[tuple[MissionItem, ...]], tuple[MissionItem, ...]]
@@ -39,6 +41,16 @@ def corrupt_on_store(emu: Any, corruption: Corruption | None) -> None:
         emu.server.store_fault = corruption
 
 
+def store_as_sent(emu: Any, on: bool = True) -> None:
+    """Make ``emu`` keep every uploaded item exactly as it arrived (``on=False``: its autopilot's rules again).
+
+    A vehicle that echoes uploads bit for bit (a pymavlink- or MAVProxy-based one) is not
+    wrong: the read-back verifier must accept it, and the soak's judge relies on it.
+    """
+    with emu._lock:
+        emu.server.storage = AS_SENT if on else emu.autopilot
+
+
 def change_item(seq: int, **fields: Any) -> Corruption:
     """A corruption that changes fields of the item at ``seq`` (e.g. ``x=...``, ``param1=...``)."""
     def apply(items: tuple[MissionItem, ...]) -> tuple[MissionItem, ...]:
@@ -53,4 +65,4 @@ def drop_item(seq: int) -> Corruption:
     return apply
 
 
-__all__ = ["Corruption", "change_item", "corrupt_mission", "corrupt_on_store", "drop_item"]
+__all__ = ["Corruption", "change_item", "corrupt_mission", "corrupt_on_store", "drop_item", "store_as_sent"]

@@ -1,25 +1,22 @@
 """Compare a mission read back from a vehicle with the one uploaded, as a ground station must (pure).
 
 Shared by the pymavlink link and the MAVSDK backend.  Real autopilots do not echo
-items bit for bit, so the comparison follows what the target keeps
-(:mod:`mavsurv.mission.storage`, facts §1.6a/§1.6b):
+items bit for bit (:mod:`mavsurv.mission.storage`, inferred from PX4's
+``mavlink_mission.cpp`` and ArduPilot's ``AP_Mission.cpp``; ArduCopter's table
+measured, facts §1.6a), and a vehicle that does echo them is not wrong either.  So every
+field read back must equal **the value sent or the value the storage rule predicts**:
 
-* each command is compared on exactly the fields the autopilot keeps
-  (:func:`~mavsurv.mission.storage.compared_fields`), against what it would give
-  back for the item sent (:func:`~mavsurv.mission.storage.stored_item`): on
-  ArduCopter a waypoint's hold time as whole seconds, its acceptance radius not at all;
-  a NAV_LAND's param4 as its sign; altitudes in whole centimetres;
-* the frame by meaning: ``GLOBAL_RELATIVE_ALT_INT`` (6) read back as
-  ``GLOBAL_RELATIVE_ALT`` (3) is the same frame (x/y still degE7);
-* ArduPilot's seq 0 is the vehicle's home and is not compared;
-* numbers ArduPilot keeps must match its stored value exactly (as float32; NaN only
-  with NaN); PX4's within float rounding (1e-3 + 1e-6 x |value|: it converts yaw to
-  radians and back, inferred from ``mission_block``/``mavlink_mission.cpp``); lat/lon in
-  degE7 exactly on ArduPilot (stored as int32), within 1 degE7 (1 cm) on PX4, which
-  keeps them as double degrees; ArduPilot's altitude within its 1 cm storage step.
+* numbers as float32 (the wire's type), NaN only equal to NaN;
+* PX4's yaw (param4 of positional items: degrees -> radians -> wrapped to [0, 360) -> degrees
+  in float32) within 4 float32 steps of the prediction, since the compiler may fuse the
+  multiply-adds (:func:`~mavsurv.mission.storage.inexact_fields`); everything else exactly;
+* the frame by meaning: ``GLOBAL_RELATIVE_ALT_INT`` (6) read back as ``GLOBAL_RELATIVE_ALT`` (3)
+  is the same frame (x/y still degE7); lat/lon and other integers exactly;
+* ArduPilot's seq 0 is the vehicle's home and is not compared.
 
-What is still caught: a changed coordinate, command, altitude, hold time, jump
-target or repeat count, speed, and a lost or extra item.
+A difference reads ``item 23: param4 sent nan, expected 1.0, got 0.0``.  What is still
+caught: a changed coordinate, command, altitude, hold time, jump target or repeat count,
+speed, and a lost or extra item.
 """
 
 from __future__ import annotations
@@ -27,22 +24,30 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+
 from mavsurv.mission.items import MissionItem, same_frame
-from mavsurv.mission.storage import compared_fields, f32, stored_item
+from mavsurv.mission.storage import f32, inexact_fields, stored_item
+
+#: Float32 steps allowed between a predicted PX4 yaw and the one read back.
+YAW_ULPS = 4
+_NUMBERS = ("param1", "param2", "param3", "param4", "z")
 
 
-def _same_number(a: float, b: float, *, exact: bool) -> bool:
+def same_number(a: float, b: float, *, ulps: int = 0) -> bool:
+    """``a`` and ``b`` as float32 are equal (NaN only with NaN), or within ``ulps`` float32 steps."""
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
     fa, fb = f32(a), f32(b)
-    if exact:
+    if fa == fb or ulps == 0:
         return fa == fb
-    # PX4 converts some params on the way (yaw to radians and back): float rounding only.
-    return abs(fa - fb) <= 1e-3 + 1e-6 * max(abs(fa), abs(fb))
+    step = float(np.spacing(np.float32(max(abs(fa), abs(fb)))))
+    return abs(fa - fb) <= ulps * step
 
 
 def item_differences(sent: MissionItem, got: MissionItem, *, ardupilot: bool) -> list[str]:
-    """What differs between an uploaded item and its read-back, on the fields the autopilot keeps.
+    """What differs between an uploaded item and its read-back: fields equal neither to what was sent
+    nor to what the autopilot's storage rule predicts.
 
     Args:
         sent: the item uploaded.
@@ -50,37 +55,27 @@ def item_differences(sent: MissionItem, got: MissionItem, *, ardupilot: bool) ->
         ardupilot: the target is ArduPilot (its storage rules); otherwise PX4's.
 
     Returns:
-        Human-readable differences ("param1 5.0 -> 4.0"), empty when the items match.
+        Human-readable differences ("param1 sent 5.0, expected 5.0, got 4.0"), empty when the items match.
     """
     autopilot = "ardupilot" if ardupilot else "px4"
     if sent.command != got.command:
-        return [f"command {sent.command} -> {got.command}"]
+        return [f"command sent {sent.command}, got {got.command}"]
     want = stored_item(sent, autopilot)
+    loose = inexact_fields(sent, autopilot)
     diffs: list[str] = []
-    fields = compared_fields(sent, autopilot)
-    for name in fields:
-        a, b, w = getattr(sent, name), getattr(got, name), getattr(want, name)
-        if name == "command":
-            continue
-        if name == "frame":
-            if not same_frame(w, b):
-                diffs.append(f"frame {a} -> {b}")
-        elif name in ("x", "y") and "frame" in fields:
-            continue  # a position: compared together below
-        elif name == "z" and "frame" in fields and ardupilot:
-            if not (math.isfinite(b) and abs(w - b) <= 0.0101):  # whole centimetres, float32 read-back
-                diffs.append(f"z {a!r} -> {b!r}")
-        elif name in ("autocontinue", "x", "y"):
-            if w != b:
-                diffs.append(f"{name} {a!r} -> {b!r}")
-        elif not _same_number(w, b, exact=ardupilot):
-            diffs.append(f"{name} {a!r} -> {b!r}")
-    if "frame" in fields and "x" in fields:
-        tol = 0 if ardupilot else 1
-        if abs(want.x - got.x) > tol or abs(want.y - got.y) > tol:
-            diffs.append(f"lat/lon {sent.x},{sent.y} -> {got.x},{got.y} (degE7)")
+    if not (same_frame(sent.frame, got.frame) or same_frame(want.frame, got.frame)):
+        diffs.append(f"frame sent {sent.frame}, expected {want.frame}, got {got.frame}")
+    if got.autocontinue not in (sent.autocontinue, want.autocontinue):
+        diffs.append(f"autocontinue sent {sent.autocontinue}, expected {want.autocontinue}, got {got.autocontinue}")
+    for name in _NUMBERS:
+        a, w, b = getattr(sent, name), getattr(want, name), getattr(got, name)
+        ulps = YAW_ULPS if name in loose else 0
+        if not (same_number(a, b) or same_number(w, b, ulps=ulps)):
+            diffs.append(f"{name} sent {a!r}, expected {w!r}, got {b!r}")
+    if (got.x, got.y) not in ((sent.x, sent.y), (want.x, want.y)):
+        diffs.append(f"x/y sent {sent.x},{sent.y}, expected {want.x},{want.y}, got {got.x},{got.y}")
     if sent.mission_type != got.mission_type:
-        diffs.append(f"mission_type {sent.mission_type} -> {got.mission_type}")
+        diffs.append(f"mission_type sent {sent.mission_type}, got {got.mission_type}")
     return diffs
 
 
@@ -96,7 +91,8 @@ def mission_differences(
         ardupilot: compare by ArduPilot's storage rules (else PX4's).
 
     Returns:
-        One line per difference ("count 5 -> 4", "item 3: z 30.0 -> 25.0"), empty when they match.
+        One line per difference ("count 5 -> 4", "item 3: z sent 30.0, expected 30.0, got 25.0"),
+        empty when they match.
     """
     if len(sent) != len(got):
         return [f"count {len(sent)} -> {len(got)}"]

@@ -79,12 +79,24 @@ def test_upload_verifies_through_packet_loss(emulator, make_mission, autopilot: 
 def test_frame_3_readback_and_rounding_are_tolerated(make_mission) -> None:
     m = make_mission("px4")
     six_as_three = {MavFrame.GLOBAL_RELATIVE_ALT_INT: MavFrame.GLOBAL_RELATIVE_ALT}
-    got = [replace(it, frame=six_as_three.get(it.frame, it.frame), z=it.z + 1e-5) for it in m.items]
+    got = [replace(it, frame=six_as_three.get(it.frame, it.frame)) for it in m.items]
     assert mission_differences(m.items, got, home_slot=False, ardupilot=False) == []
     bad = list(got)
     bad[2] = replace(bad[2], z=bad[2].z + 1.0)
     assert mission_differences(m.items, bad, home_slot=False, ardupilot=False) == [
-        f"item 2: z {m.items[2].z!r} -> {bad[2].z!r}"
+        f"item 2: z sent {m.items[2].z!r}, expected {m.items[2].z!r}, got {bad[2].z!r}"
+    ]
+    # a z off by 1e-5 is no float32 rounding of what was sent: a corruption
+    assert mission_differences(m.items, [replace(it, z=it.z + 1e-3) for it in m.items], home_slot=False,
+                               ardupilot=False)[0].startswith("item 0: z sent ")
+    # PX4 wraps a waypoint's yaw into [0, 360) (mavlink_mission.cpp): -90 comes back as 270, and an exact echo
+    # of -90 is also accepted; 271 is neither
+    wp = next(it for it in m.items if it.command == MavCmd.NAV_WAYPOINT)
+    west = replace(wp, param4=-90.0)
+    assert mission_differences([west], [replace(west, param4=270.0)], home_slot=False, ardupilot=False) == []
+    assert mission_differences([west], [west], home_slot=False, ardupilot=False) == []
+    assert mission_differences([west], [replace(west, param4=271.0)], home_slot=False, ardupilot=False) == [
+        f"item {wp.seq}: param4 sent -90.0, expected 270.0, got 271.0"
     ]
     # ArduPilot (facts 1.6a): seq 0 is home (not compared); a Copter waypoint keeps its hold as whole
     # seconds and no acceptance radius; a NAV_LAND's NaN param4 comes back as +1, other NaNs as 0
@@ -97,6 +109,15 @@ def test_frame_3_readback_and_rounding_are_tolerated(make_mission) -> None:
     assert mission_differences(a.items, back, home_slot=True, ardupilot=True) == []
     assert mission_differences(a.items, back[:-1], home_slot=True, ardupilot=True) == [
         f"count {len(a.items)} -> {len(a.items) - 1}"
+    ]
+    # an exact echo is accepted too, and the message names sent, expected and got
+    assert mission_differences(a.items, a.items, home_slot=True, ardupilot=True) == []
+    land = a.items[-1]
+    assert land.command == MavCmd.NAV_LAND and math.isnan(land.param4)
+    wrong = list(back)
+    wrong[-1] = replace(wrong[-1], param4=0.0)
+    assert mission_differences(a.items, wrong, home_slot=True, ardupilot=True) == [
+        f"item {land.seq}: param4 sent nan, expected 1.0, got 0.0"
     ]
 
 
