@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from mavsurv.emulator.storage import change_item, corrupt_on_store, drop_item
+from mavsurv.emulator.storage import change_item, corrupt_on_store, drop_item, store_as_sent
 from mavsurv.errors import VerifyError
 from mavsurv.link.vehicle_link import VehicleLink
 from mavsurv.mission.builder import MissionOptions, build_mission
@@ -56,12 +56,15 @@ def _corruptions(mission):
     wp = _first(mission, MavCmd.NAV_WAYPOINT, held=True)
     jump = _first(mission, MavCmd.DO_JUMP)
     it = mission.items[wp]
+    kept_hold = 2.0 if mission.autopilot == "ardupilot" else 2.5  # ArduCopter: whole seconds (uint16)
+    target = mission.items[jump].param1
     return {
-        "coordinate": (change_item(wp, x=it.x + 50), f"item {wp}: lat/lon"),
-        "command": (change_item(wp, command=int(MavCmd.NAV_LOITER_UNLIM)), f"item {wp}: command 16 -> 17"),
+        "coordinate": (change_item(wp, x=it.x + 50), f"item {wp}: x/y sent {it.x},{it.y}, expected"),
+        "command": (change_item(wp, command=int(MavCmd.NAV_LOITER_UNLIM)), f"item {wp}: command sent 16, got 17"),
         "lost item": (drop_item(wp), f"count {len(mission.items)} -> {len(mission.items) - 1}"),
-        "jump target": (change_item(jump, param1=mission.items[jump].param1 + 1), f"item {jump}: param1"),
-        "hold time": (change_item(wp, param1=9.0), f"item {wp}: param1 2.5 -> 9.0"),
+        "jump target": (change_item(jump, param1=target + 1),
+                        f"item {jump}: param1 sent {target!r}, expected {target!r}, got {target + 1!r}"),
+        "hold time": (change_item(wp, param1=9.0), f"item {wp}: param1 sent 2.5, expected {kept_hold!r}, got 9.0"),
     }
 
 
@@ -75,3 +78,22 @@ def test_a_corrupted_mission_fails_verification(emulator, route, autopilot: str,
         with pytest.raises(VerifyError) as info:
             link.upload(mission)
         assert f"mission read back from udp {emu.address} differs: {expected}" in str(info.value)
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_vehicle_that_echoes_exactly_verifies_and_a_corruption_still_fails(emulator, route, autopilot) -> None:
+    """An exact echo (a pymavlink/MAVProxy-style vehicle) is never a corruption: NaN land yaw sent, NaN back."""
+    mission = _mission(route, autopilot)
+    land = mission.items[-1]
+    assert land.command == MavCmd.NAV_LAND and land.param4 != land.param4  # NaN yaw
+    with emulator(autopilot=autopilot) as emu, VehicleLink.connect(f"udpout:{emu.address}", timeout_s=5) as link:
+        store_as_sent(emu)
+        assert link.upload(mission).verified
+        back = emu.mission()
+        assert back[-1].param4 != back[-1].param4  # kept as sent: NaN, where the rule predicts 1.0 or 0.0
+        wp = _first(mission, MavCmd.NAV_WAYPOINT, held=True)
+        corrupt_on_store(emu, change_item(wp, param2=5.0))
+        with pytest.raises(VerifyError) as info:
+            link.upload(mission)
+    expected = 0.0 if autopilot == "ardupilot" else 3.75  # ArduCopter keeps no acceptance radius
+    assert f"item {wp}: param2 sent 3.75, expected {expected!r}, got 5.0" in str(info.value)
