@@ -119,7 +119,7 @@ def test_px4_flavour_returns_what_format_mavlink_mission_item_gives_back(emulato
     ("ardupilot", MissionItem(seq=1, command=16, frame=G, x=LAT, y=LON, z=83000.5), 12),  # INVALID_PARAM7
     ("px4", MissionItem(seq=0, command=18, frame=G, x=LAT, y=LON, z=30.0, param1=2.0), 3),  # LOITER_TURNS unsupported
     ("px4", MissionItem(seq=0, command=207, frame=M, param1=1.0), 3),  # DO_FENCE_ENABLE unsupported
-    ("px4", MissionItem(seq=0, command=201, frame=G, x=LAT, y=LON, z=5.0, param1=1.0), 5),  # ROI WPNEXT at a place
+    ("px4", MissionItem(seq=0, command=201, frame=G, x=LAT, y=LON, z=5.0, param1=1.0), 6),  # ROI WPNEXT at a place: INVALID_PARAM1
     ("px4", MissionItem(seq=0, command=16, frame=MavFrame.GLOBAL_TERRAIN_ALT_INT, x=LAT, y=LON, z=5.0), 2),
 ])
 def test_each_flavour_refuses_what_its_parser_refuses(emulator, gcs, autopilot, item, result) -> None:
