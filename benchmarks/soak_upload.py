@@ -16,7 +16,19 @@ Every upload sends a slightly different mission (the altitude moves with the upl
 number) with ``upload(verify=True)`` (``sik-clean``: ``verify=False``, it is timed).  After each one the emulator's *own* stored
 mission is compared with the plan: a success whose stored mission differs is a
 **silent corruption**; a failure (a :class:`~mavsurv.errors.MavsurvError`) is a
-**clean failure** and its message is tallied.  The same scenarios run with MAVSDK
+**clean failure** and its message is tallied.
+
+The judge (:func:`stored_ok`) is independent of :mod:`mavsurv.mission.storage`, which the
+client's own read-back verifier uses: were the judge to predict the stored record with
+the same rules, a wrong rule (say, one that zeroes a field the vehicle was given) would
+make a corrupted field and its prediction agree, in the verifier and in the judge alike.
+So the soak's emulator keeps every item exactly as it arrived
+(:func:`~mavsurv.emulator.storage.store_as_sent`: no autopilot's rule), and the judge
+compares that stored record field by field, bit for bit, with the plan as the wire
+carries it: each planned item encoded into MISSION_ITEM_INT by pymavlink and decoded
+again (float32 params and altitude, int32 x/y; NaN equal only to NaN), in
+:func:`wire_record`.  Nothing of mavsurv's storage rules or verifier is involved, and the
+client's verifier meets a vehicle that echoes exactly, which it must accept.  The same scenarios run with MAVSDK
 (MissionRaw upload and download as the read-back) as the client, in the same run, as the anchor
 (``--no-mavsdk`` skips it).
 
@@ -32,6 +44,7 @@ import math
 import os
 import platform
 import statistics
+import struct
 import sys
 import time
 from collections import Counter
@@ -42,7 +55,7 @@ from mavsurv.emulator import Emulator
 from mavsurv.emulator.radio import PRESETS, LinkProfile
 from mavsurv.errors import MavsurvError
 from mavsurv.link.vehicle_link import VehicleLink
-from mavsurv.link.verify import mission_differences
+from mavsurv.emulator.storage import store_as_sent
 from mavsurv.mission.items import MavCmd, Mission, MissionItem, deg_to_e7
 from mavsurv.wire.dialect import mavlink
 
@@ -83,8 +96,33 @@ def floor_s(link: LinkProfile, n_items: int) -> float:
     return n_items * per_item + rtt + link.serialisation_s(b["count"]) + link.serialisation_s(b["ack"])
 
 
-def _stored_ok(emu: Emulator, plan: Mission) -> bool:
-    return not mission_differences(plan.items, emu.mission(0), home_slot=False, ardupilot=False)
+#: The MISSION_ITEM_INT fields the judge compares (``current`` is the vehicle's, not the plan's).
+JUDGED = ("seq", "frame", "command", "autocontinue", "param1", "param2", "param3", "param4", "x", "y", "z",
+          "mission_type")
+_WIRE = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+
+
+def wire_record(item: MissionItem) -> tuple[object, ...]:
+    """``item`` as the wire carries it: packed into MISSION_ITEM_INT by pymavlink and decoded again.
+
+    Floats as their float32 bytes (every NaN as one token), so equality is bit for bit.
+    """
+    packed = mavlink.MAVLink_mission_item_int_message(1, 1, **item.wire_fields()).pack(_WIRE)
+    back = _WIRE.decode(bytearray(packed))
+
+    def raw(name: str) -> object:
+        v = getattr(back, name)
+        if isinstance(v, float):
+            return "nan" if math.isnan(v) else struct.pack("<f", v)
+        return int(v)
+
+    return tuple(raw(name) for name in JUDGED)
+
+
+def stored_ok(stored: tuple[MissionItem, ...], plan: Mission) -> bool:
+    """The judge: the vehicle's stored record equals the plan bit for bit as MISSION_ITEM_INT carries it."""
+    return len(stored) == len(plan.items) and all(
+        wire_record(a) == wire_record(b) for a, b in zip(plan.items, stored, strict=True))
 
 
 def soak(client: str, link: LinkProfile, uploads: int, n_items: int, seed: int, speedup: float = 50.0,
@@ -98,6 +136,7 @@ def soak(client: str, link: LinkProfile, uploads: int, n_items: int, seed: int, 
     times: list[float] = []
     acked_lost = 0
     with Emulator(autopilot="px4", speedup=speedup, link=link, seed=seed) as emu:
+        store_as_sent(emu)  # an exact echo: the judge below needs no storage rule (module docstring)
         if client == "mavsdk":
             from mavsurv.link.mavsdk_backend import MavsdkLink
 
@@ -117,7 +156,7 @@ def soak(client: str, link: LinkProfile, uploads: int, n_items: int, seed: int, 
                 times.append(time.perf_counter() - t0)
                 acked_lost += not res.acknowledged
                 # Judge from the vehicle's own storage, not from the client's read-back.
-                if _stored_ok(emu, plan):
+                if stored_ok(emu.mission(0), plan):
                     ok += 1
                 else:
                     corrupt += 1
