@@ -53,9 +53,9 @@ from typing import Any
 
 from mavsurv.emulator import Emulator
 from mavsurv.emulator.radio import PRESETS, LinkProfile
+from mavsurv.emulator.storage import store_as_sent
 from mavsurv.errors import MavsurvError
 from mavsurv.link.vehicle_link import VehicleLink
-from mavsurv.emulator.storage import store_as_sent
 from mavsurv.mission.items import MavCmd, Mission, MissionItem, deg_to_e7
 from mavsurv.wire.dialect import mavlink
 

@@ -9,7 +9,7 @@ says which part of a real boot it plays:
   "Arming denied: Resolve system health failures first" (51 characters, so it
   goes out in two chunks), ArduPilot's "PreArm: ..." — and SYS_STATUS reports
   the pre-arm check (``MAV_SYS_STATUS_PREARM_CHECK``) present but not healthy.
-  Real PX4 accepts arming ~35–38 s after boot, ArduCopter ~40–45 s (facts §1.6b).
+  Real PX4 accepts arming ~35–38 s after boot, ArduCopter ~40–45 s (both measured on SITL, facts §1.6b).
 * ``mission_settle_s``: PX4 only, MISSION_START is DENIED and DO_SET_MODE
   AUTO.MISSION TEMPORARILY_REJECTED for this long after the final MISSION_ACK of an
   upload ("Mission start denied! No valid mission"; measured: denied 20 ms after

@@ -68,7 +68,8 @@ _CAP_PARAM_BYTEWISE = 16
 _CAP_PARAM_C_CAST = 131072
 #: Sensors reported present, enabled and healthy: gyro, accel, mag, baro, GPS, motors.
 _SENSORS = 1 | 2 | 4 | 8 | 32 | 0x8000
-#: MAV_SYS_STATUS_PREARM_CHECK: healthy when the vehicle would arm (PX4 and ArduPilot send it, facts §1.6b).
+#: MAV_SYS_STATUS_PREARM_CHECK: healthy when the vehicle would arm (measured on PX4 SITL, facts §1.6b;
+#: ArduPilot sending it too is assumed, not measured).
 _PREARM_CHECK = 0x10000000
 
 

@@ -275,7 +275,7 @@ def _speed(mission: Mission, facts: VehicleFacts, lim: Limits) -> list[Finding]:
 
 
 def _acceptance(mission: Mission, facts: VehicleFacts) -> list[Finding]:
-    """ArduCopter ignores waypoint param2 and switches at its WPNAV_RADIUS (facts file 1.6a): it must not be
+    """ArduCopter keeps no waypoint param2 (measured, facts §1.6a) and switches at its WPNAV_RADIUS: it must not be
     wider than the smallest radius the mission asks for (the builder caps radii to keep the no-fly margin).
     """
     name = "acceptance radius"

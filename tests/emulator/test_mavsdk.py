@@ -51,7 +51,7 @@ def test_mavsdk_connects_uploads_downloads_and_flies_the_mission(autopilot, emul
         back = mission.download_mission()
         assert len(back) == len(raw)
         first = 1 if autopilot == "ardupilot" else 0
-        # what the autopilot keeps of each item (ArduPilot: lossy packing, facts 1.6a; PX4: as sent)
+        # what the autopilot keeps of each item (mission/storage.py: ArduPilot's packing, PX4's positional params)
         kept = [to_raw(stored_item(it, autopilot), 0) for it in items]
         assert [raw_fields(r) for r in back[first:]] == [raw_fields(r) for r in kept[first:]]
         if autopilot == "ardupilot":  # home replaces seq 0, as ArduPilot does

@@ -27,7 +27,7 @@ def test_upload_download_and_fly_to_the_end(autopilot, emulator, gcs, square, sa
     back = g.download()
     assert len(back) == len(items) == len(stored)
     first = 1 if autopilot == "ardupilot" else 0
-    # what the autopilot keeps of each item: ArduPilot packs them lossily (facts 1.6a), PX4 keeps them (1.6b)
+    # what the autopilot keeps of each item (mission/storage.py, inferred from AP_Mission.cpp / mavlink_mission.cpp)
     kept = [stored_item(it, autopilot) for it in items]
     assert all(same(a, b) for a, b in zip(kept[first:], back[first:], strict=True))
     if autopilot == "ardupilot":

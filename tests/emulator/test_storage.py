@@ -126,5 +126,5 @@ def test_each_flavour_refuses_what_its_parser_refuses(emulator, gcs, autopilot, 
     emu = emulator(autopilot=autopilot, speedup=1)
     g = gcs(emu.address)
     home = [MissionItem(seq=0, frame=MavFrame.GLOBAL, x=LAT, y=LON, z=5.0)] if autopilot == "ardupilot" else []
-    assert g.upload(home + [item]) == result
+    assert g.upload([*home, item]) == result
     assert len(emu.mission(0)) == (1 if autopilot == "ardupilot" else 0)  # nothing stored (ArduPilot: its home)

@@ -199,7 +199,7 @@ def test_mavproxy_wp_load_uploads_every_waypoints_file(autopilot, missions, tmp_
                 assert len(stored) == len(rows), label
                 first = 1 if autopilot == "ardupilot" else 0
                 for sent, theirs in zip(rows[first:], stored[first:], strict=True):
-                    ours = stored_item(sent, autopilot)  # what the autopilot keeps (facts 1.6a/1.6b)
+                    ours = stored_item(sent, autopilot)  # what the autopilot keeps (mission/storage.py)
                     where = f"{label} seq {ours.seq}"
                     assert (theirs.seq, theirs.command) == (ours.seq, ours.command), where
                     assert same_frame(theirs.frame, ours.frame), where
