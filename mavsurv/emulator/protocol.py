@@ -23,14 +23,10 @@ Behaviour (MAVLink devguide, services/mission):
   uploads, INVALID for a count of 65535.
 * ArduPilot flavour (``home_slot``): seq 0 of an uploaded mission is replaced
   by the home position, and downloads return home at seq 0.
-* Storage (``storage``): every mission item is kept as the autopilot keeps it
-  (:mod:`mavsurv.mission.storage`: ArduPilot's lossy 15-byte records, inferred from
-  ``AP_Mission.cpp`` and measured for ArduCopter's common commands, facts §1.6a; PX4's
-  params zeroed on positional items, inferred from ``mavlink_mission.cpp``
-  ``format_mavlink_mission_item@002f10c5``), so downloads return what a real vehicle returns;
-  each refuses what its parser refuses (:func:`mavsurv.mission.storage.check_item`).
-  ``storage="as-sent"`` keeps every item exactly as it arrived (a vehicle that echoes
-  uploads bit for bit, e.g. a pymavlink/MAVProxy-based one; the soak's judge uses it).
+* Storage (``storage``): every item is kept, or refused, as the autopilot does it
+  (:mod:`mavsurv.mission.storage`: ArduPilot's 15-byte records, inferred from ``AP_Mission.cpp``,
+  ArduCopter's common commands measured, facts §1.6a; PX4's, inferred from ``mavlink_mission.cpp``
+  ``format_mavlink_mission_item@002f10c5``); ``"as-sent"`` keeps items exactly as they arrived.
 """
 
 from __future__ import annotations
