@@ -213,3 +213,19 @@ def test_tcp_port_with_no_server_is_one_clean_error() -> None:
         port = probe.getsockname()[1]  # bound but not listening: connections are refused
         with pytest.raises(LinkError, match=f"cannot open tcp 127.0.0.1:{port}"):
             VehicleLink.connect(f"tcp:127.0.0.1:{port}", timeout_s=1)
+
+
+def test_px4_yaw_prediction_allows_float32_rounding_only(make_mission) -> None:
+    import numpy as np
+
+    wp = next(it for it in make_mission("px4").items if it.command == MavCmd.NAV_WAYPOINT)
+    sent = replace(wp, param4=-90.5)
+    steps = [float(v) for v in (np.float32(269.5), np.nextafter(np.float32(269.5), np.float32(999)))]
+    for v in steps:  # the prediction, and one float32 step off (a fused multiply-add may do that)
+        assert mission_differences([sent], [replace(sent, param4=v)], home_slot=False, ardupilot=False) == []
+    off = 269.5 + 10 * float(np.spacing(np.float32(269.5)))  # ten steps: not a rounding
+    assert mission_differences([sent], [replace(sent, param4=off)], home_slot=False, ardupilot=False) != []
+    # a hold time is a plain copy: one float32 step off is a corruption
+    up = float(np.nextafter(np.float32(wp.param1 or 1.0), np.float32(999)))
+    held = replace(wp, param1=wp.param1 or 1.0)
+    assert mission_differences([held], [replace(held, param1=up)], home_slot=False, ardupilot=False) != []

@@ -97,3 +97,48 @@ def test_a_vehicle_that_echoes_exactly_verifies_and_a_corruption_still_fails(emu
             link.upload(mission)
     expected = 0.0 if autopilot == "ardupilot" else 3.75  # ArduCopter keeps no acceptance radius
     assert f"item {wp}: param2 sent 3.75, expected {expected!r}, got 5.0" in str(info.value)
+
+
+def _foreign_mission(autopilot: str):
+    """Values another tool's file may carry and mavsurv's own missions never use: a pass radius, a take-off
+    pitch, yaws of -90.5 and 450.25, loiter-time flags as 2.0 and -1.0, a land abort altitude."""
+    from mavsurv.mission.items import MavFrame, Mission, MissionItem, deg_to_e7
+
+    lat, lon = 47.397742, 8.545594
+    g = MavFrame.GLOBAL_RELATIVE_ALT_INT
+
+    def at(seq: int, cmd: int, p: tuple[float, float, float, float], dn: float, z: float) -> MissionItem:
+        return MissionItem(seq=seq, command=cmd, frame=g, param1=p[0], param2=p[1], param3=p[2], param4=p[3],
+                           x=deg_to_e7(lat + dn), y=deg_to_e7(lon), z=z)
+
+    body = [
+        at(0, MavCmd.NAV_TAKEOFF, (15.0, 0.0, 0.0, -90.5), 0.0, 20.25),
+        at(1, MavCmd.NAV_WAYPOINT, (1.5, 2.75, 5.0, 450.25), 1e-4, 20.25),
+        at(2, MavCmd.NAV_LOITER_TIME, (3.5, 2.0, -5.5, -1.0), 2e-4, 20.25),
+        at(3, MavCmd.NAV_LAND, (12.75, 0.0, 0.0, -30.25), 0.0, 0.0),
+    ]
+    if autopilot == "ardupilot":
+        body = [MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(lat), y=deg_to_e7(lon), z=488.0)] + [
+            it.with_seq(it.seq + 1) for it in body]
+    return Mission(items=tuple(body), home_lat_deg=lat, home_lon_deg=lon, home_alt_m=488.0, autopilot=autopilot,
+                   name="foreign")
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_someone_elses_values_verify_against_what_the_autopilot_keeps(emulator, autopilot) -> None:
+    """PX4 zeroes the pass radius and take-off pitch and wraps yaw (mavlink_mission.cpp); ArduPilot keeps
+    integers (AP_Mission.cpp): the upload verifies, and what is stored is the lossy record, not the echo."""
+    mission = _foreign_mission(autopilot)
+    with emulator(autopilot=autopilot) as emu, VehicleLink.connect(f"udpout:{emu.address}", timeout_s=5) as link:
+        assert link.upload(mission).verified
+        stored = emu.mission()
+    first = 1 if autopilot == "ardupilot" else 0
+    takeoff, wp, loiter, land = stored[first:]
+    if autopilot == "px4":
+        assert (takeoff.param1, wp.param3, loiter.param2, loiter.param4, land.param1) == (0.0, 0.0, 1.0, 0.0, 0.0)
+        assert (takeoff.param4, wp.param4, land.param4) == (pytest.approx(269.5, abs=1e-4),
+                                                            pytest.approx(90.25, abs=1e-4),
+                                                            pytest.approx(329.75, abs=1e-4))
+    else:
+        assert (takeoff.param1, wp.param1, wp.param3, loiter.param1, loiter.param3, land.param4) == (
+            15.0, 1.0, 0.0, 3.0, -1.0, -1.0)
