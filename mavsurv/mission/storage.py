@@ -339,7 +339,8 @@ def check_item(item: MissionItem, autopilot: str, *, plane: bool = False) -> Mav
     DO_SET_ROI with another mode is INVALID_PARAM1.  Fence and rally items follow the same parser.
     ArduPilot (``sanity_check_params``, ``mavlink_int_to_mission_cmd``): NaN (except in
     :data:`ARDUPILOT_NAN_OK`) or inf in a param is INVALID_PARAMn, an unknown command UNSUPPORTED, a
-    stored altitude NaN or beyond 83 km INVALID_PARAM7; Plane refuses NAV_SPLINE_WAYPOINT.
+    latitude/longitude beyond ±90°/±180° INVALID_PARAM5_X/6_Y, a stored altitude NaN or beyond 83 km
+    INVALID_PARAM7; Plane refuses NAV_SPLINE_WAYPOINT.
     """
     if autopilot != "ardupilot":
         return _px4_check(item)
@@ -352,6 +353,10 @@ def check_item(item: MissionItem, autopilot: str, *, plane: bool = False) -> Mav
     rule = rule_for(item.command, autopilot, plane=plane)
     if rule is None or (plane and item.command == 82):
         return MavMissionResult.MAV_MISSION_UNSUPPORTED
+    if rule.location and abs(item.x) > 900_000_000:  # check_lat / check_lng, in any frame
+        return MavMissionResult.MAV_MISSION_INVALID_PARAM5_X
+    if rule.location and abs(item.y) > 1_800_000_000:
+        return MavMissionResult.MAV_MISSION_INVALID_PARAM6_Y
     if rule.location and not (math.isfinite(item.z) and abs(f32(item.z)) < AP_ALT_MAX_M):
         return MavMissionResult.MAV_MISSION_INVALID_PARAM7
     return None

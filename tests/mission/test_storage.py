@@ -123,6 +123,7 @@ def test_ardupilot_refuses_what_ap_mission_refuses() -> None:
     assert check_item(_item(1000, (-30, 0, NAN, NAN), frame=M), "ardupilot") == R.MAV_MISSION_INVALID_PARAM3
     assert check_item(_item(178, (1, 5, -1, NAN), frame=M), "ardupilot") == R.MAV_MISSION_INVALID_PARAM4
     assert check_item(_item(16, (0, 0, 0, 0), z=83000.5), "ardupilot") == R.MAV_MISSION_INVALID_PARAM7
+    assert check_item(_item(179, (0, 0, 0, 0), frame=M, x=900_000_001), "ardupilot") == R.MAV_MISSION_INVALID_PARAM5_X
     assert check_item(_item(MavCmd.DO_SET_MODE, (1, 4, 0, 0), frame=M), "ardupilot") == R.MAV_MISSION_UNSUPPORTED
     assert check_item(_item(MavCmd.MISSION_START, (0, 0, 0, 0), frame=M), "ardupilot") == R.MAV_MISSION_UNSUPPORTED
 
