@@ -169,7 +169,7 @@ def test_download_of_the_type_being_uploaded_is_denied():
 
 
 def test_ardupilot_home_slot_overwrites_seq0_and_is_returned_on_download():
-    s = MissionServer(home_slot=True)
+    s = MissionServer(home_slot=True, storage="ardupilot")  # home kept as ArduPilot keeps it (frame 0 stays 0)
     home = MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(47.5), y=deg_to_e7(8.5), z=488.0)
     s.set_home(home)
     assert s.plan(0) == (home,)  # empty ArduPilot mission: just home
