@@ -17,6 +17,7 @@ import click
 from mavsurv.cli import main
 from mavsurv.cli.common import SEED, FiniteFloat, echo_notes
 
+_LABELS = {"error": "ERROR", "ok": "ok", "skipped": "skip"}
 PREFLIGHT_KEYS = ("max_first_wp_m", "max_leg_m", "min_alt_m", "max_alt_m", "max_speed_m_s", "max_hold_s",
                   "max_flight_s")
 
@@ -93,10 +94,13 @@ def refuse(failed: list[Any]) -> None:
 
 
 def preflight(link: Any, mission: Any, action: str, pre: dict[str, Any],
-              param_overrides: dict[str, float] | None = None) -> Any:
+              param_overrides: dict[str, float] | None = None, reuse: Any = None) -> Any:
     """Check ``mission`` (None for ``clear``) against the vehicle behind ``link``; exit 1 on a failure.
 
     ``param_overrides`` are parameter values about to be set (``--set-param``): checked as if set.
+    ``reuse`` is the facts of an earlier check in this session: its parameters are not read again
+    (home and state are).  A check skipped because its parameter is not on this vehicle is one
+    ``mavsurv: note: pre-flight: ...`` line on stderr (once per session).
 
     Returns:
         The :class:`~mavsurv.mission.preflight.VehicleFacts` used.
@@ -107,12 +111,18 @@ def preflight(link: Any, mission: Any, action: str, pre: dict[str, Any],
     from mavsurv.mission import preflight as pf
 
     limits = limits_from_flags(pre)
-    facts = fetch_vehicle_facts(link)
+    if reuse is None:
+        facts = fetch_vehicle_facts(link)
+    else:
+        facts = fetch_vehicle_facts(link, known=reuse.params, missing=reuse.missing)
     if param_overrides:
         facts = replace(facts, params={**facts.params, **param_overrides})
     findings = pf.check_vehicle_state(facts, action, force=bool(pre.get("force")))  # type: ignore[arg-type]
     if mission is not None:
         findings += pf.check_mission(mission, facts, limits)
+    if reuse is None:
+        for f in pf.skipped(findings):
+            click.echo(f"mavsurv: note: pre-flight: {f.line()}", err=True)
     failed = pf.errors(findings)
     if failed:
         refuse(failed)
@@ -218,7 +228,7 @@ def check_cmd(mission_file: str | None, grid: str | None, method: str, seed: int
     where = "its planned home" if addr is None else f"the vehicle at {addr}"
     click.echo(f"pre-flight check of {label} ({mission.autopilot}, {len(mission.items)} items) against {where}:")
     for f in findings:
-        click.echo(f"  {'ERROR' if f.severity == 'error' else 'ok':<5}  {f.line()}")
+        click.echo(f"  {_LABELS[f.severity]:<5}  {f.line()}")
     n = len(pf.errors(findings))
     click.echo(f"{n} error{'s' if n != 1 else ''}" + ("" if n else ": ready to upload"))
     if n:

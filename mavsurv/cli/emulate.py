@@ -15,11 +15,14 @@ from mavsurv.cli import main
 from mavsurv.cli.common import SEED, OutputFile, signing_key_from_context, signing_options
 from mavsurv.cli.emulate_options import (
     check_exposure,
+    describe_profile,
     exposure_warning,
     fault_modes,
     fault_options,
     is_loopback,
     link_profile,
+    param_options,
+    param_profile,
     radio_options,
 )
 from mavsurv.errors import InputError, LinkError
@@ -132,6 +135,7 @@ class _OneLineCommand(click.Command):
               help="Also serve this serial device or pty end (e.g. one end of a socat pty pair).")
 @radio_options
 @fault_options
+@param_options
 @signing_options
 def emulate(
     udpin: str | None,
@@ -183,6 +187,7 @@ def emulate(
         _probability(name, p)
     link = link_profile(kw, loss, duplicate, reorder, delay_s)
     faults = fault_modes(kw)
+    profile = param_profile(kw)
     key = signing_key_from_context()
     bind_host = kw.pop("bind_host")
     allow_remote = kw.pop("allow_remote")
@@ -235,6 +240,7 @@ def emulate(
         signing_key=key,
         sysid=sysid,
         mission_settle_s=mission_settle_s,
+        profile=profile,
     )
     if log_path is not None and Path(log_path).is_dir():
         raise InputError(f"--log {log_path}: is a directory")
@@ -268,7 +274,7 @@ def emulate(
             pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
             click.echo(f"mavsurv emulate: {autopilot} vehicle sysid {sysid} {how}, {pace}; Ctrl-C stops", err=True)
             extras = [f"link: {link.describe()}" if not link.transparent else "",
-                      f"faults: {faults.describe()}" if faults.any else "",
+                      f"faults: {faults.describe()}" if faults.any else "", describe_profile(profile),
                       "MAVLink 2 signing on (unsigned frames refused)" if key is not None else ""]
             if any(extras):
                 click.echo("mavsurv emulate: " + "; ".join(e for e in extras if e), err=True)

@@ -1,12 +1,15 @@
-"""``mavsurv emulate`` options for radio link profiles, failing-vehicle modes and exposure.
+"""``mavsurv emulate`` options for radio link profiles, failing-vehicle modes, the airframe and its parameters,
+and exposure.
 
-Thin: the figures become a :class:`~mavsurv.emulator.radio.LinkProfile` and a
-:class:`~mavsurv.emulator.fault_modes.FaultModes`; bad values are one-line input errors.
+Thin: the figures become a :class:`~mavsurv.emulator.radio.LinkProfile`, a
+:class:`~mavsurv.emulator.fault_modes.FaultModes` and a :class:`~mavsurv.emulator.params.ParamProfile`;
+bad values are one-line input errors.
 """
 
 from __future__ import annotations
 
 import ipaddress
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -57,6 +60,40 @@ def fault_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     for opt in reversed(opts):
         fn = opt(fn)
     return fn
+
+
+def param_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """The airframe the vehicle claims and its parameter service (docs/emulator.md, 'Parameters')."""
+    opts = [
+        click.option("--vehicle-type", type=click.Choice(["multicopter", "fixed-wing"]), default="multicopter",
+                     show_default=True, help="HEARTBEAT type (QUADROTOR or FIXED_WING) and its parameter names."),
+        click.option("--params", "param_level", type=click.Choice(["full", "minimal", "none"]), default="full",
+                     show_default=True,
+                     help="Parameters the vehicle has: all, only radius and altitudes, or none (reads go unanswered)."),
+        click.option("--param-delay-s", type=float, default=0.0, show_default=True, metavar="S",
+                     help="Answer each PARAM_REQUEST_READ S real seconds late (0 .. 10)."),
+    ]
+    for opt in reversed(opts):
+        fn = opt(fn)
+    return fn
+
+
+def param_profile(kw: dict[str, Any]) -> Any:
+    """The ParamProfile of the options (popped from ``kw``)."""
+    from mavsurv.emulator.params import ParamProfile
+
+    vehicle, level, delay_s = kw.pop("vehicle_type"), kw.pop("param_level"), kw.pop("param_delay_s")
+    if not (math.isfinite(delay_s) and 0 <= delay_s <= 10):
+        raise InputError(f"--param-delay-s {delay_s}: expected 0 .. 10 seconds")
+    return ParamProfile(vehicle=vehicle.replace("-", "_"), params=level, delay_s=delay_s)
+
+
+def describe_profile(p: Any) -> str:
+    """``fixed-wing airframe; parameters: none; parameter reads answered 1 s late`` (non-defaults only)."""
+    parts = [f"{p.vehicle.replace('_', '-')} airframe" if p.vehicle != "multicopter" else "",
+             f"parameters: {p.params}" if p.params != "full" else "",
+             f"parameter reads answered {p.delay_s:g} s late" if p.delay_s else ""]
+    return "; ".join(x for x in parts if x)
 
 
 def link_profile(kw: dict[str, Any], loss: float, duplicate: float, reorder: float, delay_s: float) -> Any:
@@ -131,5 +168,5 @@ def exposure_warning(host: str) -> str | None:
             "can upload missions and command the vehicle (use --signing-key, or --bind 127.0.0.1)")
 
 
-__all__ = ["check_exposure", "exposure_warning", "fault_modes", "fault_options", "is_loopback", "link_profile",
-           "radio_options"]
+__all__ = ["check_exposure", "describe_profile", "exposure_warning", "fault_modes", "fault_options", "is_loopback",
+           "link_profile", "param_options", "param_profile", "radio_options"]

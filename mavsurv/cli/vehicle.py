@@ -176,7 +176,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         echo_notes(mission)
         # Exits 1 before anything (parameters included) is changed; --set-param values count as set.
         planned = mission
-        preflight(link, planned, "upload", pre, dict(param_values))
+        facts = preflight(link, planned, "upload", pre, dict(param_values))
         for name, value in param_values:
             got = link.set_param(name, value)
             click.echo(f"mavsurv: set {name} = {got:g} (read back)", err=True)
@@ -194,7 +194,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             fenced = "; fence enabled (" + ", ".join(f"{k}={v:g}" for k, v in fence_params.items()) + ")"
         started = ""
         if start:
-            preflight(link, planned, "start", pre)  # again: home or state may have changed meanwhile
+            preflight(link, planned, "start", pre, reuse=facts)  # again: home or state may have changed
             status = lambda m: click.echo(f"mavsurv: {m}", err=True)  # noqa: E731
             if backend == "mavsdk":
                 link.start(arm_timeout_s=ready_timeout_s, status=status)

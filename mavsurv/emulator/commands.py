@@ -1,4 +1,4 @@
-"""COMMAND_LONG / COMMAND_INT handling, SET_MODE, and the small parameter set.
+"""COMMAND_LONG / COMMAND_INT handling and SET_MODE (the parameters: :mod:`~mavsurv.emulator.params`).
 
 Pure: :class:`CommandHandler` turns a command id and its seven params into a
 MAV_RESULT by calling the :class:`~mavsurv.emulator.navigator.Navigator`, and
@@ -9,7 +9,7 @@ says which messages the socket layer must send or re-schedule
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from mavsurv.emulator.modes import mode_from_custom
 from mavsurv.emulator.nav_state import ACCEPTED, DENIED, FAILED, UNSUPPORTED
@@ -76,85 +76,6 @@ class Outcome:
 
 def _set(p: float) -> bool:
     return math.isfinite(p)
-
-
-# ------------------------------------------------------------------ parameters
-@dataclass(frozen=True, slots=True)
-class ParamSpec:
-    """One parameter: its name, the FlightParams field and the scale (wire = SI * scale)."""
-
-    name: str
-    target: str
-    scale: float = 1.0
-
-
-PX4_PARAMS = (
-    ParamSpec("MPC_XY_CRUISE", "cruise_speed_m_s"),
-    ParamSpec("NAV_ACC_RAD", "acceptance_radius_m"),
-    ParamSpec("MIS_TAKEOFF_ALT", "takeoff_alt_m"),
-    ParamSpec("RTL_RETURN_ALT", "rtl_alt_m"),
-    ParamSpec("MPC_LAND_SPEED", "land_speed_m_s"),
-    ParamSpec("MPC_XY_VEL_MAX", "limit:max_speed_m_s"),
-    ParamSpec("MPC_ACC_HOR", "limit:accel_m_s2"),
-    ParamSpec("MPC_Z_V_AUTO_UP", "limit:climb_m_s"),
-    ParamSpec("MPC_Z_V_AUTO_DN", "limit:descend_m_s"),
-    ParamSpec("GF_ACTION", "fence:GF_ACTION"),
-)
-ARDUPILOT_PARAMS = (
-    ParamSpec("WPNAV_SPEED", "cruise_speed_m_s", 100.0),
-    ParamSpec("WPNAV_RADIUS", "acceptance_radius_m", 100.0),
-    ParamSpec("PILOT_TKOFF_ALT", "takeoff_alt_m", 100.0),
-    ParamSpec("RTL_ALT", "rtl_alt_m", 100.0),
-    ParamSpec("LAND_SPEED", "land_speed_m_s", 100.0),
-    ParamSpec("WPNAV_ACCEL", "limit:accel_m_s2", 100.0),
-    ParamSpec("WPNAV_SPEED_UP", "limit:climb_m_s", 100.0),
-    ParamSpec("WPNAV_SPEED_DN", "limit:descend_m_s", 100.0),
-    ParamSpec("FENCE_ENABLE", "fence:FENCE_ENABLE"),
-    ParamSpec("FENCE_ACTION", "fence:FENCE_ACTION"),
-)
-
-
-class Params:
-    """The PARAM_* interface over the navigator's tunables (all REAL32 on the wire)."""
-
-    def __init__(self, nav: Navigator) -> None:
-        self.nav = nav
-        self.specs = PX4_PARAMS if nav.flavour == "px4" else ARDUPILOT_PARAMS
-        self._index = {s.name: i for i, s in enumerate(self.specs)}
-
-    def __len__(self) -> int:
-        return len(self.specs)
-
-    def index_of(self, name: str) -> int | None:
-        """Index of a parameter name, or None."""
-        return self._index.get(name)
-
-    def get(self, index: int) -> tuple[str, float]:
-        """(name, wire value) of parameter ``index``."""
-        spec = self.specs[index]
-        return spec.name, self._read(spec.target) * spec.scale
-
-    def set(self, name: str, value: float) -> bool:
-        """Set by name; False for an unknown name or a value that is not positive and finite."""
-        i = self._index.get(name)
-        if i is not None and self.specs[i].target.startswith("fence:"):  # small integers, 0 allowed
-            return self.nav.geofence.set_param(self.specs[i].target[6:], value)
-        if i is None or not (math.isfinite(value) and value > 0):
-            return False
-        spec = self.specs[i]
-        si = value / spec.scale
-        if spec.target.startswith("limit:"):
-            self.nav.limits = replace(self.nav.limits, **{spec.target[6:]: si})
-        else:
-            setattr(self.nav.params, spec.target, si)
-        return True
-
-    def _read(self, target: str) -> float:
-        if target.startswith("fence:"):
-            return self.nav.geofence.params[target[6:]]
-        if target.startswith("limit:"):
-            return float(getattr(self.nav.limits, target[6:]))
-        return float(getattr(self.nav.params, target))
 
 
 # -------------------------------------------------------------------- commands

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from mavsurv.emulator import protocol as proto
-from mavsurv.emulator.commands import CMD_DO_SET_MISSION_CURRENT, CommandHandler, Params
+from mavsurv.emulator.commands import CMD_DO_SET_MISSION_CURRENT, CommandHandler
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.params import Params
 from mavsurv.emulator.readiness import Readiness, statustext_messages
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission.items import GLOBAL_FRAMES, deg_to_e7
@@ -322,14 +323,9 @@ class Dispatcher:
     def _param_value(self, index: int, addr: Addr | None) -> None:
         params = self.emu.params
         name, value = params.get(index)
-        msg = mavlink.MAVLink_param_value_message(
-            param_id=name.encode(),
-            param_value=float(value),
-            param_type=_PARAM_REAL32,
-            param_count=len(params),
-            param_index=index,
-        )
-        self.emu.send(msg, addr)
+        self.emu.send(mavlink.MAVLink_param_value_message(param_id=name.encode(), param_value=float(value),
+                                                          param_type=_PARAM_REAL32, param_count=len(params),
+                                                          param_index=index), addr)
 
     def _param_request_list(self, msg: Any, addr: Addr, now_s: float) -> None:
         for i in range(len(self.emu.params)):
@@ -338,13 +334,18 @@ class Dispatcher:
     def _param_request_read(self, msg: Any, addr: Addr, now_s: float) -> None:
         params = self.emu.params
         if msg.param_index >= 0:
-            if msg.param_index < len(params):
-                self._param_value(msg.param_index, addr)
-            return
-        i = params.index_of(_param_name(msg.param_id))
-        if i is not None:
-            self._param_value(i, addr)
+            i: int | None = msg.param_index if msg.param_index < len(params) else None
+        else:
+            params.reads.append(_param_name(msg.param_id))
+            i = params.index_of(params.reads[-1])
         # Unknown names get no answer, as PX4 and ArduPilot do.
+        if i is not None and not params.answer_later(i, addr, now_s):
+            self._param_value(i, addr)
+
+    def late_params(self, now_s: float) -> None:
+        """Send the parameter answers a ``--param-delay-s`` profile held back, once due."""
+        for index, addr in self.emu.params.due(now_s):
+            self._param_value(index, addr)
 
     def _param_set(self, msg: Any, addr: Addr, now_s: float) -> None:
         params = self.emu.params

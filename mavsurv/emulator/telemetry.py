@@ -114,6 +114,7 @@ class Telemetry:
         self.prearm_ok: Callable[[], bool] = lambda: True
         self.streams = {mid: Stream(mid, hz) for mid, hz in DEFAULT_RATES_HZ.items()}
         self.next_heartbeat_s = 0.0
+        self.mav_type = mavlink.MAV_TYPE_QUADROTOR  #: HEARTBEAT.type (the emulator's airframe)
 
     def set_interval(self, msg_id: int, interval_us: float) -> None:
         """SET_MESSAGE_INTERVAL: µs of simulated time; -1 stops, 0 restores the default."""
@@ -181,7 +182,7 @@ class Telemetry:
         return int(self.nav.sim_time_s * 1000.0) % (2**32)
 
     def heartbeat(self) -> mavlink.MAVLink_message:
-        """HEARTBEAT: quadrotor, PX4 or ArduPilot, custom mode and armed bit."""
+        """HEARTBEAT: the airframe (a quadrotor unless set), PX4 or ArduPilot, custom mode and armed bit."""
         nav = self.nav
         base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         if nav.armed:
@@ -194,7 +195,7 @@ class Telemetry:
         status = mavlink.MAV_STATE_ACTIVE if nav.armed else mavlink.MAV_STATE_STANDBY
         autopilot = mavlink.MAV_AUTOPILOT_PX4 if nav.flavour == "px4" else mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
         return mavlink.MAVLink_heartbeat_message(
-            type=mavlink.MAV_TYPE_QUADROTOR,
+            type=self.mav_type,
             autopilot=autopilot,
             base_mode=base,
             custom_mode=custom_mode_of(nav.flavour, nav.mode),

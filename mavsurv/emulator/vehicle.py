@@ -26,7 +26,7 @@ from typing import IO, Any
 import numpy as np
 
 from mavsurv.emulator import protocol as proto
-from mavsurv.emulator.commands import CommandHandler, Params
+from mavsurv.emulator.commands import CommandHandler
 from mavsurv.emulator.dynamics import Geo, Limits
 from mavsurv.emulator.events import drain_events
 from mavsurv.emulator.fault_modes import FaultModes, FaultyMissionServer
@@ -34,6 +34,7 @@ from mavsurv.emulator.handlers import Dispatcher
 from mavsurv.emulator.hardened import HardenedDispatcher, reboot
 from mavsurv.emulator.nav_state import FlightParams
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.params import ParamProfile, Params
 from mavsurv.emulator.radio import LinkProfile, lines
 from mavsurv.emulator.readiness import Readiness
 from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state
@@ -89,6 +90,7 @@ class Emulator:
         faults: failing-vehicle modes (:mod:`~mavsurv.emulator.fault_modes`).
         signing_key: 32-byte MAVLink 2 signing key: unsigned/badly signed/replayed frames are rejected.
         sysid: the vehicle's MAVLink system id (1..255; several emulators need distinct ones).
+        profile: the airframe it claims and its parameters (:class:`~mavsurv.emulator.params.ParamProfile`).
     """
 
     def __init__(
@@ -120,6 +122,7 @@ class Emulator:
         faults: FaultModes | None = None,
         signing_key: bytes | None = None,
         sysid: int = 1,
+        profile: ParamProfile | None = None,
     ) -> None:
         check_arguments(autopilot=autopilot, speedup=speedup, dt_s=dt_s, fault_direction=fault_direction,
                         home=home, port=port)
@@ -147,8 +150,9 @@ class Emulator:
         )
         self.nav.items = self.server.plan(0)
         self.commands = CommandHandler(self.nav)
-        self.params = Params(self.nav)
+        self.params = Params(self.nav, profile)
         self.telemetry = Telemetry(self.nav, self.speedup)
+        self.telemetry.mav_type = self.params.profile.mav_type
         rng = np.random.default_rng(seed)
         self.link = link if link is not None else LinkProfile(loss=loss, duplicate=duplicate, reorder=reorder,
                                                                latency_s=delay_s)
@@ -289,11 +293,6 @@ class Emulator:
         """Real seconds since start."""
         return time.monotonic() - self._t0_real
 
-    @property
-    def prearm_ok(self) -> bool:
-        """Whether the optional pre-arm delay has passed."""
-        return self.readiness.prearm_ok()
-
     # --------------------------------------------------------------- logging
     def log_event(self, event: str, **data: Any) -> None:
         """Append one JSON line to the event log (if any)."""
@@ -343,7 +342,7 @@ class Emulator:
             # Wake often enough that position samples go out in small bursts.
             pos_hz = self.telemetry.position_real_hz()
             idle_s = max(_MIN_WAIT_S, min(_IDLE_WAIT_S, _POSITION_PER_WAKE / pos_hz)) if pos_hz > 0 else _IDLE_WAIT_S
-            wait = min(self.telemetry.next_due_s(), self.faults_in.next_release_s(),
+            wait = min(self.telemetry.next_due_s(), self.faults_in.next_release_s(), self.params.next_due_s(),
                        self.faults_out.next_release_s(), now + idle_s) - time.monotonic()
             if wait > 0:
                 try:
@@ -372,6 +371,7 @@ class Emulator:
                 self.dispatcher.datagram(data, addr, now)  # type: ignore[arg-type]
             self._advance_sim(now)
             self.dispatcher.replies(self.server.tick(now))
+            self.dispatcher.late_params(now)
             self.drain_events()
             for msg_id in self.telemetry.due(now):
                 msg = self.telemetry.build(msg_id)

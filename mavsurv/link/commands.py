@@ -13,6 +13,7 @@ from typing import Any
 from mavsurv.errors import CommandRejected, InputError, LinkError, LinkTimeout, VerifyError
 from mavsurv.link.pump import MessagePump
 from mavsurv.link.records import LinkParams, StatusFn, command_label, mav_result_name
+from mavsurv.link.retransmit import Retransmit
 from mavsurv.mission.items import MavCmd
 from mavsurv.mission.storage import f32
 from mavsurv.wire.dialect import mavlink
@@ -36,6 +37,9 @@ _PARAM_REAL32 = 9  # MAV_PARAM_TYPE_REAL32
 _INT_FORMATS = {1: "<B", 2: "<b", 3: "<H", 4: "<h", 5: "<I", 6: "<i"}
 HOME_TIMEOUT_S = 2.0
 """How long :meth:`CommandLink.home_position` waits for the vehicle's HOME_POSITION."""
+PARAM_WAIT_S = 0.4
+"""First wait for a batch of PARAM_VALUEs on a fast link (:meth:`CommandLink.read_params`; the re-send waits twice
+as long): a vehicle answering 1 s late is still read, one without the parameter costs 1.2 s once."""
 
 
 class CommandLink(MessagePump):
@@ -245,6 +249,59 @@ class CommandLink(MessagePump):
         if msg is None:
             return None
         return self._param_decode(msg.param_value, msg.param_type), int(msg.param_type)
+
+    _rt: Retransmit | None = None
+
+    @property
+    def _rtt(self) -> Retransmit:
+        """The link's round-trip estimate and re-send clock (kept across transfers and requests)."""
+        if self._rt is None:
+            self._rt = Retransmit(self.params.retries)
+        return self._rt
+
+    def param_wait_s(self) -> float:
+        """First wait of :meth:`read_params`: :data:`PARAM_WAIT_S`, or 4 re-send timers of a slower link."""
+        rt = self._rtt
+        if rt.srtt_s is None:
+            return PARAM_WAIT_S
+        return min(max(PARAM_WAIT_S, 4 * (rt.srtt_s + 4 * rt.rttvar_s)), self.params.timeout_s)
+
+    def read_params(self, groups: Sequence[Sequence[str]], *, wait_s: float | None = None,
+                    sent: Callable[[str], None] | None = None) -> dict[str, tuple[float, int]]:
+        """Read parameters together: every PARAM_REQUEST_READ at once, those still unanswered re-sent once.
+
+        Each group holds the names one quantity may have (renamed across firmware versions);
+        a group is done once any of its names answered.  The first wait is ``wait_s``
+        (default :meth:`param_wait_s`), the re-send waits twice as long, and answers still
+        coming in extend the wait.  PX4 and ArduPilot do not answer a name they lack, so a
+        name that stays unanswered is not on this vehicle: it is left out of the result.
+
+        Returns:
+            name -> (value, MAV_PARAM_TYPE) of the parameters that answered.
+        """
+        wanted = [tuple(g) for g in groups if g]
+        names = {n for g in wanted for n in g}
+        got: dict[str, Any] = {}
+        base = self.param_wait_s() if wait_s is None else wait_s
+
+        def open_names() -> list[str]:
+            return list(dict.fromkeys(n for g in wanted if not any(m in got for m in g) for n in g))
+
+        for attempt in range(2):
+            todo = open_names()
+            if not todo:
+                break
+            for name in todo:
+                self._conn.mav.param_request_read_send(self.target_system, self.target_component, name.encode(), -1)
+                if sent is not None:
+                    sent(name)
+            deadline = time.monotonic() + base * (attempt + 1)
+            while open_names() and (msg := self._recv(deadline, frozenset({"PARAM_VALUE"}))) is not None:
+                pid = str(msg.param_id).split("\x00", 1)[0]
+                if pid in names and pid not in got:
+                    got[pid] = msg
+                    deadline = max(deadline, time.monotonic() + base)  # the vehicle is working through them
+        return {n: (self._param_decode(m.param_value, m.param_type), int(m.param_type)) for n, m in got.items()}
 
     def require_param(self, name: str) -> tuple[float, int]:
         """:meth:`get_param` of a parameter that must exist.

@@ -137,6 +137,7 @@ class MessagePump:
 
     def _note_heartbeat(self, msg: Any) -> None:
         self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        self.vehicle_type = int(msg.type)
         self.custom_mode = msg.custom_mode
 
     def _note_statustext(self, msg: Any) -> None:

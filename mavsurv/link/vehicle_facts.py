@@ -1,34 +1,35 @@
 """Fetch what the pre-flight checks need from a connected vehicle: home, a few parameters, armed, in the air.
 
-* home: HOME_POSITION asked for now (:meth:`~mavsurv.link.commands.CommandLink.home_position`);
-* parameters: PARAM_REQUEST_READ by name, answered by PARAM_VALUE (MAVLink parameter
-  protocol); a parameter the vehicle does not answer for is simply absent;
+* the vehicle's type and firmware: HEARTBEAT.type (MAV_TYPE) and autopilot, and AUTOPILOT_VERSION
+  (asked with MAV_CMD_REQUEST_MESSAGE 148 together with EXTENDED_SYS_STATE) where the vehicle sends it;
+* parameters: the ones :func:`~mavsurv.mission.vehicle_params.check_params` names for that vehicle,
+  read together (:meth:`~mavsurv.link.commands.CommandLink.read_params`: all PARAM_REQUEST_READs at
+  once, one re-send, a wait that follows the round trip measured on the first request); a parameter
+  the vehicle does not answer for is "not on this vehicle" (``VehicleFacts.missing``);
 * armed: the vehicle's latest HEARTBEAT (MAV_MODE_FLAG_SAFETY_ARMED);
 * in the air: EXTENDED_SYS_STATE.landed_state (asked with MAV_CMD_REQUEST_MESSAGE 245),
-  IN_AIR, TAKEOFF or LANDING; unknown when the vehicle sends none.
+  IN_AIR, TAKEOFF or LANDING; unknown when the vehicle sends none;
+* home: HOME_POSITION asked for now (:meth:`~mavsurv.link.commands.CommandLink.home_position`).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 from mavsurv.link.commands import CommandLink
+from mavsurv.mission import vehicle_params as vp
 from mavsurv.mission.items import MavCmd
-from mavsurv.mission.preflight import SPEED_PARAMS, VehicleFacts
+from mavsurv.mission.preflight import VehicleFacts
 from mavsurv.wire.dialect import mavlink
 
 _MSG_EXTENDED_SYS_STATE = 245
+_MSG_AUTOPILOT_VERSION = 148
 _FLYING_STATES = frozenset({
     mavlink.MAV_LANDED_STATE_IN_AIR, mavlink.MAV_LANDED_STATE_TAKEOFF, mavlink.MAV_LANDED_STATE_LANDING,
 })
-#: Parameters read for the checks, per autopilot: the speed limit and the default acceptance radius.
-FACT_PARAMS: dict[str, tuple[str, ...]] = {
-    "ardupilot": (SPEED_PARAMS["ardupilot"][0], "WPNAV_RADIUS"),
-    "px4": (SPEED_PARAMS["px4"][0], "NAV_ACC_RAD"),
-}
 
 
 def read_param(link: CommandLink, name: str) -> float | None:
@@ -37,18 +38,47 @@ def read_param(link: CommandLink, name: str) -> float | None:
     return None if got is None else float(got[0])
 
 
+def _flying(msg: Any) -> bool:
+    return int(msg.landed_state) in _FLYING_STATES
+
+
 def in_air(link: CommandLink, *, timeout_s: float = 1.5) -> bool | None:
-    """Whether EXTENDED_SYS_STATE says the vehicle is in the air; None if it sends none."""
+    """Whether EXTENDED_SYS_STATE says the vehicle is in the air; None if it sends none.
+
+    AUTOPILOT_VERSION is asked for in the same breath (kept as ``link.latest``), and the
+    round trip to the first answer feeds the link's round-trip estimate.
+    """
     before = link.latest("EXTENDED_SYS_STATE")
+    version_before = link.latest("AUTOPILOT_VERSION")
+    sent = time.monotonic()
     link._send_command(MavCmd.REQUEST_MESSAGE, [float(_MSG_EXTENDED_SYS_STATE)])
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        got = link.latest("EXTENDED_SYS_STATE")
-        if got is not None and got is not before:
-            return int(got.landed_state) in _FLYING_STATES
-        link._recv(min(deadline, time.monotonic() + 0.1), frozenset({"EXTENDED_SYS_STATE"}))
-    last = link.latest("EXTENDED_SYS_STATE")
-    return None if last is None else int(last.landed_state) in _FLYING_STATES
+    if version_before is None:
+        link._send_command(MavCmd.REQUEST_MESSAGE, [float(_MSG_AUTOPILOT_VERSION)])
+    deadline = sent + timeout_s
+    state: Any = None
+    sampled = False
+    wanted = frozenset({"EXTENDED_SYS_STATE", "AUTOPILOT_VERSION", "COMMAND_ACK"})
+    while (msg := link._recv(deadline, wanted)) is not None:
+        if not sampled:
+            link._rtt.sample(time.monotonic() - sent)
+            sampled = True
+        if msg.get_type() == "EXTENDED_SYS_STATE" and msg is not before:
+            state = msg
+            if version_before is not None or link.latest("AUTOPILOT_VERSION") is not None:
+                break
+            deadline = min(deadline, time.monotonic() + link.param_wait_s() / 4)  # the version is optional
+        elif msg.get_type() == "AUTOPILOT_VERSION" and state is not None:
+            break
+    if state is None:
+        state = link.latest("EXTENDED_SYS_STATE")
+    return None if state is None else _flying(state)
+
+
+def params_to_read(link: CommandLink) -> tuple[vp.CheckParam, ...]:
+    """The quantities the checks need from this vehicle (its autopilot, MAV_TYPE and, if known, firmware)."""
+    av = link.latest("AUTOPILOT_VERSION")
+    version = vp.firmware_version(int(av.flight_sw_version)) if av is not None else None
+    return vp.check_params(link.autopilot, link.vehicle_type, version)
 
 
 def _mavsdk_facts(link: Any, timeout_s: float) -> VehicleFacts:
@@ -66,23 +96,32 @@ def _mavsdk_facts(link: Any, timeout_s: float) -> VehicleFacts:
                         autopilot=link.autopilot, source=link.address)
 
 
-def fetch_vehicle_facts(link: Any, *, params: Iterable[str] | None = None,
-                        timeout_s: float = 2.0) -> VehicleFacts:
-    """Home, parameters (default :data:`FACT_PARAMS` for the autopilot), armed and in-air state of the vehicle.
+def fetch_vehicle_facts(link: Any, *, params: Iterable[str] | None = None, timeout_s: float = 2.0,
+                        known: Mapping[str, float] | None = None, missing: Iterable[str] = (),
+                        sent: Callable[[str], None] | None = None) -> VehicleFacts:
+    """Home, parameters, armed and in-air state of the vehicle.
 
-    ``link`` is a :class:`~mavsurv.link.vehicle_link.VehicleLink` or the MAVSDK backend's link (which
-    reads no parameters: the speed limit then falls back to ``--max-speed-m-s``).
+    Args:
+        link: a :class:`~mavsurv.link.vehicle_link.VehicleLink`, or the MAVSDK backend's link
+            (which reads no parameters: the speed limit then falls back to ``--max-speed-m-s``).
+        params: names to read (default: :func:`params_to_read` for this vehicle).
+        timeout_s: wait for EXTENDED_SYS_STATE and HOME_POSITION.
+        known: parameters already read in this session (name -> value): none is read again.
+        missing: the parameters found absent then (with ``known``).
+        sent: told the name of every PARAM_REQUEST_READ sent (for tests and benchmarks).
     """
     if not isinstance(link, CommandLink):
         return _mavsdk_facts(link, timeout_s)
-    names = tuple(params) if params is not None else FACT_PARAMS.get(link.autopilot, ())
-    values: dict[str, float] = {}
-    for name in names:
-        v = read_param(link, name)
-        if v is not None:
-            values[name] = v
     flying = in_air(link, timeout_s=timeout_s)
+    values: dict[str, float] = dict(known or {})
+    absent = set(missing)
+    if known is None:
+        groups = [[n] for n in params] if params is not None else [
+            [n.name for n in cp.names] for cp in params_to_read(link)]
+        got = link.read_params(groups, sent=sent)
+        values.update({n: v for n, (v, _t) in got.items()})
+        absent |= {n for g in groups for n in g if n not in got}
     home = link.home_position(timeout_s=timeout_s)
     link.recv(["HEARTBEAT"], timeout_s=0.0)  # take a queued HEARTBEAT into account for `armed`
-    return VehicleFacts(home=home, params=values, armed=link.armed, in_air=flying,
-                        autopilot=link.autopilot, source=link.address)
+    return VehicleFacts(home=home, params=values, armed=link.armed, in_air=flying, autopilot=link.autopilot,
+                        source=link.address, vehicle_type=link.vehicle_type, missing=frozenset(absent))

@@ -41,7 +41,6 @@ from mavsurv.link.records import (
     result_name,
     uses_home_slot,
 )
-from mavsurv.link.retransmit import Retransmit
 from mavsurv.link.verify import mission_differences
 from mavsurv.mission.items import MavMissionResult, Mission, MissionItem, MissionType
 from mavsurv.wire import frames
@@ -161,15 +160,6 @@ class VehicleLink(CommandLink):
 
     def _encode_item(self, it: MissionItem) -> Any:
         return self._conn.mav.mission_item_int_encode(**self._ids(), **it.wire_fields())
-
-    _rt: Retransmit | None = None
-
-    @property
-    def _rtt(self) -> Retransmit:
-        """The link's round-trip estimate and re-send clock (kept across transfers)."""
-        if self._rt is None:
-            self._rt = Retransmit(self.params.retries)
-        return self._rt
 
     def _why(self) -> str:
         """What the link noticed that may explain a failure (other sysids, a reboot, a heartbeat gap)."""

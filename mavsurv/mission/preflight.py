@@ -14,8 +14,10 @@ vehicle.  Sources of each default (``docs/safety.md``):
 * altitudes within [2, 120] m above home: 120 m is the common regulatory ceiling
   for small drones (EU 2019/947 open category, US 14 CFR 107.51 400 ft); 2 m keeps
   waypoints off the ground (PX4 refuses waypoints below home, ``checkHomePositionAltitude``);
-* speed at most the vehicle's ``WPNAV_SPEED`` (ArduCopter, cm/s) or
-  ``MPC_XY_VEL_MAX`` (PX4, m/s), else 20 m/s;
+* speed at most the vehicle's own limit (``MPC_XY_VEL_MAX`` on a PX4 multicopter,
+  ``WPNAV_SPEED`` on ArduCopter, ... per vehicle type: :mod:`~mavsurv.mission.vehicle_params`),
+  else 20 m/s; a parameter the vehicle was asked for and does not have is a
+  "skipped" finding (``speed limit unknown: MPC_XY_VEL_MAX not on this vehicle``), not an error;
 * a hold of at most 600 s and, if given, an estimated mission time within the
   battery budget (QGC shows the mission time in its plan view);
 * no mission change on an armed or flying vehicle (QGC asks before it replaces
@@ -29,13 +31,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
+from mavsurv.mission import vehicle_params as vp
 from mavsurv.mission.items import MavCmd, MavFrame, Mission, MissionItem
 
-Severity = Literal["ok", "error"]
+Severity = Literal["ok", "error", "skipped"]
 Action = Literal["upload", "clear", "start"]
-
-#: Parameter holding the horizontal speed limit, per autopilot: (name, wire units per m/s).
-SPEED_PARAMS: dict[str, tuple[str, float]] = {"ardupilot": ("WPNAV_SPEED", 100.0), "px4": ("MPC_XY_VEL_MAX", 1.0)}
+_QUADROTOR = 2  # MAV_TYPE_QUADROTOR
 
 #: Rough vertical rates for the mission-time estimate (PX4 MPC_Z_V_AUTO_UP 3 m/s, MPC_LAND_SPEED 0.7 m/s).
 _CLIMB_M_S = 3.0
@@ -91,6 +92,8 @@ class VehicleFacts:
         in_air: its EXTENDED_SYS_STATE says in the air (or taking off / landing); None = unknown.
         autopilot: "px4", "ardupilot" or "generic".
         source: where the facts come from, for the report ("planned home", "udpout:...").
+        vehicle_type: its HEARTBEAT.type (MAV_TYPE; default a quadrotor), which decides the parameters used.
+        missing: parameters asked for that the vehicle did not answer: "not on this vehicle".
     """
 
     home: tuple[float, float, float] | None = None
@@ -99,6 +102,8 @@ class VehicleFacts:
     in_air: bool | None = None
     autopilot: str = "generic"
     source: str = "planned home"
+    vehicle_type: int = _QUADROTOR
+    missing: frozenset[str] = frozenset()
 
     def __post_init__(self) -> None:
         if self.home is not None and not all(math.isfinite(v) for v in self.home):
@@ -117,7 +122,7 @@ class Finding:
 
     Args:
         check: the item checked ("first waypoint", "altitude", ...).
-        severity: "ok" or "error".
+        severity: "ok", "error", or "skipped" (what it needs is not on this vehicle).
         message: what was found, naming the limit and the option that sets it.
     """
 
@@ -126,8 +131,8 @@ class Finding:
     message: str
 
     def line(self) -> str:
-        """``check: message``."""
-        return f"{self.check}: {self.message}"
+        """``check: message`` (a skipped one: ``check unknown: message``)."""
+        return f"{self.check}{' unknown' if self.severity == 'skipped' else ''}: {self.message}"
 
 
 def _one_per_check(bad: list[Finding], n_bad: int, what: str) -> list[Finding]:
@@ -142,6 +147,11 @@ def _one_per_check(bad: list[Finding], n_bad: int, what: str) -> list[Finding]:
 def errors(findings: list[Finding]) -> list[Finding]:
     """The failed checks."""
     return [f for f in findings if f.severity == "error"]
+
+
+def skipped(findings: list[Finding]) -> list[Finding]:
+    """The checks skipped because what they need is not on this vehicle."""
+    return [f for f in findings if f.severity == "skipped"]
 
 
 # -- geometry -----------------------------------------------------------------------------
@@ -249,19 +259,28 @@ def _altitudes(flown: list[MissionItem], home: tuple[float, float, float], lim: 
                     message=f"{span} relative to home (limits {lim.min_alt_m:g}..{lim.max_alt_m:g} m)")]
 
 
+def _absent(cp: vp.CheckParam, facts: VehicleFacts) -> bool:
+    """Whether the vehicle was asked for every name of ``cp`` and answered for none."""
+    return all(n.name in facts.missing for n in cp.names)
+
+
 def speed_limit(facts: VehicleFacts, lim: Limits) -> tuple[float, str]:
     """The speed limit (m/s) and where it comes from (the vehicle's parameter, else ``--max-speed-m-s``)."""
-    spec = SPEED_PARAMS.get(facts.autopilot)
-    if spec is not None and spec[0] in facts.params:
-        value = facts.params[spec[0]]
-        if math.isfinite(value) and value > 0:
-            return value / spec[1], f"the vehicle's {spec[0]}"
+    cp = vp.find(facts.autopilot, facts.vehicle_type, vp.SPEED)
+    got = vp.value_si(cp, facts.params) if cp is not None else None
+    if got is not None and math.isfinite(got[0]) and got[0] > 0:
+        return got[0], f"the vehicle's {got[1]}"
     return lim.max_speed_m_s, "--max-speed-m-s"
 
 
 def _speed(mission: Mission, facts: VehicleFacts, lim: Limits) -> list[Finding]:
     name = "speed"
     limit, source = speed_limit(facts, lim)
+    out: list[Finding] = []
+    cp = vp.find(facts.autopilot, facts.vehicle_type, vp.SPEED)
+    if cp is not None and source == "--max-speed-m-s" and _absent(cp, facts):
+        out.append(Finding(check=vp.SPEED, severity="skipped", message=(
+            f"{cp.label()} not on this vehicle; --max-speed-m-s ({lim.max_speed_m_s:g} m/s) applies")))
     speeds = [(it.seq, it.param2) for it in mission.items
               if it.command == MavCmd.DO_CHANGE_SPEED and math.isfinite(it.param2) and it.param2 > 0]
     bad = [Finding(check=name, severity="error", message=(
@@ -271,27 +290,32 @@ def _speed(mission: Mission, facts: VehicleFacts, lim: Limits) -> list[Finding]:
         bad.append(Finding(check=name, severity="error", message=(
             f"cruise speed {mission.cruise_speed_m_s:g} m/s is above {limit:g} m/s ({source})")))
     fastest = max([v for _, v in speeds] or [mission.cruise_speed_m_s])
-    return bad or [Finding(check=name, severity="ok", message=f"{fastest:g} m/s (limit {limit:g} m/s from {source})")]
+    return out + (bad or [
+        Finding(check=name, severity="ok", message=f"{fastest:g} m/s (limit {limit:g} m/s from {source})")])
 
 
 def _acceptance(mission: Mission, facts: VehicleFacts) -> list[Finding]:
     """ArduCopter ignores waypoint param2 and switches at its WPNAV_RADIUS (facts file 1.6a): it must not be
     wider than the smallest radius the mission asks for (the builder caps radii to keep the no-fly margin).
     """
-    name = "acceptance radius"
-    radius_cm = facts.params.get("WPNAV_RADIUS") if facts.autopilot == "ardupilot" else None
+    name = vp.ACCEPTANCE
+    cp = vp.find(facts.autopilot, facts.vehicle_type, name)
+    got = vp.value_si(cp, facts.params) if cp is not None else None
     asked = [(it.seq, it.param2) for it in mission.items
              if it.command == MavCmd.NAV_WAYPOINT and math.isfinite(it.param2) and it.param2 > 0]
-    if radius_cm is None or not math.isfinite(radius_cm) or not asked:
+    if cp is None or not asked:
         return []
+    if got is None or not math.isfinite(got[0]):
+        absent = Finding(check=name, severity="skipped", message=f"{cp.label()} not on this vehicle; not checked")
+        return [absent] if _absent(cp, facts) else []
+    vehicle_m, pname = got
     seq, smallest = min(asked, key=lambda a: a[1])
-    vehicle_m = radius_cm / 100.0
     if vehicle_m > smallest + 1e-6:
         return [Finding(check=name, severity="error", message=(
-            f"the vehicle's WPNAV_RADIUS {vehicle_m:g} m is wider than the {smallest:g} m item {seq} asks for "
-            f"(ArduCopter ignores param2: set WPNAV_RADIUS to {smallest * 100:.0f} cm or less)"))]
+            f"the vehicle's {pname} {vehicle_m:g} m is wider than the {smallest:g} m item {seq} asks for "
+            f"(ArduCopter ignores param2: set {pname} to {smallest * 100:.0f} cm or less)"))]
     return [Finding(check=name, severity="ok",
-                    message=f"the vehicle's WPNAV_RADIUS {vehicle_m:g} m is within the mission's {smallest:g} m")]
+                    message=f"the vehicle's {pname} {vehicle_m:g} m is within the mission's {smallest:g} m")]
 
 
 def _hold_of(it: MissionItem) -> float | None:

@@ -20,7 +20,7 @@ from mavsurv.emulator.telemetry import (
 PKG = Path(mavsurv.emulator.__file__).parent
 ALLOWED_MAVSURV = {"mavsurv.mission.items", "mavsurv.mission.storage", "mavsurv.mission", "mavsurv.wire.dialect",
                    "mavsurv.wire.signing", "mavsurv.errors", "mavsurv.atomic"}
-PURE = ("dynamics", "protocol", "modes", "navigator", "execution", "commands", "faults", "radio", "fault_modes")
+PURE = ("dynamics", "protocol", "modes", "navigator", "execution", "commands", "params", "faults", "radio", "fault_modes")
 
 
 def _imports(path: Path) -> set[str]:
