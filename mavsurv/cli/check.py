@@ -120,6 +120,9 @@ def preflight(link: Any, mission: Any, action: str, pre: dict[str, Any],
     findings = pf.check_vehicle_state(facts, action, force=bool(pre.get("force")))  # type: ignore[arg-type]
     if mission is not None:
         findings += pf.check_mission(mission, facts, limits)
+    settle = getattr(link, "settle_discovery", None)
+    if settle is not None:
+        settle()  # several vehicles on the link: refused before anything else is said
     if reuse is None:
         for f in pf.skipped(findings):
             click.echo(f"mavsurv: note: pre-flight: {f.line()}", err=True)

@@ -102,8 +102,13 @@ def refused_give_up_s() -> float | None:
     return REFUSED_GIVE_UP_S if ctx.get_parameter_source("timeout_s") == ParameterSource.DEFAULT else None
 
 
-def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int, quiet: bool) -> Any:
-    """Connect a VehicleLink to ``addr`` with the target and link options, saying that it waits."""
+def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int, quiet: bool,
+              defer_discovery: bool = False) -> Any:
+    """Connect a VehicleLink to ``addr`` with the target and link options, saying that it waits.
+
+    ``defer_discovery``: the pre-flight reads run inside the discovery window (see
+    :meth:`~mavsurv.link.vehicle_link.VehicleLink.connect`), which closes before anything changes.
+    """
     from mavsurv.link.vehicle_link import VehicleLink
 
     return VehicleLink.connect(
@@ -111,4 +116,5 @@ def open_link(addr: Any, opts: dict[str, Any], *, timeout_s: float, retries: int
         target_sysid=opts.get("target_sysid"), target_compid=opts.get("target_compid"),
         discover_s=0.0 if opts.get("target_sysid") is not None else DISCOVER_S, status=say(quiet),
         refused_give_up_s=refused_give_up_s(),
+        defer_discovery=defer_discovery,
     )

@@ -165,7 +165,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             raise click.UsageError("--backend mavsdk does not sign (MAVSDK-Python has no signing API); use pymavlink")
         link: Any = MavsdkLink.connect(addr, timeout_s=timeout_s, params=params)
     else:
-        link = open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet)
+        link = open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet, defer_discovery=True)
     with link:
         flavour = link.autopilot if autopilot == "auto" else autopilot
         if route is not None:

@@ -11,6 +11,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from mavsurv.errors import CommandRejected, InputError, LinkError, LinkTimeout, VerifyError
+from mavsurv.link.discovery import Discovery
 from mavsurv.link.pump import MessagePump
 from mavsurv.link.records import LinkParams, StatusFn, command_label, mav_result_name
 from mavsurv.link.retransmit import Retransmit
@@ -55,6 +56,17 @@ class CommandLink(MessagePump):
         self.params = params
         self.autopilot = "generic"
         self.autopilot_id = 0
+        #: A discovery window still open (``VehicleLink.connect(defer_discovery=True)``), or None.
+        self.discovery: Discovery | None = None
+
+    def settle_discovery(self) -> None:
+        """Close an open discovery window before anything is changed (InputError: several vehicles heard)."""
+        d = self.discovery
+        if d is not None:
+            try:
+                d.settle(self)
+            finally:
+                self.discovery, self.watch_heartbeats = None, None
 
     def home_position(self, *, timeout_s: float = HOME_TIMEOUT_S) -> tuple[float, float, float] | None:
         """The vehicle's home ``(lat_deg, lon_deg, alt_m AMSL)`` from a HOME_POSITION received now, else None.
@@ -96,6 +108,7 @@ class CommandLink(MessagePump):
         Raises:
             LinkTimeout: no COMMAND_ACK after the retries.
         """
+        self.settle_discovery()
         wait_s = self.params.timeout_s if timeout_s is None else timeout_s
         for attempt in range(self.params.retries + 1):
             self._send_command(command, params, confirmation=attempt)
@@ -332,6 +345,7 @@ class CommandLink(MessagePump):
             LinkTimeout: no PARAM_VALUE (the vehicle has no such parameter).
             VerifyError: the vehicle reports another value than the one set.
         """
+        self.settle_discovery()
         ptype = self.require_param(name)[1]
         if ptype != _PARAM_REAL32 and value != int(value):
             raise InputError(f"--set-param {name}={value:g}: {name} is an integer parameter")

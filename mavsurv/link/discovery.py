@@ -104,7 +104,36 @@ def wait_for_vehicle(
             chosen = msg
             announce_at = math.inf  # a vehicle answered: no "waiting" line, and the window runs to its end
             deadline = min(deadline, time.monotonic() + discover_s)
+    _refuse_several(pump, heard)
+    return chosen
+
+
+def _refuse_several(pump: MessagePump, heard: dict[tuple[int, int], Any]) -> None:
     if len(heard) > 1:
         raise InputError(f"{len(heard)} vehicles heard at {pump.address}: {vehicle_list(heard)}; "
                          "choose one with --target-sysid (and --target-compid)")
-    return chosen
+
+
+class Discovery:
+    """A discovery window kept open after the first vehicle HEARTBEAT while read-only work goes on.
+
+    The pump hands it every autopilot HEARTBEAT it hears (:meth:`note`, any sysid);
+    :meth:`settle` listens to the end of the window and refuses several vehicles,
+    exactly as :func:`wait_for_vehicle` with ``discover_s`` does, but the time spent
+    meanwhile (the pre-flight reads) is not added to it.
+    """
+
+    def __init__(self, first: Any, until_s: float) -> None:
+        self.heard: dict[tuple[int, int], Any] = {(first.get_srcSystem(), first.get_srcComponent()): first}
+        self.until_s = until_s
+
+    def note(self, msg: Any) -> None:
+        """A HEARTBEAT heard: remember it if it comes from an autopilot."""
+        if msg.type != mavlink.MAV_TYPE_GCS and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
+            self.heard[(msg.get_srcSystem(), msg.get_srcComponent())] = msg
+
+    def settle(self, pump: MessagePump) -> None:
+        """Listen to the end of the window; InputError if several vehicles were heard."""
+        while time.monotonic() < self.until_s:
+            pump._recv(self.until_s, frozenset())
+        _refuse_several(pump, self.heard)

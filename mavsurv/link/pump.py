@@ -66,6 +66,8 @@ class MessagePump:
         self.health = LinkHealth()  # replies from other sysids, reboots, heartbeat gaps
         self._refused_since: float | None = None  # first "port unreachable" since the last datagram received
         self._watching = False
+        #: Told every HEARTBEAT heard, of any sysid (an open discovery window), or None.
+        self.watch_heartbeats: Callable[[Any], None] | None = None
 
     def close(self) -> None:
         """Close the connection."""
@@ -166,6 +168,8 @@ class MessagePump:
         if msg.get_type() == "BAD_DATA":
             return False
         self.health.note(msg, (self.target_system, self.target_component))
+        if self.watch_heartbeats is not None and msg.get_type() == "HEARTBEAT":
+            self.watch_heartbeats(msg)
         if self.target_system and (
             msg.get_srcSystem() != self.target_system or msg.get_srcComponent() != self.target_component
         ):

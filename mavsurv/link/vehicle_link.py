@@ -29,7 +29,7 @@ from typing import Any
 from mavsurv.errors import InputError, LinkError, LinkTimeout, MissionRejected, VerifyError
 from mavsurv.link.address import Address, parse_url
 from mavsurv.link.commands import HOME_TIMEOUT_S, READY_TIMEOUT_S, START_RETRY_S, CommandLink
-from mavsurv.link.discovery import wait_for_vehicle
+from mavsurv.link.discovery import Discovery, wait_for_vehicle
 from mavsurv.link.download import download_items
 from mavsurv.link.records import (
     AUTOPILOT_NAMES,
@@ -81,6 +81,7 @@ class VehicleLink(CommandLink):
         status: Callable[[str], None] | None = None,
         signing_key: bytes | None = None,
         refused_give_up_s: float | None = None,
+        defer_discovery: bool = False,
     ) -> VehicleLink:
         """Open the link and wait for the vehicle's HEARTBEAT.
 
@@ -99,6 +100,10 @@ class VehicleLink(CommandLink):
                 frames signed with it (see :mod:`mavsurv.wire.signing`).
             refused_give_up_s: over IPv4 ``--udp``, stop waiting this long after our datagrams
                 start coming back "port unreachable" (nothing listens there); None waits ``timeout_s``.
+            defer_discovery: return at the first vehicle HEARTBEAT and keep the ``discover_s``
+                window open while read-only work goes on; it is closed (several vehicles
+                refused) before the first command, parameter set, upload, download or clear,
+                or by :meth:`settle_discovery`.
 
         Raises:
             InputError: several vehicles answered and no target was given (the message lists them).
@@ -130,8 +135,13 @@ class VehicleLink(CommandLink):
         link = cls(conn, str(addr), params or LinkParams())
         watching = refused_give_up_s is not None and link.watch_refusals(True)
         try:
-            link._wait_vehicle(timeout_s, target_sysid, target_compid, discover_s, status, hint=addr.silence_hint(),
-                               refused_give_up_s=refused_give_up_s if watching else None)
+            defer = defer_discovery and discover_s > 0 and target_sysid is None
+            first = link._wait_vehicle(timeout_s, target_sysid, target_compid, 0.0 if defer else discover_s, status,
+                                       hint=addr.silence_hint(),
+                                       refused_give_up_s=refused_give_up_s if watching else None)
+            if defer:
+                link.discovery = Discovery(first, time.monotonic() + discover_s)
+                link.watch_heartbeats = link.discovery.note
         except BaseException:
             link.close()
             raise
@@ -147,7 +157,7 @@ class VehicleLink(CommandLink):
 
     def _wait_vehicle(self, timeout_s: float, sysid: int | None = None, compid: int | None = None,
                       discover_s: float = 0.0, status: Callable[[str], None] | None = None, *, hint: str = "",
-                      refused_give_up_s: float | None = None) -> None:
+                      refused_give_up_s: float | None = None) -> Any:
         msg = wait_for_vehicle(self, timeout_s, sysid=sysid, compid=compid, discover_s=discover_s, status=status,
                                hint=hint, refused_give_up_s=refused_give_up_s)
         self.target_system = msg.get_srcSystem()
@@ -157,6 +167,7 @@ class VehicleLink(CommandLink):
         self._note_heartbeat(msg)
         self._conn.target_system = self.target_system
         self._conn.target_component = self.target_component
+        return msg
 
     def _encode_item(self, it: MissionItem) -> Any:
         return self._conn.mav.mission_item_int_encode(**self._ids(), **it.wire_fields())
@@ -263,6 +274,7 @@ class VehicleLink(CommandLink):
     def _download_items(self, mission_type: int, progress: Callable[[int, int], None] | None,
                         phase: str = "download") -> list[MissionItem]:
         """Download one plan type; ``phase`` names the step in messages ("download", "read-back")."""
+        self.settle_discovery()
         return download_items(self, mission_type, progress, phase)
 
     def upload(
@@ -286,6 +298,7 @@ class VehicleLink(CommandLink):
             MissionRejected: the vehicle answered with an error MAV_MISSION_RESULT.
             VerifyError: the read-back differs.
         """
+        self.settle_discovery()
         t0 = time.monotonic()
         parts: list[tuple[int, Sequence[MissionItem]]] = [(MissionType.MISSION, mission.items)]
         if fence:
@@ -360,6 +373,7 @@ class VehicleLink(CommandLink):
 
     def clear(self, mission_type: int = MissionType.ALL) -> None:
         """Clear the vehicle's mission (MISSION_CLEAR_ALL; default: mission, fence and rally)."""
+        self.settle_discovery()
         p = self.params
         op = f"{_TYPE_LABEL[int(mission_type)]} clear"
         self._drain()

@@ -120,3 +120,20 @@ def test_the_emulator_tells_its_airframe_in_the_heartbeat(emulator):
         assert link.vehicle_type == 1  # MAV_TYPE_FIXED_WING
         assert link.read_params([["MPC_XY_VEL_MAX"], ["FW_AIRSPD_MAX"]], wait_s=0.2).keys() == {"FW_AIRSPD_MAX"}
         assert emu.params.read_counts() == {"MPC_XY_VEL_MAX": 2, "FW_AIRSPD_MAX": 1}
+
+
+def test_upload_still_refuses_two_vehicles_when_its_reads_run_inside_the_discovery_window(emulator):
+    """upload reads the parameters while it listens for a second vehicle; two heard: refused, nothing uploaded."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with emulator(autopilot="px4", sysid=1, remote=("127.0.0.1", port)) as a, \
+            emulator(autopilot="px4", sysid=2, remote=("127.0.0.1", port), profile=ParamProfile(params="none")) as b:
+        res = _invoke("upload", str(PLAN), "--udpin", f"127.0.0.1:{port}", "-q")
+        assert res.exit_code == 2, (res.stdout, res.stderr)
+        assert res.stderr.strip() == (
+            f"mavsurv: error: 2 vehicles heard at udpin 127.0.0.1:{port}: sysid 1 compid 1 (px4), "
+            "sysid 2 compid 1 (px4); choose one with --target-sysid (and --target-compid)")
+        assert a.mission(0) == b.mission(0) == ()
