@@ -24,7 +24,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 import pymap3d
-from scipy import ndimage
 
 Cell = tuple[int, int]
 """A grid cell as ``(row, col)``."""
@@ -315,6 +314,8 @@ def reachable(grid: GeoGrid, source: Cell, blocked: Iterable[Cell] = ()) -> npt.
         free[r, c] = False
     if not (grid.contains(source) and free[source]):
         return np.zeros_like(free)
+    from scipy import ndimage  # here, not at the top: 1 s of import that `upload` of a mission file never needs
+
     labels, _n = ndimage.label(free, structure=np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]]))
     out: npt.NDArray[np.bool_] = labels == labels[source]
     return out
