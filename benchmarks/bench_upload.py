@@ -11,6 +11,17 @@ the last item sent ("Loaded 500 waypoints in X s"), which excludes the final ACK
 and so slightly favours it.
 
     python benchmarks/bench_upload.py [--items 500] [--repeats 15] [--no-mavproxy]
+
+With ``--startup`` it measures the whole ``mavsurv upload`` command instead, process
+start included, for the 23-item paper mission (``missions/paper-6x6/paper-6x6.plan``,
+or ``--grid`` to plan ``missions/paper-6x6.yaml`` in the command): time to the first
+MISSION_ITEM_INT the vehicle receives and the total wall time, against the emulator
+(PX4 flavour, all parameters) and against one with no parameters at all
+(``--params none``), each in its own process; ``benchmarks/mavsdk_upload_once.py``
+(plain MAVSDK-Python, no read-back, no pre-flight checks) uploads the same plan to
+both in the same run as the anchor.  Clients take turns in a rotating order.
+
+    python benchmarks/bench_upload.py --startup [--repeats 7] [--grid]
 """
 
 from __future__ import annotations
@@ -28,6 +39,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from mavsurv.emulator import Emulator
 from mavsurv.link.vehicle_link import VehicleLink
@@ -74,6 +86,109 @@ class EmulatorProcess:
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
         self._proc.join(timeout=10)
+
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_PLAN = ROOT / "missions" / "paper-6x6" / "paper-6x6.plan"
+PAPER_GRID = ROOT / "missions" / "paper-6x6.yaml"
+_MSG_MISSION_ITEM_INT = 73
+
+
+def _is_item(data: bytes) -> bool:
+    """Whether a datagram is a MISSION_ITEM_INT frame (MAVLink 2 or 1)."""
+    if len(data) >= 10 and data[0] == 0xFD:
+        return int.from_bytes(data[7:10], "little") == _MSG_MISSION_ITEM_INT
+    return len(data) >= 6 and data[0] == 0xFE and data[5] == _MSG_MISSION_ITEM_INT
+
+
+def _serve_watched(port_q: mp.Queue, stop: mp.Event, first_item: Any, params: str) -> None:  # type: ignore[type-arg]
+    """An emulator that notes (monotonic, shared across processes) when the first MISSION_ITEM_INT arrives."""
+    from mavsurv.emulator.params import ParamProfile
+
+    with Emulator(autopilot="px4", profile=ParamProfile(params=params)) as emu:  # type: ignore[arg-type]
+        assert emu.dispatcher is not None
+        datagram = emu.dispatcher.datagram
+
+        def spy(data: bytes, addr: Any, now: float) -> Any:
+            if first_item.value == 0.0 and _is_item(data):
+                first_item.value = time.monotonic()
+            return datagram(data, addr, now)
+
+        emu.dispatcher.datagram = spy  # type: ignore[method-assign]
+        port_q.put(emu.port)
+        stop.wait()
+        port_q.put(dict(emu.params.read_counts()))
+
+
+class WatchedVehicle:
+    """An emulator in its own process whose first received item is timed (see :func:`_serve_watched`)."""
+
+    def __init__(self, params: str) -> None:
+        ctx = mp.get_context("spawn")
+        self._q: mp.Queue = ctx.Queue()  # type: ignore[type-arg]
+        self._stop = ctx.Event()
+        self.first_item = ctx.Value("d", 0.0)
+        self._proc = ctx.Process(target=_serve_watched, args=(self._q, self._stop, self.first_item, params),
+                                 daemon=True)
+        self.reads: dict[str, int] = {}
+
+    def __enter__(self) -> WatchedVehicle:
+        self._proc.start()
+        self.address = f"127.0.0.1:{self._q.get(timeout=60)}"
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self.reads = self._q.get(timeout=10)
+        self._proc.join(timeout=10)
+
+
+def _startup_run(cmd: list[str], vehicle: WatchedVehicle, expect: str) -> tuple[float, float]:
+    """(time to the first item, total) of one client process, both from just before its start."""
+    vehicle.first_item.value = 0.0
+    t0 = time.monotonic()
+    res = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120, cwd=ROOT)
+    total = time.monotonic() - t0
+    if res.returncode != 0 or not res.stdout.startswith(expect):
+        raise RuntimeError(f"{cmd[1:3]} failed ({res.returncode}): {res.stdout.strip()} {res.stderr.strip()}")
+    return vehicle.first_item.value - t0, total
+
+
+def startup(repeats: int, grid: bool) -> int:
+    """``--startup``: the whole upload command, process start included (module docstring)."""
+    source = ["--grid", str(PAPER_GRID), "--method", "exact"] if grid else [str(PAPER_PLAN)]
+    times: dict[tuple[str, str], list[tuple[float, float]]] = {}
+    load0 = os.getloadavg()
+    with WatchedVehicle("full") as full, WatchedVehicle("none") as none:
+        vehicles = {"emulator": full, "no parameters": none}
+        runs = [(c, v) for v in vehicles for c in ("mavsurv", "mavsdk")]
+        for i in range(repeats):
+            for client, vname in runs[i % len(runs):] + runs[:i % len(runs)]:
+                veh = vehicles[vname]
+                if client == "mavsurv":
+                    cmd = [sys.executable, "-m", "mavsurv", "upload", *source, "--udp", veh.address, "-q"]
+                    expect = "uploaded 23 mission items, verified"
+                else:
+                    cmd = [sys.executable, str(ROOT / "benchmarks" / "mavsdk_upload_once.py"),
+                           f"udpout://{veh.address}", str(PAPER_PLAN)]
+                    expect = ""
+                times.setdefault((client, vname), []).append(_startup_run(cmd, veh, expect))
+    load1 = os.getloadavg()
+    print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
+          f"{platform.system()}, {os.cpu_count()} cores; load average {load0[0]:.1f} before, {load1[0]:.1f} after")
+    what = "planned in the command from missions/paper-6x6.yaml" if grid else "missions/paper-6x6/paper-6x6.plan"
+    print(f"whole upload command, 23-item paper mission ({what}), {repeats} rounds, rotating order:")
+    for (client, vname), v in times.items():
+        first, total = [a for a, _ in v], [b for _, b in v]
+        print(f"  {client:8s} -> {vname:14s} first item median {statistics.median(first):.2f} s   "
+              f"total median {statistics.median(total):.2f} s (best {min(total):.2f} s, worst {max(total):.2f} s)")
+    for vname in vehicles:
+        ours, sdk = times[("mavsurv", vname)], times[("mavsdk", vname)]
+        ratio = statistics.median([o[1] / s_[1] for o, s_ in zip(ours, sdk, strict=True)])
+        print(f"  mavsurv / mavsdk total time against {vname}: median of rounds {ratio:.2f}x")
+    per = {k: v / repeats for k, v in none.reads.items()}
+    print(f"  PARAM_REQUEST_READs the no-parameter vehicle received per mavsurv upload: {per}")
+    return 0
 
 
 def run_mavproxy(address: str, wpl_path: Path, timeout_s: float = 120.0) -> tuple[int, float]:
@@ -127,7 +242,11 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=15, help="pairs of mavsurv/MAVSDK uploads")
     ap.add_argument("--mavproxy-repeats", type=int, default=3)
     ap.add_argument("--no-mavproxy", action="store_true")
+    ap.add_argument("--startup", action="store_true", help="time the whole upload command instead (see above)")
+    ap.add_argument("--grid", action="store_true", help="with --startup: plan the map in the command")
     args = ap.parse_args()
+    if args.startup:
+        return startup(7 if args.repeats == 15 else args.repeats, args.grid)
     from mavsurv.link.mavsdk_backend import MavsdkLink
 
     mission = big_mission(args.items)
