@@ -154,6 +154,10 @@ def _startup_run(cmd: list[str], vehicle: WatchedVehicle, expect: str) -> tuple[
     return vehicle.first_item.value - t0, total
 
 
+_UPLOAD_IMPORTS = ("import mavsurv.cli, mavsurv.cli.vehicle, mavsurv.mission.formats, mavsurv.link.vehicle_link, "
+                   "mavsurv.link.vehicle_facts")
+
+
 def startup(repeats: int, grid: bool) -> int:
     """``--startup``: the whole upload command, process start included (module docstring)."""
     source = ["--grid", str(PAPER_GRID), "--method", "exact"] if grid else [str(PAPER_PLAN)]
@@ -161,18 +165,23 @@ def startup(repeats: int, grid: bool) -> int:
     load0 = os.getloadavg()
     with WatchedVehicle("full") as full, WatchedVehicle("none") as none:
         vehicles = {"emulator": full, "no parameters": none}
-        runs = [(c, v) for v in vehicles for c in ("mavsurv", "mavsdk")]
+        runs = [(c, v) for v in vehicles for c in ("mavsurv", "mavsurv -t1", "mavsdk")]
+        imports: list[float] = []
         for i in range(repeats):
             for client, vname in runs[i % len(runs):] + runs[:i % len(runs)]:
                 veh = vehicles[vname]
-                if client == "mavsurv":
-                    cmd = [sys.executable, "-m", "mavsurv", "upload", *source, "--udp", veh.address, "-q"]
+                if client.startswith("mavsurv"):
+                    target = ["--target-sysid", "1"] if client.endswith("-t1") else []
+                    cmd = [sys.executable, "-m", "mavsurv", "upload", *source, "--udp", veh.address, "-q", *target]
                     expect = "uploaded 23 mission items, verified"
                 else:
                     cmd = [sys.executable, str(ROOT / "benchmarks" / "mavsdk_upload_once.py"),
                            f"udpout://{veh.address}", str(PAPER_PLAN)]
                     expect = ""
                 times.setdefault((client, vname), []).append(_startup_run(cmd, veh, expect))
+            t0 = time.monotonic()  # what the interpreter and the imports of `upload` alone take
+            subprocess.run([sys.executable, "-c", _UPLOAD_IMPORTS], check=True, cwd=ROOT)
+            imports.append(time.monotonic() - t0)
     load1 = os.getloadavg()
     print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
           f"{platform.system()}, {os.cpu_count()} cores; load average {load0[0]:.1f} before, {load1[0]:.1f} after")
@@ -180,12 +189,15 @@ def startup(repeats: int, grid: bool) -> int:
     print(f"whole upload command, 23-item paper mission ({what}), {repeats} rounds, rotating order:")
     for (client, vname), v in times.items():
         first, total = [a for a, _ in v], [b for _, b in v]
-        print(f"  {client:8s} -> {vname:14s} first item median {statistics.median(first):.2f} s   "
+        print(f"  {client:11s} -> {vname:14s} first item median {statistics.median(first):.2f} s   "
               f"total median {statistics.median(total):.2f} s (best {min(total):.2f} s, worst {max(total):.2f} s)")
+    print(f"  python -c 'import ...' (the modules upload loads, no work): median {statistics.median(imports):.2f} s")
+    print("  (mavsurv -t1: with --target-sysid 1, i.e. without the 1.2 s listening for a second vehicle)")
     for vname in vehicles:
-        ours, sdk = times[("mavsurv", vname)], times[("mavsdk", vname)]
-        ratio = statistics.median([o[1] / s_[1] for o, s_ in zip(ours, sdk, strict=True)])
-        print(f"  mavsurv / mavsdk total time against {vname}: median of rounds {ratio:.2f}x")
+        for client in ("mavsurv", "mavsurv -t1"):
+            ours, sdk = times[(client, vname)], times[("mavsdk", vname)]
+            ratio = statistics.median([o[1] / s_[1] for o, s_ in zip(ours, sdk, strict=True)])
+            print(f"  {client} / mavsdk total time against {vname}: median of rounds {ratio:.2f}x")
     per = {k: v / repeats for k, v in none.reads.items()}
     print(f"  PARAM_REQUEST_READs the no-parameter vehicle received per mavsurv upload: {per}")
     return 0
