@@ -111,8 +111,8 @@ def preflight(link: Any, mission: Any, action: str, pre: dict[str, Any],
     from mavsurv.mission import preflight as pf
 
     limits = limits_from_flags(pre)
-    if reuse is None:
-        facts = fetch_vehicle_facts(link)
+    if reuse is None:  # clear checks only the vehicle's state: it needs no parameters
+        facts = fetch_vehicle_facts(link, params=() if mission is None else None)
     else:
         facts = fetch_vehicle_facts(link, known=reuse.params, missing=reuse.missing)
     if param_overrides:

@@ -178,6 +178,11 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         planned = mission
         facts = preflight(link, planned, "upload", pre, dict(param_values))
         for name, value in param_values:
+            if name in facts.missing:  # read twice by the pre-flight checks, never answered: no 9 s more
+                from mavsurv.errors import LinkTimeout
+
+                raise LinkTimeout(f"parameter {name}", link.address,
+                                  detail=f"no PARAM_VALUE: the vehicle has no parameter {name}")
             got = link.set_param(name, value)
             click.echo(f"mavsurv: set {name} = {got:g} (read back)", err=True)
         mission = _keepable(mission, flavour, {name for name, _ in param_values})

@@ -137,3 +137,18 @@ def test_upload_still_refuses_two_vehicles_when_its_reads_run_inside_the_discove
             f"mavsurv: error: 2 vehicles heard at udpin 127.0.0.1:{port}: sysid 1 compid 1 (px4), "
             "sysid 2 compid 1 (px4); choose one with --target-sysid (and --target-compid)")
         assert a.mission(0) == b.mission(0) == ()
+
+
+def test_clear_reads_no_parameter_and_set_param_of_an_absent_one_fails_at_once(emulator):
+    with emulator(autopilot="ardupilot", profile=ParamProfile(params="none")) as emu:
+        res = _invoke("clear", "--udp", emu.address, "-q")
+        assert res.exit_code == 0, res.stderr
+        assert emu.params.read_counts() == {}  # clear checks the vehicle's state only
+        res = _invoke("upload", str(PLAN), "--udp", emu.address, "-q", "--set-param", "WPNAV_RADIUS=375")
+        assert res.exit_code == 1
+        assert res.stderr.strip().splitlines()[-1] == (
+            f"mavsurv: error: timeout during parameter WPNAV_RADIUS at udp {emu.address}: "
+            "no PARAM_VALUE: the vehicle has no parameter WPNAV_RADIUS")
+        # The pre-flight batch asked for it (once, re-sent once); the set was not tried on top.
+        assert emu.params.read_counts()["WPNAV_RADIUS"] == 2
+        assert len(emu.mission(0)) <= 1  # nothing uploaded (ArduPilot keeps only its home slot)
