@@ -152,3 +152,14 @@ def test_clear_reads_no_parameter_and_set_param_of_an_absent_one_fails_at_once(e
         # The pre-flight batch asked for it (once, re-sent once); the set was not tried on top.
         assert emu.params.read_counts()["WPNAV_RADIUS"] == 2
         assert len(emu.mission(0)) <= 1  # nothing uploaded (ArduPilot keeps only its home slot)
+
+
+def test_a_slow_link_stretches_the_wait_by_its_measured_round_trip(emulator):
+    """0.3 s each way (0.6 s round trip, measured on the first request) plus 1 s in the parameter service: the
+    answer comes 1.6 s after the read, past the 1.2 s a fast link waits, and is still taken."""
+    with emulator(autopilot="px4", delay_s=0.3, profile=ParamProfile(delay_s=1.0)) as emu:
+        res = _invoke("check", str(PLAN), "--vehicle", emu.address, "--max-speed-m-s", "3")
+        out = res.stdout.splitlines()
+        assert res.exit_code == 0, out
+        assert "  ok     speed: 5 m/s (limit 20 m/s from the vehicle's MPC_XY_VEL_MAX)" in out, out
+        assert emu.params.read_counts()["MPC_XY_VEL_MAX"] <= 2
