@@ -296,6 +296,7 @@ class CommandLink(MessagePump):
         names = {n for g in wanted for n in g}
         got: dict[str, Any] = {}
         base = self.param_wait_s() if wait_s is None else wait_s
+        self._drain()  # a late answer to an earlier read is not this read's answer
 
         def open_names() -> list[str]:
             return list(dict.fromkeys(n for g in wanted if not any(m in got for m in g) for n in g))
