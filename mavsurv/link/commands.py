@@ -279,8 +279,8 @@ class CommandLink(MessagePump):
             return PARAM_WAIT_S
         return min(max(PARAM_WAIT_S, 4 * (rt.srtt_s + 4 * rt.rttvar_s)), self.params.timeout_s)
 
-    def read_params(self, groups: Sequence[Sequence[str]], *, wait_s: float | None = None,
-                    sent: Callable[[str], None] | None = None) -> dict[str, tuple[float, int]]:
+    def read_params(self, groups: Sequence[Sequence[str]], *,
+                    wait_s: float | None = None) -> dict[str, tuple[float, int]]:
         """Read parameters together: every PARAM_REQUEST_READ at once, those still unanswered re-sent once.
 
         Each group holds the names one quantity may have (renamed across firmware versions);
@@ -307,8 +307,6 @@ class CommandLink(MessagePump):
                 break
             for name in todo:
                 self._conn.mav.param_request_read_send(self.target_system, self.target_component, name.encode(), -1)
-                if sent is not None:
-                    sent(name)
             deadline = time.monotonic() + base * (attempt + 1)
             while open_names() and (msg := self._recv(deadline, frozenset({"PARAM_VALUE"}))) is not None:
                 pid = str(msg.param_id).split("\x00", 1)[0]

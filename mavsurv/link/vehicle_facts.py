@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 from mavsurv.link.commands import CommandLink
@@ -97,8 +97,7 @@ def _mavsdk_facts(link: Any, timeout_s: float) -> VehicleFacts:
 
 
 def fetch_vehicle_facts(link: Any, *, params: Iterable[str] | None = None, timeout_s: float = 2.0,
-                        known: Mapping[str, float] | None = None, missing: Iterable[str] = (),
-                        sent: Callable[[str], None] | None = None) -> VehicleFacts:
+                        known: Mapping[str, float] | None = None, missing: Iterable[str] = ()) -> VehicleFacts:
     """Home, parameters, armed and in-air state of the vehicle.
 
     Args:
@@ -108,7 +107,6 @@ def fetch_vehicle_facts(link: Any, *, params: Iterable[str] | None = None, timeo
         timeout_s: wait for EXTENDED_SYS_STATE and HOME_POSITION.
         known: parameters already read in this session (name -> value): none is read again.
         missing: the parameters found absent then (with ``known``).
-        sent: told the name of every PARAM_REQUEST_READ sent (for tests and benchmarks).
     """
     if not isinstance(link, CommandLink):
         return _mavsdk_facts(link, timeout_s)
@@ -118,7 +116,7 @@ def fetch_vehicle_facts(link: Any, *, params: Iterable[str] | None = None, timeo
     if known is None:
         groups = [[n] for n in params] if params is not None else [
             [n.name for n in cp.names] for cp in params_to_read(link)]
-        got = link.read_params(groups, sent=sent)
+        got = link.read_params(groups)
         values.update({n: v for n, (v, _t) in got.items()})
         absent |= {n for g in groups for n in g if n not in got}
     home = link.home_position(timeout_s=timeout_s)
