@@ -59,6 +59,11 @@ class CommandLink(MessagePump):
         #: A discovery window still open (``VehicleLink.connect(defer_discovery=True)``), or None.
         self.discovery: Discovery | None = None
 
+    def open_discovery(self, first: Any, discover_s: float) -> None:
+        """Keep listening ``discover_s`` for other vehicles after ``first`` (their HEARTBEATs come via the pump)."""
+        self.discovery = Discovery(first, time.monotonic() + discover_s)
+        self.watch_heartbeats = self.discovery.note
+
     def settle_discovery(self) -> None:
         """Close an open discovery window before anything is changed (InputError: several vehicles heard)."""
         d = self.discovery

@@ -66,6 +66,7 @@ def _is_item(seq: int, msg: Any) -> bool:
 def download_items(link: Any, mission_type: int, progress: Callable[[int, int], None] | None,
                    phase: str = "download") -> list[MissionItem]:
     """Download one plan type over ``link`` (a VehicleLink); ``phase`` names the step in messages."""
+    link.settle_discovery()  # several vehicles on the link: refused before anything is read from one
     p = link.params
     op = f"{_TYPE_LABEL[mission_type]} {phase}"
     ids = link._ids()

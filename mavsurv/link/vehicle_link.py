@@ -29,7 +29,7 @@ from typing import Any
 from mavsurv.errors import InputError, LinkError, LinkTimeout, MissionRejected, VerifyError
 from mavsurv.link.address import Address, parse_url
 from mavsurv.link.commands import HOME_TIMEOUT_S, READY_TIMEOUT_S, START_RETRY_S, CommandLink
-from mavsurv.link.discovery import Discovery, wait_for_vehicle
+from mavsurv.link.discovery import wait_for_vehicle
 from mavsurv.link.download import download_items
 from mavsurv.link.records import (
     AUTOPILOT_NAMES,
@@ -100,10 +100,8 @@ class VehicleLink(CommandLink):
                 frames signed with it (see :mod:`mavsurv.wire.signing`).
             refused_give_up_s: over IPv4 ``--udp``, stop waiting this long after our datagrams
                 start coming back "port unreachable" (nothing listens there); None waits ``timeout_s``.
-            defer_discovery: return at the first vehicle HEARTBEAT and keep the ``discover_s``
-                window open while read-only work goes on; it is closed (several vehicles
-                refused) before the first command, parameter set, upload, download or clear,
-                or by :meth:`settle_discovery`.
+            defer_discovery: return at the first vehicle HEARTBEAT, the ``discover_s`` window kept open
+                until :meth:`settle_discovery` (called before any command, parameter set or transfer).
 
         Raises:
             InputError: several vehicles answered and no target was given (the message lists them).
@@ -140,8 +138,7 @@ class VehicleLink(CommandLink):
                                        hint=addr.silence_hint(),
                                        refused_give_up_s=refused_give_up_s if watching else None)
             if defer:
-                link.discovery = Discovery(first, time.monotonic() + discover_s)
-                link.watch_heartbeats = link.discovery.note
+                link.open_discovery(first, discover_s)
         except BaseException:
             link.close()
             raise
@@ -274,7 +271,6 @@ class VehicleLink(CommandLink):
     def _download_items(self, mission_type: int, progress: Callable[[int, int], None] | None,
                         phase: str = "download") -> list[MissionItem]:
         """Download one plan type; ``phase`` names the step in messages ("download", "read-back")."""
-        self.settle_discovery()
         return download_items(self, mission_type, progress, phase)
 
     def upload(
