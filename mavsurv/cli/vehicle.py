@@ -112,7 +112,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             raise click.UsageError("--backend mavsdk does not sign (MAVSDK-Python has no signing API); use pymavlink")
         link: Any = MavsdkLink.connect(addr, timeout_s=timeout_s, params=params)
     else:
-        link = open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet)
+        link = open_link(addr, link_opts, timeout_s=timeout_s, retries=retries, quiet=quiet, defer_discovery=True)
     with link:
         flavour = link.autopilot if autopilot == "auto" else autopilot
         if grid_plan is not None:
@@ -122,8 +122,13 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
         echo_notes(mission)
         # Exits 1 before anything (parameters included) is changed; --set-param values count as set.
         planned = mission
-        preflight(link, planned, "upload", pre, dict(param_values))
+        facts = preflight(link, planned, "upload", pre, dict(param_values))
         for name, value in param_values:
+            if name in facts.missing:  # read twice by the pre-flight checks, never answered: no 9 s more
+                from mavsurv.errors import LinkTimeout
+
+                raise LinkTimeout(f"parameter {name}", link.address,
+                                  detail=f"no PARAM_VALUE: the vehicle has no parameter {name}")
             got = link.set_param(name, value)
             click.echo(f"mavsurv: set {name} = {got:g} (read back)", err=True)
         mission = _keepable(mission, flavour, {name for name, _ in param_values})
@@ -140,7 +145,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             fenced = "; fence enabled (" + ", ".join(f"{k}={v:g}" for k, v in fence_params.items()) + ")"
         started = ""
         if start:
-            preflight(link, planned, "start", pre)  # again: home or state may have changed meanwhile
+            preflight(link, planned, "start", pre, reuse=facts)  # again: home or state may have changed
             status = lambda m: click.echo(f"mavsurv: {m}", err=True)  # noqa: E731
             if backend == "mavsdk":
                 link.start(arm_timeout_s=ready_timeout_s, status=status)

@@ -66,6 +66,8 @@ class MessagePump:
         self.health = LinkHealth()  # replies from other sysids, reboots, heartbeat gaps
         self._refused_since: float | None = None  # first "port unreachable" since the last datagram received
         self._watching = False
+        #: Told every HEARTBEAT heard, of any sysid (an open discovery window), or None.
+        self.watch_heartbeats: Callable[[Any], None] | None = None
 
     def close(self) -> None:
         """Close the connection."""
@@ -137,6 +139,7 @@ class MessagePump:
 
     def _note_heartbeat(self, msg: Any) -> None:
         self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        self.vehicle_type = int(msg.type)
         self.custom_mode = msg.custom_mode
 
     def _note_statustext(self, msg: Any) -> None:
@@ -165,6 +168,8 @@ class MessagePump:
         if msg.get_type() == "BAD_DATA":
             return False
         self.health.note(msg, (self.target_system, self.target_component))
+        if self.watch_heartbeats is not None and msg.get_type() == "HEARTBEAT":
+            self.watch_heartbeats(msg)
         if self.target_system and (
             msg.get_srcSystem() != self.target_system or msg.get_srcComponent() != self.target_component
         ):

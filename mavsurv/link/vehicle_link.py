@@ -41,7 +41,6 @@ from mavsurv.link.records import (
     result_name,
     uses_home_slot,
 )
-from mavsurv.link.retransmit import Retransmit
 from mavsurv.link.verify import mission_differences
 from mavsurv.mission.items import MavMissionResult, Mission, MissionItem, MissionType
 from mavsurv.wire import frames
@@ -82,6 +81,7 @@ class VehicleLink(CommandLink):
         status: Callable[[str], None] | None = None,
         signing_key: bytes | None = None,
         refused_give_up_s: float | None = None,
+        defer_discovery: bool = False,
     ) -> VehicleLink:
         """Open the link and wait for the vehicle's HEARTBEAT.
 
@@ -100,6 +100,8 @@ class VehicleLink(CommandLink):
                 frames signed with it (see :mod:`mavsurv.wire.signing`).
             refused_give_up_s: over IPv4 ``--udp``, stop waiting this long after our datagrams
                 start coming back "port unreachable" (nothing listens there); None waits ``timeout_s``.
+            defer_discovery: return at the first vehicle HEARTBEAT, the ``discover_s`` window kept open
+                until :meth:`settle_discovery` (called before any command, parameter set or transfer).
 
         Raises:
             InputError: several vehicles answered and no target was given (the message lists them).
@@ -131,8 +133,12 @@ class VehicleLink(CommandLink):
         link = cls(conn, str(addr), params or LinkParams())
         watching = refused_give_up_s is not None and link.watch_refusals(True)
         try:
-            link._wait_vehicle(timeout_s, target_sysid, target_compid, discover_s, status, hint=addr.silence_hint(),
-                               refused_give_up_s=refused_give_up_s if watching else None)
+            defer = defer_discovery and discover_s > 0 and target_sysid is None
+            first = link._wait_vehicle(timeout_s, target_sysid, target_compid, 0.0 if defer else discover_s, status,
+                                       hint=addr.silence_hint(),
+                                       refused_give_up_s=refused_give_up_s if watching else None)
+            if defer:
+                link.open_discovery(first, discover_s)
         except BaseException:
             link.close()
             raise
@@ -148,7 +154,7 @@ class VehicleLink(CommandLink):
 
     def _wait_vehicle(self, timeout_s: float, sysid: int | None = None, compid: int | None = None,
                       discover_s: float = 0.0, status: Callable[[str], None] | None = None, *, hint: str = "",
-                      refused_give_up_s: float | None = None) -> None:
+                      refused_give_up_s: float | None = None) -> Any:
         msg = wait_for_vehicle(self, timeout_s, sysid=sysid, compid=compid, discover_s=discover_s, status=status,
                                hint=hint, refused_give_up_s=refused_give_up_s)
         self.target_system = msg.get_srcSystem()
@@ -158,18 +164,10 @@ class VehicleLink(CommandLink):
         self._note_heartbeat(msg)
         self._conn.target_system = self.target_system
         self._conn.target_component = self.target_component
+        return msg
 
     def _encode_item(self, it: MissionItem) -> Any:
         return self._conn.mav.mission_item_int_encode(**self._ids(), **it.wire_fields())
-
-    _rt: Retransmit | None = None
-
-    @property
-    def _rtt(self) -> Retransmit:
-        """The link's round-trip estimate and re-send clock (kept across transfers)."""
-        if self._rt is None:
-            self._rt = Retransmit(self.params.retries)
-        return self._rt
 
     def _why(self) -> str:
         """What the link noticed that may explain a failure (other sysids, a reboot, a heartbeat gap)."""
@@ -296,6 +294,7 @@ class VehicleLink(CommandLink):
             MissionRejected: the vehicle answered with an error MAV_MISSION_RESULT.
             VerifyError: the read-back differs.
         """
+        self.settle_discovery()
         t0 = time.monotonic()
         parts: list[tuple[int, Sequence[MissionItem]]] = [(MissionType.MISSION, mission.items)]
         if fence:
@@ -370,6 +369,7 @@ class VehicleLink(CommandLink):
 
     def clear(self, mission_type: int = MissionType.ALL) -> None:
         """Clear the vehicle's mission (MISSION_CLEAR_ALL; default: mission, fence and rally)."""
+        self.settle_discovery()
         p = self.params
         op = f"{_TYPE_LABEL[int(mission_type)]} clear"
         self._drain()
