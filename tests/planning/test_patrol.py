@@ -56,7 +56,7 @@ def test_bundled_loop_maps_are_the_two_patrol_maps(bundled_loop_maps: dict[str, 
 @pytest.mark.parametrize("goal", ["tour", "patrol"])
 def test_rl_against_the_baselines_on_every_bundled_route_map(name: str, goal: str) -> None:
     smap = SurveyMap.from_yaml(MISSIONS / f"{name}.yaml", objective=goal)
-    rl, ex = plan_loop(smap), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap, tour_solver="learner"), plan_loop(smap, method="exact")
     _assert_legal(rl)
     _assert_legal(ex)
     assert rl.value <= (1.01 if goal == "tour" else 1.02) * ex.value
@@ -95,19 +95,19 @@ def test_tour_learner_reaches_the_optimum_and_proves_it() -> None:
 
 def test_tour_same_seed_same_loop() -> None:
     smap = random_patrol_map(3, rows=20, cols=20, n_targets=9, n_blocks=4, max_block=4)
-    a = plan_loop(smap, seed=4)
-    b = plan_loop(smap, seed=4)
+    a = plan_loop(smap, seed=4, tour_solver="learner")
+    b = plan_loop(smap, seed=4, tour_solver="learner")
     assert a.loop == b.loop
 
 
 def test_bundled_estate_rl_within_1pct_of_held_karp() -> None:
     smap = SurveyMap.from_yaml(ESTATE)
     assert smap.n_targets == 16 and smap.no_fly and smap.grid.rows == smap.grid.cols == 50
-    rl = plan_loop(smap)
+    rl = plan_loop(smap, tour_solver="learner")
     hk = plan_loop(smap, method="exact")
     _assert_legal(rl)
     _assert_legal(hk)
-    assert hk.solver == "held-karp" and hk.lower_bound == pytest.approx(hk.value, rel=1e-12)
+    assert hk.solver == "heldkarp" and hk.lower_bound == pytest.approx(hk.value, rel=1e-12)
     assert rl.value <= 1.01 * hk.value
     assert rl.lower_bound == pytest.approx(hk.value, rel=1e-12)  # Held-Karp ran: its value is the bound
 
@@ -115,7 +115,7 @@ def test_bundled_estate_rl_within_1pct_of_held_karp() -> None:
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_random_maps_tour_rl_equals_held_karp(seed: int) -> None:
     smap = random_patrol_map(seed, rows=15, cols=15, n_targets=7, n_blocks=4, max_block=4)
-    rl, ex = plan_loop(smap), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap, tour_solver="learner"), plan_loop(smap, method="exact")
     _assert_legal(rl)
     assert rl.value == pytest.approx(ex.value, rel=1e-9)
 
@@ -123,8 +123,8 @@ def test_random_maps_tour_rl_equals_held_karp(seed: int) -> None:
 def test_random_map_beyond_held_karp_uses_ortools_and_a_1tree_bound() -> None:
     smap = random_patrol_map(4, rows=30, cols=30, n_targets=20, n_blocks=6, max_block=5)
     ex = plan_loop(smap, method="exact", time_limit_s=1.0)
-    rl = plan_loop(smap)
-    assert ex.solver == "ortools-gls" and "1-tree" in ex.bound_source
+    rl = plan_loop(smap, tour_solver="learner")
+    assert ex.solver == "ortools" and "1-tree" in ex.bound_source
     _assert_legal(rl)
     assert ex.lower_bound <= rl.value and ex.lower_bound <= ex.value
     assert rl.value <= 1.03 * ex.value

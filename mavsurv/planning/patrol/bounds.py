@@ -26,7 +26,27 @@ import numpy as np
 import numpy.typing as npt
 from scipy.sparse.csgraph import minimum_spanning_tree
 
+from mavsurv.errors import MavsurvError
+
 FloatArray = npt.NDArray[np.float64]
+BOUND_RTOL = 1e-9
+"""Relative float tolerance of :func:`check_bound` (sums of the same legs in another order)."""
+
+
+class InvalidBoundError(MavsurvError):
+    """A lower bound above the value it certifies: a defect of the planner, never hidden (exit 1)."""
+
+
+def check_bound(lower: float, value: float, source: str) -> float:
+    """Return ``lower`` unchanged, or raise :class:`InvalidBoundError` when it exceeds ``value``.
+
+    No clamp: a bound above the value it certifies is a bug in the bound, and printing it as
+    ``gap 0.00 %`` would read as a proof of optimality.
+    """
+    if not math.isfinite(lower) or lower > value + BOUND_RTOL * max(1.0, abs(value)):
+        raise InvalidBoundError(f"internal error: lower bound {lower:.6f} ({source}) exceeds the value "
+                                f"{value:.6f} it certifies; please report this map")
+    return lower
 
 
 def one_tree_bound(cost: FloatArray, upper: float, iterations: int = 300) -> float:
@@ -60,7 +80,7 @@ def one_tree_bound(cost: FloatArray, upper: float, iterations: int = 300) -> flo
         if norm == 0.0 or lam < 1e-6:
             break  # the 1-tree is a tour: the bound is tight
         pi += lam * max(upper - value, 1e-9 * upper) / norm * g
-    return min(best, upper)
+    return best
 
 
 def _one_tree(cp: FloatArray) -> tuple[float, npt.NDArray[np.float64]]:

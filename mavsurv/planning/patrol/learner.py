@@ -186,5 +186,5 @@ def learn_tour(cost: FloatArray, seed: int = 0, params: TourLearnerParams | None
             if cl < final_len - 1e-12:
                 final, final_len = cand, cl
     return TourLearnResult(order=tuple(final), length=final_len, learned_length=learned,
-                           lower_bound=min(bound, final_len), trials=trials, states=len(values),
+                           lower_bound=bound, trials=trials, states=len(values),
                            converged=converged)

@@ -132,7 +132,7 @@ def learn_patrol(model: PatrolModel, seed: int = 0, *, epsilon: float = 0.1, max
         if values[root.seq] >= best - 1e-9 * best:
             converged = True
             break
-    return PatrolLearnResult(seq=tuple(best_seq), value=best, lower_bound=min(values.get(root.seq, 0.0), best),
+    return PatrolLearnResult(seq=tuple(best_seq), value=best, lower_bound=values.get(root.seq, model.floor),
                              trials=trials, states=len(values), converged=converged)
 
 

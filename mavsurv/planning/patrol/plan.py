@@ -26,16 +26,25 @@ import numpy as np
 import numpy.typing as npt
 
 from mavsurv.errors import InputError
-from mavsurv.planning.patrol.bounds import one_tree_bound, patrol_bound
+from mavsurv.planning.patrol.baselines import lkh_tour, nn_polish, restarts_polish
+from mavsurv.planning.patrol.bounds import check_bound, one_tree_bound, patrol_bound
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.planning.patrol.learner import TourLearnerParams, learn_tour
-from mavsurv.planning.patrol.loop import LoopEvaluation, evaluate_loop, rotate_for_legs, sequence_cells
+from mavsurv.planning.patrol.loop import (
+    LoopEvaluation,
+    evaluate_loop,
+    rotate_for_legs,
+    sequence_cells,
+    sequence_length,
+)
 from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
 
 LOOP_METHODS: tuple[str, ...] = ("improved", "exact")
+TOUR_SOLVERS: tuple[str, ...] = ("learner", "heldkarp", "lkh", "nn", "restarts")
+"""Tour planners ``method="improved"`` can be forced to (``tour_solver``; the benchmark compares them)."""
 HELD_KARP_TARGETS = 16
 """``tour --method exact`` runs Held–Karp up to this many targets, OR-Tools above."""
 DEFAULT_ORTOOLS_S = 10.0
@@ -55,6 +64,8 @@ class LoopPlan:
         value: the objective reached (tour: ``loop_length_m``; patrol: worst weighted lag, s).
         lower_bound: a proven lower bound on the optimum of ``value``.
         bound_source: how the bound was obtained.
+        optimality: "" or the words that say where the loop is proved optimal (e.g. "optimal
+            (exhaustive within 10 passes per loop)": the patrol search space, not every walk).
         speed_m_s: cruise speed of the prediction.
         hold_s: hold at each target pass.
         stats: planner figures (trials, states, time, learned value before polishing, ...).
@@ -69,6 +80,7 @@ class LoopPlan:
     value: float
     lower_bound: float
     bound_source: str
+    optimality: str
     speed_m_s: float
     hold_s: float
     stats: dict[str, Any] = field(default_factory=dict, compare=False)
@@ -88,8 +100,9 @@ class LoopPlan:
             f"loop ({len(self.loop) - 1} moves, {ev.length_m:.1f} m, {ev.period_s:.1f} s at {self.speed_m_s:g} m/s"
             f" with {self.hold_s:g} s holds): visits {' -> '.join(t.name for t in order)} -> {order[0].name}",
             "time lags: " + ", ".join(f"{k} {v:.1f} s" for k, v in ev.time_lags_s.items()),
-            f"{what} {self.value:.2f} {unit}  lower bound {self.lower_bound:.2f} {unit} ({self.bound_source})"
-            f"  gap {self.gap * 100:.2f} %",
+            f"{what} {self.value:.2f} {unit} by {self.solver}" + (f": {self.optimality}" if self.optimality else ""),
+            f"lower bound {self.lower_bound:.2f} {unit} ({self.bound_source})  gap {self.gap * 100:.2f} %"
+            + ("" if self.gap < 5e-5 else " (at most this far above the optimum)"),
         ]
 
     def to_dict(self) -> dict[str, Any]:
@@ -108,6 +121,7 @@ class LoopPlan:
             "objective_value": round(self.value, 6),
             "lower_bound": round(self.lower_bound, 6),
             "lower_bound_source": self.bound_source,
+            "optimality": self.optimality or None,
             "gap": round(self.gap, 6) if math.isfinite(self.gap) else None,
             "speed_m_s": self.speed_m_s,
             "hold_s": self.hold_s,
@@ -125,29 +139,36 @@ def plan_loop(
     hold_s: float = 5.0,
     time_limit_s: float | None = None,
     polish: bool = True,
+    tour_solver: str | None = None,
 ) -> LoopPlan:
     """Plan a ``tour`` or ``patrol`` loop over ``survey_map``.
 
     Args:
         survey_map: the map (its targets and weights).
         objective: "tour" or "patrol"; None = the map's own.
-        method: "improved" (RL) or "exact" (baseline).
-        seed: seed of the learner's generator; same seed, same loop.
+        method: "improved" (the default planner: the learner where it was measured to pay,
+            else the best classical baseline, labelled) or "exact" (the baselines).
+        seed: seed of the learner's and the restarts' generators; same seed, same loop.
         speed_m_s: cruise speed of the mission (the time lags' clock).
         hold_s: hover at every pass over a target cell.
         time_limit_s: None = the learners' trial budgets (same seed, same loop on any machine)
-            and OR-Tools' default budget; a number = a wall-clock budget for the learner (trials
-            until it runs out; the result then depends on the machine) or for OR-Tools.
+            and OR-Tools' default budget; a number = a wall-clock budget for the learner or the
+            restarts (the result then depends on the machine) or for OR-Tools.
         polish: let the tour learner polish its best tours by 2-opt/Or-opt.
+        tour_solver: force the tour planner of ``method="improved"``, one of
+            :data:`TOUR_SOLVERS` (the benchmark's comparisons); None = the default choice.
 
     Raises:
-        ValueError: an unknown objective or method.
+        ValueError: an unknown objective, method or tour solver.
+        InvalidBoundError: a lower bound above the value it certifies (a defect, exit 1).
     """
     goal = objective or survey_map.objective
     if goal not in ("tour", "patrol"):
         raise ValueError(f"objective={goal!r} not understood (tour or patrol).")
     if method not in LOOP_METHODS:
         raise ValueError(f"method={method!r} not understood for objective {goal} ({', '.join(LOOP_METHODS)}).")
+    if tour_solver is not None and tour_solver not in TOUR_SOLVERS:
+        raise ValueError(f"tour_solver={tour_solver!r} not understood ({', '.join(TOUR_SOLVERS)}).")
     if not (math.isfinite(speed_m_s) and speed_m_s > 0 and math.isfinite(hold_s) and hold_s >= 0):
         raise ValueError(f"speed_m_s={speed_m_s}, hold_s={hold_s} not understood.")
     t0 = time.perf_counter()
@@ -156,56 +177,115 @@ def plan_loop(
     dist = dist_graph.terminal_distances()
     if goal == "tour":
         graph = dist_graph
-        seq, solver, stats, lb, lb_src = _tour(dist[:k, :k], method, seed, time_limit_s, polish)
+        out = _tour(dist[:k, :k], method, seed, time_limit_s, polish, tour_solver)
     else:
         graph = MoveGraph.build(survey_map, hold_m=hold_s * speed_m_s)
         cost = graph.terminal_distances()[:k, :k] / speed_m_s
         ret = np.full(k, 2.0 * survey_map.grid.cell_size_m / speed_m_s + hold_s)
         weights = np.array([t.weight for t in survey_map.targets])
-        seq, solver, stats, lb, lb_src = _patrol(cost, weights, ret, method, seed, time_limit_s)
-    seq = rotate_for_legs(seq, dist, k, k + 1)
+        out = _patrol(cost, weights, ret, method, seed, time_limit_s, tour_solver)
+    seq = rotate_for_legs(out.seq, dist, k, k + 1)
     loop = sequence_cells(graph, seq)
     ev = evaluate_loop(survey_map, loop, speed_m_s, hold_s)
     value = ev.length_m if goal == "tour" else ev.worst_weighted_lag_s
     route = _route(dist_graph, loop, method, seed)
-    stats = {**stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
-    return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method=method, solver=solver,
-                    value=value, lower_bound=min(lb, value), bound_source=lb_src, speed_m_s=speed_m_s,
+    stats = {**out.stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
+    return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method=method, solver=out.solver,
+                    value=value, lower_bound=check_bound(out.lower_bound, value, out.bound_source),
+                    bound_source=out.bound_source, optimality=out.optimality, speed_m_s=speed_m_s,
                     hold_s=hold_s, stats=stats)
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Planned:
+    """What a planner returns to :func:`plan_loop` (before the cell loop is built)."""
+
+    seq: list[int]
+    solver: str
+    stats: dict[str, Any]
+    lower_bound: float
+    bound_source: str
+    optimality: str = ""
+
+
+_ONE_TREE = "1-tree (Held-Karp Lagrangian)"
+_HK_SRC = "held-karp (exact)"
+
+
+def _default_tour_solver(k: int) -> str:
+    """The tour planner of ``method="improved"`` for ``k`` targets (measured: docs/patrol.md)."""
+    return "heldkarp" if k <= HELD_KARP_TARGETS else "lkh"
+
+
 def _tour(cost: npt.NDArray[np.float64], method: str, seed: int, time_limit_s: float | None,
-          polish: bool) -> tuple[list[int], str, dict[str, Any], float, str]:
-    """Best visit order, solver name, stats, lower bound and its source for a tour."""
+          polish: bool, tour_solver: str | None) -> _Planned:
+    """Best visit order, what produced it, and a lower bound for a tour."""
     k = cost.shape[0]
     if method == "exact":
         if k <= HELD_KARP_TARGETS:
             hk = held_karp(cost)
-            return list(hk.order), "held-karp", {"states": hk.states}, hk.length, "held-karp (exact)"
+            return _Planned(seq=list(hk.order), solver="heldkarp", stats={"states": hk.states},
+                            lower_bound=hk.length, bound_source=_HK_SRC, optimality="optimal (Held-Karp)")
         from mavsurv.planning.patrol.ortools_tour import ortools_tour
 
         ort = ortools_tour(cost, DEFAULT_ORTOOLS_S if time_limit_s is None else time_limit_s, seed)
-        lb = one_tree_bound(cost, ort.length)
-        return list(ort.order), "ortools-gls", {"time_limit_s": ort.time_limit_s}, lb, "1-tree (Held-Karp Lagrangian)"
+        return _Planned(seq=list(ort.order), solver="ortools", stats={"time_limit_s": ort.time_limit_s},
+                        lower_bound=one_tree_bound(cost, ort.length), bound_source=_ONE_TREE)
+    solver = tour_solver or _default_tour_solver(k)
+    if solver == "learner":
+        return _learned_tour(cost, seed, time_limit_s, polish)
+    if solver == "heldkarp" and k <= HELD_KARP_TARGETS:
+        hk = held_karp(cost)
+        return _Planned(seq=list(hk.order), solver="heldkarp", stats={"states": hk.states},
+                        lower_bound=hk.length, bound_source=_HK_SRC, optimality="optimal (Held-Karp)")
+    if solver == "nn":
+        res = nn_polish(cost)
+    elif solver == "restarts":
+        res = restarts_polish(cost, seed, time_limit_s=1.0 if time_limit_s is None else time_limit_s,
+                              max_restarts=32 if time_limit_s is None else 10**9)
+    else:
+        res = lkh_tour(cost)
+    lb, src = _tour_bound(cost, res.length)
+    return _Planned(seq=list(res.order), solver=res.label, stats={"restarts": res.restarts}, lower_bound=lb,
+                    bound_source=src, optimality="optimal (Held-Karp)" if lb >= res.length * (1 - 1e-12) else "")
+
+
+def _tour_bound(cost: npt.NDArray[np.float64], upper: float) -> tuple[float, str]:
+    """Held–Karp's optimum where it runs, else the 1-tree bound."""
+    if cost.shape[0] <= HELD_KARP_TARGETS:
+        return held_karp(cost).length, _HK_SRC
+    return one_tree_bound(cost, upper), _ONE_TREE
+
+
+def _learned_tour(cost: npt.NDArray[np.float64], seed: int, time_limit_s: float | None, polish: bool) -> _Planned:
+    """The RL tour learner, labelled by what produced the value (learner, its polish, or a fallback)."""
+    k = cost.shape[0]
     defaults = TourLearnerParams()
     params = TourLearnerParams(polish_top=defaults.polish_top if polish else 0,
                                time_limit_s=defaults.time_limit_s if time_limit_s is None else time_limit_s,
                                max_trials=None if time_limit_s is None else 10**9)
     res = learn_tour(cost, seed, params)
-    stats = {"trials": res.trials, "states": res.states, "converged": res.converged,
-             "learned_length_m": round(res.learned_length, 6)}
+    stats: dict[str, Any] = {"trials": res.trials, "states": res.states, "converged": res.converged,
+                             "learned_length_m": round(res.learned_length, 6), "learner_length_m": round(res.length, 6)}
+    label = "learner+polish" if res.length < res.learned_length - 1e-9 * res.learned_length else "learner"
     if res.converged:
-        return list(res.order), "rtdp", stats, res.lower_bound, "learner value V(0,{0}) (converged: optimal)"
+        return _Planned(seq=list(res.order), solver=label, stats=stats, lower_bound=res.lower_bound,
+                        bound_source="learner value V(0,{0}) (converged)",
+                        optimality="optimal (learner converged: V(0,{0}) met)")
     if k <= HELD_KARP_TARGETS:
         hk = held_karp(cost)
-        return list(res.order), "rtdp+polish", stats, hk.length, "held-karp (exact)"
+        if hk.length < res.length - 1e-9 * hk.length:  # the bound's own tour is shorter: fly it, and say so
+            return _Planned(seq=list(hk.order), solver="fallback-exact", stats=stats, lower_bound=hk.length,
+                            bound_source=_HK_SRC, optimality="optimal (Held-Karp)")
+        return _Planned(seq=list(res.order), solver=label, stats=stats, lower_bound=hk.length, bound_source=_HK_SRC,
+                        optimality="optimal (equals Held-Karp)")
     lb = max(one_tree_bound(cost, res.length), res.lower_bound)
-    return list(res.order), "rtdp+polish", stats, lb, "1-tree (Held-Karp Lagrangian)"
+    return _Planned(seq=list(res.order), solver=label, stats=stats, lower_bound=lb, bound_source=_ONE_TREE)
 
 
 def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret: npt.NDArray[np.float64],
-            method: str, seed: int, time_limit_s: float | None) -> tuple[list[int], str, dict[str, Any], float, str]:
-    """Best visit sequence, solver name, stats, lower bound and its source for a patrol."""
+            method: str, seed: int, time_limit_s: float | None, tour_solver: str | None) -> _Planned:
+    """Best visit sequence, what produced it, and a lower bound for a patrol."""
     from mavsurv.planning.patrol.exact_patrol import MAX_TARGETS, exact_patrol
     from mavsurv.planning.patrol.patrol_learner import (
         TREE_TARGETS,
@@ -221,31 +301,39 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
             raise InputError(f"the exact patrol search takes at most {MAX_TARGETS} targets, the map has {k} "
                              "(use --method improved)")
         hk = held_karp(cost)
-        tour, tour_low = list(hk.order), hk.length
+        tour, tour_low, tour_name = list(hk.order), hk.length, "heldkarp"
     else:
-        res = learn_tour(cost, seed)
-        tour = list(res.order)
-        tour_low = held_karp(cost).length if k <= HELD_KARP_TARGETS else one_tree_bound(cost, res.length)
-    tour_len = float(sum(cost[tour[i], tour[(i + 1) % k]] for i in range(k)))
+        base = _tour(cost, "improved", seed, None, True, tour_solver)
+        tour, tour_low, tour_name = base.seq, base.lower_bound, base.solver
+    tour_len = sequence_length(tour, cost)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
     model = model_for(cost, weights, ret, floor, 2 * k)
-    src = "patrol bound (round trips, pass counts vs tour bound)"
+    src = "patrol bound over every loop (round trips, pass counts vs tour bound)"
     tour_value = objective(tour, model)
+    stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
+                             "max_passes": model.max_passes}
     if method == "exact":
         ex = exact_patrol(model, tuple(tour), 600.0 if time_limit_s is None else time_limit_s)
-        stats = {"nodes": ex.nodes, "complete": ex.complete, "max_passes": model.max_passes,
-                 "tour_value_s": round(tour_value, 6)}
-        return list(ex.seq), "branch-and-bound", stats, floor, src
-    stats = {"tour_value_s": round(tour_value, 6), "tour_trials": res.trials}
+        stats.update(nodes=ex.nodes, complete=ex.complete)
+        words = (f"optimal (exhaustive within {model.max_passes} passes per loop)" if ex.complete
+                 else f"not proved: the exhaustive search was cut at {ex.nodes:,} nodes by its time limit")
+        return _Planned(seq=list(ex.seq), solver="exact", stats=stats, lower_bound=floor, bound_source=src,
+                        optimality=words)
     if k <= TREE_TARGETS:
         pl = learn_patrol(model, seed, time_limit_s=60.0 if time_limit_s is None else time_limit_s,
                           max_trials=20000 if time_limit_s is None else 10**9, incumbent=tuple(tour))
-        stats.update(trials=pl.trials, states=pl.states, converged=pl.converged, max_passes=model.max_passes,
+        stats.update(trials=pl.trials, states=pl.states, converged=pl.converged,
                      learned_value_s=round(pl.value, 6))
+        learned = pl.value < tour_value - 1e-9 * tour_value
         seq = pl.seq if pl.converged else insert_passes(pl.seq, model)
-        return list(seq), "rtdp" if pl.converged else "rtdp+insertion", stats, floor, src
+        inserted = objective(seq, model) < pl.value - 1e-9 * pl.value
+        label = ("learner" if learned else tour_name) + ("+insertion" if inserted else "")
+        words = f"optimal within {model.max_passes} passes per loop (learner converged)" if pl.converged else ""
+        return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src,
+                        optimality=words)
     seq = insert_passes(tuple(tour), model)
-    return list(seq), "rtdp-tour+insertion", stats, floor, src
+    label = tour_name + ("+insertion" if objective(seq, model) < tour_value - 1e-9 * tour_value else "")
+    return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src)
 
 
 def _route(graph: MoveGraph, loop: tuple[Cell, ...], method: str, seed: int) -> Route:
