@@ -17,6 +17,7 @@ from click.testing import CliRunner
 from mavsurv.cli import main
 from mavsurv.planning import plan_loop
 from mavsurv.planning.patrol import plan as plan_mod
+from mavsurv.survey.random_maps import random_patrol_map
 from mavsurv.survey.survey_map import SurveyMap
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -44,23 +45,38 @@ def test_tour_by_held_karp_is_labelled_and_optimal() -> None:
     assert "loop length 597.99 m by heldkarp: optimal (Held-Karp)" in out
 
 
-def test_exact_patrol_says_optimal_within_its_search_space() -> None:
-    doc = _json("--grid", str(HARBOUR), "--objective", "patrol", "--method", "exact")
+def test_harbour_patrol_is_proved_optimal_over_every_loop() -> None:
+    doc = _json("--grid", str(HARBOUR), "--objective", "patrol")
+    assert doc["solver"] == "exact" and doc["method"] == "improved"  # the default up to 6 targets (measured)
+    assert doc["optimality"] == "optimal over every loop (the lower bound is met)"
+    assert doc["lower_bound"] == pytest.approx(doc["objective_value"], rel=1e-9)
+    code, out = _plan("--grid", str(HARBOUR), "-q")
+    assert code == 0
+    assert "worst weighted time lag 358.71 s by exact: optimal over every loop (the lower bound is met)" in out
+    assert "lower bound 358.71 s" in out and "gap 0.00 %" in out
+
+
+def test_exact_patrol_says_optimal_within_its_search_space(tmp_path: Path) -> None:
+    smap = random_patrol_map(3, rows=12, cols=12, n_targets=5, n_blocks=3, max_block=3, objective="patrol",
+                             weighted=True)
+    p = tmp_path / "weighted.yaml"
+    p.write_text(yaml.safe_dump(smap.to_dict()))
+    doc = _json("--grid", str(p), "--method", "exact")
     assert doc["solver"] == "exact" and doc["stats"]["complete"] is True  # type: ignore[index]
     assert doc["optimality"] == "optimal (exhaustive within 10 passes per loop)"
-    code, out = _plan("--grid", str(HARBOUR), "--method", "exact", "-q")
+    assert float(doc["gap"]) > 0.01  # type: ignore[arg-type]  # the bound over every loop is not met here
+    code, out = _plan("--grid", str(p), "--method", "exact", "-q")
     assert code == 0
-    assert "worst weighted time lag 358.71 s by exact: optimal (exhaustive within 10 passes per loop)" in out
+    assert "by exact: optimal (exhaustive within 10 passes per loop)" in out
     assert "(at most this far above the optimum)" in out  # the gap is to a bound over every loop
 
 
 def test_learned_patrol_is_credited_to_the_learner_only_when_it_beat_the_tour() -> None:
-    doc = _json("--grid", str(HARBOUR), "--objective", "patrol")
-    stats = doc["stats"]
-    assert isinstance(stats, dict)
-    assert stats["learned_value_s"] < stats["tour_value_s"]  # the learner improved on the tour it started from
-    assert doc["solver"] == "learner" and stats["converged"] is True
-    assert doc["optimality"] == "optimal within 10 passes per loop (learner converged)"
+    lp = plan_loop(SurveyMap.from_yaml(HARBOUR), patrol_solver="learner")
+    assert lp.stats["learned_value_s"] < lp.stats["tour_value_s"]  # it improved on the tour it started from
+    assert lp.solver == "learner" and lp.stats["converged"] is True
+    tour_only = plan_loop(SurveyMap.from_yaml(HARBOUR), patrol_solver="insertion")
+    assert tour_only.solver in ("heldkarp", "heldkarp+insertion")  # no learning: not credited to a learner
 
 
 def test_forty_target_tour_is_lkh_with_a_1tree_bound(tmp_path: Path) -> None:

@@ -56,7 +56,8 @@ def test_bundled_loop_maps_are_the_two_patrol_maps(bundled_loop_maps: dict[str, 
 @pytest.mark.parametrize("goal", ["tour", "patrol"])
 def test_rl_against_the_baselines_on_every_bundled_route_map(name: str, goal: str) -> None:
     smap = SurveyMap.from_yaml(MISSIONS / f"{name}.yaml", objective=goal)
-    rl, ex = plan_loop(smap, tour_solver="learner"), plan_loop(smap, method="exact")
+    rl = plan_loop(smap, tour_solver="learner", patrol_solver="learner")
+    ex = plan_loop(smap, method="exact")
     _assert_legal(rl)
     _assert_legal(ex)
     assert rl.value <= (1.01 if goal == "tour" else 1.02) * ex.value
@@ -132,18 +133,18 @@ def test_random_map_beyond_held_karp_uses_ortools_and_a_1tree_bound() -> None:
 
 def test_patrol_rl_matches_exact_on_the_bundled_weighted_map() -> None:
     smap = SurveyMap.from_yaml(HARBOUR)
-    rl, ex = plan_loop(smap), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap, patrol_solver="learner"), plan_loop(smap, method="exact")
     _assert_legal(rl)
     _assert_legal(ex)
     assert rl.value <= 1.02 * ex.value
-    assert ex.lower_bound <= ex.value
+    assert ex.lower_bound == pytest.approx(ex.value, rel=1e-9)  # the triple bound proves the harbour loop optimal
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_random_weighted_patrols_rl_within_2pct_of_exact(seed: int) -> None:
     smap = random_patrol_map(seed, rows=12, cols=12, n_targets=5, n_blocks=3, max_block=3, objective="patrol",
                              weighted=True)
-    rl, ex = plan_loop(smap, seed=seed), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap, seed=seed, patrol_solver="learner"), plan_loop(smap, method="exact")
     _assert_legal(rl)
     assert rl.value <= 1.02 * ex.value
 

@@ -32,7 +32,13 @@ from mavsurv.planning.patrol.polish import polish
 FloatArray = npt.NDArray[np.float64]
 _SCALE = 1000.0  # metres (or seconds) -> integer thousandths for LKH
 LKH_RUNS = 10
-"""LKH-3 runs per call (elkai's default)."""
+"""LKH-3 runs per call up to 50 targets (elkai's default)."""
+
+
+def lkh_runs_for(k: int) -> int:
+    """LKH-3 runs for ``k`` targets: 10 up to 50, 3 above (a run costs ~1 s at 200 targets; measured in
+    ``benchmarks/bench_patrol.py``: 1, 3 and 10 runs gave the same 200-target tours)."""
+    return LKH_RUNS if k <= 50 else 3
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -57,11 +63,12 @@ def _from_zero(order: list[int]) -> tuple[int, ...]:
     return tuple(order[k:] + order[:k])
 
 
-def lkh_tour(cost: FloatArray, runs: int = LKH_RUNS) -> TourResult:
-    """The LKH-3 tour of ``cost`` (K ≥ 3; smaller instances have one tour)."""
+def lkh_tour(cost: FloatArray, runs: int | None = None) -> TourResult:
+    """The LKH-3 tour of ``cost`` (K ≥ 3; smaller instances have one tour); ``runs`` None = :func:`lkh_runs_for`."""
     import elkai
 
     k = cost.shape[0]
+    runs = lkh_runs_for(k) if runs is None else runs
     if k < 3:
         order = list(range(k))
     else:

@@ -12,6 +12,12 @@ where a node has degree > 2.  The spanning trees come from
 
 * some revisit interval of target ``i`` contains a pass over each other target
   ``j``, so ``lag_i ≥ c_ij + c_ji``: ``W ≥ max_i w_i · max_j (c_ij + c_ji)``;
+* **triples** (:func:`triple_bound`): a pass of target ``u`` lies in some revisit
+  interval ``I`` of ``i``.  Either ``I`` also holds a pass of ``j``, and then
+  ``lag_i ≥ tri(i, u, j)``, the quicker closed walk ``i → u → j → i`` or
+  ``i → j → u → i``; or it holds none, and then ``I`` lies inside one interval of
+  ``j`` that runs ``j → i → … u … → i → j``: ``lag_j ≥ c_ji + c_iu + c_ui + c_ij``.
+  So ``W ≥ min(w_i · tri, w_j · (c_ji + c_iu + c_ui + c_ij))`` for every triple;
 * a loop of period ``T`` that passes ``i`` ``n_i`` times has ``lag_i ≥ T / n_i``
   and ``T ≥ Σ_i n_i · m_i`` (``m_i``: the cheapest leg out of ``i``), and ``T ≥``
   the tour bound: :func:`patrol_bound` finds the smallest ``W`` for which integer
@@ -102,6 +108,31 @@ def _one_tree(cp: FloatArray) -> tuple[float, npt.NDArray[np.float64]]:
     return value, deg
 
 
+def triple_bound(cost: FloatArray, weights: FloatArray) -> float:
+    """The largest triple bound (module text) over ordered triples ``(i, j, u)`` of distinct targets.
+
+    ``O(K³)`` time, ``O(K²)`` memory (one ``i`` at a time).
+    """
+    k = cost.shape[0]
+    best = 0.0
+    if k < 3:
+        return best
+    eye = np.eye(k, dtype=bool)
+    for i in range(k):
+        ci_out, ci_in = cost[i], cost[:, i]  # c_i., c_.i
+        # rows j, columns u
+        tri = np.minimum(ci_out[None, :] + cost.T + ci_in[:, None],  # i -> u -> j -> i
+                         ci_out[:, None] + cost + ci_in[None, :])  # i -> j -> u -> i
+        inside = (ci_in[:, None] + ci_out[:, None]) + (ci_out + ci_in)[None, :]  # c_ji + c_ij + c_iu + c_ui
+        val = np.minimum(weights[i] * tri, weights[:, None] * inside)
+        bad = eye.copy()
+        bad[i, :] = True
+        bad[:, i] = True
+        val[bad] = -np.inf
+        best = max(best, float(val.max()))
+    return best
+
+
 def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, tour_lower: float,
                  tour_upper: float) -> float:
     """A lower bound on the largest weighted time lag of any patrol loop.
@@ -119,7 +150,7 @@ def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, 
     round_trip = (cost + cost.T) + np.diag(np.full(k, -np.inf))
     base = float(np.max(weights * round_trip.max(axis=1)))
     m = np.minimum(off.min(axis=1), min_return)
-    base = max(base, float(weights @ m))
+    base = max(base, float(weights @ m), triple_bound(cost, weights))
     t0 = max(tour_lower, float(m.sum()))
     lo, hi = base, max(base, float(weights.max()) * max(tour_upper, t0))
     if not _fits(hi, weights, m, t0):

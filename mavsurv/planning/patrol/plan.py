@@ -45,8 +45,12 @@ from mavsurv.survey.survey_map import SurveyMap
 LOOP_METHODS: tuple[str, ...] = ("improved", "exact")
 TOUR_SOLVERS: tuple[str, ...] = ("learner", "heldkarp", "lkh", "nn", "restarts")
 """Tour planners ``method="improved"`` can be forced to (``tour_solver``; the benchmark compares them)."""
+PATROL_SOLVERS: tuple[str, ...] = ("exact", "learner", "insertion")
+"""Patrol planners ``method="improved"`` can be forced to (``patrol_solver``)."""
 HELD_KARP_TARGETS = 16
 """``tour --method exact`` runs Held–Karp up to this many targets, OR-Tools above."""
+DEFAULT_EXACT_PATROL_S = 120.0
+"""Wall-clock cap of the exhaustive patrol search when it is the default (up to 6 targets)."""
 DEFAULT_ORTOOLS_S = 10.0
 """OR-Tools' default search budget (``benchmarks/bench_patrol.py`` gives it 60 s)."""
 
@@ -90,6 +94,10 @@ class LoopPlan:
         """``value / lower_bound − 1``: how far from optimal the loop can at most be."""
         return self.value / self.lower_bound - 1.0 if self.lower_bound > 0 else math.inf
 
+    def _gap_pct(self) -> float:
+        """The gap in percent for the text: float noise within :data:`.bounds.BOUND_RTOL` prints as 0.00."""
+        return 0.0 if abs(self.gap) < 5e-7 else self.gap * 100
+
     def summary_lines(self) -> list[str]:
         """The text report of ``mavsurv plan`` for a loop."""
         ev = self.evaluation
@@ -101,7 +109,7 @@ class LoopPlan:
             f" with {self.hold_s:g} s holds): visits {' -> '.join(t.name for t in order)} -> {order[0].name}",
             "time lags: " + ", ".join(f"{k} {v:.1f} s" for k, v in ev.time_lags_s.items()),
             f"{what} {self.value:.2f} {unit} by {self.solver}" + (f": {self.optimality}" if self.optimality else ""),
-            f"lower bound {self.lower_bound:.2f} {unit} ({self.bound_source})  gap {self.gap * 100:.2f} %"
+            f"lower bound {self.lower_bound:.2f} {unit} ({self.bound_source})  gap {self._gap_pct():.2f} %"
             + ("" if self.gap < 5e-5 else " (at most this far above the optimum)"),
         ]
 
@@ -140,6 +148,7 @@ def plan_loop(
     time_limit_s: float | None = None,
     polish: bool = True,
     tour_solver: str | None = None,
+    patrol_solver: str | None = None,
 ) -> LoopPlan:
     """Plan a ``tour`` or ``patrol`` loop over ``survey_map``.
 
@@ -157,6 +166,9 @@ def plan_loop(
         polish: let the tour learner polish its best tours by 2-opt/Or-opt.
         tour_solver: force the tour planner of ``method="improved"``, one of
             :data:`TOUR_SOLVERS` (the benchmark's comparisons); None = the default choice.
+        patrol_solver: force the patrol planner of ``method="improved"``, one of
+            :data:`PATROL_SOLVERS`; None = exact up to 6 targets, the learner up to 8,
+            tour + pass insertion above (measured: docs/patrol.md).
 
     Raises:
         ValueError: an unknown objective, method or tour solver.
@@ -167,6 +179,8 @@ def plan_loop(
         raise ValueError(f"objective={goal!r} not understood (tour or patrol).")
     if method not in LOOP_METHODS:
         raise ValueError(f"method={method!r} not understood for objective {goal} ({', '.join(LOOP_METHODS)}).")
+    if patrol_solver is not None and patrol_solver not in PATROL_SOLVERS:
+        raise ValueError(f"patrol_solver={patrol_solver!r} not understood ({', '.join(PATROL_SOLVERS)}).")
     if tour_solver is not None and tour_solver not in TOUR_SOLVERS:
         raise ValueError(f"tour_solver={tour_solver!r} not understood ({', '.join(TOUR_SOLVERS)}).")
     if not (math.isfinite(speed_m_s) and speed_m_s > 0 and math.isfinite(hold_s) and hold_s >= 0):
@@ -183,16 +197,19 @@ def plan_loop(
         cost = graph.terminal_distances()[:k, :k] / speed_m_s
         ret = np.full(k, 2.0 * survey_map.grid.cell_size_m / speed_m_s + hold_s)
         weights = np.array([t.weight for t in survey_map.targets])
-        out = _patrol(cost, weights, ret, method, seed, time_limit_s, tour_solver)
+        out = _patrol(cost, weights, ret, method, seed, time_limit_s, tour_solver, patrol_solver)
     seq = rotate_for_legs(out.seq, dist, k, k + 1)
     loop = sequence_cells(graph, seq)
     ev = evaluate_loop(survey_map, loop, speed_m_s, hold_s)
     value = ev.length_m if goal == "tour" else ev.worst_weighted_lag_s
     route = _route(dist_graph, loop, method, seed)
     stats = {**out.stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
+    lower = check_bound(out.lower_bound, value, out.bound_source)
+    words = out.optimality
+    if goal == "patrol" and lower >= value * (1 - 1e-9):  # the bound over every loop is met
+        words = "optimal over every loop (the lower bound is met)"
     return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method=method, solver=out.solver,
-                    value=value, lower_bound=check_bound(out.lower_bound, value, out.bound_source),
-                    bound_source=out.bound_source, optimality=out.optimality, speed_m_s=speed_m_s,
+                    value=value, lower_bound=lower, bound_source=out.bound_source, optimality=words, speed_m_s=speed_m_s,
                     hold_s=hold_s, stats=stats)
 
 
@@ -284,7 +301,8 @@ def _learned_tour(cost: npt.NDArray[np.float64], seed: int, time_limit_s: float 
 
 
 def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret: npt.NDArray[np.float64],
-            method: str, seed: int, time_limit_s: float | None, tour_solver: str | None) -> _Planned:
+            method: str, seed: int, time_limit_s: float | None, tour_solver: str | None,
+            patrol_solver: str | None) -> _Planned:
     """Best visit sequence, what produced it, and a lower bound for a patrol."""
     from mavsurv.planning.patrol.exact_patrol import MAX_TARGETS, exact_patrol
     from mavsurv.planning.patrol.patrol_learner import (
@@ -296,6 +314,10 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     )
 
     k = cost.shape[0]
+    choice = patrol_solver or ("exact" if k <= MAX_TARGETS else "learner" if k <= TREE_TARGETS else "insertion")
+    if method == "improved" and choice == "exact":
+        method = "exact"  # measured: the exhaustive search beats the learner at equal time up to 6 targets
+        time_limit_s = DEFAULT_EXACT_PATROL_S if time_limit_s is None else time_limit_s
     if method == "exact":
         if k > MAX_TARGETS:
             raise InputError(f"the exact patrol search takes at most {MAX_TARGETS} targets, the map has {k} "
@@ -308,7 +330,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     tour_len = sequence_length(tour, cost)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
     model = model_for(cost, weights, ret, floor, 2 * k)
-    src = "patrol bound over every loop (round trips, pass counts vs tour bound)"
+    src = "patrol bound over every loop (round trips, triples, pass counts vs tour bound)"
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
                              "max_passes": model.max_passes}
@@ -319,7 +341,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
                  else f"not proved: the exhaustive search was cut at {ex.nodes:,} nodes by its time limit")
         return _Planned(seq=list(ex.seq), solver="exact", stats=stats, lower_bound=floor, bound_source=src,
                         optimality=words)
-    if k <= TREE_TARGETS:
+    if choice == "learner":
         pl = learn_patrol(model, seed, time_limit_s=60.0 if time_limit_s is None else time_limit_s,
                           max_trials=20000 if time_limit_s is None else 10**9, incumbent=tuple(tour))
         stats.update(trials=pl.trials, states=pl.states, converged=pl.converged,
@@ -328,7 +350,8 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         seq = pl.seq if pl.converged else insert_passes(pl.seq, model)
         inserted = objective(seq, model) < pl.value - 1e-9 * pl.value
         label = ("learner" if learned else tour_name) + ("+insertion" if inserted else "")
-        words = f"optimal within {model.max_passes} passes per loop (learner converged)" if pl.converged else ""
+        words = (f"optimal within {model.max_passes} passes per loop (learner converged)" if pl.converged
+                 else f"not proved: the learner stopped at its cap ({pl.trials:,} trials) before converging")
         return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src,
                         optimality=words)
     seq = insert_passes(tuple(tour), model)
