@@ -37,7 +37,8 @@ LKH_RUNS = 10
 
 def lkh_runs_for(k: int) -> int:
     """LKH-3 runs for ``k`` targets: 10 up to 50, 3 above (a run costs ~1 s at 200 targets; measured in
-    ``benchmarks/bench_patrol.py``: 1, 3 and 10 runs gave the same 200-target tours)."""
+    ``benchmarks/bench_patrol.py``: 1, 3 and 10 runs gave the same 200-target tours).
+    """
     return LKH_RUNS if k <= 50 else 3
 
 
