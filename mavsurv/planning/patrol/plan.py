@@ -209,8 +209,8 @@ def plan_loop(
     if goal == "patrol" and lower >= value * (1 - 1e-9):  # the bound over every loop is met
         words = "optimal over every loop (the lower bound is met)"
     return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method=method, solver=out.solver,
-                    value=value, lower_bound=lower, bound_source=out.bound_source, optimality=words, speed_m_s=speed_m_s,
-                    hold_s=hold_s, stats=stats)
+                    value=value, lower_bound=lower, bound_source=out.bound_source, optimality=words,
+                    speed_m_s=speed_m_s, hold_s=hold_s, stats=stats)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
