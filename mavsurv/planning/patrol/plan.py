@@ -330,7 +330,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     tour_len = sequence_length(tour, cost)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
     model = model_for(cost, weights, ret, floor, 2 * k)
-    src = "patrol bound over every loop (round trips, triples, pass counts vs tour bound)"
+    src = "patrol bound over every loop: round trips, triples, pass counts"
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
                              "max_passes": model.max_passes}
