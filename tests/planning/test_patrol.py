@@ -219,3 +219,17 @@ def test_no_illegal_move_in_any_loop(seed: int, k: int, objective_name: str) -> 
     lp = plan_loop(smap, seed=seed, time_limit_s=0.3)
     _assert_legal(lp)
     assert math.isfinite(lp.gap)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_default_patrol_at_8_targets_never_worse_than_tour_plus_insertion(seed: int) -> None:
+    smap = random_patrol_map(seed, rows=20, cols=20, n_targets=8, n_blocks=4, max_block=3, objective="patrol",
+                             weighted=True)
+    default = plan_loop(smap, seed=seed, time_limit_s=2.0)
+    heuristic = plan_loop(smap, seed=seed, patrol_solver="insertion")
+    assert default.value <= heuristic.value * (1 + 1e-9)
+    if default.solver.startswith("learner"):
+        assert default.stats["learned_value_s"] < default.stats["tour_value_s"]
+    else:  # the learner did not beat the tour: the heuristic's loop is flown, credited to the tour solver
+        assert default.value == pytest.approx(heuristic.value, rel=1e-9)
+        assert default.solver == heuristic.solver

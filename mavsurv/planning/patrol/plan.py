@@ -352,6 +352,15 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         label = ("learner" if learned else tour_name) + ("+insertion" if inserted else "")
         words = (f"optimal within {model.max_passes} passes per loop (learner converged)" if pl.converged
                  else f"not proved: the learner stopped at its cap ({pl.trials:,} trials) before converging")
+        if patrol_solver is None and not pl.converged:  # default: never worse than tour + insertion (measured)
+            alt = insert_passes(tuple(tour), model)
+            alt_value = objective(alt, model)
+            stats["insertion_value_s"] = round(alt_value, 6)
+            if alt_value < objective(seq, model) - 1e-9 * alt_value:
+                alt_label = tour_name + ("+insertion" if alt_value < tour_value - 1e-9 * tour_value else "")
+                return _Planned(seq=list(alt), solver=alt_label, stats=stats, lower_bound=floor, bound_source=src,
+                                optimality=words.replace("not proved: the learner", "not proved: the learner, beaten "
+                                                         "by the tour + insertion,"))
         return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src,
                         optimality=words)
     seq = insert_passes(tuple(tour), model)
