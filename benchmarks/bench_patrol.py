@@ -17,6 +17,7 @@ same run on the same map (seeded random maps with no-fly blocks,
 * **Patrol** — weighted maps of 5 to 40 targets: the exhaustive search (≤ 6), the
   patrol learner (≤ 8) and tour + pass insertion; each row gives value / best and
   the gap to the certified lower bound (valid over every loop).
+* **1-tree against Held–Karp** (``--only onetree``): the tour bound's ratio to the optimum.
 * **The default at 200 targets** — ``plan_loop`` as ``mavsurv plan`` runs it:
   whole-plan wall time, RSS, the solver it names, value / LKH-3, gap to the 1-tree.
 
@@ -89,6 +90,7 @@ def run_one(spec: dict[str, Any]) -> dict[str, Any]:
     smap = _map(spec)
     if spec["kind"] == "tour":
         cost = _tour_cost(smap)
+        c0 = time.process_time()
         t0 = time.perf_counter()
         value, extra = _solve(spec["planner"], cost, spec["seed"], spec.get("budget_s"), spec.get("runs"))
         wall = time.perf_counter() - t0
@@ -96,6 +98,7 @@ def run_one(spec: dict[str, Any]) -> dict[str, Any]:
     else:
         from mavsurv.planning.patrol import plan_loop
 
+        c0 = time.process_time()
         t0 = time.perf_counter()
         kw = {"patrol_solver": spec["planner"]} if spec["objective"] == "patrol" else {}
         if spec.get("method"):
@@ -104,8 +107,9 @@ def run_one(spec: dict[str, Any]) -> dict[str, Any]:
         wall = time.perf_counter() - t0
         out = {"value": lp.value, "lower_bound": lp.lower_bound, "solver": lp.solver,
                "optimality": lp.optimality, "trials": lp.stats.get("trials")}
+    cpu = time.process_time() - c0  # CPU seconds of this process, all threads: less sensitive to the load
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    return {**spec, **out, "time_s": wall, "rss_mb": rss_mb}
+    return {**spec, **out, "time_s": wall, "cpu_s": cpu, "rss_mb": rss_mb}
 
 
 def sub(spec: dict[str, Any]) -> dict[str, Any]:
@@ -223,16 +227,35 @@ def patrols(seeds: int) -> list[str]:
 def default_200(seeds: int) -> list[str]:
     """``plan_loop`` as the CLI runs it, on 100x100 maps with 200 targets, against LKH-3 measured alone."""
     lines = [f"\n**default tour plan, 100x100, 200 targets** (load average {_load()})\n",
-             "| seed | solver | plan time s (graph, solver, 1-tree bound) | RSS MB | value / LKH-3 | gap to 1-tree |",
-             "|---|---|---|---|---|---|"]
+             "| seed | solver | plan wall time s (graph, solver, 1-tree bound) | plan CPU s | RSS MB | value / LKH-3 "
+             "| gap to 1-tree |", "|---|---|---|---|---|---|---|"]
     for seed in range(seeds):
         spec = {"kind": "plan", "objective": "tour", "rows": 100, "k": 200, "seed": seed}
         r = sub(spec)
         lkh = sub({**spec, "kind": "tour", "planner": "lkh"})
-        lines.append(f"| {seed} | {r['solver']} | {r['time_s']:.1f} | {r['rss_mb']:.0f} | "
+        lines.append(f"| {seed} | {r['solver']} | {r['time_s']:.1f} | {r['cpu_s']:.1f} | {r['rss_mb']:.0f} | "
                      f"{r['value'] / lkh['value']:.4f} | {100 * (r['value'] / r['lower_bound'] - 1):.2f} % |")
         print(lines[-1], flush=True)
     return lines
+
+
+def one_tree_vs_held_karp(seeds: int = 20) -> list[str]:
+    """The 1-tree bound over Held–Karp's optimum on random maps of 8, 12 and 16 targets (300 and 3000 steps)."""
+    from mavsurv.planning.patrol.bounds import one_tree_bound
+    from mavsurv.planning.patrol.heldkarp import held_karp
+
+    ratios: list[tuple[float, float]] = []
+    for seed in range(seeds):
+        for n, k in ((20, 8), (30, 12), (50, 16)):
+            cost = _tour_cost(_map({"objective": "tour", "rows": n, "k": k, "seed": seed}))
+            hk = held_karp(cost).length
+            ratios.append((one_tree_bound(cost, hk) / hk, one_tree_bound(cost, hk, iterations=3000) / hk))
+    within = sum(r >= 0.99 for r, _ in ratios)
+    line = (f"1-tree / Held-Karp on {len(ratios)} maps (8, 12, 16 targets): within 1 % on {within}, worst "
+            f"{min(r for r, _ in ratios):.4f} (300 steps), {min(r for _, r in ratios):.4f} (3000 steps), "
+            f"mean {statistics.mean(r for r, _ in ratios):.4f}")
+    print(line, flush=True)
+    return [line]
 
 
 def main() -> None:
@@ -241,7 +264,7 @@ def main() -> None:
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--plot", default=None)
-    ap.add_argument("--only", choices=["tours", "curves", "patrol", "default"], default=None)
+    ap.add_argument("--only", choices=["tours", "curves", "patrol", "default", "onetree"], default=None)
     a = ap.parse_args()
     if a.one:
         print(json.dumps(run_one(json.loads(a.one))))
@@ -256,6 +279,8 @@ def main() -> None:
         lines += patrols(seeds)
     if a.only in (None, "default"):
         lines += default_200(seeds)
+    if a.only in (None, "onetree"):
+        lines += one_tree_vs_held_karp()
     if a.only in (None, "curves") and a.plot:
         plot(curves(a.quick), a.plot)
     print("\n".join(lines))
