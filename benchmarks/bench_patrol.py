@@ -183,6 +183,7 @@ def plot(points: dict[str, list[tuple[str, float, float]]], path: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     fig, axes = plt.subplots(1, len(points), figsize=(11, 4.2))
     styles = {"learner": "o-", "learner (default budget)": "*", "restarts + polish": "s--", "OR-Tools": "^-.",
@@ -193,6 +194,7 @@ def plot(points: dict[str, list[tuple[str, float, float]]], path: str) -> None:
             if sel:
                 ax.plot([t for t, _ in sel], [v for _, v in sel], style, label=name, ms=8 if "*" in style else 5)
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())  # minor labels overlap on a short log range
         ax.set_xlabel("wall time of the solver (s)")
         ax.set_ylabel("tour length / best of the run")
         ax.set_title(title, fontsize=10)
