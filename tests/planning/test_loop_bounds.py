@@ -16,7 +16,13 @@ import numpy as np
 import pytest
 
 from mavsurv.planning import evaluate_loop, plan_loop
-from mavsurv.planning.patrol.bounds import InvalidBoundError, check_bound, one_tree_bound, patrol_bound
+from mavsurv.planning.patrol.bounds import (
+    InvalidBoundError,
+    check_bound,
+    one_tree_bound,
+    patrol_bound,
+    triple_bound,
+)
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.planning.patrol.learner import TourLearnerParams, learn_tour
@@ -94,6 +100,7 @@ def test_every_patrol_bound_is_below_the_brute_force_optimum(seed: int) -> None:
     ret = np.full(k, 2.0 * smap.grid.cell_size_m / SPEED_M_S + HOLD_S)
     hk = held_karp(c)
     best = _brute_patrol(smap)
+    assert triple_bound(c, w) <= best * (1 + 1e-9)
     floor = patrol_bound(c, w, ret, hk.length, hk.length)
     assert floor <= best * (1 + 1e-9)
     model = model_for(c, w, ret, floor, 2 * k)
