@@ -56,7 +56,8 @@ def test_bundled_loop_maps_are_the_two_patrol_maps(bundled_loop_maps: dict[str, 
 @pytest.mark.parametrize("goal", ["tour", "patrol"])
 def test_rl_against_the_baselines_on_every_bundled_route_map(name: str, goal: str) -> None:
     smap = SurveyMap.from_yaml(MISSIONS / f"{name}.yaml", objective=goal)
-    rl, ex = plan_loop(smap), plan_loop(smap, method="exact")
+    rl = plan_loop(smap, tour_solver="learner", patrol_solver="learner")
+    ex = plan_loop(smap, method="exact")
     _assert_legal(rl)
     _assert_legal(ex)
     assert rl.value <= (1.01 if goal == "tour" else 1.02) * ex.value
@@ -95,19 +96,19 @@ def test_tour_learner_reaches_the_optimum_and_proves_it() -> None:
 
 def test_tour_same_seed_same_loop() -> None:
     smap = random_patrol_map(3, rows=20, cols=20, n_targets=9, n_blocks=4, max_block=4)
-    a = plan_loop(smap, seed=4)
-    b = plan_loop(smap, seed=4)
+    a = plan_loop(smap, seed=4, tour_solver="learner")
+    b = plan_loop(smap, seed=4, tour_solver="learner")
     assert a.loop == b.loop
 
 
 def test_bundled_estate_rl_within_1pct_of_held_karp() -> None:
     smap = SurveyMap.from_yaml(ESTATE)
     assert smap.n_targets == 16 and smap.no_fly and smap.grid.rows == smap.grid.cols == 50
-    rl = plan_loop(smap)
+    rl = plan_loop(smap, tour_solver="learner")
     hk = plan_loop(smap, method="exact")
     _assert_legal(rl)
     _assert_legal(hk)
-    assert hk.solver == "held-karp" and hk.lower_bound == pytest.approx(hk.value, rel=1e-12)
+    assert hk.solver == "heldkarp" and hk.lower_bound == pytest.approx(hk.value, rel=1e-12)
     assert rl.value <= 1.01 * hk.value
     assert rl.lower_bound == pytest.approx(hk.value, rel=1e-12)  # Held-Karp ran: its value is the bound
 
@@ -115,7 +116,7 @@ def test_bundled_estate_rl_within_1pct_of_held_karp() -> None:
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_random_maps_tour_rl_equals_held_karp(seed: int) -> None:
     smap = random_patrol_map(seed, rows=15, cols=15, n_targets=7, n_blocks=4, max_block=4)
-    rl, ex = plan_loop(smap), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap, tour_solver="learner"), plan_loop(smap, method="exact")
     _assert_legal(rl)
     assert rl.value == pytest.approx(ex.value, rel=1e-9)
 
@@ -123,8 +124,8 @@ def test_random_maps_tour_rl_equals_held_karp(seed: int) -> None:
 def test_random_map_beyond_held_karp_uses_ortools_and_a_1tree_bound() -> None:
     smap = random_patrol_map(4, rows=30, cols=30, n_targets=20, n_blocks=6, max_block=5)
     ex = plan_loop(smap, method="exact", time_limit_s=1.0)
-    rl = plan_loop(smap)
-    assert ex.solver == "ortools-gls" and "1-tree" in ex.bound_source
+    rl = plan_loop(smap, tour_solver="learner")
+    assert ex.solver == "ortools" and "1-tree" in ex.bound_source
     _assert_legal(rl)
     assert ex.lower_bound <= rl.value and ex.lower_bound <= ex.value
     assert rl.value <= 1.03 * ex.value
@@ -132,18 +133,18 @@ def test_random_map_beyond_held_karp_uses_ortools_and_a_1tree_bound() -> None:
 
 def test_patrol_rl_matches_exact_on_the_bundled_weighted_map() -> None:
     smap = SurveyMap.from_yaml(HARBOUR)
-    rl, ex = plan_loop(smap), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap, patrol_solver="learner"), plan_loop(smap, method="exact")
     _assert_legal(rl)
     _assert_legal(ex)
     assert rl.value <= 1.02 * ex.value
-    assert ex.lower_bound <= ex.value
+    assert ex.lower_bound == pytest.approx(ex.value, rel=1e-9)  # the triple bound proves the harbour loop optimal
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_random_weighted_patrols_rl_within_2pct_of_exact(seed: int) -> None:
     smap = random_patrol_map(seed, rows=12, cols=12, n_targets=5, n_blocks=3, max_block=3, objective="patrol",
                              weighted=True)
-    rl, ex = plan_loop(smap, seed=seed), plan_loop(smap, method="exact")
+    rl, ex = plan_loop(smap, seed=seed, patrol_solver="learner"), plan_loop(smap, method="exact")
     _assert_legal(rl)
     assert rl.value <= 1.02 * ex.value
 
@@ -218,3 +219,17 @@ def test_no_illegal_move_in_any_loop(seed: int, k: int, objective_name: str) -> 
     lp = plan_loop(smap, seed=seed, time_limit_s=0.3)
     _assert_legal(lp)
     assert math.isfinite(lp.gap)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_default_patrol_at_8_targets_never_worse_than_tour_plus_insertion(seed: int) -> None:
+    smap = random_patrol_map(seed, rows=20, cols=20, n_targets=8, n_blocks=4, max_block=3, objective="patrol",
+                             weighted=True)
+    default = plan_loop(smap, seed=seed, time_limit_s=2.0)
+    heuristic = plan_loop(smap, seed=seed, patrol_solver="insertion")
+    assert default.value <= heuristic.value * (1 + 1e-9)
+    if default.solver.startswith("learner"):
+        assert default.stats["learned_value_s"] < default.stats["tour_value_s"]
+    else:  # the learner did not beat the tour: the heuristic's loop is flown, credited to the tour solver
+        assert default.value == pytest.approx(heuristic.value, rel=1e-9)
+        assert default.solver == heuristic.solver
