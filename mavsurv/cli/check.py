@@ -178,11 +178,11 @@ def _vehicle_address(text: str) -> Any:
 @grid_options
 def check_cmd(mission_file: str | None, grid: str | None, autopilot: str, vehicle: str | None, timeout_s: float,
               method: str, seed: int, objective: str | None, **flags: Any) -> None:
-    """Run the pre-flight checks on a mission file (or a plan over --grid MAP) and list the findings.
+    """Run the pre-flight checks and list the findings.
 
-    With --grid the mission is planned and built exactly as ``upload --grid`` and
-    ``fly --grid`` do with the same options (the map's objective, --method improved,
-    seed 0 by default).  Without --vehicle the mission's planned home is home and the
+    On a mission file, or on the plan over --grid MAP, planned and built exactly as
+    ``upload --grid`` and ``fly --grid`` do with the same options (the map's objective,
+    --method improved, seed 0 by default).  Without --vehicle the mission's planned home is home and the
     speed limit is --max-speed-m-s; with it, the vehicle's home, parameters and state
     are used (and nothing is uploaded).  Exit 1 if any check fails.
     """

@@ -57,6 +57,14 @@ def watch(*args: str, http: str = "127.0.0.1:0") -> Iterator[tuple[subprocess.Po
             proc.kill()
 
 
+def _until(page, expression: str, timeout_s: float) -> None:
+    """Poll a page expression from the test (the page's CSP forbids the eval behind wait_for_function)."""
+    deadline = time.monotonic() + timeout_s
+    while not page.evaluate(expression):
+        assert time.monotonic() < deadline, f"not true within {timeout_s:g} s: {expression}"
+        page.wait_for_timeout(100)
+
+
 def _vehicle(page, sysid: int):
     return page.locator(f'[data-kind="vehicle"][data-sysid="{sysid}"]')
 
@@ -151,7 +159,7 @@ def test_the_page_reconnects_after_the_server_goes_away_and_comes_back(open_page
         page.evaluate("() => { window.mavsurvFrames = 0; }")
         with watch("--udp", emu.address, "--plan", str(PAPER), http=url.split("//")[1].rstrip("/")):
             page.wait_for_selector('#conn[data-state="open"]', timeout=30_000)
-            page.wait_for_function("window.mavsurvFrames > 3", timeout=20_000)
+            _until(page, "window.mavsurvFrames > 3", 20.0)
     finally:
         emu.__exit__(None, None, None)
 
@@ -276,7 +284,7 @@ def test_control_buttons_ask_first_and_use_the_vehicle_commands_only_with_contro
             asked = []
             page.once("dialog", lambda d: (asked.append(d.message), d.accept()))
             page.locator('#controls button[data-action="pause"]').click()
-            page.wait_for_function("document.getElementById('ctl-result').textContent.length > 0", timeout=30_000)
+            _until(page, "document.getElementById('ctl-result').textContent.length > 0", 30.0)
             assert asked == ['Send "pause" to vehicle 1?']
             assert page.locator("#ctl-result").inner_text().strip() == "vehicle 1: pause accepted"
             emu.wait_until(lambda s: s.mode == "LOITER", timeout_s=10)
