@@ -4,8 +4,10 @@ Pure and deterministic: :func:`step` maps a :class:`Body` and a target to the
 next :class:`Body` after ``dt_s`` seconds.  Horizontal and vertical motion are
 limited separately (speed, acceleration, climb and descent rate), which is how
 multicopter position controllers behave at the level a mission test needs.
-The controller brakes along a ``sqrt(2 a d)`` profile so it stops on the target
-instead of overshooting it.
+The controller brakes along a ``sqrt(v_end^2 + 2 a d)`` profile: it stops on the
+target (``v_end`` = 0) instead of overshooting it, or passes it at ``v_end`` when
+the mission flies through the waypoint (the corner speed of
+:func:`~mavsurv.emulator.execution.corner_speed_m_s`).
 """
 
 from __future__ import annotations
@@ -72,6 +74,27 @@ def _approach(v: float, v_des: float, dv_max: float) -> float:
     return v_des
 
 
+def _approach_h(ve: float, vn: float, ve_des: float, vn_des: float, dv_max: float) -> tuple[float, float]:
+    """Move the horizontal velocity toward the wanted one by at most ``dv_max`` along the wanted
+    direction and ``dv_max`` across it.
+
+    In that frame, not east/north: per-axis limits in a fixed frame would bend the acceleration
+    toward a diagonal whenever both axes saturate, pushing the vehicle off its leg in a turn.
+    """
+    sp = math.hypot(ve_des, vn_des)
+    if sp > 1e-9:
+        ux, uy = ve_des / sp, vn_des / sp
+    else:
+        s = math.hypot(ve, vn)
+        if s < 1e-12:
+            return ve_des, vn_des
+        ux, uy = ve / s, vn / s
+    de, dn = ve_des - ve, vn_des - vn
+    along = _approach(0.0, de * ux + dn * uy, dv_max)
+    across = _approach(0.0, -de * uy + dn * ux, dv_max)
+    return ve + along * ux - across * uy, vn + along * uy + across * ux
+
+
 def step(
     body: Body,
     target: tuple[float, float, float] | None,
@@ -80,6 +103,8 @@ def step(
     limits: Limits,
     *,
     ground_u_m: float = 0.0,
+    pass_m_s: float = 0.0,
+    pass_at_m: float = 0.0,
 ) -> Body:
     """Advance the point mass by ``dt_s`` toward ``target`` (e, n, u in metres), or brake if None.
 
@@ -90,6 +115,9 @@ def step(
         dt_s: step length in seconds (> 0).
         limits: kinematic limits.
         ground_u_m: the ground height; the body never goes below it.
+        pass_m_s: horizontal speed wanted ``pass_at_m`` before the target (0 = stop on it; > 0 =
+            fly through it: the caller switches to the next target there or inside the acceptance radius).
+        pass_at_m: where ``pass_m_s`` applies, metres before the target.
 
     Returns:
         The state after the step.
@@ -104,9 +132,14 @@ def step(
         de, dn, du = target[0] - body.e_m, target[1] - body.n_m, target[2] - body.u_m
         dist_h = math.hypot(de, dn)
         if dist_h > 1e-9:
-            # Braking profile: never faster than what still lets us stop at the target,
-            # nor faster than what reaches it within this step (no overshoot).
-            v_mag = min(speed, math.sqrt(2.0 * limits.accel_m_s2 * dist_h), dist_h / dt_s)
+            if pass_m_s > 0:
+                # Fly-through: never faster than what still slows to the corner speed at the target.
+                ahead_m = max(0.0, dist_h - pass_at_m)
+                v_mag = min(speed, math.sqrt(pass_m_s * pass_m_s + 2.0 * limits.accel_m_s2 * ahead_m))
+            else:
+                # Braking profile: never faster than what still lets us stop at the target,
+                # nor faster than what reaches it within this step (no overshoot).
+                v_mag = min(speed, math.sqrt(2.0 * limits.accel_m_s2 * dist_h), dist_h / dt_s)
             ve_des, vn_des = v_mag * de / dist_h, v_mag * dn / dist_h
         else:
             ve_des = vn_des = 0.0
@@ -114,9 +147,7 @@ def step(
             vu_des = min(limits.climb_m_s, math.sqrt(2.0 * limits.vert_accel_m_s2 * du), du / dt_s)
         else:
             vu_des = -min(limits.descend_m_s, math.sqrt(-2.0 * limits.vert_accel_m_s2 * du), -du / dt_s)
-    ve = _approach(body.ve_m_s, ve_des, dv_h)
-    vn = _approach(body.vn_m_s, vn_des, dv_h)
-    # Keep the horizontal acceleration vector inside the limit circle, roughly.
+    ve, vn = _approach_h(body.ve_m_s, body.vn_m_s, ve_des, vn_des, dv_h)
     vu = _approach(body.vu_m_s, vu_des, dv_v)
     e = body.e_m + ve * dt_s
     n = body.n_m + vn * dt_s

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
-from mavsurv.emulator.dynamics import Body
+from mavsurv.emulator.dynamics import Body, Limits
 from mavsurv.emulator.geofence import Geofence
 from mavsurv.emulator.payload import Captured, Payload
 from mavsurv.emulator.protocol import Note
@@ -72,6 +72,12 @@ class Leg:
     phase: str = "start"
     hold_until_s: float = math.inf
     target: tuple[float, float, float] | None = None
+    #: Fly-through waypoints: where the next leg goes (None = stop at the target), and the
+    #: speed wanted ``pass_at_m`` before the target, on the acceptance circle (0 = stop; see
+    #: :func:`~mavsurv.emulator.execution.corner_speed_m_s`).
+    next_pos: tuple[float, float, float] | None = None
+    pass_m_s: float = 0.0
+    pass_at_m: float = 0.0
 
 
 class MissionCursor(Protocol):
@@ -79,6 +85,7 @@ class MissionCursor(Protocol):
 
     flavour: str
     body: Body
+    limits: Limits
     params: FlightParams
     items: tuple[MissionItem, ...]
     current_seq: int

@@ -11,7 +11,9 @@ Mission semantics (documented in docs/emulator.md):
   flown to); on the ground without a takeoff item, PX4 climbs to
   ``takeoff_alt_m`` first, ArduPilot refuses ("Auto: Missing Takeoff Cmd").
 * NAV_WAYPOINT: reached inside the acceptance radius (param2, else the
-  parameter) and 1 m vertically; then holds param1 seconds.
+  parameter) and 1 m vertically; then holds param1 seconds.  Without a hold
+  and with a next leg it is flown through at a corner speed that depends on
+  the turn (:func:`~mavsurv.emulator.execution.corner_speed_m_s`).
 * DO_JUMP: param1 target seq, param2 repeats (-1 = forever, both flavours);
   DO_CHANGE_SPEED: param2 m/s (-1 unchanged, -2 default).
 * NAV_LAND lands at its position, NAV_RETURN_TO_LAUNCH flies home and lands;
@@ -303,7 +305,9 @@ class Navigator(Manoeuvres):
         limits = self.limits
         if self.leg.phase in ("descend", "land") or self.behaviour is Behaviour.LAND:
             limits = self._landing_limits()
-        self.body = step(self.body, target, speed, dt_s, limits)
+        fly_through = self.armed and self.behaviour is Behaviour.MISSION and self.leg.pass_m_s > 0
+        self.body = step(self.body, target, speed, dt_s, limits, pass_m_s=self.leg.pass_m_s if fly_through else 0.0,
+                         pass_at_m=self.leg.pass_at_m if fly_through else 0.0)
         if text := self.geofence.check(self.body.e_m, self.body.n_m, self.armed and not self.landed):
             self.fence_breach(text)
         if self.landed != was_landed:
