@@ -169,6 +169,20 @@ class Telemetry:
         times = [st.next_real_s for st in self.streams.values() if st.rate_hz > 0 and not st.in_sim_time]
         return min([self.next_heartbeat_s, *times])
 
+    def next_position_real_s(self, clock_real_s: float, clock_sim_s: float, dt_s: float, steps: int) -> float:
+        """Real time at which the physics step reaching the next position sample is due (inf if none).
+
+        The simulated clock reads ``clock_sim_s`` at real ``clock_real_s`` and runs at :attr:`speedup`;
+        ``steps`` steps of ``dt_s`` are done (a sample is taken after a step, so the next step at the earliest).
+        """
+        sim_s = min((st.next_sim_s for st in self.streams.values() if st.in_sim_time and st.rate_hz > 0),
+                    default=math.inf)
+        if not math.isfinite(sim_s):
+            return math.inf
+        step_s = max(math.ceil(sim_s / dt_s - 1e-9), steps + 1) * dt_s
+        # (+ 0.1 ms: woken a hair early, the loop would find the step not yet due and spin until it is)
+        return clock_real_s + (step_s - clock_sim_s) / self.speedup + 1e-4
+
     # ------------------------------------------------------------ builders
     def build(self, msg_id: int) -> mavlink.MAVLink_message | None:
         """The message for ``msg_id`` from the current state, or None if not sendable."""

@@ -50,8 +50,9 @@ _MAX_STEPS_PER_LOOP = 4000
 _MAX_POSITION_BURST = 200
 #: Position messages per wake-up at full rate: the loop wakes often enough to keep bursts this small.
 _POSITION_PER_WAKE = 16
-_IDLE_WAIT_S = 0.01
-_MIN_WAIT_S = 0.001
+#: Longest sleep flying (events go out this promptly) and :attr:`Emulator.idle` (then only telemetry
+#: deadlines, held datagrams and arriving datagrams wake the loop); shortest sleep.
+_ACTIVE_WAIT_S, _IDLE_WAIT_S, _MIN_WAIT_S = 0.01, 1.0, 0.001
 
 
 class Emulator:
@@ -125,12 +126,8 @@ class Emulator:
                         home=home, port=port)
         if not 1 <= sysid <= 255:
             raise ValueError(f"sysid={sysid} not understood (1..255).")
-        self.autopilot, self.sysid = autopilot, sysid
-        self.speedup = float(speedup)
-        self.dt_s = float(dt_s)
-        self.host = host
-        self._req_port = port
-        self.remote = remote
+        self.autopilot, self.sysid, self.host, self._req_port, self.remote = autopilot, sysid, host, port, remote
+        self.speedup, self.dt_s = float(speedup), float(dt_s)
         self.log_path = Path(log_path) if log_path is not None else None
         self.geo = Geo(lat_deg=home[0], lon_deg=home[1], alt_m=home[2])
         self.nav = Navigator(flavour=autopilot, geo=self.geo, limits=limits or Limits(),
@@ -142,9 +139,8 @@ class Emulator:
                        "storage": autopilot, "retry_s": retry_s, "retries": retries}
         self.server = (FaultyMissionServer(self.faults, **server_args) if self.faults
                        else proto.MissionServer(**server_args))  # type: ignore[arg-type]
-        self.server.set_home(
-            MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]), z=float(home[2]))
-        )
+        self.server.set_home(MissionItem(seq=0, frame=MavFrame.GLOBAL, x=deg_to_e7(home[0]), y=deg_to_e7(home[1]),
+                                         z=float(home[2])))
         self.nav.items = self.server.plan(0)
         self.commands = CommandHandler(self.nav)
         self.params = Params(self.nav)
@@ -163,14 +159,13 @@ class Emulator:
         self._thread: threading.Thread | None = None
         self._sock: socket.socket | None = None
         self._log: IO[str] | None = None
-        self._t0_real = 0.0
-        self._steps = 0
+        self._t0_real, self._steps = 0.0, 0
+        self._wake: tuple[socket.socket, socket.socket] = ()  # type: ignore[assignment]  # set by start()
         # The simulated clock: target sim time = _clock_sim_s + (now - _clock_real_s) * effective_speedup.
         self._clock_real_s = self._clock_sim_s = 0.0
         self.effective_speedup = min(self.speedup, self.telemetry.max_speedup())
         self.telemetry.speedup = self.effective_speedup
-        self.errors = self.frames_in = self.frames_out = 0
-        self.parse_errors = self.signature_rejects = 0
+        self.errors = self.frames_in = self.frames_out = self.parse_errors = self.signature_rejects = 0
         self.dispatcher: Dispatcher | None = None
 
     # ------------------------------------------------------------ lifecycle
@@ -203,9 +198,7 @@ class Emulator:
                 log.close()
             raise
         sock.setblocking(False)
-        self._sock = sock
-        self._log = log
-        self._t0_real = time.monotonic()
+        self._sock, self._log, self._t0_real = sock, log, time.monotonic()
         self.readiness.start(self._t0_real)
         self._clock_real_s = self._t0_real
         self._clock_sim_s = self._steps * self.dt_s
@@ -222,6 +215,7 @@ class Emulator:
             logger.info("speed-up %g limited to %g by the position telemetry ceiling",
                         self.speedup, self.effective_speedup)
         self._stop.clear()
+        self._wake = socket.socketpair()  # stop() writes to it: the loop's select returns at once
         self._thread = threading.Thread(target=self._run, name=f"emulator-{self.port}", daemon=True)
         self._thread.start()
 
@@ -229,8 +223,11 @@ class Emulator:
         """Stop the loop thread and close the socket and log."""
         self._stop.set()
         if self._thread is not None:
+            self._wake[1].send(b"\0")
             self._thread.join(timeout=5.0)
             self._thread = None
+            for w in self._wake:
+                w.close()
         if self._sock is not None:
             self._sock.close()
             self._sock = None
@@ -276,13 +273,11 @@ class Emulator:
     def wait_until(self, predicate: Callable[[VehicleState], bool], timeout_s: float) -> VehicleState:
         """Poll :meth:`snapshot` until ``predicate`` holds; raise TimeoutError after ``timeout_s`` real s."""
         deadline = time.monotonic() + timeout_s
-        while True:
-            s = self.snapshot()
-            if predicate(s):
-                return s
+        while not predicate(s := self.snapshot()):
             if time.monotonic() > deadline:
                 raise TimeoutError(f"condition not met within {timeout_s} s; last state {s}")
             time.sleep(0.01)
+        return s
 
     @property
     def real_elapsed_s(self) -> float:
@@ -300,20 +295,17 @@ class Emulator:
         if self._log is None:
             return
         rec = {"t_real_s": round(self.real_elapsed_s, 4), "t_sim_s": round(self.nav.sim_time_s, 3), "event": event}
-        rec.update(data)
-        self._log.write(json.dumps(rec, default=str) + "\n")
+        self._log.write(json.dumps(rec | data, default=str) + "\n")
         self._log.flush()
 
     # ------------------------------------------------------------------ send
     def send(self, msg: mavlink.MAVLink_message, addr: tuple[str, int] | None = None) -> None:
         """Queue ``msg`` to one peer, or to every peer when ``addr`` is None."""
         assert self.dispatcher is not None
-        data = self.dispatcher.pack(msg)
-        targets = self.readiness.targets(addr, self.dispatcher.peers)
-        now = time.monotonic()
+        data, now = self.dispatcher.pack(msg), time.monotonic()
         if now < self.muted_until_s:
             return  # rebooting: nothing goes out
-        for a in targets:
+        for a in self.readiness.targets(addr, self.dispatcher.peers):
             self.faults_out.push(data, a, now)
 
     def _flush(self, now: float) -> None:
@@ -324,8 +316,7 @@ class Emulator:
             try:
                 sock.sendto(data, addr)  # type: ignore[call-overload]  # addr is a (host, port) tuple
                 self.frames_out += 1
-            except OSError:
-                # A peer that went away (ICMP unreachable on loopback): not our problem.
+            except OSError:  # a peer that went away (ICMP unreachable on loopback): not our problem
                 pass
 
     # ------------------------------------------------------------------ loop
@@ -340,16 +331,25 @@ class Emulator:
                 self.errors += 1
                 logger.exception("emulator loop error")
                 self.log_event("error", detail="loop")
-            # Wake often enough that position samples go out in small bursts.
-            pos_hz = self.telemetry.position_real_hz()
-            idle_s = max(_MIN_WAIT_S, min(_IDLE_WAIT_S, _POSITION_PER_WAKE / pos_hz)) if pos_hz > 0 else _IDLE_WAIT_S
-            wait = min(self.telemetry.next_due_s(), self.faults_in.next_release_s(),
-                       self.faults_out.next_release_s(), now + idle_s) - time.monotonic()
+            wait = self.next_wake_s(now) - time.monotonic()
             if wait > 0:
                 try:
-                    select.select([sock], [], [], min(wait, idle_s))
+                    select.select([sock, self._wake[0]], [], [], wait)
                 except (OSError, ValueError):
                     return  # socket closed under us by stop()
+
+    @property
+    def idle(self) -> bool:
+        """Landed, disarmed, no upload under way and no fault modes: nothing happens between deadlines."""
+        return not self.nav.armed and self.nav.landed and not self.server.uploading and self.faults is None
+
+    def next_wake_s(self, now: float) -> float:
+        """Real time the loop must wake: next real-time message, position sample or held datagram."""
+        pos_hz = self.telemetry.position_real_hz()
+        cap = max(_MIN_WAIT_S, min(_ACTIVE_WAIT_S, _POSITION_PER_WAKE / pos_hz)) if pos_hz > 0 else _ACTIVE_WAIT_S
+        pos_s = self.telemetry.next_position_real_s(self._clock_real_s, self._clock_sim_s, self.dt_s, self._steps)
+        return min(self.telemetry.next_due_s(), pos_s, self.faults_in.next_release_s(),
+                   self.faults_out.next_release_s(), now + (_IDLE_WAIT_S if self.idle else cap))
 
     def _iteration(self, sock: socket.socket, now: float) -> None:
         assert self.dispatcher is not None
@@ -373,11 +373,15 @@ class Emulator:
             self._advance_sim(now)
             self.dispatcher.replies(self.server.tick(now))
             self.drain_events()
-            for msg_id in self.telemetry.due(now):
-                msg = self.telemetry.build(msg_id)
-                if msg is not None:
-                    self.send(msg)
+            self._send_telemetry(self.telemetry.due(now))
         self._flush(time.monotonic())
+
+    def _send_telemetry(self, msg_ids: list[int]) -> None:
+        """Build and send due telemetry; with nobody to hear it only the schedule moves on (rates kept)."""
+        assert self.dispatcher is not None
+        if msg_ids and self.readiness.targets(None, self.dispatcher.peers):
+            for msg in filter(None, map(self.telemetry.build, msg_ids)):
+                self.send(msg)
 
     def _update_speedup(self, now: float) -> None:
         """Follow the position streams' ceiling (a client may change their rates): rebase the clock."""
@@ -409,10 +413,7 @@ class Emulator:
             if self.nav.events:
                 self.drain_events()
             # Position samples at their simulated instants, built from this very step's state.
-            for msg_id in self.telemetry.due_sim(self.nav.sim_time_s):
-                msg = self.telemetry.build(msg_id)
-                if msg is not None:
-                    self.send(msg)
+            self._send_telemetry(self.telemetry.due_sim(self.nav.sim_time_s))
 
     def drain_events(self) -> None:
         """Send what the navigator queued: reached, current, state changes, status texts."""
