@@ -1,13 +1,17 @@
-"""The emulator's boundaries: what it imports, and the pure parts without pymavlink; the stream scheduler."""
+"""The emulator's boundaries: what it imports, and the pure parts without pymavlink; the stream scheduler
+and when the loop wakes."""
 
 from __future__ import annotations
 
 import ast
+import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import mavsurv.emulator
+from mavsurv.emulator import Emulator
 from mavsurv.emulator.dynamics import Geo
 from mavsurv.emulator.navigator import Navigator
 from mavsurv.emulator.telemetry import (
@@ -114,3 +118,27 @@ def test_emulator_rejects_bad_arguments_before_binding():
     ):
         with pytest.raises(ValueError, match=needle):
             Emulator(**kw)
+
+
+def test_an_idle_landed_loop_sleeps_until_the_next_telemetry_deadline_and_wakes_often_when_armed():
+    """Landed, disarmed and idle, the loop's next wake-up is the earliest telemetry deadline (a real-time
+    stream, or the physics step that takes the next position sample), not a 10 ms poll; armed it polls again."""
+    with Emulator(speedup=1.0) as emu:
+        emu.wait_until(lambda s: s.sim_time_s > 0.3, timeout_s=20.0)
+        with emu._lock:  # (the loop thread holds this lock while it works)
+            now = time.monotonic()
+            tel = emu.telemetry
+            assert emu.idle
+            position_s = tel.next_position_real_s(emu._clock_real_s, emu._clock_sim_s, emu.dt_s, emu._steps)
+            deadline = min(tel.next_due_s(), position_s)
+            assert emu.next_wake_s(now) == deadline
+            assert deadline - now > 0.01  # at 1x the next position sample is up to 0.2 s away, the others 1 s
+            # streams switched off: only the real-time streams and the 1 s heartbeat remain
+            for st in tel.streams.values():
+                st.rate_hz = 0.0
+            assert tel.next_position_real_s(emu._clock_real_s, emu._clock_sim_s, emu.dt_s, emu._steps) == math.inf
+            assert emu.next_wake_s(now) == tel.next_heartbeat_s
+            emu.nav.armed = True  # flying: events must go out promptly again
+            assert not emu.idle
+            assert emu.next_wake_s(now) <= now + 0.01
+            emu.nav.armed = False
