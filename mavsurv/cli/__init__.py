@@ -101,7 +101,7 @@ def _register() -> None:
     # Each topic module defines its commands on `main`; import for the side effect.
     import importlib
 
-    for mod in ("plan", "files", "emulate", "vehicle", "check", "control", "sweep", "signing", "view", "watch"):
+    for mod in ("plan", "files", "emulate", "vehicle", "check", "control", "sweep", "signing", "view", "watch", "site"):
         try:
             importlib.import_module(f"mavsurv.cli.{mod}")
         except ModuleNotFoundError as exc:  # a topic not written yet
