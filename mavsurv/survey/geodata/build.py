@@ -125,7 +125,7 @@ def build_site(area_path: str, no_fly_paths: list[str], targets_path: str | None
         "altitude_m": opts.altitude_m,
         "objective": opts.objective,
         "start": list(start),
-        **({} if opts.objective != "route" else {"end": list(start)}),
+        **({} if opts.objective != "route" else {"end": list(_end(grid, free, start, set(cells.values())))}),
         "targets": [{"name": f.name or f"T{i + 1}", "cell": list(cell),
                      **({"weight": f.weight} if f.weight != 1.0 else {})}
                     for i, (f, cell) in enumerate(zip(targets, cells.values(), strict=True))],
@@ -172,14 +172,15 @@ def _lay_grid(area_ll: Any, area_enu: Any, lat0: float, lon0: float, rotation: f
     e, n = gx * math.cos(t) + gy * math.sin(t), -gx * math.sin(t) + gy * math.cos(t)
     lat, lon, _ = pymap3d.enu2geodetic(e, n, 0.0, lat0, lon0, 0.0)
     lat, lon = round(float(lat), 8), round(float(lon), 8)
-    rows = max(1, math.ceil((y1 - y0) / cs - 1e-9))
-    cols = max(1, math.ceil((x1 - x0) / cs - 1e-9))
+    rows = max(1, math.ceil((y1 - y0 - 0.01) / cs))
+    cols = max(1, math.ceil((x1 - x0 - 0.01) / cs))
     probe = GeoGrid(lat_deg=lat, lon_deg=lon, alt_m=0.0, cell_size_m=cs, rows=rows, cols=cols,
                     rotation_deg=rotation)
-    # In the origin's own tangent plane the far edge moves by millimetres: cover it.
+    # In the origin's own tangent plane the far edge moves by millimetres: cover all of the
+    # area but a sliver under 1 cm (no cell could be flown in it anyway).
     _, _, bx1, by1 = rotate_enu(lonlat_to_enu(area_ll, lat, lon), rotation).bounds
-    rows = max(rows, math.ceil((by1 + cs / 2) / cs - 1e-9))
-    cols = max(cols, math.ceil((bx1 + cs / 2) / cs - 1e-9))
+    rows = max(rows, math.ceil((by1 + cs / 2 - 0.01) / cs))
+    cols = max(cols, math.ceil((bx1 + cs / 2 - 0.01) / cs))
     if rows * cols < 2:
         cols = 2
     return GeoGrid(lat_deg=probe.lat_deg, lon_deg=probe.lon_deg, alt_m=0.0, cell_size_m=cs, rows=rows,
@@ -225,7 +226,7 @@ def _start(opts: SiteOptions, area_g: Any, grid: GeoGrid, free: Any, taken: set[
     if opts.start_latlon is not None:
         p = to_grid_frame(Point(opts.start_latlon[1], opts.start_latlon[0]), grid)
         if not area_g.covers(p):
-            raise GeodataError(f"--start {opts.start_latlon[0]:g},{opts.start_latlon[1]:g} lies outside the area")
+            raise GeodataError(f"--start {opts.start_latlon[0]:.7f},{opts.start_latlon[1]:.7f} lies outside the area")
     else:
         p = area_g.centroid
     rr, cc = np.nonzero(free)
@@ -236,6 +237,16 @@ def _start(opts: SiteOptions, area_g: Any, grid: GeoGrid, free: Any, taken: set[
     d = np.hypot(cc * grid.cell_size_m - p.x, rr * grid.cell_size_m - p.y)
     i = int(np.argmin(d))
     return (int(rr[i]), int(cc[i]))
+
+
+def _end(grid: GeoGrid, free: Any, start: tuple[int, int], taken: set[tuple[int, int]]) -> tuple[int, int]:
+    """A route's landing cell: the flyable cell nearest the start (a route's end must differ from its start)."""
+    rr, cc = np.nonzero(free)
+    best = min(((abs(int(r) - start[0]) + abs(int(c) - start[1]), int(r), int(c)) for r, c in zip(rr, cc, strict=True)
+                if (int(r), int(c)) != start and (int(r), int(c)) not in taken), default=None)
+    if best is None:
+        raise GeodataError("no flyable cell is left for the route's end")
+    return (best[1], best[2])
 
 
 def _name_from(path: str) -> str:
