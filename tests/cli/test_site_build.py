@@ -116,3 +116,33 @@ def test_a_bad_rotation_is_one_line(tmp_path, value, line):
     area, _targets = _thin_site(tmp_path)
     res = build(["--area", str(area), "--cell-size-m", "10", "--rotation-deg", value], tmp_path / "x.yaml")
     assert (res.exit_code, res.stderr) == (2, line)
+
+
+def test_circles_from_csv_and_kml_mark_their_cells_and_a_bare_point_is_no_zone(tmp_path):
+    area, targets = _thin_site(tmp_path)
+    h = np.radians(30)
+    # a mast 200 m along the 40 m strip, 5 m from its edge: radius 8 + margin 1 reaches 2 cells of the near lane
+    lat, lon, _ = pymap3d.enu2geodetic(200 * np.sin(h) - 35 * np.cos(h), 200 * np.cos(h) + 35 * np.sin(h), 0, 47, 8, 0)
+    csv_zone = tmp_path / "mast.csv"
+    csv_zone.write_text(f"lat,lon,name,radius_m\n{lat:.8f},{lon:.8f},mast,8\n")
+    kml_zone = tmp_path / "mast.kml"
+    kml_zone.write_text(f'<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><name>mast</name><ExtendedData>'
+                        f'<Data name="radius_m"><value>8</value></Data></ExtendedData><Point><coordinates>'
+                        f'{lon:.8f},{lat:.8f}</coordinates></Point></Placemark></kml>')
+    other = tmp_path / "t2.csv"
+    other.write_text("".join(targets.read_text().splitlines(keepends=True)[:2]) +
+                     "".join(targets.read_text().splitlines(keepends=True)[3:]))  # drop the target at the mast
+    maps = []
+    for zone in (csv_zone, kml_zone):
+        out = tmp_path / f"{zone.suffix[1:]}.yaml"
+        res = build(["--area", str(area), "--no-fly", str(zone), "--targets", str(other), "--cell-size-m", "10",
+                     "--margin-m", "1"], out)
+        assert res.exit_code == 0, res.output
+        maps.append(SurveyMap.from_yaml(out))
+    assert maps[0].no_fly == maps[1].no_fly
+    assert len(maps[0].no_fly) == maps[0].grid.n_cells - 38 * 2 + 2
+    bare = tmp_path / "bare.csv"
+    bare.write_text(f"lat,lon,name\n{lat:.8f},{lon:.8f},mast\n")
+    res = build(["--area", str(area), "--no-fly", str(bare), "--cell-size-m", "10"], tmp_path / "x.yaml")
+    assert (res.exit_code, res.stderr) == (2, f"mavsurv: error: {bare}: feature 0 'mast' (line 2): a point is no "
+                                              "no-fly zone (give it a radius_m to make a circle)\n")
