@@ -58,6 +58,8 @@ def test_the_corpus_is_complete():
 def test_bad_geodata_gives_exactly_its_lines(name, args, lines, monkeypatch, tmp_path):
     monkeypatch.chdir(ROOT)
     out = tmp_path / "map.yaml"
+    if "--targets" not in args:
+        args = [*args, "--targets", f"{S}/targets.csv"]  # good targets: the line is the area's or the zones'
     res = CliRunner().invoke(main, ["site", "build", *args, "--cell-size-m", "10", "-o", str(out)])
     assert isinstance(res.exception, SystemExit), res.exception  # not a traceback
     assert res.exit_code == 2
@@ -80,6 +82,21 @@ def test_fix_repairs_a_self_intersecting_area(monkeypatch, tmp_path):
     assert out.exists()
     text = out.read_text()
     assert "start:" in text and "targets:" in text
+
+
+def test_no_targets_is_one_line_before_any_file_is_read(monkeypatch, tmp_path):
+    monkeypatch.chdir(ROOT)
+    res = CliRunner().invoke(main, ["site", "build", "--area", f"{B}/empty.geojson", "--cell-size-m", "10",
+                                    "-o", str(tmp_path / "m.yaml")])
+    assert (res.exit_code, res.stderr) == (2, "mavsurv: error: --targets: objective patrol needs targets; give "
+                                              "--targets FILE (GeoJSON/KML points, CSV lat,lon[,name,weight], "
+                                              "QGC rally points)\n")
+    one = tmp_path / "one.csv"
+    one.write_text("lat,lon\n47.0003,8.0004\n")
+    res = CliRunner().invoke(main, ["site", "build", "--area", f"{S}/area.geojson", "--targets", str(one),
+                                    "--cell-size-m", "10", "-o", str(tmp_path / "m.yaml")])
+    assert (res.exit_code, res.stderr) == (2, f"mavsurv: error: {one}: objective patrol needs at least 2 targets "
+                                              "to make a loop; the file holds 1\n")
 
 
 def test_margin_of_half_a_cell_is_refused_first(monkeypatch, tmp_path):

@@ -143,6 +143,7 @@ def test_circles_from_csv_and_kml_mark_their_cells_and_a_bare_point_is_no_zone(t
     assert len(maps[0].no_fly) == maps[0].grid.n_cells - 38 * 2 + 2
     bare = tmp_path / "bare.csv"
     bare.write_text(f"lat,lon,name\n{lat:.8f},{lon:.8f},mast\n")
-    res = build(["--area", str(area), "--no-fly", str(bare), "--cell-size-m", "10"], tmp_path / "x.yaml")
+    res = build(["--area", str(area), "--no-fly", str(bare), "--targets", str(other), "--cell-size-m", "10"],
+                tmp_path / "x.yaml")
     assert (res.exit_code, res.stderr) == (2, f"mavsurv: error: {bare}: feature 0 'mast' (line 2): a point is no "
                                               "no-fly zone (give it a radius_m to make a circle)\n")

@@ -54,7 +54,13 @@ class BuiltSite:
 
 
 def build_site(area_path: str, no_fly_paths: list[str], targets_path: str | None, opts: SiteOptions) -> BuiltSite:
-    """Build the map (raises :class:`GeodataError` / :class:`GeodataErrors`, exit 2)."""
+    """Build the map (raises :class:`GeodataError` / :class:`GeodataErrors`, exit 2).
+
+    ``targets_path`` is optional in the signature only so that its absence gets its own line.
+    """
+    if targets_path is None:
+        raise GeodataError(f"--targets: objective {opts.objective} needs targets; give --targets FILE "
+                           "(GeoJSON/KML points, CSV lat,lon[,name,weight], QGC rally points)")
     area_feats = read_features(area_path)
     areas = [check_valid(f, fix=opts.fix) for f in area_feats if f.is_polygon and f.inclusion is not False]
     if not areas:
@@ -69,12 +75,13 @@ def build_site(area_path: str, no_fly_paths: list[str], targets_path: str | None
         if not mine:
             raise GeodataError(f"{path}: no polygon or circle for a no-fly zone (the file holds {_kinds(feats)})")
         zones.extend(check_valid(f, fix=opts.fix) if f.is_polygon else f for f in mine)
-    targets: list[Feature] = []
-    if targets_path is not None:
-        feats = read_features(targets_path)
-        targets = [f for f in feats if f.is_point]
-        if not targets:
-            raise GeodataError(f"{targets_path}: no points for targets (the file holds {_kinds(feats)})")
+    feats = read_features(targets_path)
+    targets = [f for f in feats if f.is_point]
+    if not targets:
+        raise GeodataError(f"{targets_path}: no points for targets (the file holds {_kinds(feats)})")
+    if opts.objective != "route" and len(targets) < 2:
+        raise GeodataError(f"{targets_path}: objective {opts.objective} needs at least 2 targets to make a loop; "
+                           "the file holds 1")
 
     area_ll = shapely.union_all([f.geometry for f in areas])
     c_ll = area_ll.centroid
@@ -116,7 +123,7 @@ def build_site(area_path: str, no_fly_paths: list[str], targets_path: str | None
     data: dict[str, Any] = {
         "name": name,
         "description": f"built by mavsurv site build from {Path(area_path).name}"
-        + "".join(f", {Path(p).name}" for p in [*no_fly_paths, *([targets_path] if targets_path else [])]),
+        + "".join(f", {Path(p).name}" for p in [*no_fly_paths, targets_path]),
         "origin": {"lat_deg": grid.lat_deg, "lon_deg": grid.lon_deg, "alt_m": 0.0},
         "cell_size_m": grid.cell_size_m,
         "rows": grid.rows,
