@@ -211,8 +211,13 @@ def fence_items(survey_map: SurveyMap, margin_m: float | None = None) -> tuple[M
     """The map's whole fence as MAV_MISSION_TYPE_FENCE items: inclusion first, then exclusions.
 
     ``margin_m`` is the inclusion margin (None = the map's ``no_fly_margin_m``);
-    exclusions are grown by the map's ``no_fly_margin_m``.
+    exclusions are grown by the map's ``no_fly_margin_m``.  A map that keeps its real
+    shapes (``area``, ``no_fly_zones``) is fenced by them instead (:mod:`~mavsurv.mission.site_fence`).
     """
+    if survey_map.shapes is not None:
+        from mavsurv.mission.site_fence import shape_fence_items
+
+        return shape_fence_items(survey_map, margin_m)
     inclusion, exclusions = fence_polygons(survey_map, margin_m)
     return tuple(polygon_items([(True, inclusion)] + [(False, p) for p in exclusions]))
 

@@ -30,6 +30,7 @@ from mavsurv.survey.map_fields import (
     read_objective,
     read_weight,
 )
+from mavsurv.survey.site_shapes import SiteShapes, read_shapes
 
 DEFAULT_HORIZON = 30
 """The paper's N_TS (Table I)."""
@@ -100,6 +101,8 @@ class SurveyMap:
     source: str | None = field(default=None, compare=False)
     """The file it was read from, for error messages (None when built in code)."""
     objective: str = "route"
+    shapes: SiteShapes | None = None
+    """The real area and zones (``area``, ``no_fly_zones``); their cells are in ``no_fly``."""
 
     def __post_init__(self) -> None:
         _validate(self, None)
@@ -163,7 +166,7 @@ class SurveyMap:
         known = {
             "name", "origin", "cell_size_m", "rows", "cols", "rotation_deg", "altitude_m",
             "start", "end", "targets", "no_fly", "horizon", "description", "objective",
-            "no_fly_margin_m",
+            "no_fly_margin_m", "area", "no_fly_zones",
         }
         unknown = sorted(set(map(str, data)) - known)
         if unknown:
@@ -231,12 +234,18 @@ class SurveyMap:
         if not isinstance(raw_nofly, list):
             raise MapError("no_fly", "expected a list of [row, col]", path)
         no_fly = frozenset(cell_field(c, f"no_fly[{i}]", grid, path) for i, c in enumerate(raw_nofly))
+        shapes = read_shapes(data, path)
+        if shapes is not None:  # the real shapes give the no-fly cells (docs/sites.md)
+            if not 0 <= margin < cell_size / 2:
+                raise MapError("no_fly_margin_m", f"{margin:g} m must be >= 0 and below half a cell "
+                               f"({cell_size / 2:g} m)", path)
+            no_fly = no_fly | shapes.no_fly_cells(grid, margin)
 
         try:
             return cls(
                 name=name, grid=grid, altitude_m=altitude, start=start, end=end,
                 targets=tuple(targets), no_fly=no_fly, horizon=horizon, source=path, objective=goal,
-                no_fly_margin_m=margin,
+                no_fly_margin_m=margin, shapes=shapes,
             )
         except MapError as exc:
             raise MapError(exc.field, exc.message, path) from None
@@ -260,6 +269,7 @@ class SurveyMap:
             "horizon": self.horizon,
             "no_fly_margin_m": self.no_fly_margin_m,
             **({"objective": self.objective} if self.objective != "route" else {}),
+            **(self.shapes.to_dict() if self.shapes is not None else {}),
         }
 
 

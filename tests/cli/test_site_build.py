@@ -14,7 +14,7 @@ from shapely.geometry import LineString, Point
 from mavsurv.cli import main
 from mavsurv.survey import SurveyMap, move_table
 from mavsurv.survey.geodata import read_features
-from mavsurv.survey.geodata.cells import to_grid_frame
+from mavsurv.survey.site_cells import to_grid_frame
 
 ROOT = Path(__file__).resolve().parents[2]
 SITE = ROOT / "missions" / "sites"

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon, box
 
-from mavsurv.survey.geodata.cells import flyable_cells
 from mavsurv.survey.grid import GeoGrid, move_table
+from mavsurv.survey.site_cells import flyable_cells
 
 CS = 10.0  # cell (r, c) is the square of side 10 centred on (10 c, 10 r)
 

@@ -14,8 +14,8 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from mavsurv.survey.geodata import GeodataError, read_features
-from mavsurv.survey.geodata.cells import lonlat_to_enu
 from mavsurv.survey.grid import GeoGrid
+from mavsurv.survey.site_cells import lonlat_to_enu
 
 LAT0, LON0 = 47.0, 8.0
 

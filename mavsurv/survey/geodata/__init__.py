@@ -1,7 +1,7 @@
 """Real sites: areas, no-fly zones and targets from GIS and ground-station files, turned into a grid map.
 
 :mod:`~mavsurv.survey.geodata.readers` reads GeoJSON, KML/KMZ, CSV, QGC ``.plan``,
-Shapefile and GeoPackage; :mod:`~mavsurv.survey.geodata.cells` holds the cell rule;
+Shapefile and GeoPackage; :mod:`~mavsurv.survey.site_cells` holds the cell rule;
 :mod:`~mavsurv.survey.geodata.build` makes the ``map.yaml`` (``mavsurv site build``).
 """
 

@@ -3,7 +3,7 @@
 :func:`build_site` reads the files (:mod:`~mavsurv.survey.geodata.readers`), lays a
 grid over the area (aligned with its minimum-area bounding rectangle for
 ``rotation_deg=None``), marks the cells by the rule of
-:mod:`~mavsurv.survey.geodata.cells`, snaps the targets to their cells, picks the
+:mod:`~mavsurv.survey.site_cells`, snaps the targets to their cells, picks the
 start and returns the map as a validated :class:`~mavsurv.survey.survey_map.SurveyMap`
 and its mapping.  Every problem is refused before anything is written.
 """
@@ -22,10 +22,11 @@ import shapely
 from shapely.geometry import Point
 
 from mavsurv.errors import MapError
-from mavsurv.survey.geodata.cells import flyable_cells, lonlat_to_enu, rotate_enu, to_grid_frame
 from mavsurv.survey.geodata.features import Feature, GeodataError, GeodataErrors, check_valid
 from mavsurv.survey.geodata.readers import read_features
 from mavsurv.survey.grid import GeoGrid, reachable
+from mavsurv.survey.site_cells import flyable_cells, lonlat_to_enu, rotate_enu, to_grid_frame
+from mavsurv.survey.site_shapes import SiteShapes, Zone
 from mavsurv.survey.survey_map import MAX_GRID_EXTENT_M, SurveyMap
 
 
@@ -136,14 +137,42 @@ def build_site(area_path: str, no_fly_paths: list[str], targets_path: str | None
         "targets": [{"name": f.name or f"T{i + 1}", "cell": list(cell),
                      **({"weight": f.weight} if f.weight != 1.0 else {})}
                     for i, (f, cell) in enumerate(zip(targets, cells.values(), strict=True))],
-        "no_fly": [list(c) for c in sorted(no_fly)],
         "no_fly_margin_m": opts.margin_m,
     }
+    shapes = _shapes(area_ll, zones)
+    if shapes is not None:  # the map keeps the real shapes; its no-fly cells are derived from them
+        data.update(shapes.to_dict())
+    else:  # an area of several parts: the cells only
+        data["no_fly"] = [list(c) for c in sorted(no_fly)]
     try:
         smap = SurveyMap.from_dict(data, objective=None)
     except MapError as exc:
         raise GeodataError(f"the built map is refused: field '{exc.field}': {exc.message}") from None
+    if smap.no_fly != no_fly:  # the same rule on the same grid: a difference is a bug, not bad input
+        raise AssertionError(f"derived no-fly cells differ from the built ones by {len(smap.no_fly ^ no_fly)}")
     return BuiltSite(survey_map=smap, data=data, flyable=int(free.sum()))
+
+
+def _ring(coords: Any) -> tuple[tuple[float, float], ...]:
+    pts = list(coords)[:-1]  # shapely rings are closed
+    return tuple((float(y), float(x)) for x, y in pts)
+
+
+def _shapes(area_ll: Any, zones: list[Feature]) -> SiteShapes | None:
+    if area_ll.geom_type != "Polygon":
+        return None
+    out: list[Zone] = []
+    for z in zones:
+        name = z.name or f"{Path(z.source).name} feature {z.index}"
+        if z.is_circle:
+            out.append(Zone(name=name, circle=(float(z.geometry.y), float(z.geometry.x), float(z.radius_m or 0.0))))
+            continue
+        parts = list(getattr(z.geometry, "geoms", [z.geometry]))
+        for k, part in enumerate(parts):
+            out.append(Zone(name=name if len(parts) == 1 else f"{name} ({k + 1})", polygon=_ring(part.exterior.coords),
+                            holes=tuple(_ring(h.coords) for h in part.interiors)))
+    return SiteShapes(area=_ring(area_ll.exterior.coords), area_holes=tuple(_ring(h.coords) for h in area_ll.interiors),
+                      zones=tuple(out))
 
 
 def _kinds(feats: list[Feature]) -> str:

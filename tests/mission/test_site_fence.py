@@ -1,0 +1,79 @@
+"""The fence of a map with real shapes: the area shrunk by the margin, zones grown by it, circles as circles."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import shapely
+from click.testing import CliRunner
+from shapely.geometry import LineString, Point, Polygon
+
+from mavsurv.cli import main
+from mavsurv.mission.fence import fence_items, split_polygons
+from mavsurv.mission.items import MavCmd
+from mavsurv.survey import SurveyMap, move_table, reachable
+from mavsurv.survey.site_cells import to_grid_frame
+
+SITE = Path(__file__).resolve().parents[2] / "missions" / "sites"
+
+
+@pytest.fixture(scope="module")
+def smap(tmp_path_factory):
+    out = tmp_path_factory.mktemp("site") / "hofmatt.yaml"
+    res = CliRunner().invoke(main, [
+        "site", "build", "--area", str(SITE / "hofmatt-area.kml"), "--no-fly", str(SITE / "hofmatt-farmyard.geojson"),
+        "--no-fly", str(SITE / "hofmatt-mast.plan"), "--targets", str(SITE / "hofmatt-targets.csv"),
+        "--cell-size-m", "20", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    return SurveyMap.from_yaml(out)
+
+
+def _grid_xy(m, items):
+    return [(float(p.x), float(p.y)) for p in (to_grid_frame(Point(it.y / 1e7, it.x / 1e7), m.grid) for it in items)]
+
+
+def test_the_fence_is_the_real_shapes_not_cell_outlines(smap):
+    shapes = split_polygons(fence_items(smap))
+    assert [(cmd, len(g)) for cmd, g in shapes] == [
+        (MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, 8),  # 6 corners, the reflex one rounded by 2 segments
+        (MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION, 12),  # the farmyard's 4 corners, each rounded
+        (MavCmd.NAV_FENCE_CIRCLE_EXCLUSION, 1),
+    ]
+    circle = shapes[2][1][0]
+    assert circle.param1 == pytest.approx(45.0 + 3.0)
+    area = to_grid_frame(smap.shapes.area_lonlat(), smap.grid)
+    inclusion = Polygon(_grid_xy(smap, shapes[0][1]))
+    # inside the area, and within 1e-2 m of the area shrunk exactly by 3 m (1e-7 degree rounding)
+    assert area.covers(inclusion)
+    exact = area.buffer(-3.0, quad_segs=64)
+    assert inclusion.buffer(0.02).covers(exact)
+    yard = Polygon(to_grid_frame(smap.shapes.zones[0].lonlat(), smap.grid).exterior)
+    exclusion = Polygon(_grid_xy(smap, shapes[1][1]))
+    assert exclusion.covers(yard) and yard.buffer(3.0 + 0.02, quad_segs=64).covers(exclusion)
+
+
+def test_every_legal_leg_is_inside_the_inclusion_and_outside_every_exclusion(smap):
+    shapes = split_polygons(fence_items(smap))
+    inclusion = Polygon(_grid_xy(smap, shapes[0][1]))
+    exclusion = Polygon(_grid_xy(smap, shapes[1][1]))
+    (cx, cy), = _grid_xy(smap, shapes[2][1])
+    radius = shapes[2][1][0].param1
+    g, cs = smap.grid, smap.grid.cell_size_m
+    table = move_table(g, smap.no_fly)
+    reach = reachable(g, smap.start, smap.no_fly)  # the farmyard's hole is flyable but walled off: fenced with it
+    assert (~reach).sum() == len(smap.no_fly) + 4
+    legs = 0
+    for i in range(g.n_cells):
+        r, c = g.cell(i)
+        if not reach[r, c]:
+            continue
+        for j in table[i][table[i] >= 0]:
+            r2, c2 = g.cell(int(j))
+            leg = LineString([(c * cs, r * cs), (c2 * cs, r2 * cs)])
+            assert inclusion.covers(leg)
+            assert not exclusion.intersects(leg)
+            assert Point(cx, cy).distance(leg) > radius
+            legs += 1
+    assert legs > 300
+    assert shapely.Point(smap.start[1] * cs, smap.start[0] * cs).within(inclusion)
