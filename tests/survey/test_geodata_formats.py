@@ -173,3 +173,12 @@ def test_the_frame_is_the_planners_tangent_plane():
     got = lonlat_to_enu(Point(lon, lat), LAT0, LON0)
     e, n = grid.latlon_to_enu(lat, lon)
     assert abs(got.x - e) < 1e-6 and abs(got.y - n) < 1e-6
+
+
+def test_without_pyogrio_a_shapefile_is_one_line_naming_the_extra(tmp_path, monkeypatch):
+    p = tmp_path / "field.shp"
+    _write_utm(p)
+    monkeypatch.setitem(__import__("sys").modules, "pyogrio", None)  # as if the gis extra were not installed
+    with pytest.raises(GeodataError) as exc:
+        read_features(p)
+    assert str(exc.value) == f"{p}: reading Shapefile/GeoPackage needs pyogrio: pip install 'mavsurv[gis]'"
