@@ -31,6 +31,7 @@ from dataclasses import dataclass, replace
 
 from mavsurv.errors import InputError
 from mavsurv.mission.items import MavCmd, MissionItem
+from mavsurv.mission.site_fence import check_shape_leg
 from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
 
@@ -197,6 +198,8 @@ def check_legs(survey_map: SurveyMap, items: Sequence[MissionItem], margin_m: fl
                     )
             if min(depth_inside(p, area), depth_inside(q, area)) < 0:
                 raise InputError(f"the leg from item {i} to {what} leaves the grid")
+            if survey_map.shapes is not None:  # a built site: the real area and zones too (docs/sites.md)
+                check_shape_leg(survey_map, p, q, margin_m, f"the straight leg from item {i} to {what}")
 
 
 def cap_acceptance(survey_map: SurveyMap, items: Sequence[MissionItem], margin_m: float, home: Point,

@@ -1,7 +1,8 @@
 """The geofence of a map that keeps its real shapes (``area``, ``no_fly_zones``; ``docs/sites.md``).
 
-* inclusion: the area shrunk by the inclusion margin (its outer ring; the area's holes,
-  grown by the no-fly margin, become exclusions);
+* inclusion: the area shrunk by the no-fly margin, or by a smaller inclusion margin when
+  one is asked for (its outer ring; the area's holes, grown by the no-fly margin, become
+  exclusions);
 * exclusions: each polygon zone's outer ring grown by the map's ``no_fly_margin_m``
   (a zone's hole is fenced with it: no route reaches a hole from outside its zone);
 * circles: one ``NAV_FENCE_CIRCLE_EXCLUSION`` item each, radius grown by the margin.
@@ -45,7 +46,9 @@ def shape_fence(survey_map: SurveyMap, margin_m: float | None = None) -> tuple[
         raise ValueError("the map keeps no real shapes.")
     grid = survey_map.grid
     m = survey_map.no_fly_margin_m
-    inc_m = m if margin_m is None else margin_m
+    # The inclusion margin (``--fence-margin-m``, for a cell map the distance beyond the grid) may only
+    # shrink the area less than the no-fly margin: more would cut into the flyable cells.
+    inc_m = m if margin_m is None else min(max(margin_m, 0.0), m)
     area = to_grid_frame(shapes.area_lonlat(), grid)
     shrunk = area.buffer(-inc_m, quad_segs=_QUAD_SEGS) if inc_m > 0 else area
     parts = list(getattr(shrunk, "geoms", [shrunk]))
@@ -83,3 +86,28 @@ def shape_fence_items(survey_map: SurveyMap, margin_m: float | None = None) -> t
                                  autocontinue=0, param1=float(radius), x=deg_to_e7(lat), y=deg_to_e7(lon),
                                  mission_type=MissionType.FENCE))
     return tuple(items)
+
+
+def check_shape_leg(survey_map: SurveyMap, p_m: tuple[float, float], q_m: tuple[float, float], margin_m: float,
+                    where: str) -> None:
+    """Refuse a straight leg (grid-frame metres) that comes within ``margin_m`` of a real zone or the area's edge.
+
+    Raises:
+        InputError: naming the leg (``where``) and the zone.
+    """
+    from mavsurv.errors import InputError
+
+    shapes = survey_map.shapes
+    if shapes is None:
+        return
+    grid = survey_map.grid
+    leg = shapely.LineString([p_m, q_m]) if p_m != q_m else shapely.Point(p_m)
+    eps = 1e-6  # metres: the rounding of a waypoint's 1e-7 degree is far larger and is covered by the cell rule
+    area = to_grid_frame(shapes.area_lonlat(), grid)
+    if not area.covers(leg) or area.boundary.distance(leg) < margin_m - eps:
+        raise InputError(f"{where} comes within the {margin_m:g} m margin of the area's edge")
+    for z in shapes.zones:
+        g = to_grid_frame(z.lonlat(), grid)
+        keep = margin_m + (z.circle[2] if z.circle is not None else 0.0)
+        if g.distance(leg) < keep - eps or (z.circle is None and g.intersects(leg)):
+            raise InputError(f"{where} comes within the {margin_m:g} m margin of no-fly zone '{z.name}'")

@@ -77,3 +77,38 @@ def test_every_legal_leg_is_inside_the_inclusion_and_outside_every_exclusion(sma
             legs += 1
     assert legs > 300
     assert shapely.Point(smap.start[1] * cs, smap.start[0] * cs).within(inclusion)
+
+
+def test_a_larger_inclusion_margin_never_cuts_into_the_flyable_cells(smap):
+    default = split_polygons(fence_items(smap))[0][1]
+    assert split_polygons(fence_items(smap, 50.0))[0][1] == default
+    wider = Polygon(_grid_xy(smap, split_polygons(fence_items(smap, 0.0))[0][1]))
+    assert wider.covers(Polygon(_grid_xy(smap, default))) and wider.area > Polygon(_grid_xy(smap, default)).area
+
+
+def test_the_builder_refuses_a_leg_that_breaks_the_margin_to_a_real_zone(smap):
+    # A map with the shapes but without the cells they give (made in code, not read): the cell checks see
+    # nothing, the real-shape check refuses the leg that crosses the farmyard.
+    from dataclasses import replace
+
+    from mavsurv.errors import InputError
+    from mavsurv.mission.items import MavFrame, MissionItem, deg_to_e7
+    from mavsurv.mission.margins import check_legs
+
+    bare = replace(smap, no_fly=frozenset(), targets=smap.targets)
+    yard = to_grid_frame(smap.shapes.zones[0].lonlat(), smap.grid)
+    cs = smap.grid.cell_size_m
+    area = to_grid_frame(smap.shapes.area_lonlat(), smap.grid)
+    free = [(c * cs, r * cs) for r, c in smap.grid.cells() if (r, c) not in smap.no_fly]
+    a, b = next((a, b) for a in free for b in free if LineString([a, b]).crosses(yard)
+                and area.boundary.distance(LineString([a, b])) > 3.0 and area.covers(LineString([a, b])))
+    items = []
+    for k, (gx, gy) in enumerate([a, b]):
+        lat, lon = smap.grid.grid_to_latlon(gy / cs, gx / cs)
+        items.append(MissionItem(seq=k, frame=MavFrame.GLOBAL_RELATIVE_ALT_INT, command=MavCmd.NAV_WAYPOINT,
+                                 x=deg_to_e7(lat), y=deg_to_e7(lon), z=40.0))
+    with pytest.raises(InputError) as exc:
+        check_legs(bare, items, 3.0, (0.0, 0.0))
+    assert str(exc.value) == ("the straight leg from item 0 to item 1 comes within the 3 m margin of no-fly zone "
+                              "'farmyard and barns (the pond in the middle is open)'")
+    check_legs(smap, items[:1], 3.0, (0.0, 0.0))  # one waypoint alone (no leg) is fine
