@@ -42,7 +42,11 @@ class _LatLon(click.ParamType):  # type: ignore[type-arg]
 
 @main.group("site")
 def site_group() -> None:
-    """Real sites: areas, no-fly zones and targets from GIS and ground-station files (docs/sites.md)."""
+    """Maps from real sites: GIS and ground-station files.
+
+    Areas, no-fly zones and targets drawn in Google Earth, QGIS or QGroundControl
+    become a map.yaml (docs/sites.md).
+    """
 
 
 @site_group.command("build")
@@ -70,7 +74,7 @@ def site_group() -> None:
 def build_cmd(area_path: str, no_fly_paths: tuple[str, ...], targets_path: str | None, cell_size_m: float,
               rotation_deg: float | None, altitude_m: float, margin_m: float, name: str | None,
               start: tuple[float, float] | None, objective: str, fix: bool, output: str) -> None:
-    """Lay a grid over a real site and write its map.yaml.
+    """Write a map.yaml from an area, zones and targets.
 
     A cell is flyable when its square lies inside the area shrunk by the margin and
     keeps the margin from every no-fly zone (docs/sites.md).  Every problem gets one
