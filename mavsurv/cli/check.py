@@ -114,9 +114,9 @@ def _check_mission(source: Any, method: str, seed: int, options: Any, autopilot:
     numbering = autopilot if autopilot in ("px4", "ardupilot") else None
     if isinstance(source, Mission):
         return convert_autopilot(source, numbering) if numbering else source  # type: ignore[arg-type]
-    from mavsurv.planning.planner import plan
+    from mavsurv.cli.plan import flyable_route
 
-    mission = build_mission(plan(source, method=method, seed=seed).route,
+    mission = build_mission(flyable_route(source, method, seed),
                             replace(options, autopilot=numbering or "px4"))
     echo_notes(mission)
     return mission

@@ -43,15 +43,25 @@ def _fmt_route(cells: Any) -> str:
               help="Numbering of the exported mission files.")
 @click.option("--no-smooth", is_flag=True,
               help="Fly the learned route as is, not the straightest one of the same reward.")
+@click.option("--max-iterations", type=click.IntRange(min=1), default=None,
+              help="Cap on the learner's iterations (default: the method's own cap).")
+@click.option("--allow-partial", is_flag=True,
+              help="Keep a capped, unconverged or end-missing plan (exit 0, with a warning) instead of "
+                   "exit 1; a route that misses the end still gets no mission file.")
 @builder_flags
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_dir: str | None, autopilot: str,
-             no_smooth: bool, as_json: bool, quiet: bool, **flags: Any) -> None:
+             no_smooth: bool, max_iterations: int | None, allow_partial: bool, as_json: bool, quiet: bool,
+             **flags: Any) -> None:
     """Learn a patrol route over a map and print it (optionally write files).
 
-    Prints the route, its reward, the exact optimum, the gap and the learner's
-    iterations.  Among routes of equal reward it flies the straightest one
+    Prints the route, its distance and mission time, its reward, the optimum (or an
+    upper bound), the gap, the learner's iterations, and what produced the value
+    (learner, fallback-exact or exact).  A capped or unconverged learner, or a route
+    that misses the end, is one line on stderr and exit 1 unless --allow-partial;
+    no mission is written for a route that misses the end.  The improved learner,
+    when capped, falls back to the exact DP and says so.  Among routes of equal reward it flies the straightest one
     (fewest metres, then fewest turns) unless --no-smooth.  With --out DIR it
     writes route.json, route.png (the route on the grid), convergence.png (ΔV
     history with phase boundaries) and the mission as <name>.plan,
@@ -66,34 +76,123 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
         _plan_loop(smap, method, seed, out_dir, options, as_json, quiet)
         return
     check_size(smap)  # a map too large for the route tables is refused before any output
+    params = None
+    if max_iterations is not None and method != "exact":
+        from mavsurv.planning.planner import default_params
+
+        params = default_params(method, max_steps=max_iterations)
     with Progress(f"learning ({method})", 0 if method == "exact" else 1, quiet or as_json) as bar:
-        result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar,
+        result = plan(smap, method=method, seed=seed, params=params, progress=None if bar.quiet else bar,
                       smooth=not no_smooth)
+        bar(bar.total)  # done: fill the bar (a converged learner stops far below its cap)
+    # exit 1 before anything is written
+    result.require_usable(allow_partial=allow_partial, hint="nothing written (--allow-partial keeps it)")
+    for note in result.notes:
+        click.echo(f"mavsurv: note: {note}", err=True)
+    if result.problems:
+        click.echo(f"mavsurv: warning: {result.shortfall()}; kept (--allow-partial)", err=True)
     route = result.route
+    mission = _route_mission(result, options)
 
     written: list[Path] = []
     if out_dir is not None:
-        written = _write_outputs(Path(out_dir), result, options)
+        written = _write_outputs(Path(out_dir), result, mission)
 
     if as_json:
         doc = route.to_dict()
         doc.pop("map", None)
+        doc.update(result.summary())
+        doc.update(_route_figures(route, mission))
         doc["map_name"] = smap.name
         doc["files"] = [str(p) for p in written]
         echo_json(doc)
         return
-    gap = route.gap
-    click.echo(f"{smap.name}: method {route.method}, seed {route.seed}")
-    click.echo(f"route ({plural(len(route.cells) - 1, 'action')}): {_fmt_route(route.cells)}")
-    click.echo(f"targets visited: {', '.join(route.targets_visited) or 'none'}"
-               f"{'' if route.reaches_end else '  (does NOT reach the end)'}")
-    click.echo(
-        f"reward {route.reward:.2f}  optimum {route.optimal_reward:.2f}  "
-        f"gap {gap * 100:.2f} %  iterations {route.iterations:,}"
-        if math.isfinite(gap) else f"reward {route.reward:.2f}  iterations {route.iterations:,}"
-    )
+    for line in route_lines(result, mission):
+        click.echo(line)
     for p in written:
         click.echo(f"wrote {p}")
+
+
+def _route_mission(result: Any, options: Any) -> Any:
+    """The mission of a plan, None (said on stderr) when its route does not land at the end."""
+    from mavsurv.mission.builder import build_mission
+
+    if not result.mission_ok:
+        end = result.route.survey_map.end
+        click.echo(f"mavsurv: note: no mission built: the route does not land at the end cell [{end[0]},{end[1]}]",
+                   err=True)
+        return None
+    return build_mission(result.route, options)
+
+
+def _route_figures(route: Any, mission: Any) -> dict[str, Any]:
+    """Distance flown over the cells and the mission's estimated time (None without a mission)."""
+    from mavsurv.mission.preflight import mission_time_s
+
+    g = route.survey_map.grid
+    dist = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(route.cells, route.cells[1:], strict=False))
+    time_s = mission_time_s(mission) if mission is not None else math.nan
+    return {"distance_m": round(dist * g.cell_size_m, 3),
+            "mission_time_s": round(time_s, 3) if math.isfinite(time_s) else None,
+            "cruise_speed_m_s": mission.cruise_speed_m_s if mission is not None else None}
+
+
+def route_lines(result: Any, mission: Any) -> list[str]:
+    """The text report of ``mavsurv plan`` for the route objective."""
+    route = result.route
+    smap = route.survey_map
+    fig = _route_figures(route, mission)
+    lines = [
+        f"{smap.name}: method {route.method}, seed {route.seed}",
+        f"route ({plural(len(route.cells) - 1, 'action')}): {_fmt_route(route.cells)}",
+        f"targets visited: {', '.join(route.targets_visited) or 'none'}"
+        f"{'' if route.reaches_end else '  (does NOT reach the end)'}",
+        f"distance {fig['distance_m']:.0f} m"
+        + (f", mission time about {fig['mission_time_s']:.0f} s at {fig['cruise_speed_m_s']:g} m/s"
+           if fig["mission_time_s"] is not None else ", no mission"),
+    ]
+    gap = route.gap
+    if math.isfinite(gap):
+        lines.append(f"reward {route.reward:.2f}  optimum {route.optimal_reward:.2f}  "
+                     f"gap {gap * 100:.2f} %  iterations {route.iterations:,}")
+    else:
+        lines.append(f"reward {route.reward:.2f}  upper bound {result.bound:.2f}  "
+                     f"gap at most {result.gap_bound * 100:.2f} %  iterations {route.iterations:,}")
+    lines.append("value: " + _provenance(result))
+    return lines
+
+
+def _provenance(result: Any) -> str:
+    """What produced the value, and how far from optimal it can be."""
+    trials = result.route.extra.get("trials")
+    learner = "learner" + (f" (RTDP, {plural(trials, 'trial')})" if trials is not None else "")
+    if result.source == "exact":
+        return "exact (dynamic programming), proven optimal"
+    if result.source == "fallback-exact":
+        return (f"fallback-exact (dynamic programming), proven optimal; the learner was capped at reward "
+                f"{result.route.extra['learner']['reward']:.2f}")
+    if result.proven_optimal and result.bound_source.startswith("learned"):
+        return f"{learner}, proven optimal (a greedy trial that changes no upper-bound value)"
+    if result.bound_source == "dynamic programming":
+        return f"{learner}; the optimum by dynamic programming, for reference"
+    return f"{learner}, not converged; upper bound from its {result.bound_source}"
+
+
+def flyable_route(smap: SurveyMap, method: str, seed: int) -> Any:
+    """The route-objective plan that ``upload``/``fly``/``check --grid`` build their mission from.
+
+    The same verdict as ``plan``: a capped, unconverged or end-missing plan is refused
+    (one line, exit 1; these commands have no --allow-partial: plan it with
+    ``mavsurv plan --allow-partial --out DIR`` and use the file), and a fallback is
+    said on stderr.
+    """
+    from mavsurv.planning.planner import plan
+
+    result = plan(smap, method=method, seed=seed)
+    result.require_usable(hint="no mission built (`mavsurv plan --allow-partial --out DIR` keeps the plan)")
+    for note in result.notes:
+        click.echo(f"mavsurv: note: {note}", err=True)
+    return result.route
 
 
 def loop_plan(smap: SurveyMap, method: str, seed: int, options: Any) -> Any:
@@ -151,21 +250,22 @@ def _write_loop_outputs(out: Path, lp: Any, options: Any) -> list[Path]:
     return written
 
 
-def _write_outputs(out: Path, result: Any, options: Any) -> list[Path]:
-    """Build everything that can fail first, then write each file atomically."""
+def _write_outputs(out: Path, result: Any, mission: Any) -> list[Path]:
+    """Write each file atomically (the mission was built first); no mission files without a mission."""
+    from dataclasses import replace
+
     from mavsurv.mission import formats
-    from mavsurv.mission.builder import build_mission
 
     route = result.route
     smap = route.survey_map
-    mission = build_mission(route, options)
-    from mavsurv.cli.common import echo_notes
+    if mission is not None:
+        from mavsurv.cli.common import echo_notes
 
-    echo_notes(mission)  # e.g. acceptance radii capped to keep the no-fly margin
-    route_text = route.to_json()
+        echo_notes(mission)  # e.g. acceptance radii capped to keep the no-fly margin
+    route_text = replace(route, extra={**route.extra, **result.summary()}).to_json()
     out.mkdir(parents=True, exist_ok=True)
     atomic.write_text(out / "route.json", route_text)
-    written = [out / "route.json", *formats.export_all(mission, out, smap.name)]
+    written = [out / "route.json", *(formats.export_all(mission, out, smap.name) if mission is not None else [])]
 
     from mavsurv.planning.plots import plot_history, plot_route
 

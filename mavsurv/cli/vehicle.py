@@ -52,15 +52,14 @@ def _planned(grid: str, method: str, seed: int, objective: str | None, options: 
 
     The loop plan is None for the route objective.
     """
-    from mavsurv.cli.plan import loop_plan
-    from mavsurv.planning.planner import plan
+    from mavsurv.cli.plan import flyable_route, loop_plan
     from mavsurv.survey.survey_map import SurveyMap
 
     smap = SurveyMap.from_yaml(grid, objective=objective)
     if smap.objective != "route":
         lp = loop_plan(smap, method, seed, options)
         return lp.route, lp
-    return plan(smap, method=method, seed=seed).route, None
+    return flyable_route(smap, method, seed), None
 
 
 # Named in this order in the refusal message (the commonest first).

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from mavsurv.planning.learners import paper_params
 from mavsurv.planning.planner import METHODS, PlanResult, plan
 from mavsurv.survey.random_maps import random_map
 from mavsurv.survey.survey_map import SurveyMap
@@ -30,8 +31,14 @@ def test_plan_every_method_on_the_paper_map(paper_map: SurveyMap, method: str) -
 
 def test_plan_reports_progress_and_rejects_bad_input(paper_map: SurveyMap) -> None:
     calls: list[tuple[int, int]] = []
-    plan(paper_map, method="improved", progress=lambda d, t: calls.append((d, t)))
-    assert calls == [(0, 1), (1, 1)]
+    res = plan(paper_map, method="improved", progress=lambda d, t: calls.append((d, t)))
+    # the RTDP learner reports backups done against its cap, from 0 to where it stopped
+    cap = res.params.max_steps if res.params is not None else 0
+    assert calls[0] == (0, cap) and calls[-1] == (res.route.iterations, cap) and len(calls) >= 2
+    calls.clear()
+    plan(paper_map, method="paper", params=paper_params(max_steps=5000),
+         progress=lambda d, t: calls.append((d, t)))
+    assert calls == [(0, 1), (1, 1)]  # the learning kernel runs in one call
     with pytest.raises(ValueError, match="method"):
         plan(paper_map, method="sarsa")
     with pytest.raises(ValueError, match="params"):

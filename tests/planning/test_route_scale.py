@@ -47,7 +47,9 @@ def test_computed_and_dense_kernels_learn_bit_identical_tables(method: str) -> N
     mdp = PatrolMDP.from_map(m)
     from dataclasses import replace
 
-    params = replace(default_params(method), max_steps=150_000)
+    # improved: the kernel's variant F (init "bound"); the default RTDP learner has its own kernel
+    over = {"init": "bound"} if method == "improved" else {}
+    params = replace(default_params(method, **over), max_steps=150_000)
     a = learn(mdp, params, 5, dense=True)
     b = learn(mdp, params, 5, dense=False)
     assert a.steps == b.steps and a.actions == b.actions and a.reward == b.reward

@@ -27,9 +27,12 @@ PAPER_INITIAL_C_LR_TEXT = 0.90
 PAPER_INITIAL_C_AVG = 5.0
 PAPER_INITIAL_C_STD = 5.0
 
+#: The learning kernel's cap on environment steps (``LearnerParams.max_steps``).
+DEFAULT_MAX_STEPS = 20_000_000
+
 Backup = Literal["td", "max"]
 Alpha = Literal["power", "harmonic", "one"]
-Init = Literal["zero", "bound", "constant"]
+Init = Literal["zero", "bound", "constant", "relaxed"]
 Criterion = Literal["dv", "fixed", "residual"]
 
 
@@ -60,7 +63,10 @@ class LearnerParams:
             to a random action; "first" — ties go to the lowest action index.
         init: initial V: "zero"; "bound" — an admissible upper bound of the optimal
             value (reachable targets and destination by king distance); "constant" —
-            the loose constant bound ``target_reward·N_T + dest_reward·N_T``.
+            the loose constant bound ``target_reward·N_T + dest_reward·N_T``; "relaxed" —
+            the relaxation bound over target sequences and breadth-first distances
+            (:mod:`.relaxed`), evaluated lazily: the RTDP learner of :mod:`.rtdp`, which
+            takes only greedy trials with max backups, γ = 1 and the residual stop.
         phase_criterion: when a phase ends: "dv" — criteria (4) and (5) on ΔV;
             "fixed" — after ``phase_steps[i]`` steps (the scheduled baseline);
             "residual" — when a greedy check episode changes no value by more than
@@ -113,7 +119,7 @@ class LearnerParams:
     learn_last_phase: bool = True
     phase_steps: tuple[int, ...] | None = None
     residual_tol: float = 1e-9
-    max_steps: int = 20_000_000
+    max_steps: int = DEFAULT_MAX_STEPS
     invalid_move: Literal["end", "stay"] = "end"
     record_history: bool = True
 
@@ -121,7 +127,7 @@ class LearnerParams:
         choices: dict[str, tuple[Any, ...]] = {
             "epsilon_meaning": ("greedy", "random"), "backup": ("td", "max"),
             "alpha": ("power", "harmonic", "one"), "greedy": ("q", "v"),
-            "tie_break": ("random", "first"), "init": ("zero", "bound", "constant"),
+            "tie_break": ("random", "first"), "init": ("zero", "bound", "constant", "relaxed"),
             "phase_criterion": ("dv", "fixed", "residual"), "n_c_unit": ("steps", "values"),
             "dv_max_over": ("phase", "window"), "dv_mode": ("abs_change", "update_sum"),
             "invalid_move": ("end", "stay"), "visits_from": (0, 1),
@@ -145,6 +151,11 @@ class LearnerParams:
             self.phase_steps is None or len(self.phase_steps) != len(self.phases)
         ):
             raise ValueError("phase_steps must give one length per phase for phase_criterion='fixed'.")
+        if self.init == "relaxed" and (
+            self.backup, self.alpha, self.gamma, self.phases, self.phase_criterion, self.n_random, self.greedy
+        ) != ("max", "one", 1.0, (1.0,), "residual", 0, "q"):
+            raise ValueError("init='relaxed' is the RTDP learner: backup='max', alpha='one', gamma=1, "
+                             "phases=(1.0,), phase_criterion='residual', n_random=0, greedy='q'.")
         if self.n_c_window < 2:
             raise ValueError(f"n_c={self.n_c} gives a window of {self.n_c_window} ΔV values; at least 2 needed.")
 
@@ -181,13 +192,23 @@ def scheduled_params(**overrides: Any) -> LearnerParams:
     return replace(base, **overrides)
 
 
+#: Backups the improved (RTDP) learner may take before it counts as capped; far above
+#: what it needs on the maps measured (docs/performance.md, "Route objective at site scale").
+IMPROVED_MAX_STEPS = 5_000_000
+
+
 def improved_params(**overrides: Any) -> LearnerParams:
-    """The default planner: greedy trials with Bellman-optimality backups from an
-    admissible upper bound, stopped by a residual-free greedy trial (RTDP-like).
+    """The default planner: RTDP, greedy trials with Bellman-optimality backups from the
+    admissible relaxation bound, stopped by a residual-free greedy trial.
+
+    ``init="bound"`` gives the previous default (variant F of ``docs/ablation.md``: the
+    same trials in the learning kernel from the king-distance bound).
     """
+    relaxed = overrides.get("init", "relaxed") == "relaxed"
     base = LearnerParams(
-        gamma=1.0, n_random=0, phases=(1.0,), backup="max", alpha="one", init="bound",
+        gamma=1.0, n_random=0, phases=(1.0,), backup="max", alpha="one", init="relaxed",
         phase_criterion="residual", tie_break="random",
+        max_steps=IMPROVED_MAX_STEPS if relaxed else DEFAULT_MAX_STEPS,
     )
     return replace(base, **overrides)
 

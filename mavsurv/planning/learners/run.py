@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -35,6 +37,8 @@ class LearnOutcome:
         phases_run: ε phases started.
         capped: the run stopped at ``max_steps`` instead of by its criterion.
         history: ΔV history, or None when ``record_history`` is off.
+        rtdp: the :class:`~mavsurv.planning.learners.rtdp.RtdpOutcome` (bounds, trials) of
+            the RTDP learner, None for the kernel's methods.
     """
 
     values: npt.NDArray[np.float64]
@@ -44,6 +48,24 @@ class LearnOutcome:
     phases_run: int
     capped: bool
     history: LearnHistory | None
+    rtdp: Any = None
+
+
+def learn_relaxed(
+    mdp: PatrolMDP, params: LearnerParams, seed: int, progress: Callable[[int, int], None] | None = None,
+) -> LearnOutcome:
+    """:func:`learn` for ``init="relaxed"``: the RTDP learner of :mod:`.rtdp`.
+
+    ``values`` holds the learned values where trials went and 0 elsewhere (unlearned
+    states are worth their bound, not 0); ``history`` is the per-trial ΔV.
+    """
+    from mavsurv.planning.learners.rtdp import learn_rtdp
+
+    out = learn_rtdp(mdp, seed, max_steps=params.max_steps, residual_tol=params.residual_tol,
+                     progress=progress, record_history=params.record_history)
+    return LearnOutcome(values=out.values, steps=out.steps, actions=out.actions, reward=out.reward,
+                        phases_run=1, capped=not out.converged,
+                        history=out.history if params.record_history else None, rtdp=out)
 
 
 def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | None = None) -> LearnOutcome:
@@ -60,6 +82,8 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | Non
         )
     if mdp.n_actions != 8:
         raise ValueError(f"the kernel needs the 8 king moves, got {mdp.n_actions} actions.")
+    if params.init == "relaxed":  # the RTDP learner (improved default), its own kernel
+        return learn_relaxed(mdp, params, seed)
     values = initial_values(mdp, params.init, extra=1)  # + the terminal sentinel, value 0
     # Per-state learning rates or visit counts only where the rule needs them (8 bytes a state each).
     visits = np.zeros(mdp.n_states if params.alpha == "harmonic" else 1, dtype=np.int64)
