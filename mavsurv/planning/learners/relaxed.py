@@ -30,53 +30,10 @@ import numpy.typing as npt
 from numba import njit
 
 from mavsurv.planning.mdp import PatrolMDP
+from mavsurv.survey.grid import king_distance_grid
 
 #: Distance of an unreachable cell (beyond any horizon the size limit allows).
 UNREACHABLE = 1 << 40
-
-
-@njit(cache=True, nogil=True)
-def _bfs(move, source, dist_out):
-    """King-move distances from ``source`` over the legal-move table (moves are symmetric)."""
-    n = move.shape[0]
-    for i in range(n):
-        dist_out[i] = UNREACHABLE
-    queue = np.empty(n, dtype=np.int64)
-    dist_out[source] = 0
-    queue[0] = source
-    head, tail = 0, 1
-    while head < tail:
-        c = queue[head]
-        head += 1
-        for a in range(8):
-            d = move[c, a]
-            if d >= 0 and dist_out[d] == UNREACHABLE:
-                dist_out[d] = dist_out[c] + 1
-                queue[tail] = d
-                tail += 1
-
-
-@njit(cache=True, nogil=True)
-def _after_target(dist, target_cells, popcount, horizon, r_target, r_dest, pen, f_out):
-    n_t = target_cells.shape[0]
-    n_masks = 1 << n_t
-    for tau in range(horizon, -1, -1):
-        for m in range(n_masks):
-            for k in range(n_t):
-                if (m >> k) & 1 == 0:
-                    continue
-                ck = target_cells[k]
-                best = 0.0
-                d = max(dist[n_t, ck], 1)
-                if tau + d <= horizon:
-                    best = max(best, r_dest * popcount[m] - (tau + d) * pen)
-                for j in range(n_t):
-                    if (m >> j) & 1:
-                        continue
-                    d = max(dist[j, ck], 1)
-                    if tau + d <= horizon:
-                        best = max(best, r_target - (tau + d) * pen + f_out[j, m | (1 << j), tau + d])
-                f_out[k, m, tau] = best
 
 
 @njit(cache=True, nogil=True)
@@ -109,19 +66,42 @@ def _all_bounds(dist, after, popcount, horizon, r_target, r_dest, pen, n_cells, 
 def relaxation_tables(mdp: PatrolMDP) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
     """``(dist, after)``: distances from each target and the destination (rows ``0..n_targets``,
     the destination last) to every cell, and ``F[k, M, τ]``.
+
+    Plain numpy (breadth-first search level by level, :func:`~mavsurv.survey.grid.king_distance_grid`,
+    and ``F`` vectorised over targets and masks): no numba function to load before learning.
     """
     smap = mdp.survey_map
     g = smap.grid
-    sources = [g.index(c) for c in smap.target_cells] + [mdp.end_index]
+    sources = [*smap.target_cells, smap.end]
     dist = np.empty((len(sources), mdp.n_cells), dtype=np.int64)
-    for i, src in enumerate(sources):
-        _bfs(mdp.move, src, dist[i])
-    n_t = smap.n_targets
-    after = np.zeros((max(n_t, 1), mdp.n_masks, mdp.horizon + 1), dtype=np.float64)
-    cells = np.asarray(sources[:n_t], dtype=np.int64)
+    for i, cell in enumerate(sources):
+        d = king_distance_grid(g, cell, smap.no_fly).reshape(-1).astype(np.int64)
+        dist[i] = np.where(d < 0, UNREACHABLE, d)
+    n_t, n_masks, horizon = smap.n_targets, mdp.n_masks, mdp.horizon
     rp = mdp.rewards
-    _after_target(dist, cells, mdp.popcount, mdp.horizon, rp.target_reward, rp.destination_reward_per_target,
-                  rp.penalty_per_action, after)
+    after = np.zeros((max(n_t, 1), n_masks, horizon + 1), dtype=np.float64)
+    if n_t == 0:
+        return dist, after
+    cells = [g.index(c) for c in smap.target_cells]
+    d_kj = np.maximum(dist[:n_t][:, cells].T, 1)  # [k, j]: from target k to target j
+    d_ke = np.maximum(dist[n_t][cells], 1)  # [k]: from target k to the destination
+    masks = np.arange(n_masks)
+    dest_gain = rp.destination_reward_per_target * mdp.popcount  # [M]
+    for tau in range(horizon, -1, -1):
+        te = tau + d_ke
+        best = np.where((te <= horizon)[:, None], dest_gain[None, :] - (te * rp.penalty_per_action)[:, None], 0.0)
+        best = np.maximum(best, 0.0)  # [k, M]
+        for j in range(n_t):
+            tj = tau + d_kj[:, j]  # [k]
+            ok = tj <= horizon
+            if not ok.any():
+                continue
+            m2 = masks | (1 << j)
+            cont = after[j][m2[None, :], np.minimum(tj, horizon)[:, None]]  # [k, M]
+            gain = rp.target_reward - (tj * rp.penalty_per_action)[:, None] + cont
+            open_j = ((masks >> j) & 1) == 0
+            best = np.where(ok[:, None] & open_j[None, :], np.maximum(best, gain), best)
+        after[:, :, tau] = best
     return dist, after
 
 
