@@ -37,14 +37,15 @@ def variants() -> list[tuple[str, LearnerParams]]:
     c = replace(b, init="bound")
     d = replace(c, phase_criterion="residual")
     e = replace(d, n_random=0, phases=(1.0,))
-    imp = improved_params(max_steps=CAP)
+    imp = improved_params(init="bound", max_steps=CAP)  # F: the learning kernel's greedy trials
     return [
         ("A paper, literal (TD(0), α=C_lr^N, ε phases, ΔV criteria)", paper),
         ("B = A + Bellman-optimality backup over the afterstate model (α=1)", b),
         ("C = B + admissible optimistic initial values", c),
         ("D = C + phase ends on a residual-free greedy trial", d),
         ("E = D − random steps and ε phases (greedy trials only), γ=0.99", e),
-        ("F = E + γ=1 (finite horizon) = **improved** (default)", imp),
+        ("F = E + γ=1 (finite horizon) (the default until 2026-12-18)", imp),
+        ("G = F with the relaxation bound (RTDP, lazy values) = **improved** (default)", improved_params(max_steps=CAP)),
         ("F − optimistic init (V=0)", replace(imp, init="zero")),
         ("F with the loose constant bound", replace(imp, init="constant")),
         ("F with TD(0) sample backup, α=C_lr^N (paper rule)", replace(imp, backup="td", alpha="power")),

@@ -28,7 +28,6 @@ import yaml
 
 from mavsurv.survey.random_maps import random_site_map
 
-
 #: The child: ``mavsurv plan --json`` through the CLI, with the planning call alone timed too.
 _CHILD = """
 import sys, time, json, io, contextlib
