@@ -3,11 +3,12 @@
 Seeded random site maps (``mavsurv.survey.random_maps.random_site_map``): 20 m cells,
 3-8 rectangular no-fly blocks of up to 5x5 cells plus up to 6 single no-fly cells,
 6-8 targets, horizon 150 cut to the planner's 25 M-state limit (108 at 30x30 with 8
-targets).  Half the maps are 25x25, half 30x30.  Each map is planned twice, each in
-a fresh subprocess: ``mavsurv plan --json`` (the default method, which does not run
-the DP unless its learner is capped) and ``--method exact`` (the DP alone, the peer),
-with each child's own wall time (start-up and imports included) and peak RSS
-(``os.wait4``), and the time of the ``plan()`` call alone inside it.
+targets).  Half the maps are 25x25, half 30x30.  Each map runs in a fresh
+subprocess: ``mavsurv plan --json`` through the CLI (the default method, which does
+not run the DP unless its learner is capped), with its wall time from the process
+launch (start-up and imports included), the time of the ``plan()`` call alone and
+the peak RSS at that point; then, in the same process, the exact DP
+(``mavsurv.planning.mdp.optimum``, the peer and the yardstick of the quality ratio).
 
     python3 benchmarks/bench_route_scale.py --maps 100            # the figures in docs/performance.md
     python3 benchmarks/bench_route_scale.py --maps 4 --sizes 25   # a quick look
@@ -28,9 +29,11 @@ import yaml
 
 from mavsurv.survey.random_maps import random_site_map
 
-#: The child: ``mavsurv plan --json`` through the CLI, with the planning call alone timed too.
+#: The child: ``mavsurv plan --json`` through the CLI (the default method), timed from the
+#: child's start to the report, its peak RSS then; then the exact DP, the peer, in the same process.
 _CHILD = """
-import sys, time, json, io, contextlib
+import sys, time, json, io, contextlib, resource
+launched = float(sys.argv.pop(1))
 import mavsurv.planning.planner as P
 real = P.plan
 spent = []
@@ -44,25 +47,30 @@ with contextlib.redirect_stdout(buf):
         main(sys.argv[1:], standalone_mode=False)
     except SystemExit:
         pass
-doc = json.loads(buf.getvalue()); doc["plan_s"] = spent[0]
+doc = json.loads(buf.getvalue())
+doc["wall_s"] = time.time() - launched
+doc["plan_s"] = spent[0]
+doc["rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+from mavsurv.planning.mdp import PatrolMDP, optimum
+from mavsurv.survey.survey_map import SurveyMap
+mdp = PatrolMDP.from_map(SurveyMap.from_yaml(sys.argv[3]))
+t0 = time.perf_counter()
+doc["optimum"] = optimum(mdp).reward
+doc["exact_s"] = time.perf_counter() - t0
+doc["exact_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print(json.dumps(doc))
 """
 
 
-def _run(map_path: Path, method: str) -> tuple[dict[str, object], float, float]:
-    """(plan --json document with ``plan_s``, wall s, peak RSS MB) of one child process."""
-    t0 = time.perf_counter()
-    proc = subprocess.Popen(
-        [sys.executable, "-c", _CHILD, "plan", "--grid", str(map_path), "--method", method, "--json", "-q"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+def _run(map_path: Path) -> dict[str, object]:
+    """The child's report: the default's plan --json document with wall_s, plan_s, rss_mb, then the DP's."""
+    proc = subprocess.run(
+        [sys.executable, "-c", _CHILD, repr(time.time()), "plan", "--grid", str(map_path), "--json", "-q"],
+        capture_output=True, text=True, check=False,
     )
-    out, err = proc.stdout.read(), proc.stderr.read()  # type: ignore[union-attr]
-    _pid, status, usage = os.wait4(proc.pid, 0)
-    wall = time.perf_counter() - t0
-    proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
-        raise SystemExit(f"{map_path}: {method}: exit {proc.returncode}: {err.strip()}")
-    return json.loads(out), wall, usage.ru_maxrss / 1024
+        raise SystemExit(f"{map_path}: exit {proc.returncode}: {proc.stderr.strip()}")
+    return json.loads(proc.stdout.splitlines()[-1])
 
 
 def main() -> None:
@@ -73,10 +81,10 @@ def main() -> None:
     args = ap.parse_args()
     print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load average "
           f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}, {os.cpu_count()} cores")
-    print("| map | targets | horizon | states | default wall s | default plan() s | default MB | value from | trials "
-          "| backups | exact wall s | exact plan() s | exact MB | plan() default / exact | reward / optimum "
+    print("| map | targets | horizon | states | default wall s | default plan() s | default peak MB | value from "
+          "| trials | backups | exact DP s | peak MB with DP | plan() default / DP | reward / optimum "
           "| start bound = optimum |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.maps):
@@ -86,18 +94,18 @@ def main() -> None:
             m = random_site_map(seed, rows=side, cols=side, n_targets=n_t)
             p = Path(tmp) / f"{m.name}.yaml"
             p.write_text(yaml.safe_dump(m.to_dict()))
-            im, t_im, mb_im = _run(p, "improved")
-            ex, t_ex, mb_ex = _run(p, "exact")
-            ratio = float(im["reward"]) / float(ex["reward"])  # type: ignore[arg-type]
+            im = _run(p)
+            t_im, p_im, mb_im = float(im["wall_s"]), float(im["plan_s"]), float(im["rss_mb"])  # type: ignore[arg-type]
+            best, p_ex = float(im["optimum"]), float(im["exact_s"])  # type: ignore[arg-type]
+            ratio = float(im["reward"]) / best  # type: ignore[arg-type]
             extra = im.get("extra", {})
             assert isinstance(extra, dict)
-            tight = abs(float(extra.get("start_bound", float("nan"))) - float(ex["reward"])) < 1e-9  # type: ignore[arg-type]
+            tight = abs(float(extra.get("start_bound", float("nan"))) - best) < 1e-9
             states = side * side * (1 << n_t) * m.horizon
-            p_im, p_ex = float(im["plan_s"]), float(ex["plan_s"])  # type: ignore[arg-type]
-            rows.append((t_im, mb_im, t_ex, ratio, im["value_source"], tight, extra.get("trials", 0), p_im, p_ex))
+            rows.append((t_im, mb_im, p_ex, ratio, im["value_source"], tight, extra.get("trials", 0), p_im, p_ex))
             print(f"| {m.name} | {n_t} | {m.horizon} | {states:,} | {t_im:.2f} | {p_im:.3f} | {mb_im:.0f} "
-                  f"| {im['value_source']} | {extra.get('trials', '-')} | {im['iterations']:,} | {t_ex:.2f} "
-                  f"| {p_ex:.2f} | {mb_ex:.0f} | {p_im / p_ex:.4f} | {ratio:.6f} | {'yes' if tight else 'no'} |",
+                  f"| {im['value_source']} | {extra.get('trials', '-')} | {im['iterations']:,} | {p_ex:.2f} "
+                  f"| {float(im['exact_rss_mb']):.0f} | {p_im / p_ex:.4f} | {ratio:.6f} | {'yes' if tight else 'no'} |",  # type: ignore[arg-type]
                   flush=True)
     n = len(rows)
     t_sorted = sorted(r[0] for r in rows)
@@ -110,8 +118,8 @@ def main() -> None:
     print(f"default wall s: median {t_sorted[n // 2]:.2f}, max {t_sorted[-1]:.2f}; plan() s median "
           f"{sorted(r[7] for r in rows)[n // 2]:.3f}, max {max(r[7] for r in rows):.3f}; peak RSS MB max "
           f"{max(r[1] for r in rows):.0f}")
-    print(f"exact wall s: median {sorted(r[2] for r in rows)[n // 2]:.2f}, max {max(r[2] for r in rows):.2f}; "
-          f"plan() s median {sorted(r[8] for r in rows)[n // 2]:.2f}; plan() default / exact median "
+    print(f"exact DP s: median {sorted(r[8] for r in rows)[n // 2]:.2f}, max {max(r[8] for r in rows):.2f}; "
+          f"plan() default / exact median "
           f"{sorted(r[7] / r[8] for r in rows)[n // 2]:.4f}, max {max(r[7] / r[8] for r in rows):.4f}")
 
 
