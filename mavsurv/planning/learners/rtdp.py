@@ -5,8 +5,9 @@ Bellman-optimality rule ``V(s) ← max_a r(s, a) + V(s'(a))`` over the known
 deterministic afterstate model (γ = 1, the finite horizon), ties broken at random.
 Values start at the admissible relaxation bound (:mod:`.relaxed`), evaluated when a
 state is first looked at, so the value table is touched only where trials go:
-``values`` and ``known`` are zero-filled (lazily mapped) arrays, and the memory is
-that of the states visited, not of the state space.
+``values`` and ``known`` are zero-filled arrays mapped page by page (4 KB pages, not
+numpy's huge pages: :func:`_sparse_zeros`), so the memory is that of the states
+visited, not of the state space.
 
 The stop rule is that of the improved method (``docs/ablation.md``, D): a trial
 that changes no value by more than ``residual_tol``.  Values are upper bounds of
@@ -158,8 +159,7 @@ def learn_rtdp(
         raise ValueError(f"max_steps={max_steps}, chunk={chunk} not understood.")
     dist, after = relaxation_tables(mdp)
     model_i, model_f = mdp.kernel_model
-    values = np.zeros(mdp.n_states, dtype=np.float64)  # calloc: pages mapped only where trials go
-    known = np.zeros(mdp.n_states, dtype=np.uint8)
+    values, known = _sparse_zeros(mdp.n_states)
     rng = seed_state(seed)
     route = np.zeros(mdp.horizon, dtype=np.int64)
     n_hist = MAX_HISTORY if record_history else 0
@@ -192,6 +192,23 @@ def learn_rtdp(
     return RtdpOutcome(steps=int(state[ST_STEPS]), trials=int(state[ST_TRIALS]), actions=actions,
                        reward=mdp.evaluate_actions(list(actions)), converged=converged, upper_bound=upper,
                        start_bound=start_bound, history=history, values=values)
+
+
+def _sparse_zeros(n: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]:
+    """``values`` and ``known`` as zero-filled arrays whose pages are mapped only where written.
+
+    numpy asks the kernel for transparent huge pages on large arrays
+    (``madvise(MADV_HUGEPAGE)``); then each state a trial touches would map 2 MB, and 100
+    backups on a 25 M-state map took 250 MB (measured).  With 4 KB pages they take 0.4 MB.
+    The setting is numpy's, global, so it is restored at once.
+    """
+    set_hugepage = getattr(getattr(np, "_core", np).multiarray, "_set_madvise_hugepage", None)
+    previous = set_hugepage(False) if set_hugepage is not None else None
+    try:
+        return np.zeros(n, dtype=np.float64), np.zeros(n, dtype=np.uint8)
+    finally:
+        if set_hugepage is not None:
+            set_hugepage(previous)
 
 
 def _greedy(mdp: PatrolMDP, values: npt.NDArray[np.float64], known: npt.NDArray[np.uint8],
