@@ -72,12 +72,16 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
 
     smap = _load_map(grid_path, objective)
     options = options_from_flags(autopilot, **flags)  # checked before learning, not after
+    if max_iterations is not None and smap.objective != "route":
+        raise click.UsageError(f"--max-iterations is for the route objective, not {smap.objective}")
     if smap.objective != "route":
         _plan_loop(smap, method, seed, out_dir, options, as_json, quiet)
         return
     check_size(smap)  # a map too large for the route tables is refused before any output
     params = None
-    if max_iterations is not None and method != "exact":
+    if max_iterations is not None and method == "exact":
+        raise click.UsageError("--max-iterations caps a learner; --method exact does not learn")
+    if max_iterations is not None:
         from mavsurv.planning.planner import default_params
 
         params = default_params(method, max_steps=max_iterations)

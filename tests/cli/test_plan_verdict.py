@@ -117,3 +117,12 @@ def test_check_grid_refuses_a_plan_that_misses_the_end(tmp_path: Path) -> None:
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("mavsurv: error: far: "), proc.stderr
     assert "the route does not reach the end cell [0,1]" in lines[0] and "no mission built" in lines[0]
+
+
+@pytest.mark.parametrize(("args", "why"), [
+    (["--method", "exact"], "--method exact does not learn"),
+    (["--objective", "tour"], "not tour"),
+])
+def test_max_iterations_where_nothing_learns_is_refused(args: list[str], why: str) -> None:
+    proc = _invoke("plan", "--grid", str(PAPER), "--max-iterations", "10", *args)
+    assert proc.returncode == 2 and why in proc.stderr, proc.stderr
