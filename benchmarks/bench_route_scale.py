@@ -12,6 +12,8 @@ the peak RSS at that point; then, in the same process, the exact DP
 
     python3 benchmarks/bench_route_scale.py --maps 100            # the figures in docs/performance.md
     python3 benchmarks/bench_route_scale.py --maps 4 --sizes 25   # a quick look
+    python3 benchmarks/bench_route_scale.py --probe 200           # the learner alone, no DP, in-process:
+                                                                  # how often it needs more than one trial
 """
 
 from __future__ import annotations
@@ -73,12 +75,34 @@ def _run(map_path: Path) -> dict[str, object]:
     return json.loads(proc.stdout.splitlines()[-1])
 
 
+def probe(n: int, sizes: list[int]) -> None:
+    """RTDP alone on ``n`` maps per size (``6 + seed % 3`` targets): trials, backups, start bound."""
+    from mavsurv.planning.learners.rtdp import learn_rtdp
+    from mavsurv.planning.mdp import PatrolMDP
+
+    multi = []
+    for side in sizes:
+        for seed in range(n):
+            mdp = PatrolMDP.from_map(random_site_map(seed, rows=side, cols=side, n_targets=6 + seed % 3))
+            out = learn_rtdp(mdp, 0, max_steps=5_000_000, record_history=False)
+            assert out.converged, (side, seed)
+            if out.trials > 1:
+                multi.append((side, seed, out.trials, out.steps, out.start_bound, out.reward))
+    print(f"{len(sizes) * n} maps, {len(multi)} needed more than one trial:")
+    for side, seed, trials, steps, h0, reward in multi:
+        print(f"  {side}x{side} seed {seed}: {trials} trials, {steps:,} backups, start bound {h0:.2f}, reward {reward:.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", type=int, default=100)
     ap.add_argument("--seed", type=int, default=0, help="first map seed")
     ap.add_argument("--sizes", type=int, nargs="+", default=[25, 30], help="map sides, used in turn")
+    ap.add_argument("--probe", type=int, default=0, help="run the learner alone on this many maps per size")
     args = ap.parse_args()
+    if args.probe:
+        probe(args.probe, args.sizes)
+        return
     print(f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load average "
           f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}, {os.cpu_count()} cores")
     print("| map | targets | horizon | states | default wall s | default plan() s | default peak MB | value from "
