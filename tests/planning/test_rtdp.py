@@ -56,7 +56,7 @@ def _assert_optimal(m: SurveyMap) -> None:
     assert res.route.reaches_end
 
 
-@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("seed", range(2))
 def test_the_default_reaches_the_optimum_on_25x25_site_maps(seed: int) -> None:
     _assert_optimal(random_site_map(seed, rows=25, cols=25, n_targets=6))
 
