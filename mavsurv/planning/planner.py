@@ -113,7 +113,8 @@ class PlanResult:
         """``1 - reward / bound``: how far below the optimum the reward can be at most."""
         if not (math.isfinite(self.bound) and self.bound > 0):
             return math.nan
-        return max(0.0, 1.0 - self.route.reward / self.bound) if not self.proven_optimal else 0.0
+        # no clamp: __post_init__ refuses a reward above its bound (beyond float rounding)
+        return 0.0 if self.proven_optimal else 1.0 - self.route.reward / self.bound
 
     def shortfall(self) -> str:
         """The problems as one sentence (empty when usable)."""
