@@ -75,4 +75,7 @@ def plan_grid(grid: str, method: str, seed: int, objective: str | None, options:
     from mavsurv.survey.survey_map import SurveyMap
 
     smap = SurveyMap.from_yaml(grid, objective=objective)
-    return plan_mission(smap, method=method, seed=seed, options=options)
+    planned = plan_mission(smap, method=method, seed=seed, options=options)
+    for note in planned.notes:
+        click.echo(f"mavsurv: note: {note}", err=True)
+    return planned

@@ -39,11 +39,13 @@ class PlannedMission:
         route: the planned route (``route.survey_map`` is the map).
         loop: the tour/patrol plan (its time lags), None for the route objective.
         options: the mission-builder options; :meth:`mission` replaces only the numbering.
+        notes: what the route planner did about a shortfall (e.g. its fallback), one sentence each.
     """
 
     route: Route
     loop: LoopPlan | None
     options: MissionOptions
+    notes: tuple[str, ...] = ()
 
     def mission(self, autopilot: Autopilot | None = None) -> Mission:
         """The mission in ``autopilot``'s numbering (None: ``options.autopilot``).
@@ -69,6 +71,7 @@ def plan_mission(survey_map: SurveyMap, *, method: str = "improved", seed: int =
 
     Raises:
         InputError: a method the objective does not offer, or a map too large for the route tables.
+        PlanShortfall: the route learner was capped, did not converge or missed the end (exit 1).
     """
     opts = options if options is not None else MissionOptions()
     goal = survey_map.objective
@@ -86,5 +89,7 @@ def plan_mission(survey_map: SurveyMap, *, method: str = "improved", seed: int =
     from mavsurv.planning.planner import plan
 
     check_size(survey_map)  # refused before any table is allocated
-    return PlannedMission(route=plan(survey_map, method=method, seed=seed, progress=progress).route, loop=None,
-                          options=opts)
+    result = plan(survey_map, method=method, seed=seed, progress=progress)
+    # the verdict of `mavsurv plan`: a capped, unconverged or end-missing plan builds no mission
+    result.require_usable(hint="no mission built (`mavsurv plan --allow-partial --out DIR` keeps the plan)")
+    return PlannedMission(route=result.route, loop=None, options=opts, notes=tuple(result.notes))
