@@ -126,10 +126,8 @@ def warm_up() -> dict[str, Any]:
     smap = SurveyMap.from_yaml_text(_WARM_MAP, path="<warm-up>")
     OBJECTIVES["route"].run(smap, "warm-up", "improved", 0)
     hits = misses = 0
-    for fn in vars(kernel).values():
-        stats = getattr(fn, "stats", None)
-        if stats is not None and hasattr(stats, "cache_hits"):
-            hits += sum(stats.cache_hits.values())
-            misses += sum(stats.cache_misses.values())
+    for fn in kernel.dispatchers():
+        hits += sum(fn.stats.cache_hits.values())
+        misses += sum(fn.stats.cache_misses.values())
     return {"host": socket.gethostname(), "pid": os.getpid(), "warm_s": time.perf_counter() - t0,
             "cache_hits": hits, "cache_misses": misses}

@@ -20,6 +20,9 @@ from mavsurv.planning.mdp import PatrolMDP
 DENSE_KERNEL_STATES = 1_000_000
 _ALPHA = {"power": K.ALPHA_POWER, "harmonic": K.ALPHA_HARMONIC, "one": K.ALPHA_ONE}
 _CRIT = {"dv": K.CRIT_DV, "fixed": K.CRIT_FIXED, "residual": K.CRIT_RESIDUAL}
+#: Stand-ins for the dense tables when the kernel computes transitions (never read).
+_NO_TABLE_NS = np.zeros((1, 8), dtype=np.int32)
+_NO_TABLE_R = np.zeros((1, 8), dtype=np.float64)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -81,19 +84,23 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | Non
     if dense:
         tab_ns, tab_r = mdp.next_state_or_terminal, mdp.reward
     else:
-        tab_ns, tab_r = np.zeros((1, 8), dtype=np.int32), np.zeros((1, 8), dtype=np.float64)
-    K.learn_kernel(
-        dense, tab_ns, tab_r, mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f,
+        tab_ns, tab_r = _NO_TABLE_NS, _NO_TABLE_R
+    kernel = K.learn_kernel_for(dense, params.backup == "max", _ALPHA[params.alpha], _CRIT[params.phase_criterion])
+    kernel(
+        tab_ns, tab_r, mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f,
         np.int64(mdp.initial_state), values, visits, alpha_now, float(params.c_lr),
-        params.backup == "max", np.int64(_ALPHA[params.alpha]), float(params.gamma),
-        params.greedy == "v", params.tie_break == "random",
-        np.int64(params.n_random), bool(params.learn_random_steps), probs,
-        np.int64(_CRIT[params.phase_criterion]), phase_steps,
+        float(params.gamma), params.greedy == "v", params.tie_break == "random",
+        np.int64(params.n_random), bool(params.learn_random_steps), probs, phase_steps,
         np.int64(params.n_u), np.int64(params.n_c_window), float(params.c_avg), float(params.c_std),
         bool(params.std_square), params.dv_max_over == "phase", params.dv_mode == "update_sum",
         bool(params.reset_visits_each_phase), np.int64(params.visits_from), float(params.residual_tol),
         np.int64(params.max_steps), rng, bool(params.record_history),
         hist_iter, hist_dv, hist_avg, hist_std, phase_start, route, out,
+        # scratch: first-touch stamps, the batch's touched states, the N_c window,
+        # the check episode's actions, one row of computed successors
+        np.full(mdp.n_states, -1, dtype=np.int64), np.empty(params.n_u + 1, dtype=np.int64),
+        np.empty(params.n_u + 1, dtype=np.float64), np.zeros(params.n_c_window, dtype=np.float64),
+        np.empty(mdp.horizon, dtype=np.int64), np.empty((1, 8), dtype=np.int32), np.empty((1, 8), dtype=np.float64),
     )
     steps, n_h, n_ph = int(out[K.OUT_STEPS]), int(out[K.OUT_HIST]), int(out[K.OUT_PHASES])
     route_len = int(out[K.OUT_ROUTE_LEN])
@@ -101,11 +108,10 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | Non
         actions = tuple(int(a) for a in route[:route_len])
         reward = mdp.evaluate_actions(list(actions))
     else:
-        buf = np.zeros(mdp.horizon, dtype=np.int64)
-        n, _ = K.greedy_route(mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f,
-                              np.int64(mdp.initial_state), values, float(params.gamma), params.greedy == "v", buf)
-        actions = tuple(int(a) for a in buf[:n])
-        reward = mdp.evaluate_actions(list(actions))
+        # the greedy rollout (ties to the lowest action) is at most a horizon of look-aheads:
+        # done in Python, so a method compiles one numba function, not two
+        _cells, reward, greedy_actions = mdp.rollout(values[:-1], float(params.gamma), greedy=params.greedy)
+        actions = tuple(greedy_actions)
     history = None
     if params.record_history:
         has_criteria = params.phase_criterion == "dv"
