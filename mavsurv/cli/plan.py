@@ -13,6 +13,7 @@ from mavsurv import atomic
 from mavsurv.cli import main
 from mavsurv.cli.common import SEED, OutputDir, Progress, echo_json, plural
 from mavsurv.cli.files import builder_flags, options_from_flags
+from mavsurv.cli.first_run import announce_compile
 from mavsurv.survey.survey_map import SurveyMap
 
 #: The planner's methods (checked against mavsurv.planning.planner.METHODS by a test); kept
@@ -66,6 +67,7 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
         _plan_loop(smap, method, seed, out_dir, options, as_json, quiet)
         return
     check_size(smap)  # a map too large for the route tables is refused before any output
+    announce_compile(smap, [method])  # one line on stderr when numba compiles first (cold cache)
     with Progress(f"learning ({method})", 0 if method == "exact" else 1, quiet or as_json) as bar:
         result = plan(smap, method=method, seed=seed, progress=None if bar.quiet else bar,
                       smooth=not no_smooth)
@@ -196,6 +198,7 @@ def reproduce_cmd(grid_path: str, trials: int, seed: int, tune: bool, workers: i
     from mavsurv.planning.reproduce import reproduce
 
     smap = _load_map(grid_path)
+    announce_compile(smap, ("paper", "scheduled", "improved"))  # the methods reproduce() runs
     with Progress("reproducing", trials, quiet or as_json) as bar:
         res = reproduce(smap, trials=trials, seed=seed, workers=workers, tune=tune,
                         progress=None if bar.quiet else bar)

@@ -2,12 +2,14 @@
 
 The same successors as the learners (:func:`~mavsurv.planning.transitions.successor`)
 and the same floating-point operations as the vectorised
-:func:`mavsurv.planning.mdp.solve_exact` reference (``max_a r + γ V(s')``), so the
+:func:`mavsurv.planning.mdp.solve_exact_blocks` reference (``max_a r + γ V(s')``), so the
 values are identical; no ``(n_states, 8)`` table is built, so 10 M states take
 80 MB and about a second.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -35,12 +37,22 @@ def _backward(move, target_bit, popcount, model_i, model_f, gamma, values):
                 values[base + pos] = best
 
 
+def backward_call(
+    move: npt.NDArray[np.int64], target_bit: npt.NDArray[np.int64], popcount: npt.NDArray[np.float64],
+    model: tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]], gamma: float,
+) -> tuple[Any, tuple[Any, ...]]:
+    """The kernel and its arguments (the last one, the value table, is filled in place)."""
+    model_i, model_f = model
+    values = np.zeros(int(model_i[5]), dtype=np.float64)
+    return _backward, (move, target_bit, popcount, model_i, model_f, float(gamma), values)
+
+
 def backward_values(
     move: npt.NDArray[np.int64], target_bit: npt.NDArray[np.int64], popcount: npt.NDArray[np.float64],
     model: tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]], gamma: float,
 ) -> npt.NDArray[np.float64]:
     """Optimal values of every state (length ``n_states``)."""
-    model_i, model_f = model
-    values = np.zeros(int(model_i[5]), dtype=np.float64)
-    _backward(move, target_bit, popcount, model_i, model_f, float(gamma), values)
+    kernel, args = backward_call(move, target_bit, popcount, model, gamma)
+    kernel(*args)
+    values: npt.NDArray[np.float64] = args[-1]
     return values

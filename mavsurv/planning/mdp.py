@@ -326,18 +326,27 @@ class PatrolMDP:
         return total
 
 
+#: Up to this many states :func:`solve_exact` sweeps in numpy: numba would save under
+#: 0.2 s there and costs about 0.5 s to compile on a cold cache.
+NUMPY_EXACT_STATES = 1_000_000
+
+
 def solve_exact(mdp: PatrolMDP, gamma: float = 1.0) -> npt.NDArray[np.float64]:
     """Optimal state values by backward induction over the timestep.
 
     The timestep is part of the state and every action advances it, so one sweep
     from ``t = N_TS - 1`` down to 0 is exact (the paper's "brute force" optimum).
-    Runs in numba over computed transitions (:mod:`mavsurv.planning.dp_kernel`);
-    :func:`solve_exact_blocks` is the vectorised numpy reference it equals.
+    Up to :data:`NUMPY_EXACT_STATES` states it is the vectorised numpy sweep
+    (:func:`solve_exact_blocks`, under ~0.4 s there, nothing to compile); beyond,
+    numba over computed transitions (:mod:`mavsurv.planning.dp_kernel`, about 2x
+    faster once compiled).  The two give identical values (tested).
 
     Args:
         mdp: the MDP.
         gamma: discount; 1.0 gives the undiscounted optimum the paper reports.
     """
+    if mdp.n_states <= NUMPY_EXACT_STATES:
+        return solve_exact_blocks(mdp, gamma)
     from mavsurv.planning.dp_kernel import backward_values  # numba: loaded on first use
 
     return backward_values(mdp.move, mdp.target_bit, mdp.popcount, mdp.kernel_model, gamma)

@@ -132,10 +132,13 @@ def test_vectorised_king_distances_equal_a_plain_breadth_first_search() -> None:
 
 @pytest.mark.parametrize("invalid_move", ["end", "stay"])
 def test_numba_backward_induction_equals_the_numpy_reference(invalid_move: str) -> None:
-    from mavsurv.planning.mdp import solve_exact, solve_exact_blocks
+    # solve_exact itself sweeps in numpy on maps this small, so the numba kernel is called directly
+    from mavsurv.planning.dp_kernel import backward_values
+    from mavsurv.planning.mdp import solve_exact_blocks
 
     for seed in range(4):
         m = random_map(seed, rows=7, cols=8, n_targets=4, max_no_fly=10, horizon=25)
         mdp = PatrolMDP.from_map(m, RewardParams(invalid_move=invalid_move))  # type: ignore[arg-type]
         for gamma in (1.0, 0.97):
-            assert np.array_equal(solve_exact(mdp, gamma), solve_exact_blocks(mdp, gamma))
+            numba_values = backward_values(mdp.move, mdp.target_bit, mdp.popcount, mdp.kernel_model, gamma)
+            assert np.array_equal(numba_values, solve_exact_blocks(mdp, gamma))

@@ -99,18 +99,19 @@ def _look_ahead_v(next_state, reward, values, s, gamma, offset):
     return best_a, q_max
 
 
-_KERNELS: dict[tuple[bool, bool, int, int], Any] = {}
+_KERNELS: dict[tuple[bool, bool, int, bool, int], Any] = {}
 _KERNELS_LOCK = threading.Lock()
 
 
-def learn_kernel_for(dense: bool, backup_max: bool, alpha_mode: int, criterion: int) -> Any:
+def learn_kernel_for(dense: bool, backup_max: bool, alpha_mode: int, greedy_v: bool, criterion: int) -> Any:
     """The compiled learning loop of one method's structure (built once per process).
 
     ``dense``: read the dense tables (else compute transitions); ``backup_max``: the
-    Bellman-optimality backup (else TD(0)); ``alpha_mode``: ``ALPHA_*``;
-    ``criterion``: ``CRIT_*``.  Everything else is a runtime argument.
+    Bellman-optimality backup (else TD(0)); ``alpha_mode``: ``ALPHA_*``; ``greedy_v``:
+    the greedy action maximises V(s') (else r + γV(s')); ``criterion``: ``CRIT_*``.
+    Everything else is a runtime argument.
     """
-    key = (bool(dense), bool(backup_max), int(alpha_mode), int(criterion))
+    key = (bool(dense), bool(backup_max), int(alpha_mode), bool(greedy_v), int(criterion))
     with _KERNELS_LOCK:
         kern = _KERNELS.get(key)
         if kern is None:
@@ -124,14 +125,14 @@ def dispatchers() -> list[Any]:
         return [_look_ahead, _look_ahead_v, next_u64, *_KERNELS.values()]
 
 
-def _make_learn_kernel(dense: bool, backup_max: bool, alpha_mode: int, criterion: int) -> Any:
-    """Build :func:`learn_kernel` with its four structural choices fixed (see the module notes)."""
+def _make_learn_kernel(dense: bool, backup_max: bool, alpha_mode: int, greedy_v: bool, criterion: int) -> Any:
+    """Build :func:`learn_kernel` with its five structural choices fixed (see the module notes)."""
     residual = criterion == CRIT_RESIDUAL
 
     @njit(cache=True, nogil=True)
     def learn_kernel(
         next_state, reward, move, target_bit, popcount, model_i, model_f, s0, values, visits, alpha_now,
-        c_lr, gamma, greedy_v, tie_random,
+        c_lr, gamma, tie_random,
         n_random, learn_random, greedy_probs, phase_steps,
         n_u, n_c, c_avg, c_std, std_square, max_over_phase, dv_update_sum,
         reset_visits, visits_from, residual_tol, max_steps,

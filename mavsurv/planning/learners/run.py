@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import math
+import threading
+import weakref
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -23,6 +26,10 @@ _CRIT = {"dv": K.CRIT_DV, "fixed": K.CRIT_FIXED, "residual": K.CRIT_RESIDUAL}
 #: Stand-ins for the dense tables when the kernel computes transitions (never read).
 _NO_TABLE_NS = np.zeros((1, 8), dtype=np.int32)
 _NO_TABLE_R = np.zeros((1, 8), dtype=np.float64)
+#: Initial value tables kept per MDP (maps up to DENSE_KERNEL_STATES): reproduce runs
+#: 500 trials on one MDP, and the "bound" table took ~10 ms to build, 3x the trial itself.
+_INITIAL: weakref.WeakKeyDictionary[PatrolMDP, dict[str, npt.NDArray[np.float64]]] = weakref.WeakKeyDictionary()
+_INITIAL_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -63,45 +70,11 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | Non
         )
     if mdp.n_actions != 8:
         raise ValueError(f"the kernel needs the 8 king moves, got {mdp.n_actions} actions.")
-    values = initial_values(mdp, params.init, extra=1)  # + the terminal sentinel, value 0
-    # Per-state learning rates or visit counts only where the rule needs them (8 bytes a state each).
-    visits = np.zeros(mdp.n_states if params.alpha == "harmonic" else 1, dtype=np.int64)
-    alpha_now = np.empty(mdp.n_states if params.alpha == "power" else 1, dtype=np.float64)
-    probs = np.asarray(params.greedy_probs, dtype=np.float64)
-    phase_steps = np.asarray(params.phase_steps or (0,) * probs.size, dtype=np.int64)[: probs.size]
-    n_hist = params.max_steps // params.n_u + 1 if params.record_history else 0
-    hist_iter = np.zeros(n_hist, dtype=np.int64)
-    hist_dv = np.zeros(n_hist, dtype=np.float64)
-    hist_avg = np.zeros(n_hist, dtype=np.float64)
-    hist_std = np.zeros(n_hist, dtype=np.float64)
-    phase_start = np.zeros(probs.size, dtype=np.int64)
-    route = np.zeros(mdp.horizon, dtype=np.int64)
-    out = np.zeros(K.OUT_SIZE, dtype=np.int64)
-    rng = seed_state(seed)
-    model_i, model_f = mdp.kernel_model
-    if dense is None:
-        dense = mdp.n_states <= DENSE_KERNEL_STATES
-    if dense:
-        tab_ns, tab_r = mdp.next_state_or_terminal, mdp.reward
-    else:
-        tab_ns, tab_r = _NO_TABLE_NS, _NO_TABLE_R
-    kernel = K.learn_kernel_for(dense, params.backup == "max", _ALPHA[params.alpha], _CRIT[params.phase_criterion])
-    kernel(
-        tab_ns, tab_r, mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f,
-        np.int64(mdp.initial_state), values, visits, alpha_now, float(params.c_lr),
-        float(params.gamma), params.greedy == "v", params.tie_break == "random",
-        np.int64(params.n_random), bool(params.learn_random_steps), probs, phase_steps,
-        np.int64(params.n_u), np.int64(params.n_c_window), float(params.c_avg), float(params.c_std),
-        bool(params.std_square), params.dv_max_over == "phase", params.dv_mode == "update_sum",
-        bool(params.reset_visits_each_phase), np.int64(params.visits_from), float(params.residual_tol),
-        np.int64(params.max_steps), rng, bool(params.record_history),
-        hist_iter, hist_dv, hist_avg, hist_std, phase_start, route, out,
-        # scratch: first-touch stamps, the batch's touched states, the N_c window,
-        # the check episode's actions, one row of computed successors
-        np.full(mdp.n_states, -1, dtype=np.int64), np.empty(params.n_u + 1, dtype=np.int64),
-        np.empty(params.n_u + 1, dtype=np.float64), np.zeros(params.n_c_window, dtype=np.float64),
-        np.empty(mdp.horizon, dtype=np.int64), np.empty((1, 8), dtype=np.int32), np.empty((1, 8), dtype=np.float64),
-    )
+    call = kernel_call(mdp, params, seed, dense)
+    call.kernel(*call.args)
+    values, out, route = call.values, call.out, call.route
+    hist_iter, hist_dv, hist_avg, hist_std = call.history
+    phase_start = call.phase_start
     steps, n_h, n_ph = int(out[K.OUT_STEPS]), int(out[K.OUT_HIST]), int(out[K.OUT_PHASES])
     route_len = int(out[K.OUT_ROUTE_LEN])
     if route_len > 0:
@@ -127,3 +100,73 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | Non
         values=values[:-1], steps=steps, actions=actions, reward=reward, phases_run=n_ph,
         capped=bool(out[K.OUT_CAPPED]), history=history,
     )
+
+
+class KernelCall(NamedTuple):
+    """One prepared kernel call: the compiled kernel, its arguments and the arrays it fills."""
+
+    kernel: Any
+    args: tuple[Any, ...]
+    values: npt.NDArray[np.float64]
+    out: npt.NDArray[np.int64]
+    route: npt.NDArray[np.int64]
+    history: tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]
+    phase_start: npt.NDArray[np.int64]
+
+
+def kernel_call(mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | None = None) -> KernelCall:
+    """The kernel specialisation of ``params`` and its arguments for one trial (nothing run yet)."""
+    values = _initial(mdp, params.init)  # + the terminal sentinel, value 0
+    # Per-state learning rates or visit counts only where the rule needs them (8 bytes a state each).
+    visits = np.zeros(mdp.n_states if params.alpha == "harmonic" else 1, dtype=np.int64)
+    alpha_now = np.empty(mdp.n_states if params.alpha == "power" else 1, dtype=np.float64)
+    probs = np.asarray(params.greedy_probs, dtype=np.float64)
+    phase_steps = np.asarray(params.phase_steps or (0,) * probs.size, dtype=np.int64)[: probs.size]
+    n_hist = params.max_steps // params.n_u + 1 if params.record_history else 0
+    hist_iter = np.zeros(n_hist, dtype=np.int64)
+    hist_dv = np.zeros(n_hist, dtype=np.float64)
+    hist_avg = np.zeros(n_hist, dtype=np.float64)
+    hist_std = np.zeros(n_hist, dtype=np.float64)
+    phase_start = np.zeros(probs.size, dtype=np.int64)
+    route = np.zeros(mdp.horizon, dtype=np.int64)
+    out = np.zeros(K.OUT_SIZE, dtype=np.int64)
+    rng = seed_state(seed)
+    model_i, model_f = mdp.kernel_model
+    if dense is None:
+        dense = mdp.n_states <= DENSE_KERNEL_STATES
+    if dense:
+        tab_ns, tab_r = mdp.next_state_or_terminal, mdp.reward
+    else:
+        tab_ns, tab_r = _NO_TABLE_NS, _NO_TABLE_R
+    kernel = K.learn_kernel_for(dense, params.backup == "max", _ALPHA[params.alpha], params.greedy == "v",
+                                _CRIT[params.phase_criterion])
+    args = (
+        tab_ns, tab_r, mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f,
+        np.int64(mdp.initial_state), values, visits, alpha_now, float(params.c_lr),
+        float(params.gamma), params.tie_break == "random",
+        np.int64(params.n_random), bool(params.learn_random_steps), probs, phase_steps,
+        np.int64(params.n_u), np.int64(params.n_c_window), float(params.c_avg), float(params.c_std),
+        bool(params.std_square), params.dv_max_over == "phase", params.dv_mode == "update_sum",
+        bool(params.reset_visits_each_phase), np.int64(params.visits_from), float(params.residual_tol),
+        np.int64(params.max_steps), rng, bool(params.record_history),
+        hist_iter, hist_dv, hist_avg, hist_std, phase_start, route, out,
+        # scratch: first-touch stamps, the batch's touched states, the N_c window,
+        # the check episode's actions, one row of computed successors
+        np.full(mdp.n_states, -1, dtype=np.int64), np.empty(params.n_u + 1, dtype=np.int64),
+        np.empty(params.n_u + 1, dtype=np.float64), np.zeros(params.n_c_window, dtype=np.float64),
+        np.empty(mdp.horizon, dtype=np.int64), np.empty((1, 8), dtype=np.int32), np.empty((1, 8), dtype=np.float64),
+    )
+    return KernelCall(kernel=kernel, args=args, values=values, out=out, route=route,
+                      history=(hist_iter, hist_dv, hist_avg, hist_std), phase_start=phase_start)
+
+
+def _initial(mdp: PatrolMDP, init: str) -> npt.NDArray[np.float64]:
+    """A fresh copy of the initial value table ``init`` with the terminal sentinel (built once per small MDP)."""
+    if mdp.n_states > DENSE_KERNEL_STATES:
+        return initial_values(mdp, init, extra=1)
+    with _INITIAL_LOCK:
+        tables = _INITIAL.setdefault(mdp, {})
+        if init not in tables:
+            tables[init] = initial_values(mdp, init, extra=1)
+            tables[init].flags.writeable = False
+        return tables[init].copy()
