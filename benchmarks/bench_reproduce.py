@@ -1,12 +1,17 @@
-"""reproduce() wall time on one and on two worker threads, same trials, same process.
+"""`mavsurv reproduce` wall time against past revisions in the same run, and its thread scaling.
 
-Runs the paper's Table II trials (methods "paper" and "scheduled", ``--trials`` each,
-seed 0) once with ``workers=1`` and once with ``workers=2`` and prints wall time, the
-process's CPU time and the scaling, with the load average before each run (other jobs
-on the machine slow the run that shares the cores with them).  Results do not depend
-on the worker count; the script checks that the two runs' rewards are identical.
+Default: each round runs ``mavsurv reproduce --grid missions/paper-6x6.yaml --trials N -q``
+(paper, scheduled and improved, N trials each, all cores) in a fresh process for this
+checkout and for every ``--baseline REV`` (extracted with ``git archive``), one
+after the other, after one untimed warm-up run each (numba cache).  It prints the
+median wall and CPU time per revision, the ratio to this checkout and the load
+average before each round.  A shared machine slows every run; the ratio is the
+figure to read.
 
-    python benchmarks/bench_reproduce.py [--trials 500]
+``--scaling``: ``reproduce()`` in this process with ``workers=1`` and ``workers=2``
+(methods paper and scheduled), wall and CPU time, and that the results are identical.
+
+    python benchmarks/bench_reproduce.py [--trials 500] [--rounds 3] [--baseline 185b22e] [--scaling]
 """
 
 from __future__ import annotations
@@ -14,35 +19,90 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
+import statistics
+import subprocess
+import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import ROOT, env_for, short, tree
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--trials", type=int, default=500, help="trials per method")
-    args = ap.parse_args(argv)
+def _child_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
 
+
+def _reproduce_cli(root: Path, trials: int) -> tuple[float, float]:
+    cmd = [sys.executable, "-m", "mavsurv.cli",
+           "reproduce", "--grid", str(ROOT / "missions" / "paper-6x6.yaml"), "--trials", str(trials), "-q"]
+    c0, t0 = _child_cpu(), time.perf_counter()
+    proc = subprocess.run(cmd, env=env_for(root), capture_output=True, text=True, cwd=root, check=False)
+    if proc.returncode != 0:
+        raise SystemExit(f"reproduce failed in {root}:\n{proc.stderr}")
+    return time.perf_counter() - t0, _child_cpu() - c0
+
+
+def compare(trials: int, rounds: int, baselines: list[str]) -> None:
+    """The CLI against past revisions, interleaved rounds."""
+    roots = {"this checkout": ROOT, **{short(r): tree(r) for r in baselines}}
+    for root in roots.values():
+        _reproduce_cli(root, 2)  # numba cache load or compile, not timed
+    walls: dict[str, list[float]] = {k: [] for k in roots}
+    cpus: dict[str, list[float]] = {k: [] for k in roots}
+    loads = []
+    for _ in range(rounds):
+        loads.append(os.getloadavg()[0])
+        for name, root in roots.items():
+            w, c = _reproduce_cli(root, trials)
+            walls[name].append(w)
+            cpus[name].append(c)
+    print(f"mavsurv reproduce --grid missions/paper-6x6.yaml --trials {trials} -q (paper, scheduled, improved; "
+          f"{os.cpu_count()} threads); {rounds} rounds, load average before each: "
+          f"{', '.join(f'{x:.1f}' for x in loads)}; medians:")
+    me_w, me_c = statistics.median(walls["this checkout"]), statistics.median(cpus["this checkout"])
+    for name in roots:
+        w, c = statistics.median(walls[name]), statistics.median(cpus[name])
+        ratio = "" if name == "this checkout" else f"   {w / me_w:.2f}x this checkout's wall, {c / me_c:.2f}x its CPU"
+        print(f"  {name:<14} {w:6.1f} s wall (range {min(walls[name]):.1f}-{max(walls[name]):.1f}), "
+              f"{c:6.1f} s CPU{ratio}")
+
+
+def scaling(trials: int) -> bool:
+    """reproduce() on one and on two worker threads, same trials, same process."""
     from mavsurv.planning.reproduce import reproduce
     from mavsurv.survey.survey_map import SurveyMap
 
     m = SurveyMap.from_yaml(ROOT / "missions" / "paper-6x6.yaml")
     reproduce(m, trials=2, methods=("paper",), workers=1)  # numba cache load, not timed
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     rows = {}
     for workers in (1, 2):
         load = os.getloadavg()[0]
         c0, t0 = time.process_time(), time.perf_counter()
-        res = reproduce(m, trials=args.trials, methods=("paper", "scheduled"), workers=workers)
+        res = reproduce(m, trials=trials, methods=("paper", "scheduled"), workers=workers)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         rows[workers] = (wall, res)
         print(f"workers={workers}: {wall:6.1f} s wall, {cpu:6.1f} s CPU ({cpu / wall:4.0%} of one core), "
               f"load average before {load:.1f}")
     same = all(rows[1][1].methods[k].rewards == rows[2][1].methods[k].rewards for k in ("paper", "scheduled"))
     print(f"scaling 1 -> 2 threads: {rows[1][0] / rows[2][0]:.2f}x (results identical: {same})")
-    return 0 if same else 1
+    return same
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=500, help="trials per method")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds of the CLI comparison")
+    ap.add_argument("--baseline", action="append", default=[], metavar="REV", help="a past revision to time too")
+    ap.add_argument("--scaling", action="store_true", help="time workers=1 vs 2 in this process instead")
+    args = ap.parse_args(argv)
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    if args.scaling:
+        return 0 if scaling(args.trials) else 1
+    compare(args.trials, args.rounds, args.baseline)
+    return 0
 
 
 if __name__ == "__main__":

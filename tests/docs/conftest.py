@@ -201,8 +201,24 @@ DOCS_SYBIL = Sybil(parsers=[ConsoleCodeBlockParser()], patterns=["*.md"])
 
 
 @pytest.fixture(scope="session")
-def docs_sybil() -> Sybil:
-    """The Sybil instance with the console parser."""
+def warm_kernels() -> None:
+    """The learner kernels compiled before any example runs.
+
+    The examples show what a user sees on a warm numba cache; on a cold one (a fresh
+    clone) ``plan`` first says "compiling the learner kernel ..." (``mavsurv/cli/first_run.py``).
+    """
+    from mavsurv.planning.learners import improved_params, learn, paper_params, scheduled_params
+    from mavsurv.planning.mdp import PatrolMDP
+    from mavsurv.survey.survey_map import SurveyMap
+
+    mdp = PatrolMDP.from_map(SurveyMap.from_yaml(ROOT / "missions" / "paper-6x6.yaml"))
+    for make in (improved_params, paper_params, scheduled_params):
+        learn(mdp, make(max_steps=1000), 0)
+
+
+@pytest.fixture(scope="session")
+def docs_sybil(warm_kernels: None) -> Sybil:
+    """The Sybil instance with the console parser (kernels warm)."""
     return DOCS_SYBIL
 
 

@@ -25,7 +25,7 @@ def _rotl(x: np.uint64, k: int) -> np.uint64:
     return (x << uint64(k)) | (x >> uint64(64 - k))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def next_u64(s: npt.NDArray[np.uint64]) -> np.uint64:
     """Advance the state and return 64 random bits."""
     result = _rotl(s[1] * uint64(5), 7) * uint64(9)
