@@ -5,7 +5,7 @@ Design notes (why it looks like this):
 
 * One source, a few compiled specialisations.  :func:`learn_kernel_for` builds the
   loop with its structural choices (dense tables or computed transitions, TD or max
-  backup, the learning-rate rule, the phase criterion) as closure constants, so
+  backup, the learning-rate rule, the greedy rule, the phase criterion) as closure constants, so
   numba prunes the branches a method does not take and LLVM sees a loop with only
   the work that method does.  A single loop selecting them by runtime flags was
   1.3-1.5x slower on the paper map (``docs/performance.md``): the computed-transition

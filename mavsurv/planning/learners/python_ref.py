@@ -1,7 +1,7 @@
 """The paper's learner as a plain Python loop: the reference for the kernel.
 
 Same algorithm, same xoshiro256** stream and the same floating-point
-operations in the same order as :func:`mavsurv.planning.learners.kernel.learn_kernel`
+operations in the same order as the kernel of :func:`mavsurv.planning.learners.kernel.learn_kernel_for`
 for the paper's default reading (TD(0), α = C_lr^N_s, ε phases, criteria (4)
 and (5) with the ΔV "abs_change" sum, the maximum over the phase), so its
 value table is bit-identical to the kernel's.  It exists to check the kernel
