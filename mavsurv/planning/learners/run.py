@@ -82,9 +82,12 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | Non
         reward = mdp.evaluate_actions(list(actions))
     else:
         # the greedy rollout (ties to the lowest action) is at most a horizon of look-aheads:
-        # done in Python, so a method compiles one numba function, not two
-        _cells, reward, greedy_actions = mdp.rollout(values[:-1], float(params.gamma), greedy=params.greedy)
-        actions = tuple(greedy_actions)
+        # done in NumPy/Python, so a method compiles one numba function, not two
+        if call.dense:
+            actions = _greedy_dense(mdp, values, float(params.gamma), params.greedy == "v")
+        else:
+            actions = tuple(mdp.rollout(values[:-1], float(params.gamma), greedy=params.greedy)[2])
+        reward = mdp.evaluate_actions(list(actions))
     history = None
     if params.record_history:
         has_criteria = params.phase_criterion == "dv"
@@ -112,6 +115,7 @@ class KernelCall(NamedTuple):
     route: npt.NDArray[np.int64]
     history: tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]
     phase_start: npt.NDArray[np.int64]
+    dense: bool
 
 
 def kernel_call(mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | None = None) -> KernelCall:
@@ -157,7 +161,8 @@ def kernel_call(mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | 
         np.empty(mdp.horizon, dtype=np.int64), np.empty((1, 8), dtype=np.int32), np.empty((1, 8), dtype=np.float64),
     )
     return KernelCall(kernel=kernel, args=args, values=values, out=out, route=route,
-                      history=(hist_iter, hist_dv, hist_avg, hist_std), phase_start=phase_start)
+                      history=(hist_iter, hist_dv, hist_avg, hist_std), phase_start=phase_start,
+                      dense=bool(dense))
 
 
 def _initial(mdp: PatrolMDP, init: str) -> npt.NDArray[np.float64]:
@@ -170,3 +175,23 @@ def _initial(mdp: PatrolMDP, init: str) -> npt.NDArray[np.float64]:
             tables[init] = initial_values(mdp, init, extra=1)
             tables[init].flags.writeable = False
         return tables[init].copy()
+
+
+def _greedy_dense(mdp: PatrolMDP, values: npt.NDArray[np.float64], gamma: float, greedy_v: bool) -> tuple[int, ...]:
+    """The greedy route's actions on the dense tables: per step ``argmax_a r + γV(s')`` (or ``V(s')``),
+    ties to the lowest action, the same float operations as the kernel's look-ahead.
+
+    ``values`` holds the terminal sentinel (value 0) last, as the kernel's table does.
+    """
+    ns_tab, r_tab = mdp.next_state_or_terminal, mdp.reward
+    s, n_term = mdp.initial_state, mdp.n_states
+    actions: list[int] = []
+    for _ in range(mdp.horizon):
+        nxt = ns_tab[s]
+        score = values[nxt] if greedy_v else r_tab[s] + gamma * values[nxt]
+        a = int(np.argmax(score))
+        actions.append(a)
+        if nxt[a] == n_term:
+            break
+        s = int(nxt[a])
+    return tuple(actions)
