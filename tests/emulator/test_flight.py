@@ -6,10 +6,11 @@ import math
 
 import pytest
 
-from mavsurv.emulator.commands import CommandHandler, Params
+from mavsurv.emulator.commands import CommandHandler
 from mavsurv.emulator.dynamics import Body, Geo, Limits, step
 from mavsurv.emulator.nav_state import ACCEPTED, DENIED, FAILED, UNSUPPORTED, Reached
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.params import Params
 from mavsurv.mission.items import MavCmd, MavFrame, MissionItem, deg_to_e7
 
 GEO = Geo(lat_deg=47.397742, lon_deg=8.545594, alt_m=488.0)
