@@ -51,3 +51,20 @@ def paper_map(paper_map_path: Path):
     from mavsurv.survey.survey_map import SurveyMap
 
     return SurveyMap.from_yaml(paper_map_path)
+
+
+@pytest.fixture(scope="session")
+def hofmatt_yaml(tmp_path_factory) -> Path:
+    """The bundled Hofmatt site (missions/sites) built into a map.yaml, as docs/sites.md builds it."""
+    from click.testing import CliRunner
+
+    from mavsurv.cli import main
+
+    site = MISSIONS / "sites"
+    out = tmp_path_factory.mktemp("site") / "hofmatt.yaml"
+    res = CliRunner().invoke(main, [
+        "site", "build", "--area", str(site / "hofmatt-area.kml"), "--no-fly", str(site / "hofmatt-farmyard.geojson"),
+        "--no-fly", str(site / "hofmatt-mast.plan"), "--targets", str(site / "hofmatt-targets.csv"),
+        "--cell-size-m", "20", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    return out

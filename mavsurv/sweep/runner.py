@@ -98,19 +98,6 @@ def run_batch(jobs: Sequence[Job], map_texts: dict[str, str]) -> list[dict[str, 
     return [run_job(j, map_texts[j.map_sha256]) for j in jobs]
 
 
-_WARM_MAP = """\
-name: warm-up
-origin: {lat_deg: 0.0, lon_deg: 0.0, alt_m: 0.0}
-cell_size_m: 10
-rows: 3
-cols: 3
-altitude_m: 10
-start: [0, 0]
-end: [0, 2]
-targets:
-  - {name: t, cell: [2, 1]}
-horizon: 8
-"""
 
 
 def warm_up() -> dict[str, Any]:
@@ -122,8 +109,9 @@ def warm_up() -> dict[str, Any]:
     """
     t0 = time.perf_counter()
     from mavsurv.planning.learners import kernel
+    from mavsurv.planning.learners.jit_cache import TINY_MAP
 
-    smap = SurveyMap.from_yaml_text(_WARM_MAP, path="<warm-up>")
+    smap = SurveyMap.from_yaml_text(TINY_MAP, path="<warm-up>")
     OBJECTIVES["route"].run(smap, "warm-up", "improved", 0)
     hits = misses = 0
     for fn in kernel.dispatchers():

@@ -6,10 +6,8 @@ from pathlib import Path
 
 import pytest
 import shapely
-from click.testing import CliRunner
 from shapely.geometry import LineString, Point, Polygon
 
-from mavsurv.cli import main
 from mavsurv.mission.fence import fence_items, split_polygons
 from mavsurv.mission.items import MavCmd
 from mavsurv.survey import SurveyMap, move_table, reachable
@@ -19,14 +17,8 @@ SITE = Path(__file__).resolve().parents[2] / "missions" / "sites"
 
 
 @pytest.fixture(scope="module")
-def smap(tmp_path_factory):
-    out = tmp_path_factory.mktemp("site") / "hofmatt.yaml"
-    res = CliRunner().invoke(main, [
-        "site", "build", "--area", str(SITE / "hofmatt-area.kml"), "--no-fly", str(SITE / "hofmatt-farmyard.geojson"),
-        "--no-fly", str(SITE / "hofmatt-mast.plan"), "--targets", str(SITE / "hofmatt-targets.csv"),
-        "--cell-size-m", "20", "-o", str(out)])
-    assert res.exit_code == 0, res.output
-    return SurveyMap.from_yaml(out)
+def smap(hofmatt_yaml):
+    return SurveyMap.from_yaml(hofmatt_yaml)
 
 
 def _grid_xy(m, items):

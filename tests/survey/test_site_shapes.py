@@ -6,9 +6,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from click.testing import CliRunner
 
-from mavsurv.cli import main
 from mavsurv.errors import MapError
 from mavsurv.survey import SurveyMap
 
@@ -17,14 +15,8 @@ SITE = ROOT / "missions" / "sites"
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("site") / "hofmatt.yaml"
-    res = CliRunner().invoke(main, [
-        "site", "build", "--area", str(SITE / "hofmatt-area.kml"), "--no-fly", str(SITE / "hofmatt-farmyard.geojson"),
-        "--no-fly", str(SITE / "hofmatt-mast.plan"), "--targets", str(SITE / "hofmatt-targets.csv"),
-        "--cell-size-m", "20", "-o", str(out)])
-    assert res.exit_code == 0, res.output
-    return out
+def built(hofmatt_yaml):
+    return hofmatt_yaml
 
 
 def test_the_built_map_keeps_the_shapes_and_no_cell_list(built):

@@ -26,7 +26,8 @@ from mavsurv.survey.survey_map import SurveyMap
 #: machine (benchmarks/bench_cold_start.py; docs/performance.md, "Cold start").
 COMPILE_S_EACH = 2
 
-_TINY_MAP = """\
+#: A 3x3 map with one target: what the cache probe and the sweep workers' warm-up compile on.
+TINY_MAP = """\
 name: jit-cache-probe
 origin: {lat_deg: 0.0, lon_deg: 0.0, alt_m: 0.0}
 cell_size_m: 10
@@ -43,7 +44,7 @@ horizon: 8
 
 @cache
 def _tiny_mdp(invalid_move: str) -> PatrolMDP:
-    smap = SurveyMap.from_yaml_text(_TINY_MAP, path="<jit-cache-probe>")
+    smap = SurveyMap.from_yaml_text(TINY_MAP, path="<jit-cache-probe>")
     return PatrolMDP.from_map(smap, RewardParams(invalid_move=invalid_move))  # type: ignore[arg-type]
 
 
