@@ -198,7 +198,7 @@ def startup(repeats: int, grid: bool) -> int:
             ours, sdk = times[(client, vname)], times[("mavsdk", vname)]
             ratio = statistics.median([o[1] / s_[1] for o, s_ in zip(ours, sdk, strict=True)])
             print(f"  {client} / mavsdk total time against {vname}: median of rounds {ratio:.2f}x")
-    per = {k: v / repeats for k, v in none.reads.items()}
+    per = {k: v / (2 * repeats) for k, v in none.reads.items()}  # two mavsurv clients a round
     print(f"  PARAM_REQUEST_READs the no-parameter vehicle received per mavsurv upload: {per}")
     return 0
 
