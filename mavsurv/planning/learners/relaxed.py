@@ -25,6 +25,9 @@ random maps against the exact DP.
 
 from __future__ import annotations
 
+import threading
+import weakref
+
 import numpy as np
 import numpy.typing as npt
 from numba import njit
@@ -63,7 +66,26 @@ def _all_bounds(dist, after, popcount, horizon, r_target, r_dest, pen, n_cells, 
                 out[base + pos] = state_bound(dist, after, popcount, horizon, r_target, r_dest, pen, pos, m, t)
 
 
+_TABLES: weakref.WeakKeyDictionary[PatrolMDP, tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]] = \
+    weakref.WeakKeyDictionary()
+_TABLES_LOCK = threading.Lock()
+
+
 def relaxation_tables(mdp: PatrolMDP) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+    """:func:`build_relaxation_tables` once per MDP (read-only arrays): ``reproduce`` runs 500
+    trials on one MDP, and building the tables took ~9 ms against ~0.1 ms for a trial's backups.
+    """
+    with _TABLES_LOCK:
+        tables = _TABLES.get(mdp)
+        if tables is None:
+            tables = build_relaxation_tables(mdp)
+            for a in tables:
+                a.flags.writeable = False
+            _TABLES[mdp] = tables
+        return tables
+
+
+def build_relaxation_tables(mdp: PatrolMDP) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
     """``(dist, after)``: distances from each target and the destination (rows ``0..n_targets``,
     the destination last) to every cell, and ``F[k, M, τ]``.
 
