@@ -176,7 +176,8 @@ def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | N
     """Convert a route.json or mission file to another format.
 
     Inputs: route.json, .plan, .waypoints.
-    A route.json is built into a mission with the builder options below; a
+    A route.json is built into a mission with the builder options below (its
+    GeoJSON and KML also hold the map's area, no-fly zones and targets); a
     mission file is converted item for item (--autopilot renumbers it).
     """
     from mavsurv.mission import formats
@@ -189,7 +190,8 @@ def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | N
     if fmt != "wpl":
         require_wpl_autopilot(input_path, autopilot, f"export --format {fmt}")
     mission = load_mission(input_path, autopilot, flags)
-    text = formats.dumps(mission, fmt)
+    site = _site_of(input_path, fmt)
+    text = formats.dumps(mission, fmt, site)
     if output == "-":
         click.echo(text, nl=False)
         return
@@ -197,7 +199,20 @@ def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | N
 
     write_text(target, text)
     fence = plural(len(mission.fence), "fence item") if fmt != "wpl" else "no fence: WPL holds none"
+    if site is not None:
+        zones = len(site.shapes.zones) if site.shapes is not None else 0
+        fence += (f"; site: {'area, ' if site.shapes is not None else ''}{plural(zones, 'no-fly zone')}, "
+                  f"{plural(site.n_targets, 'target')}")
     click.echo(f"wrote {target} ({mission.autopilot}, {plural(len(mission.items), 'item')}, {fence})", err=True)
+
+
+def _site_of(input_path: str, fmt: str) -> Any:
+    """The map a route.json embeds, for a GeoJSON or KML export (its area, zones and targets); else None."""
+    if fmt not in ("geojson", "kml") or Path(input_path).suffix.lower() != ".json":
+        return None
+    from mavsurv.planning.route import Route
+
+    return Route.read(input_path).survey_map
 
 
 def _num(v: float, fmt: str = "{:g}") -> str:

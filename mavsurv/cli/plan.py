@@ -236,7 +236,7 @@ def _write_loop_outputs(out: Path, lp: Any, options: Any) -> list[Path]:
     doc["extra"]["stats"] = {k: v for k, v in lp.stats.items() if k != "plan_time_s"}  # the file is reproducible
     out.mkdir(parents=True, exist_ok=True)
     atomic.write_text(out / "route.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
-    written = [out / "route.json", *formats.export_all(mission, out, smap.name)]
+    written = [out / "route.json", *formats.export_all(mission, out, smap.name, smap)]
     plot_loop(lp, out / "route.png")
     written.append(out / "route.png")
     return written
@@ -257,7 +257,7 @@ def _write_outputs(out: Path, result: Any, mission: Any) -> list[Path]:
     route_text = replace(route, extra={**route.extra, **result.summary()}).to_json()
     out.mkdir(parents=True, exist_ok=True)
     atomic.write_text(out / "route.json", route_text)
-    written = [out / "route.json", *(formats.export_all(mission, out, smap.name) if mission is not None else [])]
+    written = [out / "route.json", *(formats.export_all(mission, out, smap.name, smap) if mission is not None else [])]
 
     from mavsurv.planning.plots import plot_history, plot_route
 

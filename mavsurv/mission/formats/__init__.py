@@ -15,6 +15,7 @@ from pathlib import Path
 from mavsurv.atomic import write_text
 from mavsurv.errors import InputError, PlanFormatError
 from mavsurv.mission.items import AUTOPILOTS, Autopilot, Mission
+from mavsurv.survey.survey_map import SurveyMap
 
 from . import geojson, kml, qgc_plan, wpl
 
@@ -39,16 +40,20 @@ def format_for(path: str | os.PathLike[str]) -> str:
     return _SUFFIX_FORMAT[suffix]
 
 
-def dumps(mission: Mission, fmt: str) -> str:
-    """``mission`` as text in ``fmt`` ("plan", "wpl", "geojson", "kml")."""
+def dumps(mission: Mission, fmt: str, site: SurveyMap | None = None) -> str:
+    """``mission`` as text in ``fmt`` ("plan", "wpl", "geojson", "kml").
+
+    ``site``: the map the mission flies over; GeoJSON and KML then also hold its
+    area, no-fly zones and targets (:mod:`.site_shapes`); the other formats ignore it.
+    """
     if fmt == "plan":
         return qgc_plan.dumps(mission)
     if fmt == "wpl":
         return wpl.dumps(mission)
     if fmt == "geojson":
-        return geojson.dumps(mission)
+        return geojson.dumps(mission, site)
     if fmt == "kml":
-        return kml.dumps(mission)
+        return kml.dumps(mission, site)
     raise InputError(f"format {fmt!r} not supported (one of {', '.join(FORMATS)})")
 
 
@@ -82,8 +87,9 @@ def loads(text: str, fmt: str, path: str = "<string>", autopilot: Autopilot | No
     raise PlanFormatError(path, f"{fmt} is an export format; mavsurv reads .plan, .waypoints and route.json")
 
 
-def write(path: str | os.PathLike[str], mission: Mission, fmt: str | None = None) -> Path:
-    """Write ``mission`` to ``path`` atomically, in ``fmt`` or the format of its suffix.
+def write(path: str | os.PathLike[str], mission: Mission, fmt: str | None = None,
+          site: SurveyMap | None = None) -> Path:
+    """Write ``mission`` to ``path`` atomically, in ``fmt`` or the format of its suffix (``site``: see :func:`dumps`).
 
     Raises:
         InputError: for a suffix that is not one of :data:`FORMATS` (``.txt`` included).
@@ -94,7 +100,7 @@ def write(path: str | os.PathLike[str], mission: Mission, fmt: str | None = None
             known = ", ".join(_WRITE_FORMAT)
             raise InputError(f"{os.fspath(path)}: unknown mission file suffix {suffix!r} (one of {known})")
         fmt = _WRITE_FORMAT[suffix]
-    text = dumps(mission, fmt)
+    text = dumps(mission, fmt, site)
     write_text(path, text)
     return Path(path)
 
@@ -127,10 +133,14 @@ def read(path: str | os.PathLike[str], autopilot: Autopilot | None = None) -> Mi
         raise PlanFormatError(p, str(exc).removeprefix(f"{p}: ")) from None
 
 
-def export_all(mission: Mission, out_dir: str | os.PathLike[str], name: str) -> list[Path]:
-    """Write ``<name>.plan``, ``.waypoints``, ``.geojson`` and ``.kml`` into ``out_dir``; return the paths."""
+def export_all(mission: Mission, out_dir: str | os.PathLike[str], name: str,
+               site: SurveyMap | None = None) -> list[Path]:
+    """Write ``<name>.plan``, ``.waypoints``, ``.geojson`` and ``.kml`` into ``out_dir``; return the paths.
+
+    ``site``: the map flown, whose area, zones and targets the GeoJSON and KML also hold.
+    """
     out = Path(out_dir)
-    return [write(out / f"{name}{suffix}", mission, fmt) for fmt, suffix in FORMATS.items()]
+    return [write(out / f"{name}{suffix}", mission, fmt, site) for fmt, suffix in FORMATS.items()]
 
 
 __all__ = ["FORMATS", "READABLE", "dumps", "export_all", "format_for", "loads", "read", "write"]

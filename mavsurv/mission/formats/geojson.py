@@ -6,7 +6,8 @@ does.  Every feature has a ``featureType`` property: ``flightPath``, ``home``,
 ``waypoint``, ``loop`` (the waypoints a DO_JUMP repeats, with ``jump_seq``,
 ``target_seq`` and ``repeat``), ``roi`` (a camera region of interest), ``payload`` (another camera or
 gimbal item, at the position where it runs), ``fence`` (polygons: closed counter-clockwise rings; circles:
-a point with ``radius_m``), ``fenceReturn`` or ``rally``.  Export only.
+a point with ``radius_m``), ``fenceReturn`` or ``rally``; with the map, also ``siteArea``, ``siteNoFly``,
+``siteNoFlyOutline`` and ``siteTarget`` (:mod:`.site_shapes`).  Export only.
 """
 
 from __future__ import annotations
@@ -16,9 +17,11 @@ import math
 from typing import Any
 
 from mavsurv.mission.items import MavCmd, Mission
+from mavsurv.survey.survey_map import SurveyMap
 
 from ._common import command_name
 from ._geo import amsl_m, ccw_ring, fence_shapes, flight_path, loop_blocks, payload_points, waypoint_items
+from .site_shapes import geojson_features
 
 
 def _n(v: float) -> float | None:
@@ -29,8 +32,8 @@ def _feature(geometry: dict[str, Any], **props: Any) -> dict[str, Any]:
     return {"type": "Feature", "geometry": geometry, "properties": props}
 
 
-def to_dict(mission: Mission) -> dict[str, Any]:
-    """The FeatureCollection as a plain mapping."""
+def to_dict(mission: Mission, site: SurveyMap | None = None) -> dict[str, Any]:
+    """The FeatureCollection as a plain mapping; with ``site``, its area, zones and targets last (site_shapes)."""
     features = [
         _feature(
             {"type": "LineString", "coordinates": [[p.lon_deg, p.lat_deg, p.alt_amsl_m] for p in flight_path(mission)]},
@@ -84,9 +87,11 @@ def to_dict(mission: Mission) -> dict[str, Any]:
             _feature({"type": "Point", "coordinates": [r.lon_deg, r.lat_deg, mission.home_alt_m + r.z]},
                      featureType="rally", seq=r.seq)
         )
+    if site is not None:
+        features += geojson_features(site)
     return {"type": "FeatureCollection", "features": features}
 
 
-def dumps(mission: Mission) -> str:
-    """GeoJSON text of ``mission``."""
-    return json.dumps(to_dict(mission), indent=2, allow_nan=False) + "\n"
+def dumps(mission: Mission, site: SurveyMap | None = None) -> str:
+    """GeoJSON text of ``mission`` (and of the ``site`` it flies over)."""
+    return json.dumps(to_dict(mission, site), indent=2, allow_nan=False) + "\n"

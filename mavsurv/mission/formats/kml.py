@@ -10,9 +10,11 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 from mavsurv.mission.items import Mission
+from mavsurv.survey.survey_map import SurveyMap
 
 from ._common import command_name
 from ._geo import amsl_m, fence_shapes, flight_path, loop_blocks, payload_points, waypoint_items
+from .site_shapes import kml_folder
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 
@@ -38,8 +40,8 @@ def _style(doc: ET.Element, sid: str, line: str, poly: str | None = None, width:
     _sub(ps, "fill", "0" if poly is None else "1")
 
 
-def dumps(mission: Mission) -> str:
-    """KML text of ``mission``."""
+def dumps(mission: Mission, site: SurveyMap | None = None) -> str:
+    """KML text of ``mission``; with ``site``, a Folder "site" of its area, zones and targets (site_shapes)."""
     root = ET.Element("kml", xmlns=KML_NS)
     doc = _sub(root, "Document")
     _sub(doc, "name", mission.name)
@@ -98,5 +100,7 @@ def dumps(mission: Mission) -> str:
             ring = _sub(_sub(poly, "outerBoundaryIs"), "LinearRing")
             pts = [(g.lon_deg, g.lat_deg, 0.0) for g in group]
             _sub(ring, "coordinates", _coords(pts + pts[:1]))
+    if site is not None:
+        kml_folder(doc, site)
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
