@@ -71,9 +71,12 @@ def site_group() -> None:
 @click.option("--fix", is_flag=True, help="Repair self-intersecting polygons with shapely.make_valid.")
 @click.option("-o", "--output", "output", required=True, type=OutputFile((".yaml", ".yml")),
               help="The map.yaml to write.")
+@click.option("--png", "png_path", type=OutputFile((".png",)), default=None,
+              help="Also draw the grid over the shapes (no-fly cells grey, targets labelled) to this PNG.")
 def build_cmd(area_path: str, no_fly_paths: tuple[str, ...], targets_path: str | None, cell_size_m: float,
               rotation_deg: float | None, altitude_m: float, margin_m: float, name: str | None,
-              start: tuple[float, float] | None, objective: str, fix: bool, output: str) -> None:
+              start: tuple[float, float] | None, objective: str, fix: bool, output: str,
+              png_path: str | None) -> None:
     """Write a map.yaml from an area, zones and targets.
 
     A cell is flyable when its square lies inside the area shrunk by the margin and
@@ -97,9 +100,19 @@ def build_cmd(area_path: str, no_fly_paths: tuple[str, ...], targets_path: str |
             click.echo(f"mavsurv: error: {line}", err=True)
         raise SystemExit(2) from None
     g = site.survey_map.grid
+    png = None
+    if png_path is not None:  # drawn before anything is written
+        from mavsurv.survey.site_plot import render_site_png
+
+        png = render_site_png(site.survey_map)
     write_text(output, yaml.safe_dump(site.data, sort_keys=False, default_flow_style=None, width=120))
     n = g.rows * g.cols
     click.echo(f"{site.survey_map.name}: {g.rows} x {g.cols} cells of {g.cell_size_m:g} m, rotation "
                f"{g.rotation_deg:g} deg; {site.flyable} flyable, {n - site.flyable} no-fly")
     click.echo(f"start [{site.survey_map.start[0]}, {site.survey_map.start[1]}], "
                f"{site.survey_map.n_targets} targets, objective {site.survey_map.objective}; wrote {output}")
+    if png is not None and png_path is not None:
+        from mavsurv.atomic import write_bytes
+
+        write_bytes(png_path, png)
+        click.echo(f"wrote {png_path}")
