@@ -200,9 +200,8 @@ def export_cmd(input_path: str, fmt: str, autopilot: str | None, output: str | N
     write_text(target, text)
     fence = plural(len(mission.fence), "fence item") if fmt != "wpl" else "no fence: WPL holds none"
     if site is not None:
-        zones = len(site.shapes.zones) if site.shapes is not None else 0
-        fence += (f"; site: {'area, ' if site.shapes is not None else ''}{plural(zones, 'no-fly zone')}, "
-                  f"{plural(site.n_targets, 'target')}")
+        zones = f"area, {plural(len(site.shapes.zones), 'no-fly zone')}, " if site.shapes is not None else ""
+        fence += f"; site: {zones}{plural(site.n_targets, 'target')}"
     click.echo(f"wrote {target} ({mission.autopilot}, {plural(len(mission.items), 'item')}, {fence})", err=True)
 
 

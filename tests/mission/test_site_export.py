@@ -163,3 +163,22 @@ def test_a_mission_file_or_a_plain_format_gets_no_site(planned, tmp_path):
     run = CliRunner().invoke(main, ["export", str(route), "--format", "plan", "-o", str(tmp_path / "r.plan")])
     assert run.exit_code == 0 and "site:" not in run.output
     assert (tmp_path / "r.plan").read_text() == plan.read_text()
+
+
+def test_a_map_of_cells_only_exports_its_targets(tmp_path):
+    """The bundled paper map has no real shapes: its export holds the targets, at their cells' centres."""
+    route = Path(__file__).resolve().parents[2] / "missions" / "paper-6x6" / "route.json"
+    smap = Route.read(route).survey_map
+    assert smap.shapes is None
+    out = tmp_path / "paper.geojson"
+    run = CliRunner().invoke(main, ["export", str(route), "--format", "geojson", "-o", str(out)])
+    assert run.exit_code == 0, run.output
+    assert run.output.rstrip().endswith(f"; site: {smap.n_targets} targets)")
+    back = {f.index: f for f in read_features(out)}
+    site = [(i, f) for i, f in enumerate(json.loads(out.read_text())["features"])
+            if f["properties"]["featureType"].startswith("site")]
+    assert [f["properties"]["featureType"] for _, f in site] == ["siteTarget"] * smap.n_targets
+    for (i, _), t in zip(site, smap.targets, strict=True):
+        lat, lon = smap.grid.cell_to_latlon(t.cell)
+        assert (back[i].name, back[i].weight) == (t.name, t.weight)
+        assert (back[i].geometry.y, back[i].geometry.x) == (lat, lon)
