@@ -81,30 +81,28 @@ class Feature:
         return self.geometry.geom_type == "Point" and self.radius_m is None
 
 
+def _positive(value: object, where: str, what: str) -> float | None:
+    """A number > 0 from a property, ExtendedData or CSV cell (text or number); None when absent."""
+    if value is None or value == "":
+        return None
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise GeodataError(f"{where}: {what} {value!r} is not a number") from None
+    if not (math.isfinite(v) and v > 0):
+        raise GeodataError(f"{where}: {what} {value!r} must be a number > 0")
+    return v
+
+
 def parse_weight(value: object, where: str) -> float:
     """A weight from a property, ExtendedData or CSV cell (text or number), default 1."""
-    if value is None or value == "":
-        return 1.0
-    try:
-        w = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise GeodataError(f"{where}: weight {value!r} is not a number") from None
-    if not (math.isfinite(w) and w > 0):
-        raise GeodataError(f"{where}: weight {value!r} must be a number > 0")
-    return w
+    w = _positive(value, where, "weight")
+    return 1.0 if w is None else w
 
 
 def parse_radius(value: object, where: str) -> float | None:
     """A circle's ``radius_m`` property (None when absent)."""
-    if value is None or value == "":
-        return None
-    try:
-        r = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise GeodataError(f"{where}: radius_m {value!r} is not a number") from None
-    if not (math.isfinite(r) and r > 0):
-        raise GeodataError(f"{where}: radius_m {value!r} must be a number > 0")
-    return r
+    return _positive(value, where, "radius_m")
 
 
 _WHERE = re.compile(r"\[\s*(-?[\d.eE+-]+)\s+(-?[\d.eE+-]+)\s*\]")
