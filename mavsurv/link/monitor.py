@@ -21,13 +21,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from mavsurv.errors import LinkError
 from mavsurv.link.address import Address, resolve
+from mavsurv.link.pump import open_connection, send_gcs_heartbeat
+from mavsurv.link.records import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from mavsurv.link.vehicle_commands import GPS_FIX
 from mavsurv.wire.dialect import mavlink, mavutil
-from mavsurv.wire.udp6 import udp6_connection
 
-GCS_SYSTEM_ID = 255
 #: MAV_TYPEs that are not vehicles (ground stations, gimbals, cameras, ...): ignored.
 _NOT_VEHICLES = frozenset({6, 18, 26, 27, 30, 31})
 
@@ -87,25 +86,6 @@ def telemetry(msg: Any, now_s: float) -> Telemetry | None:
     return None
 
 
-def open_connection(addr: Address, source_system: int = GCS_SYSTEM_ID, source_component: int = 190) -> Any:
-    """A pymavlink connection for ``addr`` (IPv6 through :mod:`mavsurv.wire.udp6`).
-
-    Raises:
-        LinkError: the port cannot be opened.
-    """
-    try:
-        if addr.ipv6:
-            return udp6_connection(addr.host, addr.port, listen=addr.kind == "udpin",
-                                   source_system=source_system, source_component=source_component)
-        if addr.kind == "serial":
-            return mavutil.mavlink_connection(addr.host, baud=addr.port, source_system=source_system,
-                                              source_component=source_component, autoreconnect=False)
-        return mavutil.mavlink_connection(addr.url, source_system=source_system, source_component=source_component,
-                                          retries=1, autoreconnect=False)
-    except OSError as exc:
-        raise LinkError(f"cannot open {addr}: {exc.strerror or exc}") from None
-
-
 class Monitor:
     """Read every vehicle's telemetry from one link in a background thread.
 
@@ -122,7 +102,7 @@ class Monitor:
         self.address = address
         self._on = on_telemetry
         self._period_s = heartbeat_period_s
-        self._conn = open_connection(resolve(address))
+        self._conn = open_connection(resolve(address), GCS_SYSTEM_ID, GCS_COMPONENT_ID)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="mavsurv-monitor", daemon=True)
         self.messages = 0
@@ -134,8 +114,7 @@ class Monitor:
 
     def _heartbeat(self) -> None:
         with contextlib.suppress(OSError):  # a link that is not up yet: the next period tries again
-            self._conn.mav.heartbeat_send(type=mavlink.MAV_TYPE_GCS, autopilot=mavlink.MAV_AUTOPILOT_INVALID,
-                                          base_mode=0, custom_mode=0, system_status=mavlink.MAV_STATE_ACTIVE)
+            send_gcs_heartbeat(self._conn)
 
     def _run(self) -> None:
         next_hb = 0.0

@@ -26,6 +26,33 @@ from mavsurv.errors import LinkError
 from mavsurv.link.health import LinkHealth
 from mavsurv.wire import frames
 from mavsurv.wire.dialect import mavlink, mavutil
+from mavsurv.wire.udp6 import udp6_connection
+
+
+def open_connection(addr: Any, source_system: int, source_component: int) -> Any:
+    """A pymavlink connection for an :class:`~mavsurv.link.address.Address` (IPv6 UDP through
+    :mod:`mavsurv.wire.udp6`, serial at its baud rate), without pymavlink's reconnecting.
+
+    Raises:
+        LinkError: the port cannot be opened.
+    """
+    try:
+        if addr.ipv6:
+            return udp6_connection(addr.host, addr.port, listen=addr.kind == "udpin",
+                                   source_system=source_system, source_component=source_component)
+        if addr.kind == "serial":
+            return mavutil.mavlink_connection(addr.host, baud=addr.port, source_system=source_system,
+                                              source_component=source_component, autoreconnect=False)
+        return mavutil.mavlink_connection(addr.url, source_system=source_system, source_component=source_component,
+                                          retries=1, autoreconnect=False)
+    except OSError as exc:
+        raise LinkError(f"cannot open {addr}: {exc.strerror or exc}") from None
+
+
+def send_gcs_heartbeat(conn: Any) -> None:
+    """Our ground-station HEARTBEAT (MAV_TYPE_GCS, no autopilot, active)."""
+    conn.mav.heartbeat_send(type=mavlink.MAV_TYPE_GCS, autopilot=mavlink.MAV_AUTOPILOT_INVALID,
+                            base_mode=0, custom_mode=0, system_status=mavlink.MAV_STATE_ACTIVE)
 
 
 class MessagePump:
@@ -132,10 +159,7 @@ class MessagePump:
     def _heartbeat_tick(self, now: float) -> None:
         if now - self._last_hb_sent >= self.heartbeat_period_s:
             self._last_hb_sent = now
-            self._conn.mav.heartbeat_send(
-                type=mavlink.MAV_TYPE_GCS, autopilot=mavlink.MAV_AUTOPILOT_INVALID,
-                base_mode=0, custom_mode=0, system_status=mavlink.MAV_STATE_ACTIVE,
-            )
+            send_gcs_heartbeat(self._conn)
 
     def _note_heartbeat(self, msg: Any) -> None:
         self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)

@@ -31,6 +31,7 @@ from mavsurv.link.address import Address, parse_url
 from mavsurv.link.commands import HOME_TIMEOUT_S, READY_TIMEOUT_S, START_RETRY_S, CommandLink
 from mavsurv.link.discovery import wait_for_vehicle
 from mavsurv.link.download import download_items
+from mavsurv.link.pump import open_connection
 from mavsurv.link.records import (
     AUTOPILOT_NAMES,
     GCS_COMPONENT_ID,
@@ -44,9 +45,7 @@ from mavsurv.link.records import (
 from mavsurv.link.verify import mission_differences
 from mavsurv.mission.items import MavMissionResult, Mission, MissionItem, MissionType
 from mavsurv.wire import frames
-from mavsurv.wire.dialect import mavutil
 from mavsurv.wire.signing import install
-from mavsurv.wire.udp6 import udp6_connection
 
 log = logging.getLogger(__name__)
 
@@ -114,20 +113,7 @@ class VehicleLink(CommandLink):
         for label, ident in (("--target-sysid", target_sysid), ("--target-compid", target_compid)):
             if ident is not None and not 1 <= ident <= 255:
                 raise InputError(f"{label} {ident} not understood (1..255)")
-        try:
-            if addr.ipv6:
-                conn = udp6_connection(addr.host, addr.port, listen=addr.kind == "udpin",
-                                       source_system=source_system, source_component=source_component)
-            elif addr.kind == "serial":
-                conn = mavutil.mavlink_connection(addr.host, baud=addr.port, source_system=source_system,
-                                                  source_component=source_component, autoreconnect=False)
-            else:
-                conn = mavutil.mavlink_connection(
-                    addr.url, source_system=source_system, source_component=source_component,
-                    retries=1, autoreconnect=False,
-                )
-        except OSError as exc:
-            raise LinkError(f"cannot open {addr}: {exc.strerror or exc}") from None
+        conn = open_connection(addr, source_system, source_component)
         if signing_key is not None:
             install(conn.mav, signing_key)  # before the pump looks at it: no hand-framed (unsigned) frames
         link = cls(conn, str(addr), params or LinkParams())
