@@ -315,8 +315,8 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     offline_preflight(mission, pre)  # the emulator's home is the mission's planned home
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     key = signing_key_from_context()
-    page = FlightPage(mission, route, options if route is not None else None, targets,
-                     lp.evaluation.time_lags_s if lp is not None else None) if view else None
+    page = FlightPage(mission, route, targets, lp.evaluation.time_lags_s if lp is not None else None) \
+        if view else None
     try:
         with LiveLine(quiet or as_json, lines=progress_lines, every_s=0.5 if not progress_lines else 0.25) as live:
             report = fly(mission, targets=targets, speedup=speedup, max_sim_s=max_sim_s, status=say,

@@ -21,28 +21,45 @@ def _http(text: str) -> tuple[str, int]:
     return host, int(port)
 
 
+def watched_targets(points: dict[str, tuple[float, float]], lags_s: Any,
+                    weights: dict[str, float] | None = None) -> tuple[Any, ...]:
+    """The live page's targets: name -> (lat, lon), with their planned time lags and weights where known."""
+    from mavsurv.view.tracker import WatchedTarget
+
+    lags = lags_s or {}
+    return tuple(WatchedTarget(name=n, lat_deg=lat, lon_deg=lon, weight=(weights or {}).get(n, 1.0),
+                               planned_lag_s=float(lags[n]) if n in lags else None)
+                 for n, (lat, lon) in points.items())
+
+
+def _map_points(m: Any) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
+    return {t.name: m.grid.cell_to_latlon(t.cell) for t in m.targets}, {t.name: t.weight for t in m.targets}
+
+
 def _scene_and_targets(grid: str | None, plan: str | None) -> tuple[Any, tuple[Any, ...], float]:
-    """The drawing, the watched targets and the pass radius for ``--grid``/``--plan`` (or neither)."""
-    from mavsurv.mission.builder import MissionOptions
+    """The drawing, the watched targets and the pass radius for ``--grid``/``--plan`` (or neither).
+
+    With a plan the pass radius is its mission's acceptance radius, the rule of ``mavsurv fly``'s
+    time lags; with a map alone (no mission) a quarter of a cell, the builder's default.
+    """
+    from mavsurv.flight.fly import mission_acceptance_radius_m
+    from mavsurv.mission.builder import MissionOptions, build_mission
     from mavsurv.planning.route import Route
     from mavsurv.survey.survey_map import SurveyMap
     from mavsurv.view.scene import Scene, scene_from_map, scene_from_route
-    from mavsurv.view.tracker import WatchedTarget
 
     if plan is not None:
         route = Route.read(plan)
-        m, scene = route.survey_map, scene_from_route(route)
-        lags = (route.extra or {}).get("time_lags_s") or {}
-    elif grid is not None:
+        mission = build_mission(route, MissionOptions())
+        points, weights = _map_points(route.survey_map)
+        return (scene_from_route(route, mission=mission),
+                watched_targets(points, (route.extra or {}).get("time_lags_s"), weights),
+                mission_acceptance_radius_m(mission))
+    if grid is not None:
         m = SurveyMap.from_yaml(grid)
-        scene, lags = scene_from_map(m), {}
-    else:
-        return Scene(title="live", shapes=()), (), 5.0
-    targets = tuple(WatchedTarget(name=t.name, lat_deg=lat, lon_deg=lon, weight=t.weight,
-                                  planned_lag_s=float(lags[t.name]) if t.name in lags else None)
-                    for t in m.targets for lat, lon in [m.grid.cell_to_latlon(t.cell)])
-    radius_m = MissionOptions().acceptance_radius_m or m.grid.cell_size_m / 4
-    return scene, targets, radius_m
+        points, weights = _map_points(m)
+        return scene_from_map(m), watched_targets(points, None, weights), m.grid.cell_size_m / 4
+    return Scene(title="live", shapes=()), (), 5.0
 
 
 def _controller(opts: dict[str, Any]) -> Any:
@@ -112,8 +129,8 @@ def start_live_page(vehicle: str, scene: Any, targets: tuple[Any, ...], radius_m
 class FlightPage:
     """``fly --view``: the live page of the emulated flight, started once the emulator listens."""
 
-    def __init__(self, mission: Any, route: Any, options: Any, targets: Any, lags_s: Any) -> None:
-        self.args = (mission, route, options, targets, lags_s)
+    def __init__(self, mission: Any, route: Any, targets: Any, lags_s: Any) -> None:
+        self.args = (mission, route, targets, lags_s)
         self._close: Any = None
 
     def start(self, emulator: str) -> None:
@@ -123,13 +140,12 @@ class FlightPage:
 
         from mavsurv.flight.fly import mission_acceptance_radius_m
         from mavsurv.view.scene import scene_from_mission, scene_from_route
-        from mavsurv.view.tracker import WatchedTarget
 
-        mission, route, options, targets, lags = self.args
-        scene = scene_from_route(route, options) if route is not None else scene_from_mission(mission, mission.name)
-        watched = tuple(WatchedTarget(name=n, lat_deg=lat, lon_deg=lon,
-                                      planned_lag_s=float(lags[n]) if lags and n in lags else None)
-                        for n, (lat, lon) in (targets or {}).items())
+        mission, route, targets, lags = self.args
+        scene = scene_from_route(route, mission=mission) if route is not None else \
+            scene_from_mission(mission, mission.name)
+        weights = _map_points(route.survey_map)[1] if route is not None else None
+        watched = watched_targets(targets or {}, lags, weights)
         url, self._close = start_live_page(emulator, scene, watched, mission_acceptance_radius_m(mission))
         click.echo(f"mavsurv: live page at {url}", err=True)
         if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):

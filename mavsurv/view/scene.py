@@ -174,14 +174,18 @@ def scene_from_map(m: SurveyMap) -> Scene:
     return Scene(title=m.name, shapes=tuple(map_shapes(m)))
 
 
-def scene_from_route(route: Route, options: MissionOptions | None = None) -> Scene:
-    """A planned route: the map, the route's legs, and the mission it becomes (items and fence)."""
+def scene_from_route(route: Route, options: MissionOptions | None = None, mission: Mission | None = None) -> Scene:
+    """A planned route: the map, the route's legs, and the mission it becomes (items and fence).
+
+    ``mission``: that mission when the caller built it already (else built with ``options``).
+    """
     extra = route.extra or {}
     lags = extra.get("time_lags_s")
     lags_s = {str(k): float(v) for k, v in lags.items()} if isinstance(lags, dict) else None
     raw_passes = extra.get("passes")
     passes = {str(k): int(v) for k, v in raw_passes.items()} if isinstance(raw_passes, dict) else None
-    mission = build_mission(route, options or MissionOptions())
+    if mission is None:
+        mission = build_mission(route, options or MissionOptions())
     shapes = map_shapes(route.survey_map, lags_s, passes) + route_legs(route) + mission_shapes(mission, legs=False)
     return Scene(title=f"{route.survey_map.name} ({route.method})", shapes=tuple(shapes))
 
