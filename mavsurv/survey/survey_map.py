@@ -18,6 +18,7 @@ from typing import Any
 import yaml
 
 from mavsurv.errors import MapError
+from mavsurv.survey.fleet_spec import FleetSpec, read_fleet
 from mavsurv.survey.grid import Cell, GeoGrid, king_distance_grid, reachable
 from mavsurv.survey.map_fields import (
     OBJECTIVES,
@@ -103,6 +104,8 @@ class SurveyMap:
     objective: str = "route"
     shapes: SiteShapes | None = None
     """The real area and zones (``area``, ``no_fly_zones``); their cells are in ``no_fly``."""
+    fleet: FleetSpec | None = None
+    """The ``fleet:`` block (issue 19): several drones patrol the map; None for one drone."""
 
     def __post_init__(self) -> None:
         _validate(self, None)
@@ -166,7 +169,7 @@ class SurveyMap:
         known = {
             "name", "origin", "cell_size_m", "rows", "cols", "rotation_deg", "altitude_m",
             "start", "end", "targets", "no_fly", "horizon", "description", "objective",
-            "no_fly_margin_m", "area", "no_fly_zones",
+            "no_fly_margin_m", "area", "no_fly_zones", "fleet",
         }
         unknown = sorted(set(map(str, data)) - known)
         if unknown:
@@ -240,12 +243,13 @@ class SurveyMap:
                 raise MapError("no_fly_margin_m", f"{margin:g} m must be >= 0 and below half a cell "
                                f"({cell_size / 2:g} m)", path)
             no_fly = no_fly | shapes.no_fly_cells(grid, margin)
+        fleet = read_fleet(data, grid, path)
 
         try:
             return cls(
                 name=name, grid=grid, altitude_m=altitude, start=start, end=end,
                 targets=tuple(targets), no_fly=no_fly, horizon=horizon, source=path, objective=goal,
-                no_fly_margin_m=margin, shapes=shapes,
+                no_fly_margin_m=margin, shapes=shapes, fleet=fleet,
             )
         except MapError as exc:
             raise MapError(exc.field, exc.message, path) from None
@@ -270,6 +274,7 @@ class SurveyMap:
             "no_fly_margin_m": self.no_fly_margin_m,
             **({"objective": self.objective} if self.objective != "route" else {}),
             **(self.shapes.to_dict() if self.shapes is not None else {}),
+            **({"fleet": self.fleet.to_dict()} if self.fleet is not None else {}),
         }
 
 
@@ -347,12 +352,20 @@ def _validate(m: SurveyMap, path: str | None) -> None:
         if not grid.contains(c):
             raise MapError(f"no_fly[{i}]", f"cell {list(c)} is outside the grid", path)
 
+    if m.fleet is not None:
+        if not loop:
+            raise MapError("fleet", "a fleet patrols a loop: it needs objective tour or patrol", path)
+        base = m.fleet.base
+        if base is not None and (base in m.no_fly or m.target_at(base) is not None):
+            raise MapError("fleet.base", f"cell {list(base)} is a no-fly or target cell", path)
     reach = reachable(grid, m.start, m.no_fly)  # fast on any grid size
     for i, t in enumerate(m.targets):
         if not reach[t.cell]:
             raise MapError(f"targets[{i}]", f"'{t.name}' at {list(t.cell)} is unreachable from the start", path)
     if not reach[m.end]:
         raise MapError("end", f"cell {list(m.end)} is unreachable from the start", path)
+    if m.fleet is not None and m.fleet.base is not None and not reach[m.fleet.base]:
+        raise MapError("fleet.base", f"cell {list(m.fleet.base)} is unreachable from the start", path)
     # Bounded search: at most `horizon` levels, so a huge grid costs no more than a small one.
     # A loop (tour, patrol) has no horizon.
     if not loop and king_distance_grid(grid, m.start, m.no_fly, max_distance=m.horizon)[m.end] < 0:
