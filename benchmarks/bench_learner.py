@@ -15,8 +15,13 @@
    (``mavsurv.planning.learners.python_ref``): one whole paper trial, bit-identical
    value tables and step counts required; ``--py-repeats 0`` skips it (minutes).
 4. Full paper trials, the scheduled baseline, the improved planner, the first call.
+5. Chunked against one call (``plan``'s progress bar): the same trials run in chunks of
+   ``PROGRESS_CHUNK_STEPS`` steps with a progress callback (the resumable kernel) and in
+   one call, alternating samples in the same run; their tables must be bit-identical.
+   ``--only chunked`` runs this part alone.
 
     python benchmarks/bench_learner.py [--samples 7] [--seeds 10] [--baseline 185b22e] [--py-repeats 3]
+    python benchmarks/bench_learner.py --only chunked [--samples 7] [--seeds 10]
 """
 
 from __future__ import annotations
@@ -67,7 +72,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5, help="kernel samples of the like-for-like trial (median)")
     ap.add_argument("--kernel-batch", type=int, default=20, help="kernel runs timed together as one sample")
     ap.add_argument("--py-repeats", type=int, default=3, help="pure-Python runs of it (median); 0 skips")
+    ap.add_argument("--only", choices=["chunked"], default=None, help="run only part 5 (chunked vs one call)")
     args = ap.parse_args(argv)
+    if args.only == "chunked":
+        return chunked_vs_one_call(args.samples, args.seeds)
 
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
@@ -198,7 +206,53 @@ def main(argv: list[str] | None = None) -> int:
     print(f"full paper trial   : {paper_rate / 1e6:6.2f} M steps/s, {paper_steps:,.0f} steps/trial")
     print(f"scheduled baseline : {sched_rate / 1e6:6.2f} M steps/s (320,000 steps/trial)")
     print(f"improved planner   : {imp_rate / 1e6:6.2f} M steps/s incl. per-trial setup, {imp_steps:,.0f} steps/trial")
-    return 0 if same else 1
+    return max(0 if same else 1, chunked_vs_one_call(args.samples, args.seeds))
+
+
+def chunked_vs_one_call(samples: int, seeds: int) -> int:
+    """Part 5: steps per CPU-second of chunked trials (with progress) over one-call trials, same run."""
+    import numpy as np
+
+    from mavsurv.planning.learners import learn, paper_params, scheduled_params
+    from mavsurv.planning.learners.run import PROGRESS_CHUNK_STEPS
+    from mavsurv.planning.mdp import PatrolMDP
+    from mavsurv.survey.survey_map import SurveyMap
+
+    mdp = PatrolMDP.from_map(SurveyMap.from_yaml(ROOT / "missions" / "paper-6x6.yaml"))
+    load0 = os.getloadavg()[0]
+    reports = [0]
+
+    def count(done: int, total: int) -> None:
+        reports[0] += 1
+
+    ok = True
+    lines = []
+    for name, make in (("paper", paper_params), ("scheduled", scheduled_params)):
+        p = make(record_history=False)
+        learn(mdp, p, 0)  # numba cache load or compile of both specialisations, not timed
+        learn(mdp, p, 0, progress=count)
+        one: list[float] = []
+        chunked: list[float] = []
+        for _ in range(samples):
+            t0 = time.thread_time()
+            a = [learn(mdp, p, s) for s in range(seeds)]
+            one.append(sum(o.steps for o in a) / (time.thread_time() - t0))
+            reports[0] = 0
+            t0 = time.thread_time()
+            b = [learn(mdp, p, s, progress=count, chunk_steps=PROGRESS_CHUNK_STEPS) for s in range(seeds)]
+            chunked.append(sum(o.steps for o in b) / (time.thread_time() - t0))
+            ok = ok and all(np.array_equal(x.values, y.values) and x.steps == y.steps for x, y in zip(a, b, strict=True))
+        ratios = [c / o for c, o in zip(chunked, one, strict=True)]
+        lines.append(f"  {name}: one call {statistics.median(one) / 1e6:6.2f} M steps/s, chunked "
+                     f"{statistics.median(chunked) / 1e6:6.2f} M steps/s ({reports[0] / seeds:.1f} calls/trial); "
+                     f"chunked / one call {statistics.median(chunked) / statistics.median(one):.3f} "
+                     f"(per sample {min(ratios):.3f}-{max(ratios):.3f})")
+    print(f"chunked ({PROGRESS_CHUNK_STEPS:,} steps a call, progress callback) vs one call, paper map, one thread, "
+          f"steps per CPU-second, {samples} alternating samples of seeds 0..{seeds - 1} "
+          f"(load average {load0:.1f} -> {os.getloadavg()[0]:.1f}):")
+    print("\n".join(lines))
+    print(f"  value tables and steps bit-identical: {ok}")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -45,7 +45,7 @@ class Progress:
         if self._bar is None:
             return
         if total is not None and total != self._bar.length:
-            self._bar.length = total
+            self._bar.length = self.total = total  # ``bar(bar.total)`` then fills the resized bar
         step = max(0, done - self._done)
         self._done = max(self._done, done)
         if step:

@@ -9,8 +9,11 @@ import click
 from mavsurv.survey.survey_map import SurveyMap
 
 
-def announce_compile(survey_map: SurveyMap, methods: Sequence[str]) -> None:
+def announce_compile(survey_map: SurveyMap, methods: Sequence[str], *, batch: bool = False) -> None:
     """Say on stderr, before planning ``methods`` on a route map, that numba will compile first.
+
+    ``batch``: the methods run as batch trials (``reproduce``), else as ``plan`` runs them
+    (in chunks, for the progress bar): the two compile different specialisations.
 
     Prints nothing when the kernels are in numba's cache (every run after the first),
     for tour and patrol maps (no numba kernel) and when numba's cache cannot be asked.
@@ -22,7 +25,7 @@ def announce_compile(survey_map: SurveyMap, methods: Sequence[str]) -> None:
 
     n_states = survey_map.grid.n_cells * (1 << survey_map.n_targets) * survey_map.horizon
     params = [default_params(m) for m in methods if m != "exact"]
-    pending = pending_compiles(params, n_states)
+    pending = pending_compiles(params, n_states, resumable=not batch)
     if pending:
         what = ("the exact solver's kernel" if not params else
                 "the learner kernel" if pending == 1 else "the learner kernels")

@@ -291,7 +291,7 @@ def reproduce_cmd(grid_path: str, trials: int, seed: int, tune: bool, workers: i
     from mavsurv.planning.reproduce import reproduce
 
     smap = _load_map(grid_path)
-    announce_compile(smap, ("paper", "scheduled", "improved"))  # the methods reproduce() runs
+    announce_compile(smap, ("paper", "scheduled", "improved"), batch=True)  # the methods reproduce() runs
     with Progress("reproducing", trials, quiet or as_json) as bar:
         res = reproduce(smap, trials=trials, seed=seed, workers=workers, tune=tune,
                         progress=None if bar.quiet else bar)

@@ -39,7 +39,7 @@ from typing import Any
 from mavsurv.errors import MavsurvError
 from mavsurv.planning.convergence import LearnHistory
 from mavsurv.planning.learners.params import LearnerParams, improved_params, paper_params, scheduled_params
-from mavsurv.planning.learners.run import learn, learn_relaxed
+from mavsurv.planning.learners.run import PROGRESS_CHUNK_STEPS, learn, learn_relaxed
 from mavsurv.planning.limits import MAX_STATES
 from mavsurv.planning.mdp import PatrolMDP, RewardParams, optimum
 from mavsurv.planning.route import Route
@@ -197,9 +197,11 @@ def plan(
         seed: seed of the learner's random number generator; same seed, same route.
         params: a :class:`LearnerParams` replacing the method's defaults (learning
             methods only).
-        progress: called as ``progress(done, total)``: backups done against the cap
-            for the improved (RTDP) learner, after each chunk; (0, 1) and (1, 1) around
-            the kernel's single call for the others.
+        progress: called as ``progress(done, total)`` after each chunk of the learner:
+            backups done against the cap for the improved (RTDP) learner, steps done
+            against the budget (:func:`~mavsurv.planning.learners.run.step_budget`: the
+            schedule of ``scheduled``, the cap of ``paper``) for the others; (0, 1) and
+            (1, 1) around ``exact``.
         smooth: fly the straightest route of the same reward events (same
             reward, same targets at the same action indices); reward and
             iterations reported are those of the learned route.
@@ -227,12 +229,8 @@ def plan(
     mdp = PatrolMDP.from_map(survey_map, RewardParams(invalid_move=lp.invalid_move))
     if lp.init == "relaxed":
         out = learn_relaxed(mdp, lp, seed, progress)
-    else:
-        if progress is not None:
-            progress(0, 1)
-        out = learn(mdp, lp, seed)
-        if progress is not None:
-            progress(1, 1)
+    else:  # in chunks of steps, so progress moves; bit-identical to one call (tests/planning/test_chunked.py)
+        out = learn(mdp, lp, seed, progress=progress, chunk_steps=PROGRESS_CHUNK_STEPS)
     extra: dict[str, Any] = {"phases_run": out.phases_run, "capped": out.capped}
     cap = f"stopped at its cap of {lp.max_steps:,} iterations before converging"
     if out.rtdp is not None:

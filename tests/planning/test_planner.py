@@ -38,7 +38,7 @@ def test_plan_reports_progress_and_rejects_bad_input(paper_map: SurveyMap) -> No
     calls.clear()
     plan(paper_map, method="paper", params=paper_params(max_steps=5000),
          progress=lambda d, t: calls.append((d, t)))
-    assert calls == [(0, 1), (1, 1)]  # the learning kernel runs in one call
+    assert calls == [(0, 5000), (5000, 5000)]  # steps against the cap, after each chunk (capped here)
     with pytest.raises(ValueError, match="method"):
         plan(paper_map, method="sarsa")
     with pytest.raises(ValueError, match="params"):

@@ -76,10 +76,12 @@ def _any_cached(dispatcher: Any) -> bool | None:
         return None
 
 
-def pending_compiles(params: Sequence[LearnerParams], n_states: int) -> int:
+def pending_compiles(params: Sequence[LearnerParams], n_states: int, *, resumable: bool = False) -> int:
     """How many numba specialisations planning ``params`` on a map of ``n_states`` will compile.
 
-    Counts the learning kernels (one per distinct method structure) and, on maps
+    ``resumable``: the chunked kernels that ``plan`` runs (else the one-call kernels of
+    batch trials, as ``reproduce`` runs them).  Counts the learning kernels (one per
+    distinct method structure) and, on maps
     beyond :data:`~mavsurv.planning.mdp.NUMPY_EXACT_STATES`, the exact solver's
     kernel.  Returns 0 when numba's cache cannot be asked.
     """
@@ -92,7 +94,7 @@ def pending_compiles(params: Sequence[LearnerParams], n_states: int) -> int:
 
             pending += _any_cached(rtdp_chunk) is False
             continue
-        call = kernel_call(_tiny_mdp(p.invalid_move), p, 0, dense)
+        call = kernel_call(_tiny_mdp(p.invalid_move), p, 0, dense, resumable=resumable)
         if id(call.kernel) in seen:
             continue
         seen.add(id(call.kernel))

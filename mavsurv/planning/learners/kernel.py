@@ -26,6 +26,10 @@ Design notes (why it looks like this):
 * The kernel allocates nothing and calls no NumPy function: its scratch arrays come
   from the caller (:mod:`.run`), which keeps its compile time down.
 * Randomness comes only from the xoshiro256** state passed in (:mod:`.rng`).
+* Resumable on request: the ``resumable`` specialisation keeps the loop's state in ``carry``
+  between calls, so ``plan`` runs a trial in chunks of steps and reports progress (the cap's
+  test also ends a chunk); batch trials (``reproduce``) use the one-call specialisation,
+  whose loop starts from literal state (``docs/performance.md``, "Chunked runs").
 * ``nogil=True``: :mod:`mavsurv.planning.reproduce` runs trials on threads.
 """
 
@@ -46,6 +50,12 @@ CRIT_DV, CRIT_FIXED, CRIT_RESIDUAL = 0, 1, 2
 # out[] slots
 OUT_STEPS, OUT_HIST, OUT_PHASES, OUT_CAPPED, OUT_ROUTE_LEN = 0, 1, 2, 3, 4
 OUT_SIZE = 5
+# carry[] slots: the loop's state between chunks (integers in ``carry``, floats in ``carry_f``)
+(C_STARTED, C_FINISHED, C_STEP, C_N_TOUCHED, C_BATCH, C_N_HIST, C_WIN_N, C_WIN_POS, C_CAPPED, C_ROUTE_LEN,
+ C_P, C_PHASE_BEGIN, C_CHECK_EP, C_EP_LEN, C_S, C_POS, C_MASK, C_T_NOW, C_TO_BATCH) = range(19)
+CARRY_SIZE = 19
+CF_BATCH_UPD, CF_WIN_SUM, CF_WIN_SQ, CF_PHASE_MAX, CF_EP_RES = range(5)
+CARRY_F_SIZE = 5
 LOW32 = np.uint64(0xFFFFFFFF)
 TWO_M53 = 1.0 / 9007199254740992.0
 ALPHA_FLOOR = 1e-200
@@ -99,19 +109,22 @@ def _look_ahead_v(next_state, reward, values, s, gamma, offset):
     return best_a, q_max
 
 
-_KERNELS: dict[tuple[bool, bool, int, bool, int], Any] = {}
+_KERNELS: dict[tuple[bool, bool, int, bool, int, bool], Any] = {}
 _KERNELS_LOCK = threading.Lock()
 
 
-def learn_kernel_for(dense: bool, backup_max: bool, alpha_mode: int, greedy_v: bool, criterion: int) -> Any:
+def learn_kernel_for(
+    dense: bool, backup_max: bool, alpha_mode: int, greedy_v: bool, criterion: int, resumable: bool = False,
+) -> Any:
     """The compiled learning loop of one method's structure (built once per process).
 
     ``dense``: read the dense tables (else compute transitions); ``backup_max``: the
     Bellman-optimality backup (else TD(0)); ``alpha_mode``: ``ALPHA_*``; ``greedy_v``:
-    the greedy action maximises V(s') (else r + γV(s')); ``criterion``: ``CRIT_*``.
-    Everything else is a runtime argument.
+    the greedy action maximises V(s') (else r + γV(s')); ``criterion``: ``CRIT_*``;
+    ``resumable``: the run may be split into chunks (``stop_at`` and ``carry`` are read),
+    else one call runs it whole.  Everything else is a runtime argument.
     """
-    key = (bool(dense), bool(backup_max), int(alpha_mode), bool(greedy_v), int(criterion))
+    key = (bool(dense), bool(backup_max), int(alpha_mode), bool(greedy_v), int(criterion), bool(resumable))
     with _KERNELS_LOCK:
         kern = _KERNELS.get(key)
         if kern is None:
@@ -125,8 +138,10 @@ def dispatchers() -> list[Any]:
         return [_look_ahead, _look_ahead_v, next_u64, *_KERNELS.values()]
 
 
-def _make_learn_kernel(dense: bool, backup_max: bool, alpha_mode: int, greedy_v: bool, criterion: int) -> Any:
-    """Build :func:`learn_kernel` with its five structural choices fixed (see the module notes)."""
+def _make_learn_kernel(
+    dense: bool, backup_max: bool, alpha_mode: int, greedy_v: bool, criterion: int, resumable: bool,
+) -> Any:
+    """Build :func:`learn_kernel` with its six structural choices fixed (see the module notes)."""
     residual = criterion == CRIT_RESIDUAL
 
     @njit(cache=True, nogil=True)
@@ -135,12 +150,17 @@ def _make_learn_kernel(dense: bool, backup_max: bool, alpha_mode: int, greedy_v:
         c_lr, gamma, tie_random,
         n_random, learn_random, greedy_probs, phase_steps,
         n_u, n_c, c_avg, c_std, std_square, max_over_phase, dv_update_sum,
-        reset_visits, visits_from, residual_tol, max_steps,
+        reset_visits, visits_from, residual_tol, max_steps, stop_at, carry, carry_f,
         rng, record, hist_iter, hist_dv, hist_avg, hist_std, phase_start, route_actions, out,
         stamp, t_idx, t_old, ring, ep_actions, ns8, r8,
     ):
-        """Run one learning trial in place on ``values``; returns the number of steps.
+        """Run one learning trial in place on ``values``, or its next chunk; returns the steps taken so far.
 
+        Resumable specialisation: the run stops at ``stop_at`` steps (or before, when it
+        ends) and keeps its whole loop state in ``carry``/``carry_f`` (zeros for a new
+        run; ``carry[C_FINISHED]`` once it has ended), so calling it again resumes
+        exactly where it stopped: the chunks of a run give the same tables, bit for
+        bit, as the one-call specialisation, which ignores ``stop_at`` and ``carry``.
         ``out`` receives (steps, history length, phases started, capped flag,
         route length); ``route_actions`` the converged check episode's actions
         ("residual" criterion only).  Arguments mirror :class:`.params.LearnerParams`;
@@ -150,40 +170,46 @@ def _make_learn_kernel(dense: bool, backup_max: bool, alpha_mode: int, greedy_v:
         n_term = values.shape[0] - 1
         n_phases = greedy_probs.shape[0]
         alpha_first = c_lr**visits_from
-        if alpha_mode == ALPHA_POWER:
-            for i in range(alpha_now.shape[0]):
-                alpha_now[i] = alpha_first
-        n_touched = 0
-        batch = 0
-        batch_upd = 0.0
-        n_hist = 0
-        win_n = 0
-        win_pos = 0
-        win_sum = 0.0
-        win_sq = 0.0
-        phase_max = 0.0
-        capped = 0
-        route_len = 0
-
-        p = -1 if n_random > 0 else 0
-        g = 0.0 if p < 0 else greedy_probs[0]
-        learn = learn_random if p < 0 else True
-        phase_begin = 0
-        if p == 0:
-            phase_start[0] = 0
-        check_ep = residual and p == 0 and g >= 1.0
-        ep_res = 0.0
-        ep_len = 0
-        s = s0
         pos0 = s0 % model_i[0]  # t = 0, mask = 0 at the start
-        pos = pos0
-        mask = int64(0)
-        t_now = int64(0)
-        step = 0
-        to_batch = n_u  # steps left in the current ΔV batch (no modulo in the loop)
+        if not resumable or carry[C_STARTED] == 0:  # a new run
+            if alpha_mode == ALPHA_POWER:
+                for i in range(alpha_now.shape[0]):
+                    alpha_now[i] = alpha_first
+            if n_random == 0:
+                phase_start[0] = 0
+        if resumable:  # the loop's state as the last chunk left it (zeros for a new run)
+            if carry[C_STARTED] == 0:
+                carry[C_STARTED], carry[C_P], carry[C_S], carry[C_POS], carry[C_TO_BATCH] = (
+                    1, -1 if n_random > 0 else 0, s0, pos0, n_u)
+                carry[C_CHECK_EP] = residual and n_random == 0 and greedy_probs[0] >= 1.0
+            n_touched, batch, n_hist, win_n, win_pos = (
+                carry[C_N_TOUCHED], carry[C_BATCH], carry[C_N_HIST], carry[C_WIN_N], carry[C_WIN_POS])
+            capped, route_len, p, phase_begin, ep_len = (
+                carry[C_CAPPED], carry[C_ROUTE_LEN], carry[C_P], carry[C_PHASE_BEGIN], carry[C_EP_LEN])
+            s, pos, mask, t_now, step, to_batch = (
+                carry[C_S], carry[C_POS], carry[C_MASK], carry[C_T_NOW], carry[C_STEP], carry[C_TO_BATCH])
+            batch_upd, win_sum, win_sq, phase_max, ep_res = (
+                carry_f[CF_BATCH_UPD], carry_f[CF_WIN_SUM], carry_f[CF_WIN_SQ], carry_f[CF_PHASE_MAX],
+                carry_f[CF_EP_RES])
+            check_ep = residual and carry[C_CHECK_EP] != 0  # a constant False where no check episodes run
+            limit = min(stop_at, max_steps)
+        else:  # one call runs the whole trial: the state starts as literals, which the
+            # compiler exploits (reading it from ``carry`` cost 5-9 % of the speed)
+            n_touched, batch, n_hist, win_n, win_pos = 0, 0, 0, 0, 0
+            capped, route_len, p, phase_begin, ep_len = 0, 0, -1 if n_random > 0 else 0, 0, 0
+            s, pos, mask, t_now, step = s0, pos0, int64(0), int64(0), 0
+            to_batch = n_u  # steps left in the current ΔV batch (no modulo in the loop)
+            batch_upd, win_sum, win_sq, phase_max, ep_res = 0.0, 0.0, 0.0, 0.0, 0.0
+            check_ep = residual and p == 0 and greedy_probs[0] >= 1.0
+            limit = max_steps
+        g = 0.0 if p < 0 else greedy_probs[p]
+        learn = learn_random if p < 0 else True
+        finished = False
         while True:
-            if step >= max_steps:
-                capped = 1
+            if step >= limit:  # one test a step for the cap and the chunk's end
+                if step >= max_steps:
+                    capped = 1
+                    finished = True
                 break
             # -- act --------------------------------------------------------------
             # One 64-bit draw per step: the top 53 bits decide greedy vs random, the
@@ -351,6 +377,7 @@ def _make_learn_kernel(dense: bool, backup_max: bool, alpha_mode: int, greedy_v:
             if phase_done:
                 p += 1
                 if p >= n_phases:
+                    finished = True
                     break
                 phase_start[p] = step
                 phase_begin = step
@@ -373,6 +400,16 @@ def _make_learn_kernel(dense: bool, backup_max: bool, alpha_mode: int, greedy_v:
                     check_ep = s == s0 and g >= 1.0
                     ep_res = 0.0
                     ep_len = 0
+        if resumable:
+            carry[C_FINISHED], carry[C_STEP], carry[C_CHECK_EP] = finished, step, check_ep
+            carry[C_N_TOUCHED], carry[C_BATCH], carry[C_N_HIST], carry[C_WIN_N], carry[C_WIN_POS] = (
+                n_touched, batch, n_hist, win_n, win_pos)
+            carry[C_CAPPED], carry[C_ROUTE_LEN], carry[C_P], carry[C_PHASE_BEGIN], carry[C_EP_LEN] = (
+                capped, route_len, p, phase_begin, ep_len)
+            carry[C_S], carry[C_POS], carry[C_MASK], carry[C_T_NOW], carry[C_TO_BATCH] = s, pos, mask, t_now, to_batch
+            carry_f[CF_BATCH_UPD], carry_f[CF_WIN_SUM], carry_f[CF_WIN_SQ], carry_f[CF_PHASE_MAX] = (
+                batch_upd, win_sum, win_sq, phase_max)
+            carry_f[CF_EP_RES] = ep_res
         out[OUT_STEPS] = step
         out[OUT_HIST] = n_hist
         out[OUT_PHASES] = min(p + 1, n_phases) if p >= 0 else 0

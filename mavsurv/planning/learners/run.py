@@ -22,6 +22,11 @@ from mavsurv.planning.mdp import PatrolMDP
 #: Up to this many states the kernel reads the dense (n_states, 8) tables (136 bytes a
 #: state, ~3x faster while they fit the caches); above it, it computes transitions.
 DENSE_KERNEL_STATES = 1_000_000
+#: Steps per kernel call when a trial reports progress (~2.5 ms on the paper map, where a
+#: call costs ~10 µs more than the steps; docs/performance.md, "Chunked runs").
+PROGRESS_CHUNK_STEPS = 100_000
+#: Position of ``stop_at`` in :attr:`KernelCall.args` (the kernel's signature).
+STOP_AT_ARG = 29
 _ALPHA = {"power": K.ALPHA_POWER, "harmonic": K.ALPHA_HARMONIC, "one": K.ALPHA_ONE}
 _CRIT = {"dv": K.CRIT_DV, "fixed": K.CRIT_FIXED, "residual": K.CRIT_RESIDUAL}
 #: Stand-ins for the dense tables when the kernel computes transitions (never read).
@@ -77,12 +82,21 @@ def learn_relaxed(
                         history=out.history if params.record_history else None, rtdp=out)
 
 
-def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | None = None) -> LearnOutcome:
+def learn(
+    mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | None = None,
+    progress: Callable[[int, int], None] | None = None, chunk_steps: int | None = None,
+) -> LearnOutcome:
     """Run one learning trial of ``params`` on ``mdp`` with ``seed``.
 
     ``dense`` chooses how the kernel reads the model: the dense tables (fast on
     small maps) or transitions computed from the move table (any size); None picks
     by size (:data:`DENSE_KERNEL_STATES`).  Both give bit-identical results.
+
+    ``chunk_steps`` runs the kernel in calls of that many steps (default: one call,
+    or :data:`PROGRESS_CHUNK_STEPS` when ``progress`` is given), each resuming where
+    the last stopped, so the result is bit-identical to one call; ``progress(steps
+    done, budget)`` is called before the first and after each chunk, the budget being
+    :func:`step_budget`.  The RTDP learner (``init="relaxed"``) reports its own way.
     """
     if mdp.rewards.invalid_move != params.invalid_move:
         raise ValueError(
@@ -92,9 +106,15 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | Non
     if mdp.n_actions != 8:
         raise ValueError(f"the kernel needs the 8 king moves, got {mdp.n_actions} actions.")
     if params.init == "relaxed":  # the RTDP learner (improved default), its own kernel
-        return learn_relaxed(mdp, params, seed)
-    call = kernel_call(mdp, params, seed, dense)
-    call.kernel(*call.args)
+        return learn_relaxed(mdp, params, seed, progress)
+    if chunk_steps is not None and chunk_steps < 1:
+        raise ValueError(f"chunk_steps={chunk_steps} not understood.")
+    chunked = progress is not None or chunk_steps is not None
+    call = kernel_call(mdp, params, seed, dense, resumable=chunked)
+    if chunked:
+        _run_chunked(call, params, progress, chunk_steps or PROGRESS_CHUNK_STEPS)
+    else:
+        call.kernel(*call.args)
     values, out, route = call.values, call.out, call.route
     hist_iter, hist_dv, hist_avg, hist_std = call.history
     phase_start = call.phase_start
@@ -128,6 +148,29 @@ def learn(mdp: PatrolMDP, params: LearnerParams, seed: int, *, dense: bool | Non
     )
 
 
+def step_budget(params: LearnerParams) -> int:
+    """The most steps a kernel run of ``params`` can take: its fixed schedule, else its cap."""
+    if params.phase_criterion == "fixed" and params.phase_steps is not None:
+        n = len(params.greedy_probs)
+        return min(params.max_steps, params.n_random + sum(params.phase_steps[:n]))
+    return params.max_steps
+
+
+def _run_chunked(call: KernelCall, params: LearnerParams, progress: Callable[[int, int], None] | None,
+                 chunk_steps: int) -> None:
+    """Run ``call`` to its end in kernel calls of ``chunk_steps`` steps, reporting after each."""
+    budget = step_budget(params)
+    args = list(call.args)
+    carry = call.carry
+    if progress is not None:
+        progress(0, budget)
+    while not carry[K.C_FINISHED]:
+        args[STOP_AT_ARG] = np.int64(min(int(carry[K.C_STEP]) + chunk_steps, params.max_steps))
+        call.kernel(*args)
+        if progress is not None:
+            progress(min(int(carry[K.C_STEP]), budget), budget)
+
+
 class KernelCall(NamedTuple):
     """One prepared kernel call: the compiled kernel, its arguments and the arrays it fills."""
 
@@ -139,10 +182,17 @@ class KernelCall(NamedTuple):
     history: tuple[npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]
     phase_start: npt.NDArray[np.int64]
     dense: bool
+    carry: npt.NDArray[np.int64]
 
 
-def kernel_call(mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | None = None) -> KernelCall:
-    """The kernel specialisation of ``params`` and its arguments for one trial (nothing run yet)."""
+def kernel_call(
+    mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | None = None, *, resumable: bool = False,
+) -> KernelCall:
+    """The kernel specialisation of ``params`` and its arguments for one trial (nothing run yet).
+
+    ``resumable``: the specialisation that runs in chunks (``args[STOP_AT_ARG]`` is the
+    step to stop at, ``carry`` the loop's state); else one call runs the trial whole.
+    """
     values = _initial(mdp, params.init)  # + the terminal sentinel, value 0
     # Per-state learning rates or visit counts only where the rule needs them (8 bytes a state each).
     visits = np.zeros(mdp.n_states if params.alpha == "harmonic" else 1, dtype=np.int64)
@@ -158,6 +208,7 @@ def kernel_call(mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | 
     route = np.zeros(mdp.horizon, dtype=np.int64)
     out = np.zeros(K.OUT_SIZE, dtype=np.int64)
     rng = seed_state(seed)
+    carry = np.zeros(K.CARRY_SIZE, dtype=np.int64)  # the loop's state between chunks: a new run
     model_i, model_f = mdp.kernel_model
     if dense is None:
         dense = mdp.n_states <= DENSE_KERNEL_STATES
@@ -166,7 +217,7 @@ def kernel_call(mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | 
     else:
         tab_ns, tab_r = _NO_TABLE_NS, _NO_TABLE_R
     kernel = K.learn_kernel_for(dense, params.backup == "max", _ALPHA[params.alpha], params.greedy == "v",
-                                _CRIT[params.phase_criterion])
+                                _CRIT[params.phase_criterion], resumable)
     args = (
         tab_ns, tab_r, mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f,
         np.int64(mdp.initial_state), values, visits, alpha_now, float(params.c_lr),
@@ -175,7 +226,8 @@ def kernel_call(mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | 
         np.int64(params.n_u), np.int64(params.n_c_window), float(params.c_avg), float(params.c_std),
         bool(params.std_square), params.dv_max_over == "phase", params.dv_mode == "update_sum",
         bool(params.reset_visits_each_phase), np.int64(params.visits_from), float(params.residual_tol),
-        np.int64(params.max_steps), rng, bool(params.record_history),
+        np.int64(params.max_steps), np.int64(params.max_steps), carry, np.zeros(K.CARRY_F_SIZE, dtype=np.float64),
+        rng, bool(params.record_history),
         hist_iter, hist_dv, hist_avg, hist_std, phase_start, route, out,
         # scratch: first-touch stamps, the batch's touched states, the N_c window,
         # the check episode's actions, one row of computed successors
@@ -185,7 +237,7 @@ def kernel_call(mdp: PatrolMDP, params: LearnerParams, seed: int, dense: bool | 
     )
     return KernelCall(kernel=kernel, args=args, values=values, out=out, route=route,
                       history=(hist_iter, hist_dv, hist_avg, hist_std), phase_start=phase_start,
-                      dense=bool(dense))
+                      dense=bool(dense), carry=carry)
 
 
 def _initial(mdp: PatrolMDP, init: str) -> npt.NDArray[np.float64]:
