@@ -6,7 +6,10 @@ checkout and for every ``--baseline REV`` (extracted with ``git archive``), one
 after the other, after one untimed warm-up run each (numba cache).  It prints the
 median wall and CPU time per revision, the ratio to this checkout and the load
 average before each round.  A shared machine slows every run; the ratio is the
-figure to read.
+figure to read.  The runs use ``--json``: the script also prints the part of the wall
+time spent outside ``reproduce()`` (start-up: imports, map, numba cache loads; the
+JSON's ``wall_s`` is the rest) and checks that every revision printed the same
+numbers as this checkout (the JSON without ``wall_s``).
 
 ``--scaling``: ``reproduce()`` in this process with ``workers=1`` and ``workers=2``
 (methods paper and scheduled), wall and CPU time, and that the results are identical.
@@ -17,6 +20,7 @@ figure to read.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import resource
@@ -35,30 +39,34 @@ def _child_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def _reproduce_cli(root: Path, trials: int) -> tuple[float, float]:
-    cmd = [sys.executable, "-m", "mavsurv.cli",
-           "reproduce", "--grid", str(ROOT / "missions" / "paper-6x6.yaml"), "--trials", str(trials), "-q"]
+def _reproduce_cli(root: Path, trials: int) -> tuple[float, float, dict[str, object]]:
+    cmd = [sys.executable, "-m", "mavsurv.cli", "reproduce", "--grid", str(ROOT / "missions" / "paper-6x6.yaml"),
+           "--trials", str(trials), "-q", "--json"]
     c0, t0 = _child_cpu(), time.perf_counter()
     proc = subprocess.run(cmd, env=env_for(root), capture_output=True, text=True, cwd=root, check=False)
     if proc.returncode != 0:
         raise SystemExit(f"reproduce failed in {root}:\n{proc.stderr}")
-    return time.perf_counter() - t0, _child_cpu() - c0
+    return time.perf_counter() - t0, _child_cpu() - c0, json.loads(proc.stdout)
 
 
-def compare(trials: int, rounds: int, baselines: list[str]) -> None:
+def compare(trials: int, rounds: int, baselines: list[str]) -> bool:
     """The CLI against past revisions, interleaved rounds."""
     roots = {"this checkout": ROOT, **{short(r): tree(r) for r in baselines}}
     for root in roots.values():
         _reproduce_cli(root, 2)  # numba cache load or compile, not timed
     walls: dict[str, list[float]] = {k: [] for k in roots}
     cpus: dict[str, list[float]] = {k: [] for k in roots}
+    starts: dict[str, list[float]] = {k: [] for k in roots}
+    docs: dict[str, dict[str, object]] = {}
     loads = []
     for _ in range(rounds):
         loads.append(os.getloadavg()[0])
         for name, root in roots.items():
-            w, c = _reproduce_cli(root, trials)
+            w, c, doc = _reproduce_cli(root, trials)
             walls[name].append(w)
             cpus[name].append(c)
+            starts[name].append(w - float(doc.pop("wall_s")))  # type: ignore[arg-type]
+            docs[name] = doc
     print(f"mavsurv reproduce --grid missions/paper-6x6.yaml --trials {trials} -q (paper, scheduled, improved; "
           f"{os.cpu_count()} threads); {rounds} rounds, load average before each: "
           f"{', '.join(f'{x:.1f}' for x in loads)}; medians:")
@@ -67,7 +75,10 @@ def compare(trials: int, rounds: int, baselines: list[str]) -> None:
         w, c = statistics.median(walls[name]), statistics.median(cpus[name])
         ratio = "" if name == "this checkout" else f"   {w / me_w:.2f}x this checkout's wall, {c / me_c:.2f}x its CPU"
         print(f"  {name:<14} {w:6.1f} s wall (range {min(walls[name]):.1f}-{max(walls[name]):.1f}), "
-              f"{c:6.1f} s CPU{ratio}")
+              f"{c:6.1f} s CPU, {statistics.median(starts[name]):.2f} s outside reproduce(){ratio}")
+    same = all(doc == docs["this checkout"] for doc in docs.values())
+    print(f"  every revision printed the same numbers (JSON without wall_s): {same}")
+    return same
 
 
 def scaling(trials: int) -> bool:
@@ -101,8 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     if args.scaling:
         return 0 if scaling(args.trials) else 1
-    compare(args.trials, args.rounds, args.baseline)
-    return 0
+    return 0 if compare(args.trials, args.rounds, args.baseline) else 1
 
 
 if __name__ == "__main__":

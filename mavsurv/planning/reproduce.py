@@ -18,8 +18,7 @@ import numpy as np
 
 from mavsurv.planning.mdp import PatrolMDP, RewardParams, optimum
 from mavsurv.planning.planner import default_params
-from mavsurv.planning.trials import run_trials, trial_seed, worker_count
-from mavsurv.planning.tune import tune as run_tune
+from mavsurv.planning.trials import TrialSet, run_trial_sets, trial_seed, worker_count
 from mavsurv.survey.survey_map import SurveyMap
 
 #: The paper's published figures (Table II and Sec. IV-B).
@@ -204,21 +203,29 @@ def reproduce(
     converged: bool | None = None
     tune_seeds: tuple[int, ...] = ()
     if tune:
+        from mavsurv.planning.tune import tune as run_tune  # here: scipy.optimize, 0.2 s of import, only for --tune
+
         tr = run_tune(survey_map, trials_per_eval=tune_trials_per_eval, seed=seed, workers=workers,
                       max_evaluations=tune_max_evaluations, progress=lambda d, t: tick())
         tuned, n_evals, converged, tune_seeds = tr.x, tr.n_evaluations, tr.converged, tr.seeds
         done = tune_max_evaluations  # the budget may not be used up
     seeds = [trial_seed(seed, i) for i in range(trials)]
     stats: dict[str, MethodStats] = {}
-    best = math.nan
+    mdps: dict[str, tuple[PatrolMDP, float]] = {}  # per invalid-move rule: the MDP and its optimum
+    sets: list[TrialSet] = []
     for m in methods:
         params = default_params(m)
         if m == "paper" and tuned is not None:
             params = replace(params, c_lr=tuned[0], c_avg=tuned[1], c_std=tuned[2])
-        mdp = PatrolMDP.from_map(survey_map, RewardParams(invalid_move=params.invalid_move))
-        opt = optimum(mdp).reward
-        best = opt if math.isnan(best) else best
-        rewards, iters, capped = run_trials(mdp, params, seeds, workers=workers, progress=tick)
+        if params.invalid_move not in mdps:
+            mdp = PatrolMDP.from_map(survey_map, RewardParams(invalid_move=params.invalid_move))
+            mdps[params.invalid_move] = (mdp, optimum(mdp).reward)
+        sets.append((mdps[params.invalid_move][0], params, seeds))
+    best = mdps[sets[0][1].invalid_move][1]
+    # every method's trials on one pool: no worker waits between methods (same results in any order)
+    for m, (_mdp, params, _s), (rewards, iters, capped) in zip(
+            methods, sets, run_trial_sets(sets, workers=workers, progress=tick), strict=True):
+        opt = mdps[params.invalid_move][1]
         r = np.asarray(rewards)
         it = np.asarray(iters, dtype=np.float64)
         stats[m] = MethodStats(

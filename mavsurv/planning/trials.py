@@ -26,7 +26,7 @@ from typing import Literal
 import numpy as np
 
 from mavsurv.planning.learners.params import LearnerParams
-from mavsurv.planning.learners.run import learn
+from mavsurv.planning.learners.run import LearnOutcome, learn
 from mavsurv.planning.mdp import PatrolMDP
 
 #: Seed streams: evaluation trials and Nelder-Mead tuning trials.
@@ -47,37 +47,51 @@ def trial_seed(seed: int, trial: int, stream: Stream = "evaluate") -> int:
     return int(words[0]) << 32 | int(words[1])
 
 
+TrialSet = tuple[PatrolMDP, LearnerParams, Sequence[int]]
+
+
 def run_trials(
     mdp: PatrolMDP, params: LearnerParams, seeds: Sequence[int], *, workers: int | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> tuple[list[float], list[int], int]:
     """Run one trial per seed; returns (rewards, iterations, number capped), in seed order."""
-    p = replace(params, record_history=False)
-    n_workers = worker_count(workers)
-    rewards = [math.nan] * len(seeds)
-    iters = [0] * len(seeds)
-    capped = 0
-    if n_workers == 1:
-        for i, sd in enumerate(seeds):
-            out = learn(mdp, p, sd)
-            rewards[i], iters[i], capped = out.reward, out.steps, capped + out.capped
-            if progress is not None:
-                progress(1)
-        return rewards, iters, capped
-    pool = ThreadPoolExecutor(max_workers=n_workers)
-    try:
-        futs = {pool.submit(learn, mdp, p, sd): i for i, sd in enumerate(seeds)}
-        for fut in as_completed(futs):
-            out = fut.result()
-            i = futs[fut]
-            rewards[i], iters[i], capped = out.reward, out.steps, capped + out.capped
-            if progress is not None:
-                progress(1)
-    except BaseException:  # Ctrl-C, or a failed trial: drop the queue, do not wait for it
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
-    return rewards, iters, capped
+    return run_trial_sets([(mdp, params, seeds)], workers=workers, progress=progress)[0]
+
+
+def run_trial_sets(
+    sets: Sequence[TrialSet], *, workers: int | None = None, progress: Callable[[int], None] | None = None,
+) -> list[tuple[list[float], list[int], int]]:
+    """:func:`run_trials` of several (mdp, params, seeds) sets on one pool, each set's results in seed order.
+
+    All trials are queued at once, so the workers stay busy from one set to the next
+    (``reproduce`` runs its methods this way: a set's first trial, which loads its
+    kernel, overlaps the other workers' trials).  Results do not depend on the order.
+    """
+    jobs = [(k, i, mdp, replace(params, record_history=False), sd)
+            for k, (mdp, params, seeds) in enumerate(sets) for i, sd in enumerate(seeds)]
+    results = [([math.nan] * len(seeds), [0] * len(seeds), [0]) for _, _, seeds in sets]
+
+    def store(k: int, i: int, out: LearnOutcome) -> None:
+        rewards, iters, capped = results[k]
+        rewards[i], iters[i] = out.reward, out.steps
+        capped[0] += out.capped
+        if progress is not None:
+            progress(1)
+
+    if worker_count(workers) == 1:
+        for k, i, mdp, p, sd in jobs:
+            store(k, i, learn(mdp, p, sd))
+    else:
+        pool = ThreadPoolExecutor(max_workers=worker_count(workers))
+        try:
+            futs = {pool.submit(learn, mdp, p, sd): (k, i) for k, i, mdp, p, sd in jobs}
+            for fut in as_completed(futs):
+                store(*futs[fut], fut.result())
+        except BaseException:  # Ctrl-C, or a failed trial: drop the queue, do not wait for it
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+    return [(rewards, iters, capped[0]) for rewards, iters, capped in results]
 
 
 def worker_count(workers: int | None) -> int:

@@ -308,17 +308,42 @@ def reachable(grid: GeoGrid, source: Cell, blocked: Iterable[Cell] = ()) -> npt.
     cells it passes are flyable, so it can always be replaced by two orthogonal
     moves: reachability is exactly 4-connectivity of the flyable cells, which
     ``scipy.ndimage.label`` computes in C in well under a second on 3000 x 3000.
+    Up to :data:`SMALL_GRID_CELLS` cells a breadth-first search over the same four
+    neighbours answers in milliseconds, without the 0.25 s import of ``scipy.ndimage``
+    that every ``plan`` would otherwise pay when it loads its map (equal answers:
+    ``tests/survey/test_reachable.py``).
     """
     free = np.ones((grid.rows, grid.cols), dtype=bool)
     for r, c in blocked:
         free[r, c] = False
     if not (grid.contains(source) and free[source]):
         return np.zeros_like(free)
+    if grid.n_cells <= SMALL_GRID_CELLS:
+        return _reachable_bfs(free, source)
     from scipy import ndimage  # here, not at the top: 1 s of import that `upload` of a mission file never needs
 
     labels, _n = ndimage.label(free, structure=np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]]))
     out: npt.NDArray[np.bool_] = labels == labels[source]
     return out
+
+
+#: Grids up to this many cells are searched without scipy (:func:`reachable`).
+SMALL_GRID_CELLS = 10_000
+
+
+def _reachable_bfs(free: npt.NDArray[np.bool_], source: Cell) -> npt.NDArray[np.bool_]:
+    """The 4-connected component of ``source`` among the ``free`` cells (a flyable ``source``)."""
+    rows, cols = free.shape
+    seen = np.zeros_like(free)
+    seen[source] = True
+    todo = [source]
+    while todo:
+        r, c = todo.pop()
+        for nr, nc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+            if 0 <= nr < rows and 0 <= nc < cols and free[nr, nc] and not seen[nr, nc]:
+                seen[nr, nc] = True
+                todo.append((nr, nc))
+    return seen
 
 
 def king_distances(grid: GeoGrid, source: Cell, blocked: Iterable[Cell] = ()) -> dict[Cell, int]:

@@ -41,19 +41,27 @@ UNREACHABLE = 1 << 40
 
 @njit(cache=True, nogil=True)
 def state_bound(dist, after, popcount, horizon, r_target, r_dest, pen, pos, mask, t):
-    """The relaxation bound of the state (``pos``, ``mask``, ``t``)."""
+    """The relaxation bound of the state (``pos``, ``mask``, ``t``).
+
+    ``max(a, b)`` is written out as numba computes it (``b if b > a else a``): the
+    builtin would compile two more implementations on a cold cache.
+    """
     n_t = dist.shape[0] - 1
     rem = horizon - t
     best = 0.0
-    d = max(dist[n_t, pos], 1)
+    d = dist[n_t, pos]
+    d = 1 if d < 1 else d
     if d <= rem:
-        best = max(best, r_dest * popcount[mask] - (t + d) * pen)
+        v = r_dest * popcount[mask] - (t + d) * pen
+        best = v if v > best else best
     for k in range(n_t):
         if (mask >> k) & 1:
             continue
-        d = max(dist[k, pos], 1)
+        d = dist[k, pos]
+        d = 1 if d < 1 else d
         if d <= rem:
-            best = max(best, r_target - (t + d) * pen + after[k, mask | (1 << k), t + d])
+            v = r_target - (t + d) * pen + after[k, mask | (1 << k), t + d]
+            best = v if v > best else best
     return best
 
 

@@ -55,13 +55,14 @@ def _value(values, known, dist, after, popcount, model_i, model_f, s, pos, mask,
 
 @njit(cache=True, nogil=True)
 def rtdp_chunk(move, target_bit, popcount, model_i, model_f, s0, values, known, dist, after, rng,
-               residual_tol, max_steps, stop_at, route, hist_iter, hist_dv, state):
+               residual_tol, max_steps, stop_at, route, hist_iter, hist_dv, state, ep):
     """Run trials until one is residual-free, ``max_steps`` backups, or ``stop_at`` backups
-    (checked between trials); ``state`` carries the counters between calls.
+    (checked between trials); ``state`` carries the counters between calls; ``ep`` (as
+    long as ``route``) is scratch.  No allocation and no ``max()`` here: numba compiles
+    their implementations too, which was a fifth of the first ``plan``'s compile.
     """
     n_term = model_i[5]
     pos0 = s0 % model_i[0]
-    ep = np.empty(route.shape[0], dtype=np.int64)
     steps = state[ST_STEPS]
     while True:
         if steps >= max_steps:
@@ -93,7 +94,7 @@ def rtdp_chunk(move, target_bit, popcount, model_i, model_f, s0, values, known, 
             known[s] = 1
             diff = abs(best - old)
             dv += diff
-            res = max(res, diff)
+            res = diff if diff > res else res  # max(res, diff), as numba's max() computes it
             steps += 1
             ep[n] = a_best
             n += 1
@@ -162,6 +163,7 @@ def learn_rtdp(
     values, known = _sparse_zeros(mdp.n_states)
     rng = seed_state(seed)
     route = np.zeros(mdp.horizon, dtype=np.int64)
+    ep = np.empty(mdp.horizon, dtype=np.int64)
     n_hist = MAX_HISTORY if record_history else 0
     hist_iter = np.zeros(n_hist, dtype=np.int64)
     hist_dv = np.zeros(n_hist, dtype=np.float64)
@@ -176,7 +178,7 @@ def learn_rtdp(
     while not (state[ST_DONE] or state[ST_CAPPED]):
         stop_at = min(int(state[ST_STEPS]) + chunk, max_steps)
         rtdp_chunk(mdp.move, mdp.target_bit, mdp.popcount, model_i, model_f, s0, values, known, dist, after, rng,
-                   float(residual_tol), np.int64(max_steps), np.int64(stop_at), route, hist_iter, hist_dv, state)
+                   float(residual_tol), np.int64(max_steps), np.int64(stop_at), route, hist_iter, hist_dv, state, ep)
         if progress is not None:
             progress(int(state[ST_STEPS]), max_steps)
     converged = bool(state[ST_DONE])
