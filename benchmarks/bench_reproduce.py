@@ -14,7 +14,14 @@ numbers as this checkout (the JSON without ``wall_s``).
 ``--scaling``: ``reproduce()`` in this process with ``workers=1`` and ``workers=2``
 (methods paper and scheduled), wall and CPU time, and that the results are identical.
 
+``--profile``: where the time of ``reproduce`` goes, in this process (CPU seconds of
+the main thread): importing it, the first trial of each method (numba's cache load),
+the kernel call against the whole ``learn()`` of a trial (the Python around it), the
+kernel's cost per step by ε (the scheduled baseline with every phase at one ε), and
+the paper method's steps per ε phase.
+
     python benchmarks/bench_reproduce.py [--trials 500] [--rounds 3] [--baseline 185b22e] [--scaling]
+    python benchmarks/bench_reproduce.py --profile [--trials 50]
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ import statistics
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -102,13 +110,75 @@ def scaling(trials: int) -> bool:
     return same
 
 
+def profile(trials: int) -> None:
+    """Where reproduce's time goes (see the module notes)."""
+    c0 = time.thread_time()
+    import mavsurv.planning.reproduce  # noqa: F401  (timed: what reproduce imports)
+
+    print(f"import mavsurv.planning.reproduce: {time.thread_time() - c0:.2f} s CPU "
+          f"(load average {os.getloadavg()[0]:.1f})")
+    import numpy as np
+
+    from mavsurv.planning.learners import learn
+    from mavsurv.planning.learners.run import kernel_call
+    from mavsurv.planning.mdp import PatrolMDP
+    from mavsurv.planning.planner import default_params
+    from mavsurv.survey.survey_map import SurveyMap
+
+    mdp = PatrolMDP.from_map(SurveyMap.from_yaml(ROOT / "missions" / "paper-6x6.yaml"))
+    for m in ("paper", "scheduled", "improved"):
+        c0 = time.thread_time()
+        learn(mdp, default_params(m, record_history=False), 0)
+        print(f"first {m} trial (numba cache load + the trial): {time.thread_time() - c0:.3f} s CPU")
+    for m in ("paper", "scheduled"):
+        p = default_params(m, record_history=False)
+        k_cpu = steps = 0.0
+        c0 = time.thread_time()
+        for s in range(trials):
+            call = kernel_call(mdp, p, s)
+            c1 = time.thread_time()
+            call.kernel(*call.args)
+            k_cpu += time.thread_time() - c1
+            steps += int(call.out[0])
+        prep = time.thread_time() - c0 - k_cpu
+        c0 = time.thread_time()
+        for s in range(trials):
+            learn(mdp, p, s)
+        whole = (time.thread_time() - c0) / trials
+        print(f"{m}: kernel {k_cpu / trials * 1e3:.2f} ms a trial ({steps / k_cpu / 1e6:.1f} M steps/s, "
+              f"{steps / trials:,.0f} steps), preparing its arguments {prep / trials * 1e3:.3f} ms, "
+              f"whole learn() {whole * 1e3:.2f} ms: the Python around the kernel is "
+              f"{(whole - k_cpu / trials) / whole:.1%}")
+    sched = default_params("scheduled", record_history=False)
+    print("kernel cost per step by ε (scheduled baseline, every phase at that ε, 10 trials):")
+    for g in (0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0):
+        p = replace(sched, phases=(g,) * len(sched.phases))
+        learn(mdp, p, 0)
+        c0 = time.thread_time()
+        n = sum(learn(mdp, p, s).steps for s in range(10))
+        print(f"  P(greedy) = {g:.1f}: {(time.thread_time() - c0) / n * 1e9:5.1f} ns a step")
+    lengths = []
+    for s in range(10):
+        out = learn(mdp, default_params("paper"), s)
+        assert out.history is not None
+        starts = [a for a, _ in out.history.phase_starts] + [out.steps]
+        lengths.append(np.diff(starts))
+    mean = np.mean(lengths, axis=0)
+    print("paper method, mean steps per ε phase over seeds 0-9: " + ", ".join(
+        f"{g:.1f}: {n:,.0f}" for g, n in zip(default_params("paper").phases, mean, strict=True)))
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=500, help="trials per method")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds of the CLI comparison")
     ap.add_argument("--baseline", action="append", default=[], metavar="REV", help="a past revision to time too")
     ap.add_argument("--scaling", action="store_true", help="time workers=1 vs 2 in this process instead")
+    ap.add_argument("--profile", action="store_true", help="where reproduce's time goes, in this process")
     args = ap.parse_args(argv)
+    if args.profile:
+        profile(args.trials)
+        return 0
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     if args.scaling:
         return 0 if scaling(args.trials) else 1
