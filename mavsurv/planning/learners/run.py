@@ -22,8 +22,8 @@ from mavsurv.planning.mdp import PatrolMDP
 #: Up to this many states the kernel reads the dense (n_states, 8) tables (136 bytes a
 #: state, ~3x faster while they fit the caches); above it, it computes transitions.
 DENSE_KERNEL_STATES = 1_000_000
-#: Steps per kernel call when a trial reports progress (~2.5 ms on the paper map, where a
-#: call costs ~10 µs more than the steps; docs/performance.md, "Chunked runs").
+#: Steps per kernel call when a trial reports progress (~2.5 ms on the paper map;
+#: docs/performance.md, "Chunked runs").
 PROGRESS_CHUNK_STEPS = 100_000
 #: Position of ``stop_at`` in :attr:`KernelCall.args` (the kernel's signature).
 STOP_AT_ARG = 29
