@@ -42,3 +42,22 @@ def test_exact_on_a_small_map_compiles_nothing(tmp_path: Path) -> None:
     assert exact.returncode == 0, exact.stderr
     assert exact.stderr == ""
     assert not any(tmp_path.rglob("*.nbi"))  # the numpy sweep: no numba function ran
+
+
+def test_plan_and_reproduce_compile_their_own_specialisations(tmp_path: Path) -> None:
+    # plan runs the resumable kernel (chunks, for its progress bar); reproduce the one-call
+    # kernels of batch trials: the note counts what each will compile, and is right both times
+    assert _plan(tmp_path, "--method", "paper").stderr.splitlines() == [NOTE]
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+
+    def reproduce() -> subprocess.CompletedProcess[str]:
+        return subprocess.run([sys.executable, "-m", "mavsurv.cli", "reproduce", "--grid", str(PAPER), "--trials", "1",
+                               "-q"], capture_output=True, text=True, timeout=600, env=env, cwd=ROOT)
+
+    cold = reproduce()
+    assert cold.returncode == 0, cold.stderr
+    # paper and scheduled one-call kernels and the RTDP learner's: none compiled by the plan above
+    assert cold.stderr.splitlines() == ["compiling the learner kernels (first run only, ~6 s)..."]
+    warm = reproduce()
+    assert warm.returncode == 0 and warm.stderr == ""
+    assert _plan(tmp_path, "--method", "paper").stderr == ""
