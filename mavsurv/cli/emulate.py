@@ -13,6 +13,7 @@ import click
 
 from mavsurv.cli import main
 from mavsurv.cli.common import SEED, OutputFile, signing_key_from_context, signing_options
+from mavsurv.cli.emulate_fleet import fleet_banner, fleet_options, fleet_settings, make_fleet
 from mavsurv.cli.emulate_options import (
     check_exposure,
     describe_profile,
@@ -133,6 +134,7 @@ class _OneLineCommand(click.Command):
               help="MAVLink system id (give several vehicles on one link distinct ones).")
 @click.option("--serial", "serial_path", metavar="DEVICE", default=None,
               help="Also serve this serial device or pty end (e.g. one end of a socat pty pair).")
+@fleet_options
 @radio_options
 @fault_options
 @param_options
@@ -159,10 +161,11 @@ def emulate(
     serial_path: str | None,
     **kw: Any,
 ) -> None:
-    """Run the bundled emulated PX4 or ArduPilot quadcopter.
+    """Run the bundled emulated PX4 or ArduPilot quadcopter, or a fleet of them.
 
     It is sysid 1 (unless --sysid), compid 1, and speaks MAVLink 2 over UDP (and with
-    --serial over a serial line too) until Ctrl-C.
+    --serial over a serial line too) until Ctrl-C.  With --vehicles N: N vehicles,
+    sysid 1..N, on one port (or a port each with --port-per-vehicle).
     """
     from mavsurv.emulator import Emulator
     from mavsurv.link.address import parse_address
@@ -182,6 +185,7 @@ def emulate(
         raise InputError(f"--sysid {sysid}: expected 1 .. 255")
     if not 1 <= capacity < 65535:
         raise InputError(f"--capacity {capacity}: expected 1 .. 65534")
+    fleet_opts = fleet_settings(kw, sysid=sysid, serial=serial_path is not None)
     home = _home(home_text)
     for name, p in (("loss", loss), ("duplicate", duplicate), ("reorder", reorder)):
         _probability(name, p)
@@ -218,12 +222,10 @@ def emulate(
         host = bind_host
         why = f"--bind {bind_host}"
     check_exposure(host, allow_remote, why)  # opening the vehicle to the network must be meant
-    emu = Emulator(
+    options: dict[str, Any] = dict(
         autopilot=autopilot,
         speedup=speedup,
         home=home,
-        host=host,
-        port=port,
         loss=loss,
         duplicate=duplicate,
         reorder=reorder,
@@ -232,16 +234,19 @@ def emulate(
         capacity=capacity,
         seed=seed,
         log_path=log_path,
-        remote=remote,
         busy_s=busy_s,
         prearm_s=prearm_s,
         link=link,
-        faults=faults,
         signing_key=key,
-        sysid=sysid,
         mission_settle_s=mission_settle_s,
         profile=profile,
     )
+    emu: Any
+    if fleet_opts.is_fleet:
+        emu = make_fleet(fleet_opts, faults, host=host, port=port, remote=remote, options=options)
+    else:
+        emu = Emulator(host=host, port=port, remote=remote, faults=faults, sysid=sysid,
+                       battery=fleet_opts.battery(), **options)
     if log_path is not None and Path(log_path).is_dir():
         raise InputError(f"--log {log_path}: is a directory")
     # SIGINT (Ctrl-C) and SIGTERM stop the vehicle cleanly from the moment it starts:
@@ -266,15 +271,20 @@ def emulate(
                 raise InputError(f"--serial {serial_path}: {exc.strerror or exc}") from None
             how = f"on serial {serial_path} (and UDP {emu.address})"
         try:
-            if not how:
+            if fleet_opts.is_fleet:
+                how = fleet_banner(emu, autopilot, remote)
+                click.echo(f"mavsurv emulate: {how}, {_pace(emu.effective_speedup, speedup)}; Ctrl-C stops", err=True)
+            elif not how:
                 # a form every command takes: --udp H:P (and check --vehicle H:P), or pymavlink's udpout:H:P
                 here = emu.address.replace("0.0.0.0:", "127.0.0.1:").replace("[::]:", "[::1]:")  # from this machine
                 how = f"listening on {emu.address} (connect with --udp {here}, pymavlink udpout:{here})"
-            eff = emu.effective_speedup
-            pace = f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"
-            click.echo(f"mavsurv emulate: {autopilot} vehicle sysid {sysid} {how}, {pace}; Ctrl-C stops", err=True)
+            if not fleet_opts.is_fleet:
+                pace = _pace(emu.effective_speedup, speedup)
+                click.echo(f"mavsurv emulate: {autopilot} vehicle sysid {sysid} {how}, {pace}; Ctrl-C stops", err=True)
+            whose = f" (sysid {fleet_opts.fault_sysid})" if fleet_opts.fault_sysid is not None else ""
             extras = [f"link: {link.describe()}" if not link.transparent else "",
-                      f"faults: {faults.describe()}" if faults.any else "", describe_profile(profile),
+                      f"faults{whose}: {faults.describe()}" if faults.any else "", describe_profile(profile),
+                      fleet_opts.describe_battery(),
                       "MAVLink 2 signing on (unsigned frames refused)" if key is not None else ""]
             if any(extras):
                 click.echo("mavsurv emulate: " + "; ".join(e for e in extras if e), err=True)
@@ -291,4 +301,9 @@ def emulate(
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    click.echo(f"mavsurv emulate: stopped after {emu.nav.sim_time_s:.1f} s simulated", err=True)
+    sim_s = emu.sim_time_s() if fleet_opts.is_fleet else emu.nav.sim_time_s
+    click.echo(f"mavsurv emulate: stopped after {sim_s:.1f} s simulated", err=True)
+
+
+def _pace(eff: float, speedup: float) -> str:
+    return f"speedup {eff:g}x" if eff == speedup else f"speedup {speedup:g}x limited to {eff:g}x"

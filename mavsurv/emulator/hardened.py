@@ -94,9 +94,9 @@ def reboot(emu: Any, now_s: float) -> None:
     nav.set_mission(server.plan(0))
     nav.events.clear()
     # A new boot: simulated time (and so time_boot_ms) starts again from 0 when it is back.
-    emu._steps = 0
+    emu.clock.steps = 0
     nav.sim_time_s = 0.0
-    emu._clock_sim_s, emu._clock_real_s = 0.0, now_s + gap
+    emu.clock.sim_s, emu.clock.real_s = 0.0, now_s + gap
     for st in emu.telemetry.streams.values():
         st.next_sim_s = st.next_real_s = 0.0
     emu.log_event("reboot", gap_s=gap)

@@ -322,6 +322,14 @@ class Navigator(Manoeuvres):
         if act is not None:
             self._enter_mode(MODE_FOR[self.flavour][act])
 
+    def failsafe(self, text: str, severity: int, event: str, act: Behaviour | None) -> None:
+        """A failsafe fired (battery, a simulated failure): say so; in the air, switch to ``act``'s mode."""
+        self.note(text, severity, event)
+        if act is not None and self.armed and not self.landed:
+            self._enter_mode(MODE_FOR[self.flavour][act])
+        elif act is not None and self.armed:
+            self._set_armed(False)  # on the ground: stop the motors
+
     # ------------------------------------------------------------ internals
     def _landing_limits(self) -> Limits:
         """The limits with the descent rate capped at the land speed (cached per setting)."""

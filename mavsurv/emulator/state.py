@@ -5,8 +5,11 @@ checks on its constructor arguments.
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
+from mavsurv.emulator.battery import Battery
 from mavsurv.emulator.dynamics import Geo
 from mavsurv.emulator.navigator import Navigator
 from mavsurv.mission.items import AUTOPILOTS
@@ -47,9 +50,18 @@ class VehicleState:
     """Gimbal pitch now (negative = down): at the ROI if one is set, else as commanded."""
     heading_deg: float | None = None
     """The reported heading (GLOBAL_POSITION_INT.hdg), degrees from north; None = unknown."""
+    battery_pct: int | None = None
+    """Battery charge left in percent (BATTERY_STATUS.battery_remaining); None: no battery modelled."""
+    battery_v: float | None = None
+    """Battery voltage under the present load; None: no battery modelled."""
+    battery_swaps: int = 0
+    """Batteries swapped since boot (landed and disarmed for ``swap_s``)."""
+    failed: bool = False
+    """A simulated failure brought it down (``fail``); it stays down."""
 
 
-def vehicle_state(nav: Navigator, geo: Geo, speedup: float, **counters: int) -> VehicleState:
+def vehicle_state(nav: Navigator, geo: Geo, speedup: float, *, battery: Battery | None = None, failed: bool = False,
+                  **counters: int) -> VehicleState:
     """A frozen view of the navigator (the caller holds the emulator's lock)."""
     lat, lon = geo.to_latlon(nav.body.e_m, nav.body.n_m)
     pl, b = nav.payload, nav.body
@@ -77,7 +89,22 @@ def vehicle_state(nav: Navigator, geo: Geo, speedup: float, **counters: int) -> 
         recording=pl.recording,
         gimbal_pitch_deg=pl.pitch_deg(here),
         heading_deg=None if yaw is None else math.degrees(yaw) % 360.0,
+        battery_pct=None if battery is None else battery.remaining_pct,
+        battery_v=None if battery is None else battery.voltage_v,
+        battery_swaps=0 if battery is None else battery.swaps,
+        failed=failed,
     )
+
+
+def wait_for(snapshot: Callable[[], VehicleState], predicate: Callable[[VehicleState], bool],
+             timeout_s: float) -> VehicleState:
+    """Poll ``snapshot`` until ``predicate`` holds; raise TimeoutError after ``timeout_s`` real seconds."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate(s := snapshot()):
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"condition not met within {timeout_s} s; last state {s}")
+        time.sleep(0.01)
+    return s
 
 
 def check_arguments(

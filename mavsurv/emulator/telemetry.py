@@ -21,9 +21,11 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from mavsurv.emulator.battery import Battery
 from mavsurv.emulator.commands import (
     MSG_ATTITUDE,
     MSG_AUTOPILOT_VERSION,
+    MSG_BATTERY_STATUS,
     MSG_EXTENDED_SYS_STATE,
     MSG_GLOBAL_POSITION_INT,
     MSG_GPS_RAW_INT,
@@ -59,6 +61,9 @@ POSITION_MAX_REAL_HZ = 1000.0
 MAX_REAL_HZ = {MSG_ATTITUDE: 10.0}
 DEFAULT_MAX_REAL_HZ = 10.0
 HEARTBEAT_REAL_S = 1.0
+#: BATTERY_STATUS rate with a battery: PX4 ``mavlink_main.cpp`` ``configure_streams`` (normal mode)
+#: streams it at 0.5 Hz; ArduPilot sends it in its EXTRA3 stream (``GCS_Mavlink.cpp STREAM_EXTRA3_msgs``).
+BATTERY_STATUS_HZ = 0.5
 
 # MAV_PROTOCOL_CAPABILITY bits (common.xml).
 _CAPS = (
@@ -116,6 +121,13 @@ class Telemetry:
         self.streams = {mid: Stream(mid, hz) for mid, hz in DEFAULT_RATES_HZ.items()}
         self.next_heartbeat_s = 0.0
         self.mav_type = mavlink.MAV_TYPE_QUADROTOR  #: HEARTBEAT.type (the emulator's airframe)
+        self.battery: Battery | None = None
+
+    def set_battery(self, battery: Battery | None) -> None:
+        """Report this battery (SYS_STATUS, and a BATTERY_STATUS stream); None: a full one, no BATTERY_STATUS."""
+        self.battery = battery
+        if battery is not None:
+            self.streams.setdefault(MSG_BATTERY_STATUS, Stream(MSG_BATTERY_STATUS, BATTERY_STATUS_HZ))
 
     def set_interval(self, msg_id: int, interval_us: float) -> None:
         """SET_MESSAGE_INTERVAL: µs of simulated time; -1 stops, 0 restores the default."""
@@ -219,21 +231,41 @@ class Telemetry:
         )
 
     def sys_status(self) -> mavlink.MAVLink_message:
-        """SYS_STATUS with healthy sensors and a full battery."""
+        """SYS_STATUS with healthy sensors and the battery (full without one: 12.6 V, 100 %, current unknown)."""
+        bat = self.battery
         return mavlink.MAVLink_sys_status_message(
             onboard_control_sensors_present=_SENSORS | _PREARM_CHECK,
             onboard_control_sensors_enabled=_SENSORS | _PREARM_CHECK,
             onboard_control_sensors_health=_SENSORS | (_PREARM_CHECK if self.prearm_ok() else 0),
             load=100,
-            voltage_battery=12600,
-            current_battery=-1,
-            battery_remaining=100,
+            voltage_battery=12600 if bat is None else round(bat.voltage_v * 1000.0),
+            current_battery=-1 if bat is None else round(bat.current_a * 100.0),
+            battery_remaining=100 if bat is None else bat.remaining_pct,
             drop_rate_comm=0,
             errors_comm=0,
             errors_count1=0,
             errors_count2=0,
             errors_count3=0,
             errors_count4=0,
+        )
+
+    def battery_status(self) -> mavlink.MAVLink_message | None:
+        """BATTERY_STATUS of the battery (None without one), the fields PX4's and ArduPilot's senders fill.
+
+        PX4 ``mavlink/streams/BATTERY_STATUS.hpp`` and ArduPilot ``GCS_Common.cpp send_battery_status()``:
+        cell voltages in mV (unused cells UINT16_MAX), current in cA, mAh consumed, remaining %,
+        time_remaining s, charge_state; temperature unknown (INT16_MAX), energy unknown (-1).
+        """
+        bat = self.battery
+        if bat is None:
+            return None
+        cells = [round(bat.cell_v * 1000.0)] * bat.spec.cells + [65535] * (10 - bat.spec.cells)
+        return mavlink.MAVLink_battery_status_message(
+            id=0, battery_function=mavlink.MAV_BATTERY_FUNCTION_ALL, type=mavlink.MAV_BATTERY_TYPE_LIPO,
+            temperature=32767, voltages=cells[:10], current_battery=round(bat.current_a * 100.0),
+            current_consumed=round(bat.used_mah), energy_consumed=-1, battery_remaining=bat.remaining_pct,
+            time_remaining=round(bat.time_remaining_s), charge_state=bat.charge_state,
+            voltages_ext=[0, 0, 0, 0], mode=0, fault_bitmask=0,
         )
 
     def global_position_int(self) -> mavlink.MAVLink_message:
@@ -359,4 +391,5 @@ _BUILDERS = {
     MSG_MISSION_CURRENT: Telemetry.mission_current,
     MSG_HOME_POSITION: Telemetry.home_position,
     MSG_AUTOPILOT_VERSION: Telemetry.autopilot_version,
+    MSG_BATTERY_STATUS: Telemetry.battery_status,
 }

@@ -26,18 +26,23 @@ from typing import IO, Any
 import numpy as np
 
 from mavsurv.emulator import protocol as proto
+from mavsurv.emulator.battery import BatterySpec
+from mavsurv.emulator.clock import SimClock
 from mavsurv.emulator.commands import CommandHandler
 from mavsurv.emulator.dynamics import Geo, Limits
 from mavsurv.emulator.events import drain_events
 from mavsurv.emulator.fault_modes import FaultModes, FaultyMissionServer
 from mavsurv.emulator.handlers import Dispatcher
 from mavsurv.emulator.hardened import HardenedDispatcher, reboot
+from mavsurv.emulator.health import Health
 from mavsurv.emulator.nav_state import FlightParams
 from mavsurv.emulator.navigator import Navigator
+from mavsurv.emulator.pacing import Pacing
 from mavsurv.emulator.params import ParamProfile, Params
 from mavsurv.emulator.radio import LinkProfile, lines
 from mavsurv.emulator.readiness import Readiness
-from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state
+from mavsurv.emulator.sockets import bind_udp, receive
+from mavsurv.emulator.state import VehicleState, check_arguments, vehicle_state, wait_for
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission.items import MavFrame, MissionItem, deg_to_e7
 from mavsurv.wire.dialect import mavlink
@@ -46,17 +51,7 @@ logger = logging.getLogger(__name__)
 
 #: Default home: PX4 SITL's Zurich airfield.
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
-_MAX_STEPS_PER_LOOP = 4000
-#: Most position messages sent in one burst: more would overrun a client's UDP receive buffer.
-_MAX_POSITION_BURST = 200
-#: Position messages per wake-up at full rate: the loop wakes often enough to keep bursts this small.
-_POSITION_PER_WAKE = 16
-#: Longest sleep flying (events go out this promptly) and :attr:`Emulator.idle` (then only telemetry
-#: deadlines, held datagrams and arriving datagrams wake the loop); shortest sleep.
-_ACTIVE_WAIT_S, _IDLE_WAIT_S, _MIN_WAIT_S = 0.01, 1.0, 0.001
-
-
-class Emulator:
+class Emulator(Pacing):
     """A point-mass autopilot speaking MAVLink 2 over UDP (compid 1, sysid ``sysid``).
 
     Use as a context manager; the UDP loop runs in a background thread::
@@ -92,6 +87,7 @@ class Emulator:
         signing_key: 32-byte MAVLink 2 signing key: unsigned/badly signed/replayed frames are rejected.
         sysid: the vehicle's MAVLink system id (1..255; several emulators need distinct ones).
         profile: the airframe it claims and its parameters (:class:`~mavsurv.emulator.params.ParamProfile`).
+        battery: its battery (:mod:`~mavsurv.emulator.battery`); None: none modelled, SYS_STATUS says full.
     """
 
     def __init__(
@@ -124,6 +120,7 @@ class Emulator:
         signing_key: bytes | None = None,
         sysid: int = 1,
         profile: ParamProfile | None = None,
+        battery: BatterySpec | None = None,
     ) -> None:
         check_arguments(autopilot=autopilot, speedup=speedup, dt_s=dt_s, fault_direction=fault_direction,
                         home=home, port=port)
@@ -149,6 +146,8 @@ class Emulator:
         self.params = Params(self.nav, profile)
         self.telemetry = Telemetry(self.nav, self.speedup)
         self.telemetry.mav_type = self.params.profile.mav_type
+        self.health = Health(battery)
+        self.telemetry.set_battery(self.health.battery)
         rng = np.random.default_rng(seed)
         self.link = link if link is not None else LinkProfile(loss=loss, duplicate=duplicate, reorder=reorder,
                                                                latency_s=delay_s)
@@ -163,14 +162,14 @@ class Emulator:
         self._thread: threading.Thread | None = None
         self._sock: socket.socket | None = None
         self._log: IO[str] | None = None
-        self._t0_real, self._steps = 0.0, 0
+        self._t0_real = 0.0
         self._wake: tuple[socket.socket, socket.socket] = ()  # type: ignore[assignment]  # set by start()
-        # The simulated clock: target sim time = _clock_sim_s + (now - _clock_real_s) * effective_speedup.
-        self._clock_real_s = self._clock_sim_s = 0.0
-        self.effective_speedup = min(self.speedup, self.telemetry.max_speedup())
-        self.telemetry.speedup = self.effective_speedup
+        #: The simulated clock (a fleet's vehicles share one: :mod:`~mavsurv.emulator.fleet`).
+        self.clock = SimClock(self.dt_s, min(self.speedup, self.telemetry.max_speedup()))
+        self.telemetry.speedup = self.clock.speedup
         self.errors = self.frames_in = self.frames_out = self.parse_errors = self.signature_rejects = 0
         self.dispatcher: Dispatcher | None = None
+        self.log_sysid = False
 
     # ------------------------------------------------------------ lifecycle
     def __enter__(self) -> Emulator:
@@ -189,23 +188,34 @@ class Emulator:
         """
         if self._thread is not None:
             return
+        sock = bind_udp(self.host, self._req_port)
+        try:
+            self.attach(sock, time.monotonic(), start_clock=True)
+        except OSError:
+            sock.close()
+            raise
+        self._stop.clear()
+        self._wake = socket.socketpair()  # stop() writes to it: the loop's select returns at once
+        self._thread = threading.Thread(target=self._run, name=f"emulator-{self.port}", daemon=True)
+        self._thread.start()
+
+    def attach(self, sock: socket.socket, now: float, *, start_clock: bool) -> None:
+        """Serve on ``sock`` (bound, non-blocking; a fleet's shared one): open the log, set up the dispatcher.
+
+        The caller runs the loop (:meth:`start`'s thread, or a fleet's); ``start_clock``: this vehicle
+        owns its clock (a fleet starts its shared clock itself).
+
+        Raises:
+            OSError: the log cannot be opened.
+        """
         log: IO[str] | None = None
         if self.log_path is not None:
             self.log_path.parent.mkdir(parents=True, exist_ok=True)
             log = self.log_path.open("a", encoding="utf-8")
-        sock = socket.socket(socket.AF_INET6 if ":" in self.host else socket.AF_INET, socket.SOCK_DGRAM)
-        try:
-            sock.bind((self.host, self._req_port))
-        except OSError:
-            sock.close()
-            if log is not None:
-                log.close()
-            raise
-        sock.setblocking(False)
-        self._sock, self._log, self._t0_real = sock, log, time.monotonic()
+        self._sock, self._log, self._t0_real = sock, log, now
         self.readiness.start(self._t0_real)
-        self._clock_real_s = self._t0_real
-        self._clock_sim_s = self._steps * self.dt_s
+        if start_clock:
+            self.clock.start(now)
         self.server.busy_until_s = self._t0_real + self._busy_s
         self.dispatcher = HardenedDispatcher(self, key=self.signing_key, modes=self.faults)
         if isinstance(self.server, FaultyMissionServer):
@@ -218,10 +228,6 @@ class Emulator:
         if self.effective_speedup < self.speedup:
             logger.info("speed-up %g limited to %g by the position telemetry ceiling",
                         self.speedup, self.effective_speedup)
-        self._stop.clear()
-        self._wake = socket.socketpair()  # stop() writes to it: the loop's select returns at once
-        self._thread = threading.Thread(target=self._run, name=f"emulator-{self.port}", daemon=True)
-        self._thread.start()
 
     def stop(self) -> None:
         """Stop the loop thread and close the socket and log."""
@@ -234,21 +240,16 @@ class Emulator:
                 w.close()
         if self._sock is not None:
             self._sock.close()
-            self._sock = None
+        self.detach()
+
+    def detach(self) -> None:
+        """Forget the socket (its owner closes it) and close the log."""
+        self._sock = None
         if self._log is not None:
             self.log_event("stop", frames_in=self.frames_in, frames_out=self.frames_out, errors=self.errors,
                            parse_errors=self.parse_errors, signature_rejects=self.signature_rejects)
             self._log.close()
             self._log = None
-
-    def serve_forever(self) -> None:
-        """Run until :meth:`stop` is called from another thread (or Ctrl-C in the caller)."""
-        self.start()
-        try:
-            while not self._stop.wait(0.2):
-                pass
-        finally:
-            self.stop()
 
     # --------------------------------------------------------------- queries
     @property
@@ -272,16 +273,17 @@ class Emulator:
         """A frozen, consistent view of the vehicle."""
         with self._lock:
             return vehicle_state(self.nav, self.geo, self.effective_speedup, errors=self.errors,
-                                 parse_errors=self.parse_errors, signature_rejects=self.signature_rejects)
+                                 parse_errors=self.parse_errors, signature_rejects=self.signature_rejects,
+                                 battery=self.health.battery, failed=self.health.failed)
+
+    def fail(self, at_sim_s: float) -> None:
+        """Land at simulated time ``at_sim_s`` and stay down, as a failing drone (:mod:`~mavsurv.emulator.health`)."""
+        with self._lock:
+            self.health.fail(at_sim_s)
 
     def wait_until(self, predicate: Callable[[VehicleState], bool], timeout_s: float) -> VehicleState:
         """Poll :meth:`snapshot` until ``predicate`` holds; raise TimeoutError after ``timeout_s`` real s."""
-        deadline = time.monotonic() + timeout_s
-        while not predicate(s := self.snapshot()):
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"condition not met within {timeout_s} s; last state {s}")
-            time.sleep(0.01)
-        return s
+        return wait_for(self.snapshot, predicate, timeout_s)
 
     @property
     def real_elapsed_s(self) -> float:
@@ -294,6 +296,8 @@ class Emulator:
         if self._log is None:
             return
         rec = {"t_real_s": round(self.real_elapsed_s, 4), "t_sim_s": round(self.nav.sim_time_s, 3), "event": event}
+        if self.log_sysid:
+            rec["sysid"] = self.sysid  # a fleet's vehicles share one log
         self._log.write(json.dumps(rec | data, default=str) + "\n")
         self._log.flush()
 
@@ -307,7 +311,8 @@ class Emulator:
         for a in self.readiness.targets(addr, self.dispatcher.peers):
             self.faults_out.push(data, a, now)
 
-    def _flush(self, now: float) -> None:
+    def flush(self, now: float) -> None:
+        """Send the datagrams whose (simulated-link) time has come."""
         sock = self._sock
         if sock is None:
             return
@@ -337,31 +342,15 @@ class Emulator:
                 except (OSError, ValueError):
                     return  # socket closed under us by stop()
 
-    @property
-    def idle(self) -> bool:
-        """Landed, disarmed, no upload under way and no fault modes: nothing happens between deadlines."""
-        return not self.nav.armed and self.nav.landed and not self.server.uploading and self.faults is None
-
-    def next_wake_s(self, now: float) -> float:
-        """Real time the loop must wake: next real-time message, position sample or held datagram."""
-        pos_hz = self.telemetry.position_real_hz()
-        cap = max(_MIN_WAIT_S, min(_ACTIVE_WAIT_S, _POSITION_PER_WAKE / pos_hz)) if pos_hz > 0 else _ACTIVE_WAIT_S
-        pos_s = self.telemetry.next_position_real_s(self._clock_real_s, self._clock_sim_s, self.dt_s, self._steps)
-        return min(self.telemetry.next_due_s(), pos_s, self.faults_in.next_release_s(), self.params.next_due_s(),
-                   self.faults_out.next_release_s(), now + (_IDLE_WAIT_S if self.idle else cap))
-
     def _iteration(self, sock: socket.socket, now: float) -> None:
-        assert self.dispatcher is not None
-        for _ in range(512):
-            try:
-                data, addr = sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                break
-            except (ConnectionRefusedError, ConnectionResetError):
-                continue  # an ICMP "port unreachable" from a peer that went away; more may wait
-            except OSError:
-                break
+        for data, addr in receive(sock):
             self.faults_in.push(data, addr, now)
+        self.process(now)
+        self.flush(time.monotonic())
+
+    def process(self, now: float, steps: int | None = None) -> None:
+        """Handle what arrived, step the physics (``steps`` given: that many, a fleet's clock) and send."""
+        assert self.dispatcher is not None
         with self._lock:
             self.dispatcher.prune(now)
             for data, addr in self.faults_in.pop_ready(now):
@@ -369,12 +358,14 @@ class Emulator:
                     continue  # rebooting: nothing is heard
                 self.frames_in += 1
                 self.dispatcher.datagram(data, addr, now)  # type: ignore[arg-type]
-            self._advance_sim(now)
+            if steps is None:
+                self._advance_sim(now)
+            else:
+                self.run_steps(steps)
             self.dispatcher.replies(self.server.tick(now))
             self.dispatcher.late_params(now)
             self.drain_events()
             self._send_telemetry(self.telemetry.due(now))
-        self._flush(time.monotonic())
 
     def _send_telemetry(self, msg_ids: list[int]) -> None:
         """Build and send due telemetry; with nobody to hear it only the schedule moves on (rates kept)."""
@@ -383,33 +374,14 @@ class Emulator:
             for msg in filter(None, map(self.telemetry.build, msg_ids)):
                 self.send(msg)
 
-    def _update_speedup(self, now: float) -> None:
-        """Follow the position streams' ceiling (a client may change their rates): rebase the clock."""
-        eff = min(self.speedup, self.telemetry.max_speedup())
-        if eff == self.effective_speedup:
-            return
-        self._clock_sim_s += (now - self._clock_real_s) * self.effective_speedup
-        self._clock_real_s = now
-        self.effective_speedup = eff
-        self.telemetry.speedup = eff
-        self.log_event("speedup", requested=self.speedup, effective=eff)
-
-    def _advance_sim(self, now: float) -> None:
-        self._update_speedup(now)
-        target_s = self._clock_sim_s + (now - self._clock_real_s) * self.effective_speedup
-        n = int((target_s - self._steps * self.dt_s) / self.dt_s)
-        pos_per_step = self.telemetry.position_real_hz() / self.effective_speedup * self.dt_s
-        max_steps = _MAX_STEPS_PER_LOOP
-        if pos_per_step > 0:
-            max_steps = max(1, min(max_steps, int(_MAX_POSITION_BURST / pos_per_step)))
-        if n > max_steps:
-            # Falling behind: let the simulated clock slip rather than spiral or burst.
-            self._clock_sim_s -= (n - max_steps) * self.dt_s
-            n = max_steps
-        for _ in range(n):
-            self._steps += 1
+    def run_steps(self, n: int) -> None:
+        """``n`` physics steps from the clock's ``steps`` on (the caller advances the clock)."""
+        first = self.clock.steps
+        for k in range(1, n + 1):
             self.nav.step(self.dt_s)
-            self.nav.sim_time_s = self._steps * self.dt_s  # no float drift
+            self.nav.sim_time_s = (first + k) * self.dt_s  # no float drift
+            if self.health.active:
+                self.health.step(self.nav, self.dt_s)
             if self.nav.events:
                 self.drain_events()
             # Position samples at their simulated instants, built from this very step's state.
@@ -418,3 +390,4 @@ class Emulator:
     def drain_events(self) -> None:
         """Send what the navigator queued: reached, current, state changes, status texts."""
         drain_events(self)
+

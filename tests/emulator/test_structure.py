@@ -129,14 +129,14 @@ def test_an_idle_landed_loop_sleeps_until_the_next_telemetry_deadline_and_wakes_
             now = time.monotonic()
             tel = emu.telemetry
             assert emu.idle
-            position_s = tel.next_position_real_s(emu._clock_real_s, emu._clock_sim_s, emu.dt_s, emu._steps)
+            position_s = tel.next_position_real_s(emu.clock.real_s, emu.clock.sim_s, emu.dt_s, emu.clock.steps)
             deadline = min(tel.next_due_s(), position_s)
             assert emu.next_wake_s(now) == deadline
             assert deadline - now > 0.01  # at 1x the next position sample is up to 0.2 s away, the others 1 s
             # streams switched off: only the real-time streams and the 1 s heartbeat remain
             for st in tel.streams.values():
                 st.rate_hz = 0.0
-            assert tel.next_position_real_s(emu._clock_real_s, emu._clock_sim_s, emu.dt_s, emu._steps) == math.inf
+            assert tel.next_position_real_s(emu.clock.real_s, emu.clock.sim_s, emu.dt_s, emu.clock.steps) == math.inf
             assert emu.next_wake_s(now) == tel.next_heartbeat_s
             emu.nav.armed = True  # flying: events must go out promptly again
             assert not emu.idle
