@@ -29,7 +29,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from mavsurv.emulator.battery import BatterySpec
+from mavsurv.emulator.battery import ACTIONS, BatterySpec
 from mavsurv.emulator.clock import SimClock, max_steps
 from mavsurv.emulator.fault_modes import FaultModes
 from mavsurv.emulator.sockets import bind_udp, receive
@@ -90,6 +90,8 @@ class EmulatedFleet:
         if bad := [k for k in vehicle_options if k in _FLEET_OWNS]:
             raise ValueError(f"{bad[0]}= is set by the fleet, not per vehicle.")
         homes = _homes(home, n_vehicles)
+        if battery_action not in ACTIONS:
+            raise ValueError(f"battery_action={battery_action!r} not understood ({', '.join(ACTIONS)}).")
         faults = dict(faults or {})
         if bad_ids := sorted(set(faults) - set(range(1, n_vehicles + 1))):
             raise ValueError(f"faults for sysid {bad_ids[0]}: no such vehicle (1 .. {n_vehicles}).")
@@ -116,6 +118,7 @@ class EmulatedFleet:
         self._socks: list[socket.socket] = []
         self._routes: list[tuple[socket.socket, tuple[Emulator, ...]]] = []
         self._stop = threading.Event()
+        self._lock = threading.Lock()  # held while the loop steps the fleet: snapshots() sees one instant
         self._thread: threading.Thread | None = None
         self._wake: tuple[socket.socket, socket.socket] | None = None
         self.errors = 0
@@ -217,6 +220,11 @@ class EmulatedFleet:
         """A frozen view of vehicle ``sysid`` (battery included)."""
         return self.vehicle(sysid).snapshot()
 
+    def snapshots(self) -> dict[int, VehicleState]:
+        """Every vehicle at one simulated instant (between two turns of the loop), by system id."""
+        with self._lock:
+            return {v.sysid: v.snapshot() for v in self.vehicles}
+
     def mission(self, sysid: int, mission_type: int = 0) -> tuple[MissionItem, ...]:
         """The items vehicle ``sysid`` stores (as on the wire)."""
         return self.vehicle(sysid).mission(mission_type)
@@ -236,7 +244,8 @@ class EmulatedFleet:
         while not self._stop.is_set():
             now = time.monotonic()
             try:
-                self._iteration(now)
+                with self._lock:
+                    self._iteration(now)
             except Exception:  # the loop must survive anything; record it and go on
                 self.errors += 1
                 logger.exception("fleet loop error")

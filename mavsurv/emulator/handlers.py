@@ -19,17 +19,15 @@ from mavsurv.emulator.commands import CMD_DO_SET_MISSION_CURRENT, CommandHandler
 from mavsurv.emulator.navigator import Navigator
 from mavsurv.emulator.params import Params
 from mavsurv.emulator.readiness import Readiness, statustext_messages
+from mavsurv.emulator.sockets import pack_next
 from mavsurv.emulator.telemetry import Telemetry
 from mavsurv.mission.items import GLOBAL_FRAMES, deg_to_e7
 from mavsurv.wire.dialect import mavlink
 
 SYSID = 1
 COMPID = 1
-_FTP_ACK, _FTP_NAK = 128, 129
-_FTP_TERMINATE, _FTP_RESET = 1, 2
-_FTP_ERR_FILE_NOT_FOUND = 10
-_MSG_ID_SET_MODE = 11
-_PARAM_REAL32 = 9
+_FTP_ACK, _FTP_NAK, _FTP_TERMINATE, _FTP_RESET, _FTP_ERR_FILE_NOT_FOUND = 128, 129, 1, 2, 10
+_MSG_ID_SET_MODE, _PARAM_REAL32 = 11, 9
 #: Peers not heard from for this long (real seconds) get no more telemetry.
 PEER_TIMEOUT_S = 60.0
 Addr = tuple[str, int]
@@ -127,8 +125,8 @@ class Dispatcher:
                 self.emu.log_event("peer_gone", address=f"{addr[0]}:{addr[1]}")
 
     def pack(self, msg: Any) -> bytes:
-        """Serialise with our sysid/compid and sequence counter."""
-        return bytes(msg.pack(self._packer))
+        """Serialise with our sysid/compid and sequence counter (+1 per message: :func:`pack_next`)."""
+        return pack_next(msg, self._packer)
 
     def datagram(self, data: bytes, addr: Addr, now_s: float) -> None:
         """Parse one datagram and dispatch its messages; nothing in it can raise out of here."""

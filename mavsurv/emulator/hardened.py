@@ -20,6 +20,7 @@ from typing import Any
 
 from mavsurv.emulator.fault_modes import FaultModes, FaultyMissionServer
 from mavsurv.emulator.handlers import COMPID, Addr, Dispatcher, Peer, VehicleHost
+from mavsurv.emulator.sockets import pack_next
 from mavsurv.wire.dialect import mavlink
 from mavsurv.wire.signing import fingerprint, install
 
@@ -61,8 +62,8 @@ class HardenedDispatcher(Dispatcher):
     def pack(self, msg: Any) -> bytes:
         """Serialise; mission messages from ``answer_sysid`` when that fault is on."""
         if self._alt_packer is not None and msg.get_type().startswith("MISSION_"):
-            return bytes(msg.pack(self._alt_packer))
-        return bytes(msg.pack(self._packer))
+            return pack_next(msg, self._alt_packer)
+        return pack_next(msg, self._packer)
 
     def _setup_signing(self, msg: Any, addr: Addr, now_s: float) -> None:
         """SETUP_SIGNING: install the new key (all zeros: signing off) on every parser and packer."""

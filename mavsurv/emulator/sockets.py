@@ -1,4 +1,6 @@
-"""The emulator's UDP sockets: bind one, drain what waits on it (one vehicle's, or a fleet's shared one)."""
+"""The emulator's UDP sockets: bind one, drain what waits on it (one vehicle's, or a fleet's shared one),
+and pack the frames that go out on them.
+"""
 
 from __future__ import annotations
 
@@ -37,4 +39,15 @@ def receive(sock: socket.socket) -> list[tuple[bytes, Any]]:
     return out
 
 
-__all__ = ["bind_udp", "receive"]
+def pack_next(msg: Any, packer: Any) -> bytes:
+    """``msg`` packed by the pymavlink ``packer``, whose sequence number then moves on (+1 per message).
+
+    The MAVLink C library's ``mavlink_finalize_message_buffer`` (used by PX4 and ArduPilot) counts
+    ``current_tx_seq`` up once per message on a channel; pymavlink's ``pack`` alone leaves it alone.
+    """
+    data = bytes(msg.pack(packer))
+    packer.seq = (packer.seq + 1) % 256
+    return data
+
+
+__all__ = ["bind_udp", "pack_next", "receive"]
