@@ -2,6 +2,7 @@
 
     python benchmarks/bench_emulator_idle.py                       # this checkout, 20 s per case
     python benchmarks/bench_emulator_idle.py --peer /work/main     # and another checkout, same run
+    python benchmarks/bench_emulator_idle.py --vehicles 3          # a fleet of 3 on one port (this checkout)
 
 Two cases: nobody connected, and a pymavlink ground station connected but idle
 (a HEARTBEAT a second, every received message drained).  Each case starts
@@ -55,12 +56,14 @@ def _client(port: int, stop: threading.Event) -> None:
     conn.close()
 
 
-def measure(src: Path, *, connected: bool, seconds: float, warmup_s: float, speedup: float) -> float:
+def measure(src: Path, *, connected: bool, seconds: float, warmup_s: float, speedup: float,
+            vehicles: int = 1) -> float:
     """CPU % of one core of an idle emulator from checkout ``src``."""
     port = _free_port()
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(src), os.environ.get("PYTHONPATH", "")]))
     proc = subprocess.Popen([sys.executable, "-m", "mavsurv", "emulate", "--udpin", f"127.0.0.1:{port}",
-                             "--speedup", str(speedup)], env=env, cwd=src,
+                             "--speedup", str(speedup), *(["--vehicles", str(vehicles)] if vehicles > 1 else [])],
+                            env=env, cwd=src,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     stop = threading.Event()
     client = threading.Thread(target=_client, args=(port, stop), daemon=True) if connected else None
@@ -93,15 +96,17 @@ def main() -> None:
     ap.add_argument("--warmup-s", type=float, default=3.0, help="wall seconds after the start-up line before measuring")
     ap.add_argument("--speedup", type=float, default=1.0, help="the emulator's --speedup")
     ap.add_argument("--peer", type=Path, default=None, help="another checkout to measure in the same run")
+    ap.add_argument("--vehicles", type=int, default=1, help="a fleet of N on one port (this checkout only; the "
+                                                             "peer runs one vehicle)")
     args = ap.parse_args()
     sources = [("this checkout", ROOT)] + ([("peer " + str(args.peer), args.peer.resolve())] if args.peer else [])
     print(f"load average {os.getloadavg()[0]:.2f}, {os.cpu_count()} CPUs, speed-up {args.speedup:g}, "
-          f"{args.seconds:g} s per case")
+          f"{args.seconds:g} s per case, {args.vehicles} vehicle(s) in this checkout")
     print(f"| case | {' | '.join(name for name, _ in sources)} |")
     print(f"|---|{'---|' * len(sources)}")
     for connected in (False, True):
-        cpu = [measure(src, connected=connected, seconds=args.seconds, warmup_s=args.warmup_s,
-                       speedup=args.speedup) for _, src in sources]
+        cpu = [measure(src, connected=connected, seconds=args.seconds, warmup_s=args.warmup_s, speedup=args.speedup,
+                       vehicles=args.vehicles if src == ROOT else 1) for _, src in sources]
         case = "idle GCS connected" if connected else "nobody connected"
         print(f"| {case} | {' | '.join(f'{c:.2f} % of a core' for c in cpu)} |", flush=True)
     print(f"load average {os.getloadavg()[0]:.2f} at the end")

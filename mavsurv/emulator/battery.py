@@ -25,7 +25,7 @@ Warning levels and the failsafe (the default is PX4's ``COM_LOW_BAT_ACT=3``):
   "Dangerous battery level!, landing";
 * ArduPilot ``libraries/AP_BattMonitor/AP_BattMonitor_Params.cpp``: ``BATT_FS_LOW_ACT`` and
   ``BATT_FS_CRT_ACT`` default 0 (None); Copter 1 Land, 2 RTL.  ``AP_BattMonitor::check_failsafes()``
-  says "Battery 1 is low 14.85V used 4250 mAh" (and "critical").  ArduPilot triggers on voltage or
+  says "Battery 1 is low 13.82V used 4250 mAh" (and "critical").  ArduPilot triggers on voltage or
   mAh (``BATT_LOW_VOLT``/``BATT_CRT_MAH``); the emulator uses PX4's remaining shares for both.
 
 Both autopilots leave the failsafe off by default, and a vehicle whose battery runs out falls.

@@ -216,3 +216,61 @@ def square() -> Callable[..., list[MissionItem]]:
 def same() -> Callable[..., bool]:
     """same_item(a, b): field equality with NaN == NaN."""
     return same_item
+
+
+CMD_ARM, CMD_TAKEOFF = 400, 22
+
+
+class FleetGcs(Gcs):
+    """The conftest ground station, talking to one system id and hearing only it."""
+
+    def __init__(self, address: str, target: int, **kw: Any) -> None:
+        self.target = target
+        super().__init__(address, **kw)
+
+    def recv(self, types: Any, timeout_s: float | None = None, cond: Any = None) -> Any:
+        def mine(m: Any) -> bool:
+            return bool(m.get_srcSystem() == self.target and (cond is None or cond(m)))
+
+        return super().recv(types, timeout_s=timeout_s, cond=mine)
+
+    def send_item(self, it: Any, seq: int | None = None, mission_type: int | None = None) -> None:
+        fields = it.wire_fields()
+        if mission_type is not None:
+            fields["mission_type"] = mission_type
+        self.mav.mission_item_int_send(self.target, 1, **fields)
+
+    def upload(self, items: list[Any], mission_type: int = 0, retries: int = 10, timeout_s: float = 1.5) -> int:
+        self.drain()
+        self.mav.mission_count_send(self.target, 1, len(items), mission_type)
+        for _ in range(200 * (retries + 1)):
+            m = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout_s=timeout_s)
+            if m is None:
+                self.mav.mission_count_send(self.target, 1, len(items), mission_type)
+                continue
+            if m.get_type() == "MISSION_ACK":
+                return int(m.type)
+            self.send_item(items[m.seq], mission_type=mission_type)
+        raise TimeoutError("upload: no ACK")
+
+    def command(self, command: int, *params: float, retries: int = 5) -> int:
+        p = [*params, *([0.0] * (7 - len(params)))]
+        for _ in range(retries):
+            self.mav.command_long_send(self.target, 1, command, 0, *p)
+            ack = self.recv("COMMAND_ACK", timeout_s=1.0, cond=lambda m: m.command == command)
+            if ack is not None:
+                return int(ack.result)
+        raise TimeoutError(f"no COMMAND_ACK for {command}")
+
+    def takeoff(self, alt_m: float = 10.0) -> None:
+        assert self.command(CMD_ARM, 1.0) == 0
+        assert self.command(CMD_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, alt_m) == 0
+
+    def texts(self, timeout_s: float, until: str) -> list[str]:
+        """STATUSTEXTs from the target until one contains ``until`` (all of them returned)."""
+        out: list[str] = []
+        while (m := self.recv("STATUSTEXT", timeout_s=timeout_s)) is not None:
+            out.append(m.text)
+            if until in m.text:
+                break
+        return out
