@@ -88,3 +88,20 @@ def test_a_swap_after_swap_s_landed_and_disarmed_fills_it():
 def test_a_bad_spec_is_refused_naming_the_field(kw, needle):
     with pytest.raises(ValueError, match=needle):
         BatterySpec(**kw)
+
+
+def test_one_emulator_without_a_battery_reports_full_and_sends_no_battery_status(emulator, gcs):
+    g = gcs(emulator(speedup=10.0).address)
+    ss = g.recv("SYS_STATUS", timeout_s=5.0)
+    assert ss.battery_remaining == 100 and ss.voltage_battery == 12600 and ss.current_battery == -1
+    assert g.recv("BATTERY_STATUS", timeout_s=3.0) is None
+
+
+def test_one_emulator_with_a_battery_reports_it(emulator, gcs):
+    emu = emulator(speedup=10.0, battery=BatterySpec(endurance_s=900.0, start_share=0.5))
+    g = gcs(emu.address)
+    bs = g.recv("BATTERY_STATUS", timeout_s=5.0)
+    assert bs.battery_remaining == 50 and bs.time_remaining == 450 and bs.charge_state == 1
+    ss = g.recv("SYS_STATUS", timeout_s=5.0)
+    assert ss.battery_remaining == 50 and ss.voltage_battery == round(4 * (3.5 + 0.7 * 0.5) * 1000)
+    assert emu.snapshot().battery_pct == 50
