@@ -22,6 +22,7 @@ it): the speed-up is limited to the smallest vehicle ceiling divided by the numb
 from __future__ import annotations
 
 import logging
+import math
 import select
 import socket
 import threading
@@ -31,6 +32,7 @@ from typing import Any
 
 from mavsurv.emulator.battery import ACTIONS, BatterySpec
 from mavsurv.emulator.clock import SimClock, max_steps
+from mavsurv.emulator.commands import MSG_GLOBAL_POSITION_INT
 from mavsurv.emulator.fault_modes import FaultModes
 from mavsurv.emulator.sockets import bind_udp, receive
 from mavsurv.emulator.state import VehicleState, wait_for
@@ -63,6 +65,8 @@ class EmulatedFleet:
         swap_s: landed and disarmed this long, a vehicle's battery is full again (0 = never).
         battery_action: battery failsafe, "rtl", "land" or "warn" (:mod:`~mavsurv.emulator.battery`).
         faults: failing-vehicle modes per system id (the others behave), e.g. ``{2: FaultModes(nack_at=0)}``.
+        position_hz: GLOBAL_POSITION_INT rate of every vehicle in simulated Hz (None: the default 5 Hz),
+            as PX4's ``MAV_x_RATE``/ArduPilot's ``SRx_POSITION`` set it; a lower rate raises the speed-up ceiling.
         **vehicle_options: passed to every :class:`~mavsurv.emulator.vehicle.Emulator` (autopilot, dt_s, ...).
 
     Raises:
@@ -83,6 +87,7 @@ class EmulatedFleet:
         swap_s: float = 0.0,
         battery_action: str = "rtl",
         faults: Mapping[int, FaultModes] | None = None,
+        position_hz: float | None = None,
         **vehicle_options: Any,
     ) -> None:
         if not 1 <= n_vehicles <= MAX_VEHICLES:
@@ -90,6 +95,8 @@ class EmulatedFleet:
         if bad := [k for k in vehicle_options if k in _FLEET_OWNS]:
             raise ValueError(f"{bad[0]}= is set by the fleet, not per vehicle.")
         homes = _homes(home, n_vehicles)
+        if position_hz is not None and not (math.isfinite(position_hz) and 0 < position_hz <= 50):
+            raise ValueError(f"position_hz={position_hz} not understood (0 < Hz <= 50).")
         if battery_action not in ACTIONS:
             raise ValueError(f"battery_action={battery_action!r} not understood ({', '.join(ACTIONS)}).")
         faults = dict(faults or {})
@@ -109,6 +116,9 @@ class EmulatedFleet:
                      **vehicle_options)
             for i in range(n_vehicles))
         self.speedup = float(speedup)
+        if position_hz is not None:
+            for v in self.vehicles:
+                v.telemetry.streams[MSG_GLOBAL_POSITION_INT].rate_hz = float(position_hz)
         first = self.vehicles[0]
         self.clock = SimClock(first.dt_s, self._ceiling())
         for v in self.vehicles:

@@ -107,6 +107,12 @@ def test_one_shared_clock_every_vehicle_at_the_same_simulated_time(fleet):
     assert snaps[1].sim_time_s > 5.0
 
 
+def test_the_speedup_ceiling_holds_for_the_fleets_total_position_stream():
+    assert EmulatedFleet(3, speedup=1000.0).effective_speedup == pytest.approx(1000.0 / 5.0 / 3)
+    assert EmulatedFleet(3, speedup=1000.0, position_hz=1.0).effective_speedup == pytest.approx(1000.0 / 3)
+    assert EmulatedFleet(3, speedup=50.0).effective_speedup == 50.0
+
+
 def test_the_battery_drains_in_flight_and_both_status_messages_report_it(fleet):
     f = fleet(2, speedup=20.0, endurance_s=400.0)
     g = FleetGcs(f.addresses[0], target=1)
@@ -191,6 +197,7 @@ def test_one_vehicle_of_the_fleet_nacks_uploads_the_others_accept(fleet):
         ({"n_vehicles": 2, "home": [HOME]}, "homes"),
         ({"n_vehicles": 2, "endurance_s": 0.0}, "endurance_s"),
         ({"n_vehicles": 2, "battery_action": "pray"}, "action"),
+        ({"n_vehicles": 2, "position_hz": 0.0}, "position_hz"),
     ],
 )
 def test_bad_fleet_arguments_are_refused_naming_them(kw, needle):
