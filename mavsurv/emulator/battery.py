@@ -33,7 +33,9 @@ The emulator's default ``action="rtl"`` is PX4's ``COM_LOW_BAT_ACT=3`` (ArduPilo
 RTL, ``BATT_FS_CRT_ACT=2``; then land at the emergency share); ``"land"`` lands at critical
 (``COM_LOW_BAT_ACT=2``, ``BATT_FS_CRT_ACT=1``); ``"warn"`` only warns (the autopilots' default) —
 and when the charge reaches 0 % the emulator lands the vehicle whatever the action, instead of
-dropping it.
+dropping it.  ArduPilot has no third level: with "rtl" the emulator lands an ArduPilot vehicle at
+PX4's emergency share too.  The texts "Battery 1 is critical, landing" (that landing),
+"Battery empty, landing" and "Battery swapped" are the emulator's own, no autopilot's.
 
 Swapping: the autopilots do not swap batteries, an operator does.  The emulator models it as:
 landed and disarmed for ``swap_s`` of simulated time, the battery is full again

@@ -3,6 +3,7 @@ one simulated clock, a battery per vehicle, a simulated failure, a per-vehicle f
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -203,3 +204,27 @@ def test_one_vehicle_of_the_fleet_nacks_uploads_the_others_accept(fleet):
 def test_bad_fleet_arguments_are_refused_naming_them(kw, needle):
     with pytest.raises(ValueError, match=needle):
         EmulatedFleet(**kw)
+
+
+@pytest.mark.parametrize("port_per_vehicle", [False, True])
+def test_three_vehicles_fly_their_own_missions_at_once(fleet, port_per_vehicle):
+    f = fleet(3, port_per_vehicle=port_per_vehicle, speedup=20.0, endurance_s=1200.0)
+    gs = {k: FleetGcs(f.address_of(k), target=k) for k in f.sysids}
+    for k, g in gs.items():
+        assert g.upload(square_items("px4", side_m=20.0 * k, alt_m=10.0 + 5 * k)) == 0
+    for g in gs.values():
+        assert g.command(300, 0, 0) == 0  # MISSION_START (PX4 arms on it)
+    peak = dict.fromkeys(gs, 0.0)
+    deadline = time.monotonic() + 90.0
+    while True:
+        snaps = f.snapshots()
+        for k, s in snaps.items():
+            peak[k] = max(peak[k], s.rel_alt_m)
+        if all(s.mission_finished and not s.armed for s in snaps.values()):
+            break
+        assert time.monotonic() < deadline, snaps
+        time.sleep(0.02)
+    assert [round(peak[k]) for k in (1, 2, 3)] == [15, 20, 25]  # each flew its own mission
+    for k in gs:
+        s = f.snapshot(k)
+        assert s.landed and s.battery_pct is not None and 90 < s.battery_pct < 100
