@@ -49,12 +49,15 @@ def _fmt_route(cells: Any) -> str:
 @click.option("--allow-partial", is_flag=True,
               help="Keep a capped, unconverged or end-missing plan (exit 0, with a warning) instead of "
                    "exit 1; a route that misses the end still gets no mission file.")
+@click.option("--warm-start", "warm_path", type=click.Path(dir_okay=False),
+              help="Re-plan a tour/patrol from an old plan's route.json (docs/replan.md); an old plan of "
+                   "another grid: one warning line, then a cold plan.")
 @builder_flags
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_dir: str | None, autopilot: str,
-             no_smooth: bool, max_iterations: int | None, allow_partial: bool, as_json: bool, quiet: bool,
-             **flags: Any) -> None:
+             no_smooth: bool, max_iterations: int | None, allow_partial: bool, warm_path: str | None, as_json: bool,
+             quiet: bool, **flags: Any) -> None:
     """Plan a route, tour or patrol over a map and print it.
 
     Optionally writes files (--out).
@@ -78,8 +81,9 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
     require_expressible_loop(options, autopilot)  # with or without --out: the same answer
     if max_iterations is not None and smap.objective != "route":
         raise click.UsageError(f"--max-iterations is for the route objective, not {smap.objective}")
+    warm = _warm_start(warm_path, smap, method) if warm_path is not None else None  # before any planning
     if smap.objective != "route":
-        _plan_loop(smap, method, seed, out_dir, options, as_json, quiet)
+        _plan_loop(smap, method, seed, out_dir, options, as_json, quiet, warm)
         return
     check_size(smap)  # a map too large for the route tables is refused before any output
     params = None
@@ -187,21 +191,39 @@ def _provenance(result: Any) -> str:
     return f"{learner}, not converged; upper bound from its {result.bound_source}"
 
 
-def loop_plan(smap: SurveyMap, method: str, seed: int, options: Any) -> Any:
+def _warm_start(path: str, smap: SurveyMap, method: str) -> Any:
+    """The old plan to re-plan from, or None after one warning line (it cannot be used: a cold plan follows).
+
+    A file that is not a route.json at all is an input error (exit 2), raised here, before planning.
+    """
+    from mavsurv.planning.patrol.warm import read_warm_start
+
+    warm = read_warm_start(path)
+    problem = warm.problem_for(smap, smap.objective)
+    if not problem and method != "improved":
+        problem = f"--warm-start re-plans with --method improved, not {method}"
+    if problem:
+        click.echo(f"mavsurv: warning: --warm-start {path} not used: {problem}; planning cold", err=True)
+        return None
+    return warm
+
+
+def loop_plan(smap: SurveyMap, method: str, seed: int, options: Any, warm: Any = None) -> Any:
     """The tour/patrol plan of a map at the mission's speed and holds (refuses route-only methods).
 
-    The plan ``upload``, ``fly`` and ``check`` make (:func:`mavsurv.mission.planned.plan_mission`).
+    The plan ``upload``, ``fly`` and ``check`` make (:func:`mavsurv.mission.planned.plan_mission`);
+    ``warm``: an old plan to re-plan from (:mod:`mavsurv.planning.patrol.replan`).
     """
     from mavsurv.mission.planned import plan_mission
 
-    return plan_mission(smap, method=method, seed=seed, options=options).loop
+    return plan_mission(smap, method=method, seed=seed, options=options, warm=warm).loop
 
 
 def _plan_loop(smap: SurveyMap, method: str, seed: int, out_dir: str | None, options: Any, as_json: bool,
-               quiet: bool) -> None:
+               quiet: bool, warm: Any = None) -> None:
     """``plan`` for the tour and patrol objectives."""
     with Progress(f"planning {smap.objective} ({method})", 0, quiet or as_json):
-        lp = loop_plan(smap, method, seed, options)
+        lp = loop_plan(smap, method, seed, options, warm)
     route = lp.route
     written: list[Path] = []
     if out_dir is not None:
@@ -217,8 +239,23 @@ def _plan_loop(smap: SurveyMap, method: str, seed: int, out_dir: str | None, opt
     click.echo(f"{smap.name}: objective {lp.objective}, method {lp.method} ({lp.solver}), seed {seed}")
     for line in lp.summary_lines():
         click.echo(line)
+    if warm is not None:
+        click.echo(_replan_line(lp))
     for p in written:
         click.echo(f"wrote {p}")
+
+
+def _replan_line(lp: Any) -> str:
+    """What the re-plan reused and the work it did (``stats``)."""
+    st = lp.stats
+    rep = st["warm_start"]
+    changes = [f"{len(rep[k])} {k}" + (f" ({', '.join(rep[k])})" if rep[k] else "")
+               for k in ("added", "dropped", "moved")]
+    work = [plural(st.get("polish_rounds", 0), "polish round"),
+            plural(st.get("dijkstra_sources", 0), "Dijkstra source")]
+    if "bound_steps" in st:
+        work.insert(1, plural(st["bound_steps"], "1-tree step"))
+    return f"re-planned from {rep['from']}: {', '.join(changes)}; work: {', '.join(work)}"
 
 
 def _write_loop_outputs(out: Path, lp: Any, options: Any) -> list[Path]:
@@ -228,12 +265,14 @@ def _write_loop_outputs(out: Path, lp: Any, options: Any) -> list[Path]:
     from mavsurv.mission import formats
     from mavsurv.mission.builder import build_mission
     from mavsurv.planning.patrol.loop_plot import plot_loop
+    from mavsurv.planning.patrol.warm import RECORD_KEY, warm_record
 
     smap = lp.route.survey_map
     mission = build_mission(lp.route, options)
     doc = lp.route.to_dict()
     doc["extra"] = lp.to_dict()
     doc["extra"]["stats"] = {k: v for k, v in lp.stats.items() if k != "plan_time_s"}  # the file is reproducible
+    doc["extra"][RECORD_KEY] = warm_record(lp)  # what `plan --warm-start` re-plans from
     out.mkdir(parents=True, exist_ok=True)
     atomic.write_text(out / "route.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
     written = [out / "route.json", *formats.export_all(mission, out, smap.name, smap)]

@@ -58,7 +58,7 @@ class PlannedMission:
 
 
 def plan_mission(survey_map: SurveyMap, *, method: str = "improved", seed: int = 0,
-                 options: MissionOptions | None = None, progress: Any = None) -> PlannedMission:
+                 options: MissionOptions | None = None, progress: Any = None, warm: Any = None) -> PlannedMission:
     """Plan ``survey_map``'s objective for a mission built with ``options``.
 
     Args:
@@ -68,6 +68,8 @@ def plan_mission(survey_map: SurveyMap, *, method: str = "improved", seed: int =
         options: the mission-builder options (None: the defaults); a loop is planned at
             their ``speed_m_s`` and ``hold_s``, the time lags' clock.
         progress: ``progress(done, total)`` of the route learner.
+        warm: a usable old plan (:class:`mavsurv.planning.patrol.warm.WarmStart`) to re-plan a
+            tour/patrol from (:func:`mavsurv.planning.patrol.replan.replan_loop`); None: a cold plan.
 
     Raises:
         InputError: a method the objective does not offer, or a map too large for the route tables.
@@ -79,6 +81,11 @@ def plan_mission(survey_map: SurveyMap, *, method: str = "improved", seed: int =
         if method not in LOOP_METHODS:
             raise InputError(f"--method {method} is for the route objective; {goal} takes "
                              f"{' or '.join(LOOP_METHODS)}")
+        if warm is not None:
+            from mavsurv.planning.patrol.replan import replan_loop
+
+            lp = replan_loop(survey_map, warm, seed=seed, speed_m_s=opts.speed_m_s, hold_s=opts.hold_s)
+            return PlannedMission(route=lp.route, loop=lp, options=opts)
         from mavsurv.planning.patrol import plan_loop
 
         lp = plan_loop(survey_map, method=method, seed=seed, speed_m_s=opts.speed_m_s, hold_s=opts.hold_s)

@@ -73,6 +73,11 @@ class LoopPlan:
         speed_m_s: cruise speed of the prediction.
         hold_s: hold at each target pass.
         stats: planner figures (trials, states, time, learned value before polishing, ...).
+        visits: the visit sequence flown (target indices, from the loop's entry).
+        multipliers: the 1-tree bound's node multipliers (None: no 1-tree ran), kept for a
+            re-plan (:mod:`.replan`).
+        leg_costs: the move graph's terminal distances the loop was planned on (targets, start,
+            end; metres, holds included for a patrol), kept for a re-plan.
     """
 
     route: Route
@@ -88,6 +93,9 @@ class LoopPlan:
     speed_m_s: float
     hold_s: float
     stats: dict[str, Any] = field(default_factory=dict, compare=False)
+    visits: tuple[int, ...] = field(default=(), compare=False)
+    multipliers: tuple[float, ...] | None = field(default=None, compare=False, repr=False)
+    leg_costs: npt.NDArray[np.float64] | None = field(default=None, compare=False, repr=False)
 
     @property
     def gap(self) -> float:
@@ -190,11 +198,12 @@ def plan_loop(
     dist_graph = MoveGraph.build(survey_map)
     dist = dist_graph.terminal_distances()
     if goal == "tour":
-        graph = dist_graph
+        graph, legs = dist_graph, dist
         out = _tour(dist[:k, :k], method, seed, time_limit_s, polish, tour_solver)
     else:
         graph = MoveGraph.build(survey_map, hold_m=hold_s * speed_m_s)
-        cost = graph.terminal_distances()[:k, :k] / speed_m_s
+        legs = graph.terminal_distances()
+        cost = legs[:k, :k] / speed_m_s
         ret = np.full(k, 2.0 * survey_map.grid.cell_size_m / speed_m_s + hold_s)
         weights = np.array([t.weight for t in survey_map.targets])
         out = _patrol(cost, weights, ret, method, seed, time_limit_s, tour_solver, patrol_solver)
@@ -204,13 +213,15 @@ def plan_loop(
     value = ev.length_m if goal == "tour" else ev.worst_weighted_lag_s
     route = _route(dist_graph, loop, method, seed)
     stats = {**out.stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
+    multipliers = stats.pop(MULTIPLIERS_KEY, None)
     lower = check_bound(out.lower_bound, value, out.bound_source)
     words = out.optimality
     if goal == "patrol" and lower >= value * (1 - 1e-9):  # the bound over every loop is met
         words = "optimal over every loop (the lower bound is met)"
     return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method=method, solver=out.solver,
                     value=value, lower_bound=lower, bound_source=out.bound_source, optimality=words,
-                    speed_m_s=speed_m_s, hold_s=hold_s, stats=stats)
+                    speed_m_s=speed_m_s, hold_s=hold_s, stats=stats, visits=tuple(seq), multipliers=multipliers,
+                    leg_costs=legs)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -226,6 +237,8 @@ class _Planned:
 
 
 _ONE_TREE = "1-tree (Held-Karp Lagrangian)"
+MULTIPLIERS_KEY = "_multipliers"
+"""Key of the 1-tree multipliers in a planner's stats (moved to :attr:`LoopPlan.multipliers`)."""
 _HK_SRC = "held-karp (exact)"
 
 
@@ -262,16 +275,20 @@ def _tour(cost: npt.NDArray[np.float64], method: str, seed: int, time_limit_s: f
                               max_restarts=32 if time_limit_s is None else 10**9)
     else:
         res = lkh_tour(cost)
-    lb, src = _tour_bound(cost, res.length)
-    return _Planned(seq=list(res.order), solver=res.label, stats={"restarts": res.restarts}, lower_bound=lb,
+    lb, src, pi = _tour_bound(cost, res.length)
+    return _Planned(seq=list(res.order), solver=res.label, stats={"restarts": res.restarts, MULTIPLIERS_KEY: pi},
+                    lower_bound=lb,
                     bound_source=src, optimality="optimal (Held-Karp)" if lb >= res.length * (1 - 1e-12) else "")
 
 
-def _tour_bound(cost: npt.NDArray[np.float64], upper: float) -> tuple[float, str]:
-    """Held–Karp's optimum where it runs, else the 1-tree bound."""
+def _tour_bound(cost: npt.NDArray[np.float64], upper: float) -> tuple[float, str, tuple[float, ...] | None]:
+    """Held–Karp's optimum where it runs, else the 1-tree bound (and its multipliers, kept for a re-plan)."""
     if cost.shape[0] <= HELD_KARP_TARGETS:
-        return held_karp(cost).length, _HK_SRC
-    return one_tree_bound(cost, upper), _ONE_TREE
+        return held_karp(cost).length, _HK_SRC, None
+    from mavsurv.planning.patrol.multipliers import lagrangian_one_tree
+
+    ot = lagrangian_one_tree(cost, upper)  # the steps of one_tree_bound, the same bound
+    return ot.bound, _ONE_TREE, ot.pi
 
 
 def _learned_tour(cost: npt.NDArray[np.float64], seed: int, time_limit_s: float | None, polish: bool) -> _Planned:
@@ -324,9 +341,11 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
                              "(use --method improved)")
         hk = held_karp(cost)
         tour, tour_low, tour_name = list(hk.order), hk.length, "heldkarp"
+        pi = None
     else:
         base = _tour(cost, "improved", seed, None, True, tour_solver)
         tour, tour_low, tour_name = base.seq, base.lower_bound, base.solver
+        pi = base.stats.get(MULTIPLIERS_KEY)
     tour_len = sequence_length(tour, cost)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
     model = model_for(cost, weights, ret, floor, 2 * k)
@@ -334,6 +353,8 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
                              "max_passes": model.max_passes}
+    if pi is not None:
+        stats[MULTIPLIERS_KEY] = pi
     if method == "exact":
         ex = exact_patrol(model, tuple(tour), 600.0 if time_limit_s is None else time_limit_s)
         stats.update(nodes=ex.nodes, complete=ex.complete)

@@ -1,0 +1,99 @@
+"""Held–Karp's Lagrangian 1-tree bound that keeps its node multipliers, so that a re-plan can start from them.
+
+:func:`lagrangian_one_tree` is the subgradient of :func:`.bounds.one_tree_bound`
+(the same steps, the same 1-trees: with no start multipliers it returns the same
+bound, checked by ``tests/planning/test_warm_start.py``) that also returns the
+penalties ``π`` it reached and the steps it took.  The penalties are what the
+bound *learned* about the site: a re-plan after a small change
+(:mod:`.warm`) starts from the old ``π`` (``pi0``) and a smaller first step,
+and needs far fewer minimum spanning trees for the same certificate.  Any ``π``
+gives a valid bound, so starting anywhere never makes the bound wrong, only
+looser or tighter; the certificate is still checked against the value it
+certifies (:func:`.bounds.check_bound`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from mavsurv.planning.patrol.bounds import _one_tree
+
+FloatArray = npt.NDArray[np.float64]
+WARM_PATIENCE = 5
+"""Steps without a better bound before the step is halved, from old multipliers (a cold start: 10).
+
+Measured on 40-target maps (``benchmarks/bench_warm_start.py``): from the old ``π`` a smaller first
+step was slower, not faster (the structure of the 1-tree changes with the map), while halving
+twice as soon reached the cold bound in about 40 % fewer steps."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class OneTreeBound:
+    """A 1-tree bound and how it was reached.
+
+    Args:
+        bound: the best Lagrangian value (a lower bound on every tour of the costs).
+        pi: the node multipliers of the last step (the start of a later re-plan).
+        steps: subgradient steps taken (one minimum spanning tree each).
+        tight: the last 1-tree was a tour (every degree 2), or the bound met ``upper``.
+    """
+
+    bound: float
+    pi: tuple[float, ...]
+    steps: int
+    tight: bool
+
+
+def lagrangian_one_tree(cost: FloatArray, upper: float, *, pi0: FloatArray | None = None,
+                        step0: float = 2.0, iterations: int = 300, patience: int = 10) -> OneTreeBound:
+    """The 1-tree bound of symmetric-up-to-a-constant ``cost`` from multipliers ``pi0`` (None: zero).
+
+    Args:
+        cost: ``K × K`` leg costs.
+        upper: the length of some tour (scales the steps); the search also stops once the
+            bound meets it (nothing tighter exists).
+        pi0: start multipliers, one per target.
+        step0: the first step size (2.0 from zero, :data:`WARM_STEP` from old multipliers).
+        iterations: cap on the steps.
+        patience: steps without a better bound before the step size is halved.
+    """
+    k = cost.shape[0]
+    if k < 3:
+        b = float(cost[0, 1] + cost[1, 0]) if k == 2 else 0.0
+        return OneTreeBound(bound=b, pi=(0.0,) * k, steps=0, tight=True)
+    c = 0.5 * (cost + cost.T)
+    pi = np.zeros(k) if pi0 is None else np.asarray(pi0, dtype=np.float64).copy()
+    if pi.shape != (k,) or not np.all(np.isfinite(pi)):
+        raise ValueError("start multipliers not understood.")
+    best = -math.inf
+    lam = step0
+    stall = 0
+    steps = 0
+    tight = False
+    for _ in range(iterations):
+        steps += 1
+        cp = c + pi[:, None] + pi[None, :]
+        value, deg = _one_tree(cp)
+        value -= 2.0 * float(pi.sum())
+        if value > best + 1e-12:
+            best, stall = value, 0
+        else:
+            stall += 1
+            if stall >= patience:
+                lam, stall = lam / 2.0, 0
+        g = deg - 2.0
+        norm = float(g @ g)
+        if norm == 0.0:
+            tight = True
+            break  # the 1-tree is a tour: the bound is tight
+        if lam < 1e-6:
+            break
+        if pi0 is not None and best >= upper * (1 - 1e-12):
+            tight = True
+            break  # the tour is proved optimal: no step can raise the bound above it
+        pi += lam * max(upper - value, 1e-9 * upper) / norm * g
+    return OneTreeBound(bound=best, pi=tuple(float(x) for x in pi), steps=steps, tight=tight)
