@@ -61,6 +61,10 @@ if TYPE_CHECKING:
 @click.option("--fence-action", type=click.Choice(["rtl", "hold"]), default="rtl", show_default=True,
               help="With --fence-enable: what a breach does.")
 @click.option("--start", is_flag=True, help="Arm and start the mission after the upload.")
+@click.option("--start-at", type=click.Choice(["nearest"]), default=None,
+              help="Replace the mission of a vehicle in flight and fly on from the new mission's waypoint "
+                   "nearest to it (GLOBAL_POSITION_INT; MISSION_SET_CURRENT after the upload): no landing, "
+                   "no return to item 0 (docs/replan.md).")
 @click.option("--no-verify", is_flag=True, help="Do not read the mission back (success = the vehicle's ACK).")
 @click.option("--backend", type=click.Choice(["pymavlink", "mavsdk"]), default="pymavlink", show_default=True)
 @click.option("--ready-timeout-s", default=120.0, show_default=True, type=FiniteFloat(0.0, 3600),
@@ -73,7 +77,8 @@ if TYPE_CHECKING:
 @link_options(timeout_help=UPLOAD_TIMEOUT_HELP)
 def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
                serial: str | None, target_sysid: int | None, target_compid: int | None,
-               autopilot: str, fence: bool, fence_enable: bool, fence_action: str, start: bool, no_verify: bool,
+               autopilot: str, fence: bool, fence_enable: bool, fence_action: str, start: bool, start_at: str | None,
+               no_verify: bool,
                backend: str, method: str, seed: int, objective: str | None, timeout_s: float, retries: int, quiet: bool,
                ready_timeout_s: float, set_params: tuple[str, ...],
                **flags: Any) -> None:
@@ -88,6 +93,10 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
     pre = pop_preflight(flags)
     if fence_enable and not fence:
         raise click.UsageError("--fence-enable needs --fence (the fence must be on the vehicle to be enabled)")
+    if start_at is not None and (start or backend == "mavsdk"):
+        raise click.UsageError("--start-at nearest replaces a mission in flight: not with --start or --backend mavsdk")
+    if start_at is not None:
+        pre["force"] = True  # replacing the mission of a flying vehicle is what was asked for
     link_opts = {"udp": udp, "udpin": udpin, "tcp": tcp, "serial": serial, "target_sysid": target_sysid,
                  "target_compid": target_compid}
     addr = address(link_opts)
@@ -132,6 +141,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             got = link.set_param(name, value)
             click.echo(f"mavsurv: set {name} = {got:g} (read back)", err=True)
         mission = _keepable(mission, flavour, {name for name, _ in param_values})
+        nearest = _nearest_item(link, mission, facts) if start_at is not None else None
         n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
         with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
@@ -144,6 +154,12 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
             fence_params = enable_fence(link, fence_action)
             fenced = "; fence enabled (" + ", ".join(f"{k}={v:g}" for k, v in fence_params.items()) + ")"
         started = ""
+        if nearest is not None:
+            from mavsurv.link.vehicle_commands import goto_item
+
+            goto_item(link, nearest.seq)  # confirmed by MISSION_CURRENT
+            started = (f"; flying on from item {nearest.seq}, the waypoint nearest to the vehicle "
+                       f"({nearest.distance_m:.0f} m)")
         if start:
             preflight(link, planned, "start", pre, reuse=facts)  # again: home or state may have changed
             status = lambda m: click.echo(f"mavsurv: {m}", err=True)  # noqa: E731
@@ -153,6 +169,19 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
                 link.start(arm_timeout_s=ready_timeout_s, status=status, expect_items=len(mission.items))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{fenced}{started}")
+
+
+def _nearest_item(link: Any, mission: Any, facts: Any) -> Any:
+    """The new mission's waypoint nearest to the flying vehicle (exit 1 before the upload if it is not flying)."""
+    from mavsurv.errors import MavsurvError
+    from mavsurv.link.vehicle_commands import position
+    from mavsurv.mission.nearest import nearest_waypoint
+
+    if not (facts.armed and facts.in_air):
+        raise MavsurvError("--start-at nearest replaces a mission in flight; the vehicle is not flying "
+                           "(nothing uploaded; upload without --start-at, or with --start)")
+    lat, lon, _ = position(link)
+    return nearest_waypoint(mission, lat, lon)
 
 
 def _parse_set_params(given: tuple[str, ...]) -> list[tuple[str, float]]:

@@ -31,6 +31,7 @@ from mavsurv.emulator.dynamics import Body, Geo, Limits, step
 from mavsurv.emulator.execution import mission_target
 from mavsurv.emulator.geofence import CRITICAL, Geofence
 from mavsurv.emulator.manoeuvres import Manoeuvres
+from mavsurv.emulator.mission_replace import current_after_replace
 from mavsurv.emulator.modes import BOOT_MODE, MODE_FOR, Behaviour, behaviour_of
 from mavsurv.emulator.nav_state import (
     ACCEPTED,
@@ -239,8 +240,17 @@ class Navigator(Manoeuvres):
         return ACCEPTED
 
     def set_mission(self, items: tuple[MissionItem, ...]) -> None:
-        """A new mission was stored: restart from its first item, counters reset."""
+        """A new mission was stored: restart from its first item, or fly on when replaced in flight.
+
+        In flight in a mission mode the index is kept (:mod:`.mission_replace`, from PX4's and
+        ArduPilot's source); elsewhere the new mission starts from its first item, counters reset.
+        """
+        flying, old = self.armed and not self.landed and self.behaviour is Behaviour.MISSION, self.current_seq
         self.items = items
+        if flying and self.has_mission():
+            self.restart()  # fresh DO_JUMP counters and reached list, then the kept index
+            self.set_current(current_after_replace(self.flavour, items, old))
+            return
         self.restart()
         if self.behaviour is Behaviour.MISSION and not self.has_mission():
             self._enter_mode(MODE_FOR[self.flavour][Behaviour.HOLD])  # mission cleared under us: hold

@@ -190,6 +190,27 @@ def status(link: CommandLink, *, timeout_s: float = 3.0) -> VehicleStatus:
     )
 
 
+def position(link: CommandLink, *, timeout_s: float = 3.0) -> tuple[float, float, float]:
+    """The vehicle's position now: GLOBAL_POSITION_INT latitude, longitude (deg) and relative altitude (m).
+
+    Asked for once with MAV_CMD_REQUEST_MESSAGE when none arrives within a second.
+
+    Raises:
+        LinkTimeout: no GLOBAL_POSITION_INT within ``timeout_s``.
+    """
+    start = time.monotonic()
+    deadline = start + timeout_s
+    asked = False
+    while (now := time.monotonic()) < deadline:
+        if not asked and now > start + 1.0:
+            asked = True
+            link._send_command(MavCmd.REQUEST_MESSAGE, [float(_STATUS_MESSAGES["GLOBAL_POSITION_INT"])])
+        msg = link._recv(min(deadline, now + 0.2), frozenset({"GLOBAL_POSITION_INT"}))
+        if msg is not None:
+            return msg.lat / 1e7, msg.lon / 1e7, msg.relative_alt / 1000.0
+    raise LinkTimeout("position", link.address, detail="no GLOBAL_POSITION_INT")
+
+
 # -- parameters ------------------------------------------------------------------------
 def get_param(link: CommandLink, name: str) -> float:
     """Read one parameter as the vehicle reports it (:meth:`CommandLink.require_param`, typed).
