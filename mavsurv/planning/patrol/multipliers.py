@@ -29,6 +29,10 @@ WARM_PATIENCE = 5
 Measured on 40-target maps (``benchmarks/bench_warm_start.py``): from the old ``π`` a smaller first
 step was slower, not faster (the structure of the 1-tree changes with the map), while halving
 twice as soon reached the cold bound in about 40 % fewer steps."""
+WARM_SETTLE_RTOL = 1e-5
+"""A re-plan's 1-tree stops once 15 steps raised it by less than this fraction (a cold one runs on until
+its step vanishes): on 15 changed 40-target maps it then ended within 0.02 % of the cold bound, in a
+third of the steps (``benchmarks/bench_warm_start.py``, ``docs/replan.md``)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -49,7 +53,8 @@ class OneTreeBound:
 
 
 def lagrangian_one_tree(cost: FloatArray, upper: float, *, pi0: FloatArray | None = None,
-                        step0: float = 2.0, iterations: int = 300, patience: int = 10) -> OneTreeBound:
+                        step0: float = 2.0, iterations: int = 300, patience: int = 10,
+                        settle_rtol: float = 0.0, settle_steps: int = 15) -> OneTreeBound:
     """The 1-tree bound of symmetric-up-to-a-constant ``cost`` from multipliers ``pi0`` (None: zero).
 
     Args:
@@ -60,6 +65,9 @@ def lagrangian_one_tree(cost: FloatArray, upper: float, *, pi0: FloatArray | Non
         step0: the first step size (2.0 from zero, :data:`WARM_STEP` from old multipliers).
         iterations: cap on the steps.
         patience: steps without a better bound before the step size is halved.
+        settle_rtol: stop once the last ``settle_steps`` steps raised the bound by less than this
+            fraction of it (0: never; a cold start runs until its step size vanishes).
+        settle_steps: the window of ``settle_rtol``.
     """
     k = cost.shape[0]
     if k < 3:
@@ -74,6 +82,7 @@ def lagrangian_one_tree(cost: FloatArray, upper: float, *, pi0: FloatArray | Non
     stall = 0
     steps = 0
     tight = False
+    history: list[float] = []
     for _ in range(iterations):
         steps += 1
         cp = c + pi[:, None] + pi[None, :]
@@ -95,5 +104,9 @@ def lagrangian_one_tree(cost: FloatArray, upper: float, *, pi0: FloatArray | Non
         if pi0 is not None and best >= upper * (1 - 1e-12):
             tight = True
             break  # the tour is proved optimal: no step can raise the bound above it
+        history.append(best)
+        if settle_rtol > 0 and len(history) > settle_steps and \
+                best - history[-1 - settle_steps] <= settle_rtol * abs(best):
+            break  # settled: the last steps no longer raise the bound
         pi += lam * max(upper - value, 1e-9 * upper) / norm * g
     return OneTreeBound(bound=best, pi=tuple(float(x) for x in pi), steps=steps, tight=tight)

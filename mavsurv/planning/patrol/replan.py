@@ -45,7 +45,7 @@ from mavsurv.planning.patrol.bounds import check_bound, patrol_bound
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.planning.patrol.loop import evaluate_loop, rotate_for_legs, sequence_length
-from mavsurv.planning.patrol.multipliers import WARM_PATIENCE, lagrangian_one_tree
+from mavsurv.planning.patrol.multipliers import WARM_PATIENCE, WARM_SETTLE_RTOL, lagrangian_one_tree
 from mavsurv.planning.patrol.plan import (
     _HK_SRC,
     _ONE_TREE,
@@ -175,7 +175,8 @@ def _tour_bound(cost: FloatArray, seq: list[int], warm: WarmStart, smap: SurveyM
         hk = held_karp(cost)
         return hk.length, _HK_SRC, {"states": hk.states, "_hk_order": list(hk.order)}
     pi0 = warm.multipliers_for([t.name for t in smap.targets], unit)
-    ot = lagrangian_one_tree(cost, sequence_length(seq, cost), pi0=pi0, patience=10 if pi0 is None else WARM_PATIENCE)
+    ot = lagrangian_one_tree(cost, sequence_length(seq, cost), pi0=pi0, patience=10 if pi0 is None else WARM_PATIENCE,
+                            settle_rtol=0.0 if pi0 is None else WARM_SETTLE_RTOL)
     src = _ONE_TREE + (", started from the old plan's multipliers" if pi0 is not None else "")
     return ot.bound, src, {"bound_steps": ot.steps, MULTIPLIERS_KEY: ot.pi}
 

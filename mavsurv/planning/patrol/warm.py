@@ -24,6 +24,7 @@ mavsurv) still gives its visit order, read off the loop's cells.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -131,6 +132,18 @@ def read_warm_start(path: str) -> WarmStart:
         return WarmStart(path=path, problem=f"it cannot be read ({exc.strerror or exc})")
     except UnicodeDecodeError:
         raise PlanFormatError(path, "not a mavsurv route.json (not UTF-8 text)") from None
+    return warm_from_text(text, path)
+
+
+def warm_from_plan(lp: LoopPlan, path: str = "(the plan in memory)") -> WarmStart:
+    """The warm start a ``route.json`` of ``lp`` gives (the same JSON round trip as ``plan --out``)."""
+    doc = lp.route.to_dict()
+    doc["extra"] = {**lp.to_dict(), RECORD_KEY: warm_record(lp)}
+    return warm_from_text(json.dumps(doc, allow_nan=False), path)
+
+
+def warm_from_text(text: str, path: str) -> WarmStart:
+    """:func:`read_warm_start` of a file's text."""
     route = Route.from_json(text, path=path)  # PlanFormatError: not a route.json at all
     extra = route.extra if isinstance(route.extra, dict) else {}
     objective = str(extra.get("objective") or route.survey_map.objective)
