@@ -31,8 +31,8 @@ step was slower, not faster (the structure of the 1-tree changes with the map), 
 twice as soon reached the cold bound in about 40 % fewer steps."""
 WARM_SETTLE_RTOL = 1e-5
 """A re-plan's 1-tree stops once 15 steps raised it by less than this fraction (a cold one runs on until
-its step vanishes): on 15 changed 40-target maps it then ended within 0.02 % of the cold bound, in a
-third of the steps (``benchmarks/bench_warm_start.py``, ``docs/replan.md``)."""
+its step vanishes): on the 50 re-plans of ``benchmarks/bench_warm_start.py`` (40 targets) it ended within
+0.005 % of the cold bound in 1-90 steps against the cold 229-279 (``docs/performance.md``)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -110,11 +110,16 @@ class WarmStart:
             return "none of its targets is on the new map"
         return ""
 
-    def multipliers_for(self, names: Sequence[str], unit: str) -> FloatArray | None:
-        """Start multipliers for the new targets ``names`` (0 for an added one), None when none fit ``unit``."""
+    def multipliers_for(self, survey_map: SurveyMap, unit: str) -> FloatArray | None:
+        """Start multipliers for ``survey_map``'s targets, None when none were saved in ``unit``.
+
+        A target keeps its multiplier by name (a moved one too: measured on 5 seeds × 2 objectives,
+        starting a moved target at 0 instead left one bound 0.04 % below the cold one, keeping it
+        none below 0.005 %); an added one starts at 0.
+        """
         if not self.multipliers or self.multipliers_unit != unit:
             return None
-        return np.array([self.multipliers.get(n, 0.0) for n in names], dtype=np.float64)
+        return np.array([self.multipliers.get(t.name, 0.0) for t in survey_map.targets], dtype=np.float64)
 
 
 def read_warm_start(path: str) -> WarmStart:
