@@ -76,13 +76,55 @@ def test_upload_start_at_nearest_flies_on_from_the_nearest_item(autopilot, tmp_p
         assert [(it.command, it.x, it.y) for it in held[1:]] == [(it.command, it.x, it.y) for it in new.items[1:]]
         assert now.current_seq == seq and now.armed and not now.landed
         assert new.items[seq].command == 16 and seq > 1  # a loop waypoint: not the takeoff, not item 0
-        # nearest: no waypoint of the new mission is nearer to where the vehicle was than 2 cells more
-        assert dist_m <= 40
+        # the vehicle was somewhere on the old loop: never farther from the chosen waypoint than any point
+        # of the old route is from its nearest new waypoint (the exact choice: the hovering test below)
+        assert dist_m <= _farthest_from_new(old, new) + 1.0
         # it flies on: reaches that item and the next ones without landing or going back to the start
         lowest = emu.wait_until(lambda s: seq + 2 in s.reached_seqs or s.landed, timeout_s=120.0)
         assert not lowest.landed and lowest.armed
         assert min(lowest.reached_seqs) >= seq, lowest.reached_seqs
         assert lowest.rel_alt_m > 5.0
+
+
+def _farthest_from_new(old, new) -> float:
+    """The largest distance from a point of the old route (its waypoints' legs) to the new mission's nearest waypoint."""
+    pts = [it for it in old.items if it.command == 16 and it.has_position]
+    worst = 0.0
+    for a, b in zip(pts, pts[1:], strict=False):
+        for f in (i / 10 for i in range(11)):
+            lat, lon = a.lat_deg + (b.lat_deg - a.lat_deg) * f, a.lon_deg + (b.lon_deg - a.lon_deg) * f
+            worst = max(worst, nearest_waypoint(new, lat, lon).distance_m)
+    return worst
+
+
+def test_a_hovering_vehicle_gets_exactly_the_nearest_item_and_resumes_there(tmp_path):
+    from mavsurv.emulator import Emulator
+    from mavsurv.link.vehicle_commands import pause, resume
+
+    old, new = _missions("px4")
+    path = tmp_path / "new.plan"
+    formats.write(path, new)
+    with Emulator(autopilot="px4", speedup=10, home=(old.home_lat_deg, old.home_lon_deg, old.home_alt_m)) as emu:
+        with VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10.0, params=LinkParams()) as link:
+            link.upload(old)
+            link.start(arm_timeout_s=30.0)
+            emu.wait_until(lambda s: s.armed and s.rel_alt_m > 5.0 and s.current_seq >= len(old.items) // 3,
+                           timeout_s=120.0)
+            pause(link)
+        here = emu.wait_until(lambda s: s.mode == "LOITER" and s.ground_speed_m_s < 0.01, timeout_s=60.0)
+        want = nearest_waypoint(new, here.lat_deg, here.lon_deg)
+        res = CliRunner().invoke(main, ["upload", str(path), "--udp", emu.address, "-q", "--start-at", "nearest"],
+                                 catch_exceptions=False)
+        assert res.exit_code == 0, res.stderr
+        m = re.search(r"flying on from item (\d+), the waypoint nearest to the vehicle \((\d+) m\)", res.stdout)
+        assert m is not None, res.stdout
+        assert int(m.group(1)) == want.seq  # from GLOBAL_POSITION_INT (degE7): the same to a centimetre
+        assert abs(int(m.group(2)) - want.distance_m) <= 1.0
+        assert emu.snapshot().current_seq == want.seq
+        with VehicleLink.connect(f"udpout:{emu.address}", timeout_s=10.0, params=LinkParams()) as link:
+            resume(link)
+        done = emu.wait_until(lambda s: want.seq in s.reached_seqs or s.landed, timeout_s=120.0)
+        assert not done.landed and min(done.reached_seqs) == want.seq
 
 
 def test_nearest_waypoint_is_the_closest_nav_waypoint() -> None:
