@@ -174,7 +174,7 @@ def _tour_bound(cost: FloatArray, seq: list[int], warm: WarmStart, smap: SurveyM
     if k <= HELD_KARP_TARGETS:
         hk = held_karp(cost)
         return hk.length, _HK_SRC, {"states": hk.states, "_hk_order": list(hk.order)}
-    pi0 = warm.multipliers_for([t.name for t in smap.targets], unit)
+    pi0 = warm.multipliers_for(smap, unit)
     ot = lagrangian_one_tree(cost, sequence_length(seq, cost), pi0=pi0, patience=10 if pi0 is None else WARM_PATIENCE,
                             settle_rtol=0.0 if pi0 is None else WARM_SETTLE_RTOL)
     src = _ONE_TREE + (", started from the old plan's multipliers" if pi0 is not None else "")
