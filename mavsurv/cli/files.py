@@ -247,8 +247,11 @@ def item_table(items: Any, title: str) -> list[str]:
 def show_cmd(mission_path: str, autopilot: str | None, png_path: str | None) -> None:
     """Print a mission file as a table of items.
 
-    A .plan, .waypoints or route.json file.
+    A .plan, .waypoints or route.json file; a fleet.json prints the fleet's schedule instead.
     """
+    if _is_fleet_json(mission_path):
+        _show_fleet(mission_path, autopilot, png_path)
+        return
     mission = load_mission(mission_path, autopilot, {})
     unrecorded = autopilot is None and Path(mission_path).suffix.lower() in (".waypoints", ".txt")
     flavour = "rows as in the file (autopilot not recorded)" if unrecorded else mission.autopilot
@@ -269,6 +272,38 @@ def show_cmd(mission_path: str, autopilot: str | None, png_path: str | None) -> 
         from mavsurv.mission.plot import write_png
 
         write_png(png_path, mission)
+        click.echo(f"wrote {png_path}", err=True)
+
+
+def _is_fleet_json(path: str) -> bool:
+    """A ``.json`` whose top level has ``fleet_json_version`` (fleet.json, or ``plan --json`` of a fleet)."""
+    if Path(path).suffix.lower() != ".json":
+        return False
+    import json
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        return False  # the route.json reader says what is wrong with it
+    return isinstance(doc, dict) and "fleet_json_version" in doc
+
+
+def _show_fleet(path: str, autopilot: str | None, png_path: str | None) -> None:
+    """``show fleet.json``: the schedule (who flies what, from when, the handover points); --png: route.png."""
+    from mavsurv.mission.fleet_files import read_fleet_file, schedule_lines
+
+    if autopilot is not None:
+        raise click.UsageError("--autopilot renumbers a mission file; a fleet.json has none (show NAME-d1.plan)")
+    ff = read_fleet_file(path)
+    click.echo("\n".join(schedule_lines(ff)))
+    if png_path:
+        if ff.survey_map is None:
+            raise click.UsageError(f"--png: {path} embeds no map (write it with plan --out DIR)")
+        from mavsurv import atomic
+        from mavsurv.mission.fleet_plot import render_fleet_png
+
+        atomic.write_bytes(png_path, render_fleet_png(ff.plan, ff.survey_map))
         click.echo(f"wrote {png_path}", err=True)
 
 
