@@ -17,10 +17,22 @@ from mavsurv.cli.common import FiniteFloat, signing_key_from_context, signing_op
 #: Without --target-sysid, listen this long after the first vehicle HEARTBEAT for others
 #: (vehicles send one a second), so that a second vehicle on the link is noticed.
 DISCOVER_S = 1.2
+_Fn = Callable[..., Any]
 
 
-def address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """``--udp``, ``--udpin``, ``--tcp``, ``--serial``, ``--target-sysid``, ``--target-compid``."""
+@overload
+def address_options(fn: _Fn, *, udp_multiple: bool = ...) -> _Fn: ...
+@overload
+def address_options(fn: None = None, *, udp_multiple: bool = ...) -> Callable[[_Fn], _Fn]: ...
+def address_options(fn: _Fn | None = None, *, udp_multiple: bool = False) -> Any:
+    """``--udp``, ``--udpin``, ``--tcp``, ``--serial``, ``--target-sysid``, ``--target-compid``.
+
+    ``udp_multiple``: ``--udp`` may be repeated (``upload --fleet``: one address per vehicle); the
+    command then gets a tuple and checks that it has one address otherwise (:func:`one_udp`).
+    ``@address_options`` or ``@address_options(udp_multiple=True)``.
+    """
+    if fn is None:
+        return lambda f: address_options(f, udp_multiple=udp_multiple)
     fn = click.option("--target-compid", type=click.IntRange(1, 255), default=None,
                       help="With --target-sysid: the vehicle component to talk to (default: its autopilot).")(fn)
     fn = click.option("--target-sysid", type=click.IntRange(1, 255), default=None,
@@ -32,9 +44,20 @@ def address_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     fn = click.option("--udpin", metavar="[HOST:]PORT",
                       help="Listen for a vehicle that sends to us (PX4 SITL: 127.0.0.1:14540, works every time; "
                            "sim_vehicle.py: 14550).")(fn)
-    return click.option("--udp", metavar="HOST:PORT",
+    more = (" With --fleet: once for all vehicles (a mesh radio), or once per vehicle in sysid order."
+            if udp_multiple else "")
+    return click.option("--udp", metavar="HOST:PORT", multiple=udp_multiple,
                         help="Send to a vehicle that listens (mavsurv emulate; PX4 SITL's 127.0.0.1:14580 only "
-                             "for the first client after boot; IPv6 as [::1]:14550).")(fn)
+                             "for the first client after boot; IPv6 as [::1]:14550)." + more)(fn)
+
+
+def one_udp(udp: tuple[str, ...] | str | None) -> str | None:
+    """The one ``--udp`` of a command whose ``--udp`` may be repeated only with ``--fleet``."""
+    if udp is None or isinstance(udp, str):
+        return udp
+    if len(udp) > 1:
+        raise click.UsageError("--udp is given once (several only with --fleet: one per vehicle)")
+    return udp[0] if udp else None
 
 
 #: ``--timeout-s`` of every vehicle command but upload: the wait for the vehicle's first HEARTBEAT.
@@ -44,8 +67,6 @@ TIMEOUT_HELP = ("Wait this long for the vehicle's first HEARTBEAT (with this def
 UPLOAD_TIMEOUT_HELP = (TIMEOUT_HELP[:-1] + "; also retry MAV_MISSION_NO_SPACE (storage not ready after boot) "
                        "for up to 10 s of it. Arming waits --ready-timeout-s.")
 
-
-_Fn = Callable[..., Any]
 
 
 @overload

@@ -42,6 +42,7 @@ from mavsurv.cli.link_options import (
     address_options,
     link_options,
     link_params,
+    one_udp,
     open_link,
 )
 
@@ -52,7 +53,15 @@ if TYPE_CHECKING:
 @main.command("upload")
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
 @click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and upload the result.")
-@address_options
+@click.option("--fleet", "fleet_dir", type=click.Path(), default=None,
+              help="A fleet's plan --out DIR (or its fleet.json): each vehicle's first mission to its sysid, "
+                   "verified, then started on the schedule (docs/fleet.md). Exit 10 + N when N vehicles fail.")
+@click.option("--no-start", is_flag=True, help="With --fleet: upload and verify only, start nothing.")
+@click.option("--start-partial", is_flag=True,
+              help="With --fleet: start the vehicles that hold their mission even when others failed.")
+@click.option("--time-scale", default=1.0, show_default=True, type=FiniteFloat(0.1, 1000),
+              help="With --fleet: divide the schedule's take-off offsets by this (an emulator at --speedup).")
+@address_options(udp_multiple=True)
 @click.option("--autopilot", type=AUTOPILOT_NUMBERING, default="auto", show_default=True,
               help="Mission numbering; auto = from the vehicle's HEARTBEAT (12 PX4, 3 ArduPilot).")
 @click.option("--fence", is_flag=True, help="Also upload the geofence and rally points.")
@@ -71,7 +80,8 @@ if TYPE_CHECKING:
 @grid_options
 @preflight_flags
 @link_options(timeout_help=UPLOAD_TIMEOUT_HELP)
-def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
+def upload_cmd(mission_file: str | None, grid: str | None, fleet_dir: str | None, no_start: bool,
+               start_partial: bool, time_scale: float, udp: tuple[str, ...], udpin: str | None, tcp: str | None,
                serial: str | None, target_sysid: int | None, target_compid: int | None,
                autopilot: str, fence: bool, fence_enable: bool, fence_action: str, start: bool, no_verify: bool,
                backend: str, method: str, seed: int, objective: str | None, timeout_s: float, retries: int, quiet: bool,
@@ -81,11 +91,23 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
 
     A mission file, or the plan over --grid MAP; --start then arms and starts it.
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
+    With --fleet DIR: every vehicle of a fleet plan, started on its schedule (see --fleet).
     """
     from mavsurv.mission.builder import convert_autopilot
 
-    check_source(mission_file, grid)
     pre = pop_preflight(flags)
+    if fleet_dir is not None:
+        _fleet_upload(fleet_dir, mission_file, grid, udp, no_start, start_partial, time_scale, fence, no_verify,
+                      timeout_s, retries, ready_timeout_s, quiet, pre,
+                      {"--udpin": udpin, "--tcp": tcp, "--serial": serial, "--target-sysid": target_sysid,
+                       "--target-compid": target_compid, "--fence-enable": fence_enable or None,
+                       "--backend mavsdk": backend == "mavsdk" or None, "--set-param": set_params or None},
+                      flags)
+        return
+    if no_start or start_partial or time_scale != 1.0:
+        raise click.UsageError("--no-start, --start-partial and --time-scale go with --fleet")
+    udp = one_udp(udp)  # type: ignore[assignment]
+    check_source(mission_file, grid)
     if fence_enable and not fence:
         raise click.UsageError("--fence-enable needs --fence (the fence must be on the vehicle to be enabled)")
     link_opts = {"udp": udp, "udpin": udpin, "tcp": tcp, "serial": serial, "target_sysid": target_sysid,
@@ -153,6 +175,25 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
                 link.start(arm_timeout_s=ready_timeout_s, status=status, expect_items=len(mission.items))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{fenced}{started}")
+
+
+def _fleet_upload(fleet_dir: str, mission_file: str | None, grid: str | None, udp: tuple[str, ...], no_start: bool,
+                  start_partial: bool, time_scale: float, fence: bool, no_verify: bool, timeout_s: float,
+                  retries: int, ready_timeout_s: float, quiet: bool, pre: dict[str, Any],
+                  not_with_fleet: dict[str, Any], flags: dict[str, Any]) -> None:
+    """``upload --fleet``: refuse what does not go with it, then :func:`mavsurv.cli.fleet_upload.fleet_upload`."""
+    from mavsurv.cli.files import _given_builder_flags
+    from mavsurv.cli.fleet_upload import fleet_upload
+
+    if mission_file is not None or grid is not None:
+        raise click.UsageError("--fleet DIR takes its missions from DIR; give no MISSION_FILE or --grid")
+    given = [k for k, v in not_with_fleet.items() if v is not None] + _given_builder_flags(flags)
+    if given:
+        raise click.UsageError(f"{', '.join(given)} cannot be used with --fleet (one --udp per vehicle or one "
+                               "for all; the missions are the files in DIR)")
+    fleet_upload(fleet_dir, udp, start=not no_start, start_partial=start_partial, time_scale=time_scale,
+                 fence=fence, verify=not no_verify, timeout_s=timeout_s, retries=retries,
+                 ready_timeout_s=ready_timeout_s, quiet=quiet, pre=pre)
 
 
 def _parse_set_params(given: tuple[str, ...]) -> list[tuple[str, float]]:
