@@ -75,8 +75,15 @@ class Projection:
         return TILE_PX * 2.0 ** self.zoom / (2 * math.pi * EARTH_RADIUS_M * math.cos(math.radians(self.lat_deg)))
 
 
+def _marker_id(colour: str) -> str:
+    return "arrow-" + colour[1:].lower()
+
+
 def _attrs(shape: Shape, extra: dict[str, str]) -> str:
-    a = {"data-kind": shape.kind, **extra}
+    a = {"data-kind": shape.kind, **extra, **shape.data}
+    if shape.colour is not None:
+        a["style"] = f"stroke:{shape.colour}" + (f";marker-end:url(#{_marker_id(shape.colour)})"
+                                                  if shape.kind == "leg" else "")
     if shape.name is not None:
         a["data-name"] = shape.name
     if shape.info:
@@ -152,6 +159,8 @@ body{margin:0;font:14px system-ui,sans-serif;background:#f4f1ea;color:#222;displ
 aside{width:300px;padding:12px;border-left:1px solid #ccc;background:#fff;overflow:auto;max-height:100vh}
 #tip{position:fixed;pointer-events:none;background:#222;color:#fff;padding:4px 8px;border-radius:4px;display:none}
 table{border-collapse:collapse}td{padding:1px 6px;border-bottom:1px solid #eee}
+.base circle{fill:#222;stroke:#fff;stroke-width:2}.base text{font-weight:600}
+#schedule td{font-size:11px}#schedule .swatch{display:inline-block;width:12px;height:12px}
 """
 
 _SCRIPT = """
@@ -176,7 +185,7 @@ document.querySelectorAll('[data-kind="item"]').forEach(el=>{
 })();
 """
 
-_ORDER = ("area", "grid", "fence", "no-fly", "leg", "item", "target")
+_ORDER = ("area", "grid", "fence", "no-fly", "leg", "item", "base", "target")
 
 
 @dataclass(frozen=True, slots=True)
@@ -187,6 +196,22 @@ class LiveParts:
     aside: str
     script: str
     style: str
+
+
+def _schedule_table(scene: Scene) -> str:
+    """A fleet's schedule: one ``data-kind="sortie"`` row per sortie, its slot's colour as a swatch."""
+    if not scene.schedule:
+        return ""
+    cols = [k for k in scene.schedule[0] if k != "colour"]
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in cols)
+    rows = []
+    for r in scene.schedule:
+        colour = r.get("colour", "")
+        swatch = f'<span class="swatch" style="background:{html.escape(colour)}"></span> ' if colour else ""
+        cells = "".join(f"<td>{swatch if c == 'slot' else ''}{html.escape(r.get(c, ''))}</td>" for c in cols)
+        attrs = " ".join(f'data-{k}="{html.escape(r.get(k, ""), quote=True)}"' for k in ("sysid", "slot", "role"))
+        rows.append(f'<tr data-kind="sortie" {attrs}>{cells}</tr>')
+    return f'<h3>Schedule</h3><table id="schedule"><tr>{head}</tr>{"".join(rows)}</table>'
 
 
 #: An empty scene's projection: zoom 18 (about 0.6 m a pixel at 45°), placed by the page's script.
@@ -223,6 +248,11 @@ def render_html(scene: Scene, tiles: str | None = None, live: LiveParts | None =
     listed = "".join(f'<li {_attrs(s, {"class": "item"})} tabindex="0">'
                      f'{html.escape(s.name or "")}</li>' for s in scene.shapes if s.geometry == "listed")
     legend = "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in counts.items() if v and k != "grid")
+    colours = sorted({s.colour for s in scene.shapes if s.colour is not None})
+    markers = "".join(f'<marker id="{_marker_id(c)}" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" '
+                      f'markerHeight="5" orient="auto"><path d="M0,0L10,5L0,10z" fill="{c}"/></marker>'
+                      for c in colours)
+    schedule = _schedule_table(scene)
     title = html.escape(scene.title)
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
@@ -233,13 +263,13 @@ def render_html(scene: Scene, tiles: str | None = None, live: LiveParts | None =
 <body><div id="map"><svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {proj.width:.0f} {proj.height:.0f}"
  data-zoom="{proj.zoom}" data-x0="{proj.x0:.3f}" data-y0="{proj.y0:.3f}"{auto}>
 <defs><marker id="arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" markerHeight="5" orient="auto">
-<path d="M0,0L10,5L0,10z" fill="#1565c0"/></marker></defs>
+<path d="M0,0L10,5L0,10z" fill="#1565c0"/></marker>{markers}</defs>
 <g data-layer="tiles">{"".join(under)}</g>
 {chr(10).join(body)}
 {live.svg if live else ""}
 </svg></div>
-<aside><h2>{title}</h2>{live.aside if live else ""}<table>{legend}</table><p>Hover a target for its planned time lag;
-click a mission item for its fields.</p><div id="fields"></div>
+<aside><h2>{title}</h2>{live.aside if live else ""}<table>{legend}</table>{schedule}<p>Hover a target for its
+planned time lag; click a mission item for its fields.</p><div id="fields"></div>
 <h3>Items without a position</h3><ol id="listed">{listed}</ol></aside><div id="tip"></div>
 <script>{_SCRIPT}</script>{f"<script>{live.script}</script>" if live else ""}</body></html>
 """

@@ -25,7 +25,7 @@ from mavsurv.planning.route import Route
 from mavsurv.survey.survey_map import SurveyMap
 
 LatLon = tuple[float, float]
-KINDS = ("area", "grid", "no-fly", "target", "leg", "item", "fence")
+KINDS = ("area", "grid", "no-fly", "target", "leg", "item", "fence", "base")
 MAP_SUFFIXES = (".yaml", ".yml")
 
 
@@ -41,6 +41,8 @@ class Shape:
         name: the element's name (a target's, an item's ``#seq COMMAND``), or None.
         radius_m: a circle's radius.
         info: fields shown on hover (targets) or click (items), as text.
+        colour: the stroke colour (``#rrggbb``) when it is not the kind's (a fleet slot's legs), or None.
+        data: more ``data-*`` attributes of the element (e.g. ``{"data-slot": "2"}``).
     """
 
     kind: str
@@ -49,6 +51,8 @@ class Shape:
     name: str | None = None
     radius_m: float = 0.0
     info: dict[str, str] = field(default_factory=dict)
+    colour: str | None = None
+    data: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -60,6 +64,14 @@ class Shape:
             raise ValueError(f"{self.kind} {self.name!r}: points must be finite, and empty only when listed.")
         if self.radius_m < 0 or not math.isfinite(self.radius_m):
             raise ValueError(f"radius_m={self.radius_m} not understood.")
+        if self.colour is not None and not _is_hex_colour(self.colour):
+            raise ValueError(f"colour={self.colour!r} not understood (#rrggbb).")
+        if not all(k.startswith("data-") and k[5:].replace("-", "").isalnum() for k in self.data):
+            raise ValueError(f"data={self.data!r}: keys must be data-* attribute names.")
+
+
+def _is_hex_colour(text: str) -> bool:
+    return len(text) == 7 and text[0] == "#" and all(c in "0123456789abcdefABCDEF" for c in text[1:])
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -68,6 +80,8 @@ class Scene:
 
     title: str
     shapes: tuple[Shape, ...]
+    schedule: tuple[dict[str, str], ...] = ()
+    """A fleet's sorties, one row each (listed beside the map; keys are the columns)."""
 
     def of_kind(self, kind: str) -> list[Shape]:
         """The shapes of one kind, in drawing order."""
@@ -199,7 +213,7 @@ def scene_from_mission(mission: Mission, title: str) -> Scene:
 
 
 def load_scene(path: str | Path) -> Scene:
-    """A scene from a ``route.json``, a ``map.yaml`` or a mission file (``.plan``, ``.waypoints``, ...).
+    """A scene from a ``route.json``, a ``fleet.json``, a ``map.yaml`` or a mission file (``.plan``, ...).
 
     Raises:
         InputError: an unreadable or unknown file, in one line naming it.
@@ -216,8 +230,10 @@ def load_scene(path: str | Path) -> Scene:
         kind = head.get("file_type") if isinstance(head, dict) else None
         if kind == "mavsurv-route":
             return scene_from_route(Route.read(p))
-        if isinstance(head, dict) and "drones" in head:
-            raise InputError(f"{p}: a fleet file; this mavsurv cannot plan or draw fleets yet")
+        if isinstance(head, dict) and "fleet_json_version" in head:
+            from mavsurv.view.fleet_scene import load_fleet_scene
+
+            return load_fleet_scene(p)
         raise InputError(f"{p}: not a route.json (file_type {kind!r}, expected 'mavsurv-route')")
     mission = formats.read(p)
     return scene_from_mission(mission, p.stem)
