@@ -6,8 +6,9 @@ leaves ``DIR`` as it was.  Files:
 
 * ``NAME-d<slot>.plan|.waypoints|.geojson|.kml`` and the relief roles' ``NAME-s<j>-d<slot>.*``
   (names: :mod:`mavsurv.mission.fleet_missions`);
-* ``fleet.json``: :meth:`FleetPlan.to_dict` plus two keys of its own, ``missions`` (per sortie,
-  in ``relief.sorties`` order: its file stem, laps, altitude, join wait) and ``survey_map`` (the
+* ``fleet.json``: :meth:`FleetPlan.to_dict` (its ``stats`` without wall times) plus two keys of its
+  own, ``missions`` (per sortie, in ``relief.sorties`` order: its file stem, laps, altitude, join
+  wait) and ``survey_map`` (the
   map in its ``map.yaml`` form, so that ``show``, ``view`` and ``upload --fleet`` need nothing else);
 * ``route.png``: each slot's loop in its own colour (:mod:`mavsurv.mission.fleet_plot`).
 
@@ -65,6 +66,7 @@ class FleetFile:
 def fleet_document(plan: FleetPlan, survey_map: SurveyMap, missions: list[SortieMission]) -> dict[str, Any]:
     """``fleet.json``'s content (see the module text)."""
     doc = plan.to_dict()
+    doc["stats"] = reproducible_stats(doc["stats"])
     doc["missions"] = [
         {"sortie": i, "name": m.name, "sysid": m.sortie.sysid, "slot": m.sortie.slot, "role": m.sortie.role,
          "laps": m.laps, "altitude_m": m.altitude_m, "join_wait_s": round(m.wait_s, 3),
@@ -72,6 +74,16 @@ def fleet_document(plan: FleetPlan, survey_map: SurveyMap, missions: list[Sortie
         for i, m in enumerate(missions)]
     doc["survey_map"] = survey_map.to_dict()
     return doc
+
+
+def reproducible_stats(stats: dict[str, Any]) -> dict[str, Any]:
+    """The plan's stats without its wall times (``*time_s`` keys, also per solver): the file is reproducible."""
+    def keep(d: Any) -> Any:
+        if isinstance(d, dict):
+            return {k: keep(v) for k, v in d.items() if not (isinstance(k, str) and k.endswith("time_s"))}
+        return d
+
+    return dict(keep(stats))
 
 
 def write_fleet_outputs(plan: FleetPlan, survey_map: SurveyMap, out_dir: str | os.PathLike[str], *,

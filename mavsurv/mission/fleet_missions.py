@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING
 from mavsurv.errors import InputError
 from mavsurv.mission.builder import MissionOptions, build_mission, convert_autopilot
 from mavsurv.mission.items import MavCmd, Mission
-from mavsurv.mission.preflight import Limits, VehicleFacts, check_mission, errors
+from mavsurv.mission.preflight import Limits, VehicleFacts, check_mission, errors, mission_time_s
 from mavsurv.planning.patrol.graph import MoveGraph, move_length_m
 from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
@@ -242,7 +242,12 @@ def _build(plan: FleetPlan, survey_map: SurveyMap, sortie: Sortie, options: Miss
     lim = limits or Limits(max_flight_s=plan.spec.endurance_s)
     bad = errors(check_mission(mission, VehicleFacts.offline(mission), lim))
     if bad:
-        raise InputError(f"{name} ({_who(plan, sortie)}): {bad[0].line()}"
+        why = bad[0].line()
+        if bad[0].check == "mission time" and limits is None:
+            why = (f"mission time: about {mission_time_s(mission):,.0f} s with the climb to {alt:g} m and the "
+                   f"descent, more than the fleet's endurance_s {plan.spec.endurance_s:g} s (the schedule gives "
+                   f"this sortie {sortie.duration_s:.0f} s)")
+        raise InputError(f"{name} ({_who(plan, sortie)}): {why}"
                          + (f" (and {len(bad) - 1} more failed checks)" if len(bad) > 1 else ""))
     mission = convert_autopilot(mission, opts.autopilot)
     return SortieMission(name=name, sortie=sortie, mission=mission, laps=laps,

@@ -136,3 +136,46 @@ def test_fleet_input_errors_exit_2_before_any_vehicle(tmp_path, fleet_dir):
     assert res.exit_code == 2 and "--udp is given once" in res.stderr
     res = run(main, ["upload", "x.plan", "--udp", "127.0.0.1:9", "--no-start"])
     assert res.exit_code == 2 and "go with --fleet" in res.stderr
+
+
+def test_one_port_for_the_whole_fleet_like_a_mesh_radio(fleet_dir):
+    from mavsurv.emulator.fleet import EmulatedFleet
+
+    out, home = fleet_dir
+    ff = read_fleet_file(out / "fleet.json")
+    with EmulatedFleet(3, speedup=SPEEDUP, home=home) as fleet:
+        assert len(fleet.addresses) == 1
+        res = CliRunner().invoke(main, ["upload", "--fleet", str(out), "--udp", fleet.addresses[0],
+                                        "--time-scale", str(SPEEDUP), "-q"])
+        assert res.exit_code == 0, res.output
+        lines = res.stdout.strip().splitlines()
+        assert [ln.split(" (")[0] for ln in lines] == ["sysid 1", "sysid 2", "sysid 3"]
+        assert all("verified" in ln and "armed and started" in ln for ln in lines), lines
+        jobs = fleet_jobs(ff, [parse_address("udp", fleet.addresses[0])])
+        for job in jobs:  # each sysid holds its own mission, not a neighbour's
+            assert fleet.mission(job.sysid) == tuple(stored_item(it, "px4") for it in job.mission.items)
+            assert fleet.wait_until(job.sysid, lambda s: s.armed, timeout_s=20)
+        assert [fleet.mission(k)[0].z for k in (1, 2, 3)] == [20.0, 25.0, 30.0]
+
+
+def test_a_fleet_vehicle_that_nacks_is_named_with_a_port_each_and_on_one_port(fleet_dir):
+    from mavsurv.emulator.fleet import EmulatedFleet
+
+    out, home = fleet_dir
+    with EmulatedFleet(3, speedup=SPEEDUP, home=home, port_per_vehicle=True,
+                       faults={3: FaultModes(nack_at=5)}) as fleet:
+        args = ["upload", "--fleet", str(out), "--no-start", "-q"]
+        for a in fleet.addresses:
+            args += ["--udp", a]
+        res = CliRunner().invoke(main, args)
+        assert res.exit_code == 11, res.output
+        assert [ln.split(" (")[0] for ln in res.stdout.strip().splitlines()] == ["sysid 1", "sysid 2"]
+        err = res.stderr.strip().splitlines()
+        assert err[0].startswith("mavsurv: error: sysid 3 (yard-s1-d1 at ") and "MAV_MISSION_ERROR" in err[0]
+        assert fleet.mission(3) == () and fleet.mission(1) and fleet.mission(2)
+    with EmulatedFleet(3, speedup=SPEEDUP, home=home, faults={2: FaultModes(nack_at=0)}) as fleet:
+        res = CliRunner().invoke(main, ["upload", "--fleet", str(out), "--udp", fleet.addresses[0], "--no-start",
+                                        "-q"])
+        assert res.exit_code == 11, res.output
+        assert "mavsurv: error: sysid 2 (yard-d2 at " in res.stderr
+        assert fleet.mission(2) == () and fleet.mission(1) and fleet.mission(3)

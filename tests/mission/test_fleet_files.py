@@ -55,7 +55,16 @@ def test_fleet_json_reads_back_to_the_plan_with_its_map_and_mission_names(writte
     assert [m["altitude_m"] for m in ff.missions] == [20.0, 25.0, 30.0]
     assert ff.mission_path(2) == out / "yard-s1-d1.plan"
     doc = json.loads((out / "fleet.json").read_text())
-    assert {k: v for k, v in doc.items() if k not in ("missions", "survey_map")} == plan.to_dict()
+    assert {k: v for k, v in doc.items() if k not in ("missions", "survey_map")} == plan.to_dict()  # no wall times
+
+
+def test_fleet_json_keeps_no_wall_time(tmp_path):
+    smap, plan = hand_plan()
+    timed = replace(plan, stats={"plan_time_s": 1.23, "solvers": {"split": {"value_s": 58.0, "time_s": 0.1}},
+                                 "laps": [3, 3]})
+    write_fleet_outputs(timed, smap, tmp_path, png=False)
+    doc = json.loads((tmp_path / "fleet.json").read_text())
+    assert doc["stats"] == {"solvers": {"split": {"value_s": 58.0}}, "laps": [3, 3]}
 
 
 def test_a_sortie_that_makes_no_mission_writes_nothing(tmp_path):

@@ -131,5 +131,6 @@ def test_a_mission_beyond_the_endurance_is_refused(planned):
     last = replace(tight.sorties[1], land_s=tight.sorties[1].land_s - 25.0)
     tight = replace(tight, sorties=(tight.sorties[0], last, tight.sorties[2]),
                     spec=replace(tight.spec, endurance_s=last.duration_s))
-    with pytest.raises(InputError, match=r"yard-d2 .*mission time: about .* more than the battery budget"):
+    with pytest.raises(InputError, match=r"yard-d2 .*mission time: about .* s with the climb to 25 m and the descent, "
+                                         r"more than the fleet's endurance_s"):
         sortie_mission(tight, smap, last)
