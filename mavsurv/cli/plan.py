@@ -49,12 +49,16 @@ def _fmt_route(cells: Any) -> str:
 @click.option("--allow-partial", is_flag=True,
               help="Keep a capped, unconverged or end-missing plan (exit 0, with a warning) instead of "
                    "exit 1; a route that misses the end still gets no mission file.")
+@click.option("--drones", type=click.IntRange(min=1), default=None,
+              help="Plan a fleet of this many drones flying at once (overrides the map's fleet: block).")
+@click.option("--endurance-s", "endurance_s", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="A fleet's longest sortie on one battery, seconds (overrides the map's fleet: block).")
 @builder_flags
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_dir: str | None, autopilot: str,
-             no_smooth: bool, max_iterations: int | None, allow_partial: bool, as_json: bool, quiet: bool,
-             **flags: Any) -> None:
+             no_smooth: bool, max_iterations: int | None, allow_partial: bool, drones: int | None,
+             endurance_s: float | None, as_json: bool, quiet: bool, **flags: Any) -> None:
     """Plan a route, tour or patrol over a map and print it.
 
     Optionally writes files (--out).
@@ -69,6 +73,10 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
     writes route.json, route.png (the route on the grid), convergence.png (ΔV
     history with phase boundaries) and the mission as <name>.plan,
     <name>.waypoints, <name>.geojson and <name>.kml.
+
+    A map with a fleet: block (or --drones N --endurance-s S) plans a fleet
+    (docs/fleet.md): each drone's loop and targets, the relief schedule, the
+    fleet-wide worst weighted time lag, a lower bound and the solver behind it.
     """
     from mavsurv.planning.mdp import check_size
     from mavsurv.planning.planner import plan
@@ -78,6 +86,12 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
     require_expressible_loop(options, autopilot)  # with or without --out: the same answer
     if max_iterations is not None and smap.objective != "route":
         raise click.UsageError(f"--max-iterations is for the route objective, not {smap.objective}")
+    from mavsurv.cli.fleet_plan import fleet_spec, plan_fleet_cmd
+
+    spec = fleet_spec(smap, drones, endurance_s)
+    if spec is not None:
+        plan_fleet_cmd(smap, spec, method, seed, out_dir, options, as_json, quiet)
+        return
     if smap.objective != "route":
         _plan_loop(smap, method, seed, out_dir, options, as_json, quiet)
         return

@@ -81,8 +81,19 @@ def split_partition(costs: FleetCosts, n: int, value: Callable[[Partition], floa
     return best
 
 
-def ortools_partition(costs: FleetCosts, n: int, endurance_s: float, time_limit_s: float) -> Partition | None:
-    """OR-Tools min-max routing (module text); None when it finds no routes within the endurance."""
+ORTOOLS_SOLUTIONS_PER_TARGET = 10
+"""Without a time limit OR-Tools stops after this many solutions per target (the same routes on any machine)."""
+PYVRP_ITERATIONS = 2000
+"""Without a time limit each PyVRP solve stops after this many iterations."""
+SAFETY_CAP_S = 120.0
+"""Wall-clock cap of a solve without a time limit (never reached on the benchmark's maps)."""
+
+
+def ortools_partition(costs: FleetCosts, n: int, endurance_s: float, time_limit_s: float | None) -> Partition | None:
+    """OR-Tools min-max routing (module text); None when it finds no routes within the endurance.
+
+    ``time_limit_s`` None: a solution count (:data:`ORTOOLS_SOLUTIONS_PER_TARGET`) stops the search.
+    """
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
     arcs = _arc_matrix(costs)
@@ -95,7 +106,11 @@ def ortools_partition(costs: FleetCosts, n: int, endurance_s: float, time_limit_
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
-    params.time_limit.seconds = max(1, math.ceil(time_limit_s))
+    if time_limit_s is None:
+        params.solution_limit = ORTOOLS_SOLUTIONS_PER_TARGET * costs.n_targets
+        params.time_limit.seconds = int(SAFETY_CAP_S)
+    else:
+        params.time_limit.seconds = max(1, math.ceil(time_limit_s))
     sol = routing.SolveWithParameters(params)
     if sol is None:
         return None
@@ -110,18 +125,22 @@ def ortools_partition(costs: FleetCosts, n: int, endurance_s: float, time_limit_
     return fill_empty(parts, costs)
 
 
-def pyvrp_partition(costs: FleetCosts, n: int, endurance_s: float, time_limit_s: float,
+def pyvrp_partition(costs: FleetCosts, n: int, endurance_s: float, time_limit_s: float | None,
                     seed: int, steps: int = 6) -> Partition | None:
-    """PyVRP with a bisected route cap (module text); None when no cap within the endurance works."""
+    """PyVRP with a bisected route cap (module text); None when no cap within the endurance works.
+
+    ``time_limit_s`` None: each solve stops after :data:`PYVRP_ITERATIONS` iterations.
+    """
     from pyvrp import Model
-    from pyvrp.stop import MaxRuntime
+    from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
 
     arcs = _arc_matrix(costs)
     k = costs.n_targets
     hi = int(endurance_s * _SCALE)
     lo = max(arcs[0][i] + arcs[i][0] for i in range(1, k + 1))
     best: Partition | None = None
-    per = max(0.2, time_limit_s / steps)
+    stop = (MultipleCriteria([MaxIterations(PYVRP_ITERATIONS), MaxRuntime(SAFETY_CAP_S / steps)])
+            if time_limit_s is None else MaxRuntime(max(0.2, time_limit_s / steps)))
     for _ in range(steps):
         cap = hi if best is None else (lo + hi) // 2
         m = Model()
@@ -136,7 +155,7 @@ def pyvrp_partition(costs: FleetCosts, n: int, endurance_s: float, time_limit_s:
                     m.add_edge(fa, fb, distance=arcs[a][b], duration=arcs[a][b])
         with warnings.catch_warnings():  # an infeasible cap makes PyVRP warn about its penalties: expected here
             warnings.simplefilter("ignore")
-            res = m.solve(stop=MaxRuntime(per), seed=seed, display=False)
+            res = m.solve(stop=stop, seed=seed, display=False)
         if res.is_feasible():
             best = fill_empty([[int(a.idx) for a in r if a.is_client()] for r in res.best.routes()]
                               + [[] for _ in range(n - len(res.best.routes()))], costs)

@@ -31,8 +31,6 @@ from mavsurv.survey.fleet_spec import FleetSpec
 from mavsurv.survey.survey_map import SurveyMap
 
 FLEET_METHODS = ("improved", "split", "ortools", "pyvrp", "learner")
-DEFAULT_BASELINE_S = 5.0
-"""OR-Tools' and PyVRP's search budget each when no time limit is given (the benchmark gives 60 s)."""
 
 
 class FleetEvaluator:
@@ -81,9 +79,20 @@ def check_fleet_inputs(costs: FleetCosts, spec: FleetSpec) -> None:
                              f"of {spec.endurance_s:g} s")
 
 
+def fleet_costs(survey_map: SurveyMap, spec: FleetSpec, speed_m_s: float, hold_s: float) -> FleetCosts:
+    """The leg times of a fleet map, after the checks of :func:`check_fleet_inputs` (call it before long work)."""
+    if survey_map.objective not in ("tour", "patrol"):
+        raise InputError(f"a fleet patrols a loop: the map's objective is {survey_map.objective}, not tour or patrol")
+    if not (math.isfinite(speed_m_s) and speed_m_s > 0 and math.isfinite(hold_s) and hold_s >= 0):
+        raise ValueError(f"speed_m_s={speed_m_s}, hold_s={hold_s} not understood.")
+    costs = FleetCosts.build(survey_map, spec.base if spec.base is not None else survey_map.start, speed_m_s, hold_s)
+    check_fleet_inputs(costs, spec)
+    return costs
+
+
 def plan_fleet(survey_map: SurveyMap, spec: FleetSpec | None = None, *, seed: int = 0, speed_m_s: float = 5.0,
                hold_s: float = 5.0, method: str = "improved", time_limit_s: float | None = None,
-               progress: Callable[[int, int], None] | None = None) -> FleetPlan:
+               progress: Callable[[int, int], None] | None = None, costs: FleetCosts | None = None) -> FleetPlan:
     """Plan a fleet patrol of ``survey_map`` (module text).
 
     Args:
@@ -93,9 +102,11 @@ def plan_fleet(survey_map: SurveyMap, spec: FleetSpec | None = None, *, seed: in
         speed_m_s: cruise speed of the missions (the time lags' clock).
         hold_s: hover at every pass over a target cell.
         method: one of :data:`FLEET_METHODS`.
-        time_limit_s: the budget of each search solver (OR-Tools, PyVRP, the learner); None =
-            :data:`DEFAULT_BASELINE_S` for the routing solvers and the learner's trial budget.
+        time_limit_s: the wall-clock budget of each search solver (OR-Tools, PyVRP, the learner);
+            None = work budgets instead (OR-Tools' solution count, PyVRP's iterations, the learner's
+            episodes), so that the same seed gives the same plan on any machine.
         progress: ``progress(done, total)`` after each solver.
+        costs: the map's :func:`fleet_costs` at this speed and hold, if already made (checked).
 
     Raises:
         InputError: no fleet, a map objective without loops, a fleet that cannot work.
@@ -104,23 +115,18 @@ def plan_fleet(survey_map: SurveyMap, spec: FleetSpec | None = None, *, seed: in
     spec = spec if spec is not None else survey_map.fleet
     if spec is None:
         raise InputError(f"map {survey_map.name} has no fleet: block (give --drones and --endurance-s)")
-    if survey_map.objective not in ("tour", "patrol"):
-        raise InputError(f"a fleet patrols a loop: the map's objective is {survey_map.objective}, not tour or patrol")
     if method not in FLEET_METHODS:
         raise ValueError(f"method={method!r} not understood for a fleet ({', '.join(FLEET_METHODS)}).")
-    if not (math.isfinite(speed_m_s) and speed_m_s > 0 and math.isfinite(hold_s) and hold_s >= 0):
-        raise ValueError(f"speed_m_s={speed_m_s}, hold_s={hold_s} not understood.")
     t0 = time.perf_counter()
-    base = spec.base if spec.base is not None else survey_map.start
-    costs = FleetCosts.build(survey_map, base, speed_m_s, hold_s)
-    check_fleet_inputs(costs, spec)
+    if costs is None or (costs.speed_m_s, costs.hold_s) != (speed_m_s, hold_s):
+        costs = fleet_costs(survey_map, spec, speed_m_s, hold_s)
+    base = costs.base
     evaluator = FleetEvaluator(costs, spec, survey_map.objective == "patrol")
-    budget = DEFAULT_BASELINE_S if time_limit_s is None else time_limit_s
     n = spec.drones
     runs: dict[str, Callable[[], Partition | None]] = {
         "split": lambda: split_partition(costs, n, evaluator),
-        "ortools-minmax": lambda: ortools_partition(costs, n, spec.endurance_s, budget),
-        "pyvrp": lambda: pyvrp_partition(costs, n, spec.endurance_s, budget, seed),
+        "ortools-minmax": lambda: ortools_partition(costs, n, spec.endurance_s, time_limit_s),
+        "pyvrp": lambda: pyvrp_partition(costs, n, spec.endurance_s, time_limit_s, seed),
     }
     wanted = {"improved": list(runs), "split": ["split"], "ortools": ["ortools-minmax"], "pyvrp": ["pyvrp"],
               "learner": ["split"]}[method]
