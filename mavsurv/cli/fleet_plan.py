@@ -7,14 +7,12 @@ fleet (the map's ``fleet:`` block, the command line's overrides), prints the pla
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import click
 
-from mavsurv import atomic
 from mavsurv.cli.common import Progress, echo_json, plural
 from mavsurv.survey.fleet_spec import FleetSpec
 from mavsurv.survey.survey_map import SurveyMap
@@ -88,13 +86,10 @@ def plan_fleet_cmd(smap: SurveyMap, spec: FleetSpec, method: str, seed: int, out
         plan = plan_fleet(smap, spec, seed=seed, speed_m_s=options.speed_m_s, hold_s=options.hold_s,
                           progress=None if bar.quiet else bar, costs=costs)
     written: list[Path] = []
-    if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        doc = plan.to_dict()
-        doc["stats"] = {k: v for k, v in doc["stats"].items() if k not in ("plan_time_s", "solvers")}
-        atomic.write_text(out / "fleet.json", json.dumps(doc, indent=2, allow_nan=False) + "\n")
-        written.append(out / "fleet.json")
+    if out_dir is not None:  # every sortie's mission in every format, fleet.json, route.png (fleet-out's)
+        from mavsurv.mission.fleet_files import write_fleet_outputs
+
+        written = write_fleet_outputs(plan, smap, out_dir, options=options)
     if as_json:
         doc = plan.to_dict()
         doc["map_name"] = smap.name

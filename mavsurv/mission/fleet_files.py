@@ -200,7 +200,7 @@ def schedule_lines(ff: FleetFile) -> list[str]:
         loop = plan.drones[s.slot - 1].loop
         n = len(loop) - 1
         m = names.get(i)
-        what = f"{m['name']}, {m.get('laps', '?')} laps at {m.get('altitude_m', '?'):g} m" if m else "no mission file"
+        what = _mission_words(m) if m else "no mission file"
         lines.append(f"  sysid {s.sysid} ({s.role}) slot {s.slot}: take-off {s.takeoff_s:.1f} s, "
                      f"land {s.land_s:.1f} s ({s.duration_s:.0f} s on the battery); {what}")
         lines.append(f"    joins at {s.join_s:.1f} s at loop index {s.join_index}: "
@@ -216,6 +216,17 @@ def schedule_lines(ff: FleetFile) -> list[str]:
             lines.append(f"  slot {a.slot}: sysid {a.sysid} -> sysid {b.sysid} at {b.join_s:.1f} s, "
                          f"{_where(smap, cell)}")
     return lines
+
+
+def _mission_words(m: dict[str, Any]) -> str:
+    """``NAME, 2 laps at 35 m`` for a ``missions`` entry."""
+    laps, alt = m.get("laps"), m.get("altitude_m")
+    words = str(m["name"])
+    if isinstance(laps, int):
+        words += f", {laps} lap{'' if laps == 1 else 's'}"
+    if isinstance(alt, (int, float)):
+        words += f" at {alt:g} m"
+    return words
 
 
 def _handovers(plan: FleetPlan) -> list[tuple[Any, Any]]:
