@@ -8,14 +8,11 @@ of the page's test contract (``docs/view.md``): ``area``, ``grid``, ``no-fly``,
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from mavsurv.errors import InputError
-from mavsurv.mission import formats
 from mavsurv.mission.builder import MissionOptions, build_mission
 from mavsurv.mission.fence import corner_latlon, no_fly_regions, region_outlines
 from mavsurv.mission.formats._common import command_name
@@ -210,33 +207,6 @@ def scene_from_mission(mission: Mission, title: str) -> Scene:
     if not any(s.points for s in shapes):
         raise InputError(f"{title}: the mission has no item with a position to draw")
     return Scene(title=title, shapes=tuple(shapes))
-
-
-def load_scene(path: str | Path) -> Scene:
-    """A scene from a ``route.json``, a ``fleet.json``, a ``map.yaml`` or a mission file (``.plan``, ...).
-
-    Raises:
-        InputError: an unreadable or unknown file, in one line naming it.
-    """
-    p = Path(path)
-    suffix = p.suffix.lower()
-    if suffix in MAP_SUFFIXES:
-        return scene_from_map(SurveyMap.from_yaml(p))
-    if suffix == ".json":
-        try:
-            head = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise InputError(f"{p}: cannot read: {exc}") from None
-        kind = head.get("file_type") if isinstance(head, dict) else None
-        if kind == "mavsurv-route":
-            return scene_from_route(Route.read(p))
-        if isinstance(head, dict) and "fleet_json_version" in head:
-            from mavsurv.view.fleet_scene import load_fleet_scene
-
-            return load_fleet_scene(p)
-        raise InputError(f"{p}: not a route.json (file_type {kind!r}, expected 'mavsurv-route')")
-    mission = formats.read(p)
-    return scene_from_mission(mission, p.stem)
 
 
 def scene_json(scene: Scene) -> dict[str, Any]:
