@@ -51,6 +51,8 @@ def simulate_passes(smap: SurveyMap, plan: FleetPlan, periods: int) -> dict[str,
                 t += move_length_m(cell, loop[(q + 1) % len(loop)], size) / SPEED
                 q += 1
             assert q % len(loop) == s.leave_index % len(loop)  # whole laps: it leaves where it joined
+            if name_of.get(loop[q % len(loop)]) in own:  # it arrives there once more, and holds, to leave
+                passes[name_of[loop[q % len(loop)]]].append(t)
             assert t == pytest.approx(end)
     return passes
 
@@ -74,7 +76,9 @@ def check_plan(smap: SurveyMap, plan: FleetPlan) -> None:
         out = _leg_time(smap, legs[(g.index(plan.base), g.index(join))])
         out -= HOLD if join in smap.target_cells else 0.0
         assert s.join_s - s.takeoff_s == pytest.approx(out)
-        assert s.land_s - s.leave_s == pytest.approx(_leg_time(smap, legs[(g.index(leave), g.index(plan.base))]))
+        back = _leg_time(smap, legs[(g.index(leave), g.index(plan.base))])
+        back += HOLD if leave in smap.target_cells else 0.0  # it holds on arriving there to leave
+        assert s.land_s - s.leave_s == pytest.approx(back)
     # each vehicle: one sortie at a time, and swap_s on the ground between two (across the period's wrap)
     by_vehicle: dict[int, list[tuple[float, float]]] = defaultdict(list)
     for rep in range(2):
@@ -150,3 +154,16 @@ def test_same_seed_same_plan() -> None:
         doc["stats"] = {k: v for k, v in doc["stats"].items() if k not in ("plan_time_s", "solvers")}
     assert a == b
     assert math.isfinite(a["worst_weighted_time_lag_s"])
+
+
+def test_sortie_cells_take_as_long_as_the_sortie() -> None:
+    from mavsurv.planning.fleet.sortie_path import sortie_cells
+
+    smap = random_patrol_map(3, rows=20, cols=20, n_targets=8, n_blocks=3, objective="tour")
+    plan = plan_fleet(smap, FleetSpec(drones=2, endurance_s=700.0, swap_s=30.0, spares=1), method="split")
+    for s in plan.sorties:
+        cells, (i0, i1) = sortie_cells(smap, plan, s)
+        assert cells[0] == cells[-1] == plan.base
+        assert cells[i0] == cells[i1] == plan.drones[s.slot - 1].loop[s.join_index]
+        hold_first = HOLD if cells[0] in smap.target_cells else 0.0
+        assert hold_first + _leg_time(smap, cells) == pytest.approx(s.duration_s)

@@ -37,7 +37,7 @@ def _arc_matrix(costs: FleetCosts) -> list[list[int]]:
     for i in range(k):
         out, back = costs.target_out_back(i)
         m[0, i + 1] = out + costs.hold_s
-        m[i + 1, 0] = back
+        m[i + 1, 0] = back - costs.hold_s  # the hold at i is on the leg into i already
     np.fill_diagonal(m, 0.0)
     return [[int(x) for x in row] for row in np.rint(m * _SCALE).astype(np.int64)]
 

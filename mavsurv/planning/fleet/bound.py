@@ -2,7 +2,7 @@
 
 Claim: with ``V = drones + spares`` vehicles, endurance ``E``, ground time ``swap_s`` between
 sorties, leg times ``c`` (hold at the destination included), a hold at every pass, and
-``c_i = min(min_{j != i} c_ij, hold_s + b_i)`` (``b_i``: target ``i`` to base), every plan's
+``c_i = min(min_{j != i} c_ij, b_i)`` (``b_i``: a hold on target ``i``, then to base), every plan's
 worst weighted lag ``W`` satisfies
 
     sum_i c_i w_i / (W + c_i w_i) <= C,   C = V (E - o) / (E + swap_s),
@@ -50,7 +50,7 @@ def fleet_lower_bound(costs: FleetCosts, spec: FleetSpec) -> float:
     k = costs.n_targets
     off = costs.cost + np.diag(np.full(k, np.inf))
     back = np.array([costs.target_out_back(i)[1] for i in range(k)])
-    cw = np.minimum(off.min(axis=1), costs.hold_s + back) * costs.weights
+    cw = np.minimum(off.min(axis=1), back) * costs.weights
     size = costs.survey_map.grid.cell_size_m
     br, bc = costs.base
     cells = min(_octile(abs(t.cell[0] - br), abs(t.cell[1] - bc)) for t in costs.survey_map.targets)

@@ -40,7 +40,8 @@ class FleetCosts:
         graph: the legal-move graph with holds.
         cost: ``K x K`` leg times between targets (hold at the destination included).
         out_s: per cell index, base to arrival at the cell (its own hold excluded).
-        back_s: per cell index, the cell to landing at base.
+        back_s: per cell index, arrival at the cell to landing at base (its own hold included: the
+            vehicle leaving a loop passes its handover cell once more).
         weights: target weights.
     """
 
@@ -67,7 +68,8 @@ class FleetCosts:
         back = np.asarray(dijkstra(graph.matrix.T.tocsr(), directed=True, indices=b), dtype=np.float64) / speed_m_s
         is_target = np.zeros(g.n_cells, dtype=bool)
         is_target[[g.index(t.cell) for t in smap.targets]] = True
-        out = out - np.where(is_target, hold_s, 0.0)
+        out = out - np.where(is_target, hold_s, 0.0)  # its hold is the loop's (the lap starts with it)
+        back = back + np.where(is_target, hold_s, 0.0)  # the leaving vehicle holds there before it returns
         weights = np.array([t.weight for t in smap.targets], dtype=np.float64)
         return cls(survey_map=smap, base=base, speed_m_s=speed_m_s, hold_s=hold_s, graph=graph, cost=cost,
                    out_s=out, back_s=back, weights=weights)

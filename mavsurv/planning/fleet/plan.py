@@ -72,7 +72,7 @@ def check_fleet_inputs(costs: FleetCosts, spec: FleetSpec) -> None:
         out, back = costs.target_out_back(i)
         if not (math.isfinite(out) and math.isfinite(back)):
             raise InputError(f"target {t.name} is unreachable from base {list(costs.base)}")
-        need = out + costs.hold_s + back
+        need = out + back
         if need > spec.endurance_s:
             raise InputError(f"target {t.name} is {out:.0f} s out and {back:.0f} s back from base at "
                              f"{costs.speed_m_s:g} m/s: a sortie of at least {need:.0f} s, more than the endurance "

@@ -41,7 +41,7 @@ class SlotTiming:
     Attributes:
         lap_s: one lap, holds included (> 0).
         out_s: take-off at base to arrival at the handover point.
-        back_s: the handover point to landing at base.
+        back_s: arrival at the handover point to landing at base (its hold included when it is a target).
         passes: target key -> arrival times at it within one lap, from the handover point.
         weights: target key -> weight.
     """
@@ -57,10 +57,15 @@ class SlotTiming:
         return math.floor((endurance_s - self.out_s - self.back_s) / self.lap_s + _EPS)
 
     def lags(self, laps: int, cycle_s: float) -> dict[str, float]:
-        """Per target, the longest interval between passes with ``laps`` laps per ``cycle_s``."""
+        """Per target, the longest interval between passes with ``laps`` laps per ``cycle_s``.
+
+        The handover point's own target (offset 0) is passed once more as the vehicle arrives to leave.
+        """
         out: dict[str, float] = {}
         for key, offs in self.passes.items():
             times = sorted(o + r * self.lap_s for r in range(laps) for o in offs)
+            if 0.0 in offs and laps * self.lap_s < cycle_s - _EPS:
+                times.append(laps * self.lap_s)
             if not times:
                 out[key] = math.inf
                 continue
