@@ -17,9 +17,9 @@ enough spares this holds with ``W_k = 0`` (a spare meets the loop's vehicle at `
 leaves: no gap); without spares (``V = N``) it forces ``W_k >= out_k + back_k + swap_s``: the
 slot's targets wait while its vehicle returns, swaps and flies out, and the wait counts.
 
-:func:`best_cycle` tries every ``H`` where some ``m_k`` steps up (``H = m T_k``) and the
-smallest feasible ``H`` of each step, and keeps the one with the smallest worst weighted
-lag; the schedule then repeats every ``lcm(N, V)`` handovers.
+:func:`best_cycle` tries every step ``b = m T_k`` (``b >= max T_k``): the laps that fit ``b``,
+at the smallest ``H >= b`` the vehicles' turn allows, and keeps the one with the smallest
+worst weighted lag; the schedule then repeats every ``lcm(N, V)`` handovers.
 """
 
 from __future__ import annotations
@@ -135,15 +135,14 @@ def best_cycle(slots: Sequence[SlotTiming], spec: FleetSpec) -> Cycle:
     steps = sorted({m * s.lap_s for s, cap in zip(slots, caps, strict=True) for m in range(1, cap + 1)
                     if m * s.lap_s >= h_min - _EPS} | {h_min})
     best: Cycle | None = None
-    for i, b in enumerate(steps):
+    for b in steps:
+        # the laps that fit b, at the smallest cycle >= b the vehicles' turn allows (valid: m_k T_k <= b <= h)
         laps = [min(cap, math.floor(b / s.lap_s + _EPS)) for s, cap in zip(slots, caps, strict=True)]
         h = max(b, _feasible_cycle(slots, laps, spec))
-        if i + 1 < len(steps) and h >= steps[i + 1] - _EPS:
-            continue  # not feasible before the next step: a later step covers it
         cyc = evaluate_cycle(slots, laps, h)
         if best is None or cyc.value < best.value * (1 - 1e-12):
             best = cyc
-    assert best is not None  # the last step is always feasible
+    assert best is not None  # steps is never empty
     return best
 
 
