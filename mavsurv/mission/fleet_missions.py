@@ -31,6 +31,7 @@ vehicle on the same slot in one period gets ``-2`` (then ``-3``, ...), in take-o
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -243,6 +244,8 @@ def _build(plan: FleetPlan, survey_map: SurveyMap, sortie: Sortie, options: Miss
     bad = errors(check_mission(mission, VehicleFacts.offline(mission), lim))
     if bad:
         why = bad[0].line()
+        if limits is None:  # the default limits: no command-line option of `plan` sets them
+            why = re.sub(r" \(--[a-z-]+\)", "", why)
         if bad[0].check == "mission time" and limits is None:
             why = (f"mission time: about {mission_time_s(mission):,.0f} s with the climb to {alt:g} m and the "
                    f"descent, more than the fleet's endurance_s {plan.spec.endurance_s:g} s (the schedule gives "

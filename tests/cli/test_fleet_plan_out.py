@@ -75,15 +75,13 @@ def test_fleet_json_is_the_plan_json_plus_missions_and_map(estate):
     assert set(doc) - set(plan_doc) == {"missions", "survey_map"}
 
 
-def test_sortie_missions_that_outlast_the_battery_refuse_the_plan_and_write_nothing(tmp_path):
+def test_a_sortie_mission_above_the_ceiling_refuses_the_plan_and_writes_nothing(tmp_path):
     yard = tmp_path / "yard.yaml"
-    yard.write_text(YARD.read_text().replace("spares: 1", "spares: 0"))
-    res = CliRunner().invoke(main, ["plan", "--grid", str(yard), "--out", str(tmp_path / "out"), "-q",
-                                    "--endurance-s", "450"])
+    yard.write_text(YARD.read_text().replace("layer_m: 5", "layer_m: 60"))  # sysid 3 at 20 + 2 * 60 = 140 m
+    res = CliRunner().invoke(main, ["plan", "--grid", str(yard), "--out", str(tmp_path / "out"), "-q"])
     assert res.exit_code == 2
     assert res.stdout == ""
-    assert res.stderr.strip().splitlines() == [
-        "mavsurv: error: yard-d1 (sortie of sysid 1 on slot 1 (take-off 0 s)): mission time: about 466 s with the "
-        "climb to 20 m and the descent, more than the fleet's endurance_s 450 s (the schedule gives this sortie "
-        "435 s)"]
+    err = res.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("mavsurv: error: yard-s1-d1 (sortie of sysid 3 on slot 1 (take-off ")
+    assert "): altitude: item 0 at 140 m relative to home is above 120 m (and " in err[0]
     assert not (tmp_path / "out").exists()
