@@ -48,7 +48,7 @@ def hand_plan(smap=None, *, laps=3, spare_laps=2, wait_s=10.0, layer_m=None, end
     targets_set = frozenset(smap.target_cells)
 
     def legs(lp, ji, li):
-        up, down = _paths(work, base, lp[ji], lp[li])
+        up, down = _paths(work, base, lp[ji], lp[li], HOLD_S * SPEED_M_S)
         t_up = sum(HOLD_S * (a in targets_set) + move_length_m(a, b, 20) / SPEED_M_S for a, b in zip(up, up[1:]))
         t_dn = sum(HOLD_S * (a in targets_set) + move_length_m(a, b, 20) / SPEED_M_S for a, b in zip(down, down[1:]))
         return t_up, t_dn

@@ -7,13 +7,13 @@ radii and the no-fly margin checks are exactly a single mission's:
 
 1. NAV_TAKEOFF at the fleet's ``base`` to the vehicle's own altitude layer
    (:meth:`FleetSpec.altitude_m`: ``altitude_m + (sysid - 1) * layer_m``);
-2. the shortest legal path from ``base`` to the slot loop's cell ``join_index``; that
+2. the fastest legal path (holds at target cells counted) from ``base`` to the loop's cell ``join_index``; that
    waypoint holds for the time the schedule leaves before the join (the vehicle waits on
    its layer, so it joins at ``join_s`` and not before);
 3. the loop, starting and ending at ``join_index``, flown ``laps`` times (one DO_JUMP
    repeating it ``laps - 1`` more times); then the part of the loop from ``join_index`` on
    to ``leave_index``;
-4. the shortest legal path back to ``base`` and NAV_LAND there.
+4. the fastest legal path back to ``base`` and NAV_LAND there.
 
 ``laps`` is what makes ``leave_s - join_s`` come out: whole laps of ``loop_time_s`` plus the
 arc from ``join_index`` to ``leave_index`` (same clock as the planner: ``speed_m_s``,
@@ -120,9 +120,14 @@ def _arc_s(loop: tuple[Cell, ...], i: int, j: int, smap: SurveyMap, speed_m_s: f
     return t
 
 
-def _paths(smap: SurveyMap, base: Cell, join: Cell, leave: Cell) -> tuple[tuple[Cell, ...], tuple[Cell, ...]]:
-    """Shortest legal paths base -> join and leave -> base (both ends included)."""
-    graph = MoveGraph.build(smap)
+def _paths(smap: SurveyMap, base: Cell, join: Cell, leave: Cell,
+           hold_m: float = 0.0) -> tuple[tuple[Cell, ...], tuple[Cell, ...]]:
+    """Fastest legal paths base -> join and leave -> base (both ends included).
+
+    ``hold_m``: the hold at a target cell passed, in metres (``hold_s * speed_m_s``), the metric the
+    planner times its legs in (:mod:`mavsurv.planning.fleet.costs`).
+    """
+    graph = MoveGraph.build(smap, hold_m=hold_m)
     g = smap.grid
     b, j, lv = g.index(base), g.index(join), g.index(leave)
     legs = [(b, j), (lv, b)]
@@ -181,7 +186,7 @@ def sortie_route(plan: FleetPlan, survey_map: SurveyMap, sortie: Sortie) -> Sort
             f"{lap:.1f} s plus the {arc:.1f} s from loop index {ji} to {li} (off by {slack:.1f} s)")
     if laps == 0 and ji == li:
         raise InputError(f"{_who(plan, sortie)}: it joins and leaves at loop index {ji} without flying the loop")
-    up, down = _paths(smap, plan.base, loop[ji], loop[li])
+    up, down = _paths(smap, plan.base, loop[ji], loop[li], hold * speed)
     ring = tuple(loop[(ji + k) % n] for k in range(n + 1))  # the loop from the join point, closed
     arc_cells = tuple(loop[(ji + k) % n] for k in range(1, (li - ji) % n + 1))
     if laps >= 1:
