@@ -6,7 +6,8 @@ Each vehicle (system id) gets the mission of its **first** sortie of the schedul
 are later uploads (``NAME-d1-2.plan``, ...), not this one.
 
 Per vehicle, in system-id order: connect to its sysid (one address shared by all, as through a mesh
-radio, or one address per vehicle), number the mission for its autopilot, run the same pre-flight
+radio, or one address per vehicle), number the mission for its autopilot (leaving out what it does not
+keep, as ``upload`` does: ArduCopter's per-waypoint acceptance radius), run the same pre-flight
 checks as ``upload`` (vehicle state, then the mission against its real home and parameters), upload,
 and read it back (:meth:`VehicleLink.upload`).  A failure of one vehicle (no heartbeat, a NACK, a
 read-back that differs, a failed check) is recorded against that vehicle and the others go on; a
@@ -34,6 +35,7 @@ from mavsurv.mission.fleet_files import FleetFile
 from mavsurv.mission.fleet_missions import first_sorties
 from mavsurv.mission.items import Mission
 from mavsurv.mission.preflight import Limits, check_mission, check_vehicle_state, errors
+from mavsurv.mission.storage import without_dropped
 
 StatusFn = Callable[[str], None]
 
@@ -136,6 +138,8 @@ def _upload_one(res: VehicleResult, *, connect: Callable[[FleetJob], Any], limit
         link = res.link = connect(job)
         flavour = link.autopilot
         mission = convert_autopilot(job.mission, flavour) if flavour in ("px4", "ardupilot") else job.mission
+        # what the autopilot does not keep is not sent (ArduCopter: a waypoint's acceptance radius), as `upload`
+        mission = replace(mission, items=tuple(without_dropped(it, flavour) for it in mission.items))
         facts = fetch_vehicle_facts(link)
         bad = errors(check_vehicle_state(facts, "upload", force=force) + check_mission(mission, facts, limits))
         if bad:

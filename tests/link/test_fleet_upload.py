@@ -179,3 +179,19 @@ def test_a_fleet_vehicle_that_nacks_is_named_with_a_port_each_and_on_one_port(fl
         assert res.exit_code == 11, res.output
         assert "mavsurv: error: sysid 2 (yard-d2 at " in res.stderr
         assert fleet.mission(2) == () and fleet.mission(1) and fleet.mission(3)
+
+
+def test_ardupilot_vehicles_get_their_numbering_and_read_back(fleet_dir):
+    out, home = fleet_dir
+    ff = read_fleet_file(out / "fleet.json")
+    with ExitStack() as stack:
+        emus = [stack.enter_context(Emulator(sysid=k, home=home, speedup=SPEEDUP, autopilot="ardupilot"))
+                for k in (1, 2, 3)]
+        results = upload_fleet(fleet_jobs(ff, [parse_address("udp", e.address) for e in emus]), start=False)
+        assert [r.failed for r in results] == [False, False, False], [r.line() for r in results]
+        for emu, r in zip(emus, results, strict=True):
+            held = emu.mission()
+            assert r.uploaded.startswith("ardupilot mission, ") and "verified" in r.uploaded
+            sent = r.job.mission.items  # in ArduPilot's numbering: the home slot at seq 0, then the take-off
+            assert r.job.mission.autopilot == "ardupilot" and len(held) == len(sent)
+            assert held[1].command == MavCmd.NAV_TAKEOFF and held[1].z == sent[1].z
