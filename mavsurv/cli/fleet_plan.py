@@ -89,7 +89,8 @@ def plan_fleet_cmd(smap: SurveyMap, spec: FleetSpec, method: str, seed: int, out
     if out_dir is not None:  # every sortie's mission in every format, fleet.json, route.png (fleet-out's)
         from mavsurv.mission.fleet_files import write_fleet_outputs
 
-        written = write_fleet_outputs(plan, smap, out_dir, options=options)
+        written = write_fleet_outputs(plan, smap, out_dir, options=options,
+                                      note=lambda m: click.echo(f"mavsurv: note: {m}", err=True))
     if as_json:
         doc = plan.to_dict()
         doc["map_name"] = smap.name

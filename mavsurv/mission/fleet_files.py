@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -88,13 +89,20 @@ def reproducible_stats(stats: dict[str, Any]) -> dict[str, Any]:
 
 def write_fleet_outputs(plan: FleetPlan, survey_map: SurveyMap, out_dir: str | os.PathLike[str], *,
                         options: MissionOptions | None = None, limits: Limits | None = None,
-                        png: bool = True) -> list[Path]:
+                        png: bool = True, note: Callable[[str], None] | None = None) -> list[Path]:
     """Write the fleet's mission files, ``fleet.json`` and ``route.png`` into ``out_dir``; return the paths.
+
+    ``note``: told each mission's builder notes (e.g. acceptance radii capped for the no-fly margin),
+    as ``NAME: note``.
 
     Raises:
         InputError: a sortie that makes no mission (nothing is written).
     """
     missions = fleet_missions(plan, survey_map, options=options, limits=limits)
+    if note is not None:
+        for m in missions:
+            for text in m.mission.notes:
+                note(f"{m.name}: {text}")
     files: list[tuple[Path, str | bytes]] = []
     out = Path(out_dir)
     for m in missions:

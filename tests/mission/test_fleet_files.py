@@ -132,3 +132,21 @@ def test_a_broken_fleet_json_is_one_line(tmp_path, written):
     bad.write_text(json.dumps(doc))
     with pytest.raises(PlanFormatError, match="not a plain file name"):
         read_fleet_file(bad)
+
+
+def test_builder_notes_are_told_per_mission(tmp_path):
+    from fleet_hand import MAP
+
+    from mavsurv.mission.builder import MissionOptions
+    from mavsurv.survey.survey_map import SurveyMap
+
+    near = tmp_path / "near.yaml"  # a no-fly cell beside slot 2's loop at [7,4]
+    near.write_text(MAP.read_text().replace("no_fly: [[5, 5], [5, 6]]", "no_fly: [[6, 4]]"))
+    smap, plan = hand_plan(SurveyMap.from_yaml(near))
+    notes: list[str] = []
+    write_fleet_outputs(plan, smap, tmp_path / "out", options=MissionOptions(acceptance_radius_m=9.5),
+                        note=notes.append, png=False)
+    assert notes == ["yard-d2: acceptance radius capped at 1 waypoint (from 9.5 m, down to 7.97 m at item 13, "
+                     "cell [7, 4]) so that corner cutting keeps the 2 m no-fly margin"]
+    held = formats.read(tmp_path / "out" / "yard-d2.plan")
+    assert [it.param2 for it in held.items if it.seq == 13] == [pytest.approx(7.97, abs=0.01)]
