@@ -58,3 +58,21 @@ def fleet_upload(fleet_dir: str, udp: tuple[str, ...], *, start: bool, start_par
         click.echo(f"mavsurv: error: {len(failed)} of {len(results)} vehicles failed (sysid {who}); "
                    f"exit {FAILED_BASE + len(failed)} = {FAILED_BASE} + vehicles failed", err=True)
         click.get_current_context().exit(FAILED_BASE + len(failed))
+
+
+def checked_fleet_upload(fleet_dir: str, mission_file: str | None, grid: str | None, udp: tuple[str, ...],
+                         no_start: bool, start_partial: bool, time_scale: float, fence: bool, no_verify: bool,
+                         timeout_s: float, retries: int, ready_timeout_s: float, quiet: bool, pre: dict[str, Any],
+                         not_with_fleet: dict[str, Any], flags: dict[str, Any]) -> None:
+    """``upload --fleet``: refuse what does not go with it, then :func:`mavsurv.cli.fleet_upload.fleet_upload`."""
+    from mavsurv.cli.files import _given_builder_flags
+
+    if mission_file is not None or grid is not None:
+        raise click.UsageError("--fleet DIR takes its missions from DIR; give no MISSION_FILE or --grid")
+    given = [k for k, v in not_with_fleet.items() if v is not None] + _given_builder_flags(flags)
+    if given:
+        raise click.UsageError(f"{', '.join(given)} cannot be used with --fleet (one --udp per vehicle or one "
+                               "for all; the missions are the files in DIR)")
+    fleet_upload(fleet_dir, udp, start=not no_start, start_partial=start_partial, time_scale=time_scale,
+                 fence=fence, verify=not no_verify, timeout_s=timeout_s, retries=retries,
+                 ready_timeout_s=ready_timeout_s, quiet=quiet, pre=pre)

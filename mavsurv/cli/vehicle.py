@@ -97,12 +97,13 @@ def upload_cmd(mission_file: str | None, grid: str | None, fleet_dir: str | None
 
     pre = pop_preflight(flags)
     if fleet_dir is not None:
-        _fleet_upload(fleet_dir, mission_file, grid, udp, no_start, start_partial, time_scale, fence, no_verify,
-                      timeout_s, retries, ready_timeout_s, quiet, pre,
-                      {"--udpin": udpin, "--tcp": tcp, "--serial": serial, "--target-sysid": target_sysid,
-                       "--target-compid": target_compid, "--fence-enable": fence_enable or None,
-                       "--backend mavsdk": backend == "mavsdk" or None, "--set-param": set_params or None},
-                      flags)
+        from mavsurv.cli.fleet_upload import checked_fleet_upload
+
+        refused = {"--udpin": udpin, "--tcp": tcp, "--serial": serial, "--target-sysid": target_sysid,
+                   "--target-compid": target_compid, "--fence-enable": fence_enable or None,
+                   "--backend mavsdk": backend == "mavsdk" or None, "--set-param": set_params or None}
+        checked_fleet_upload(fleet_dir, mission_file, grid, udp, no_start, start_partial, time_scale, fence,
+                             no_verify, timeout_s, retries, ready_timeout_s, quiet, pre, refused, flags)
         return
     if no_start or start_partial or time_scale != 1.0:
         raise click.UsageError("--no-start, --start-partial and --time-scale go with --fleet")
@@ -175,25 +176,6 @@ def upload_cmd(mission_file: str | None, grid: str | None, fleet_dir: str | None
                 link.start(arm_timeout_s=ready_timeout_s, status=status, expect_items=len(mission.items))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{fenced}{started}")
-
-
-def _fleet_upload(fleet_dir: str, mission_file: str | None, grid: str | None, udp: tuple[str, ...], no_start: bool,
-                  start_partial: bool, time_scale: float, fence: bool, no_verify: bool, timeout_s: float,
-                  retries: int, ready_timeout_s: float, quiet: bool, pre: dict[str, Any],
-                  not_with_fleet: dict[str, Any], flags: dict[str, Any]) -> None:
-    """``upload --fleet``: refuse what does not go with it, then :func:`mavsurv.cli.fleet_upload.fleet_upload`."""
-    from mavsurv.cli.files import _given_builder_flags
-    from mavsurv.cli.fleet_upload import fleet_upload
-
-    if mission_file is not None or grid is not None:
-        raise click.UsageError("--fleet DIR takes its missions from DIR; give no MISSION_FILE or --grid")
-    given = [k for k, v in not_with_fleet.items() if v is not None] + _given_builder_flags(flags)
-    if given:
-        raise click.UsageError(f"{', '.join(given)} cannot be used with --fleet (one --udp per vehicle or one "
-                               "for all; the missions are the files in DIR)")
-    fleet_upload(fleet_dir, udp, start=not no_start, start_partial=start_partial, time_scale=time_scale,
-                 fence=fence, verify=not no_verify, timeout_s=timeout_s, retries=retries,
-                 ready_timeout_s=ready_timeout_s, quiet=quiet, pre=pre)
 
 
 def _parse_set_params(given: tuple[str, ...]) -> list[tuple[str, float]]:
