@@ -150,3 +150,16 @@ def test_builder_notes_are_told_per_mission(tmp_path):
                      "cell [7, 4]) so that corner cutting keeps the 2 m no-fly margin"]
     held = formats.read(tmp_path / "out" / "yard-d2.plan")
     assert [it.param2 for it in held.items if it.seq == 13] == [pytest.approx(7.97, abs=0.01)]
+
+
+def test_show_of_a_plan_json_without_its_map_gives_cells_only(tmp_path):
+    _, plan = hand_plan()
+    bare = tmp_path / "plan.json"
+    bare.write_text(json.dumps(plan.to_dict()))  # plan --json's fleet keys: no map, no mission names
+    res = CliRunner().invoke(main, ["show", str(bare)])
+    assert res.exit_code == 0, res.output
+    assert "base [0,1]; speed 5 m/s" in res.stdout
+    assert "    leaves at 262.3 s at loop index 4: [3,5]\n" in res.stdout
+    assert "sysid 3 (spare) slot 1: take-off 132.7 s, land 313.3 s (181 s on the battery); no mission file" in res.stdout
+    res = CliRunner().invoke(main, ["show", str(bare), "--png", str(tmp_path / "x.png")])
+    assert res.exit_code == 2 and "embeds no map" in res.stderr and not (tmp_path / "x.png").exists()
