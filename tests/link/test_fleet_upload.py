@@ -132,6 +132,16 @@ def test_fleet_input_errors_exit_2_before_any_vehicle(tmp_path, fleet_dir):
     assert res.exit_code == 2 and "2 addresses for 3 vehicles" in res.stderr
     res = run(main, ["upload", "--fleet", str(out), "--udpin", "14550"])
     assert res.exit_code == 2 and "--udpin cannot be used with --fleet" in res.stderr
+    import shutil
+
+    gone = tmp_path / "gone"
+    shutil.copytree(out, gone)
+    (gone / "yard-d2.plan").unlink()
+    with Emulator(sysid=1) as emu:  # a mission file missing: refused before any vehicle is contacted
+        res = run(main, ["upload", "--fleet", str(gone), "--udp", emu.address])
+        assert res.exit_code == 2, res.output
+        assert res.stderr.strip().splitlines()[-1].startswith(f"mavsurv: error: {gone / 'yard-d2.plan'}: cannot read")
+        assert emu.mission() == ()
     res = run(main, ["upload", "x.plan", "--udp", "127.0.0.1:9", "--udp", "127.0.0.1:10"])
     assert res.exit_code == 2 and "--udp is given once" in res.stderr
     res = run(main, ["upload", "x.plan", "--udp", "127.0.0.1:9", "--no-start"])
