@@ -52,12 +52,16 @@ def _fmt_route(cells: Any) -> str:
 @click.option("--warm-start", "warm_path", type=click.Path(dir_okay=False),
               help="Re-plan a tour/patrol from an old plan's route.json (docs/replan.md); an old plan of "
                    "another grid: one warning line, then a cold plan.")
+@click.option("--drones", type=click.IntRange(min=1), default=None,
+              help="Plan a fleet of this many drones flying at once (overrides the map's fleet: block).")
+@click.option("--endurance-s", "endurance_s", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="A fleet's longest sortie on one battery, seconds (overrides the map's fleet: block).")
 @builder_flags
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar.")
 def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_dir: str | None, autopilot: str,
-             no_smooth: bool, max_iterations: int | None, allow_partial: bool, warm_path: str | None, as_json: bool,
-             quiet: bool, **flags: Any) -> None:
+             no_smooth: bool, max_iterations: int | None, allow_partial: bool, warm_path: str | None,
+             drones: int | None, endurance_s: float | None, as_json: bool, quiet: bool, **flags: Any) -> None:
     """Plan a route, tour or patrol over a map and print it.
 
     Optionally writes files (--out).
@@ -72,6 +76,10 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
     writes route.json, route.png (the route on the grid), convergence.png (ΔV
     history with phase boundaries) and the mission as <name>.plan,
     <name>.waypoints, <name>.geojson and <name>.kml.
+
+    A map with a fleet: block (or --drones N --endurance-s S) plans a fleet
+    (docs/fleet.md): each drone's loop and targets, the relief schedule, the
+    fleet-wide worst weighted time lag, a lower bound and the solver behind it.
     """
     from mavsurv.planning.mdp import check_size
     from mavsurv.planning.planner import plan
@@ -81,6 +89,14 @@ def plan_cmd(grid_path: str, method: str, seed: int, objective: str | None, out_
     require_expressible_loop(options, autopilot)  # with or without --out: the same answer
     if max_iterations is not None and smap.objective != "route":
         raise click.UsageError(f"--max-iterations is for the route objective, not {smap.objective}")
+    from mavsurv.cli.fleet_plan import fleet_spec, plan_fleet_cmd
+
+    spec = fleet_spec(smap, drones, endurance_s)
+    if spec is not None:
+        if warm_path is not None:
+            raise click.UsageError("--warm-start re-plans one drone's loop; it does not take a fleet (yet)")
+        plan_fleet_cmd(smap, spec, method, seed, out_dir, options, as_json, quiet)
+        return
     warm = _warm_start(warm_path, smap, method) if warm_path is not None else None  # before any planning
     if smap.objective != "route":
         _plan_loop(smap, method, seed, out_dir, options, as_json, quiet, warm)

@@ -42,6 +42,7 @@ from mavsurv.cli.link_options import (
     address_options,
     link_options,
     link_params,
+    one_udp,
     open_link,
 )
 
@@ -52,7 +53,15 @@ if TYPE_CHECKING:
 @main.command("upload")
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
 @click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and upload the result.")
-@address_options
+@click.option("--fleet", "fleet_dir", type=click.Path(), default=None,
+              help="A fleet's plan --out DIR (or its fleet.json): each vehicle's first mission to its sysid, "
+                   "verified, then started on the schedule (docs/fleet.md). Exit 10 + N when N vehicles fail.")
+@click.option("--no-start", is_flag=True, help="With --fleet: upload and verify only, start nothing.")
+@click.option("--start-partial", is_flag=True,
+              help="With --fleet: start the vehicles that hold their mission even when others failed.")
+@click.option("--time-scale", default=1.0, show_default=True, type=FiniteFloat(0.1, 1000),
+              help="With --fleet: divide the schedule's take-off offsets by this (an emulator at --speedup).")
+@address_options(udp_multiple=True)
 @click.option("--autopilot", type=AUTOPILOT_NUMBERING, default="auto", show_default=True,
               help="Mission numbering; auto = from the vehicle's HEARTBEAT (12 PX4, 3 ArduPilot).")
 @click.option("--fence", is_flag=True, help="Also upload the geofence and rally points.")
@@ -75,7 +84,8 @@ if TYPE_CHECKING:
 @grid_options
 @preflight_flags
 @link_options(timeout_help=UPLOAD_TIMEOUT_HELP)
-def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpin: str | None, tcp: str | None,
+def upload_cmd(mission_file: str | None, grid: str | None, fleet_dir: str | None, no_start: bool,
+               start_partial: bool, time_scale: float, udp: tuple[str, ...], udpin: str | None, tcp: str | None,
                serial: str | None, target_sysid: int | None, target_compid: int | None,
                autopilot: str, fence: bool, fence_enable: bool, fence_action: str, start: bool, start_at: str | None,
                no_verify: bool,
@@ -86,11 +96,24 @@ def upload_cmd(mission_file: str | None, grid: str | None, udp: str | None, udpi
 
     A mission file, or the plan over --grid MAP; --start then arms and starts it.
     Exit 0 only after a verified upload (with --no-verify: an acknowledged one).
+    With --fleet DIR: every vehicle of a fleet plan, started on its schedule (see --fleet).
     """
     from mavsurv.mission.builder import convert_autopilot
 
-    check_source(mission_file, grid)
     pre = pop_preflight(flags)
+    if fleet_dir is not None:
+        from mavsurv.cli.fleet_upload import checked_fleet_upload
+
+        refused = {"--udpin": udpin, "--tcp": tcp, "--serial": serial, "--target-sysid": target_sysid,
+                   "--target-compid": target_compid, "--fence-enable": fence_enable or None,
+                   "--backend mavsdk": backend == "mavsdk" or None, "--set-param": set_params or None}
+        checked_fleet_upload(fleet_dir, mission_file, grid, udp, no_start, start_partial, time_scale, fence,
+                             no_verify, timeout_s, retries, ready_timeout_s, quiet, pre, refused, flags)
+        return
+    if no_start or start_partial or time_scale != 1.0:
+        raise click.UsageError("--no-start, --start-partial and --time-scale go with --fleet")
+    udp = one_udp(udp)  # type: ignore[assignment]
+    check_source(mission_file, grid)
     if fence_enable and not fence:
         raise click.UsageError("--fence-enable needs --fence (the fence must be on the vehicle to be enabled)")
     if start_at is not None and (start or backend == "mavsdk"):
