@@ -106,7 +106,8 @@ def upload_cmd(mission_file: str | None, grid: str | None, fleet_dir: str | None
 
         refused = {"--udpin": udpin, "--tcp": tcp, "--serial": serial, "--target-sysid": target_sysid,
                    "--target-compid": target_compid, "--fence-enable": fence_enable or None,
-                   "--backend mavsdk": backend == "mavsdk" or None, "--set-param": set_params or None}
+                   "--backend mavsdk": backend == "mavsdk" or None, "--set-param": set_params or None,
+                   "--start-at": start_at}
         checked_fleet_upload(fleet_dir, mission_file, grid, udp, no_start, start_partial, time_scale, fence,
                              no_verify, timeout_s, retries, ready_timeout_s, quiet, pre, refused, flags)
         return
