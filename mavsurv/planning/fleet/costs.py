@@ -140,19 +140,21 @@ def sequence_loop(costs: FleetCosts, seq: Sequence[int]) -> tuple[Cell, ...]:
     raise ValueError(f"target cell {list(cell)} has no orthogonal free neighbour")  # pragma: no cover
 
 
-def loop_timing(costs: FleetCosts, loop: Sequence[Cell], members: Sequence[int]) -> tuple[SlotTiming, int, float]:
+def loop_timing(costs: FleetCosts, loop: Sequence[Cell], members: Sequence[int],
+                handover: int | None = None) -> tuple[SlotTiming, int, float]:
     """The relief timing of a cell loop as flown, its handover index and its length (m).
 
     Walks the loop: ``hold_s`` at every target cell arrived on, cruise between cells; passes
-    are counted for ``members`` only.  The handover point is the loop cell with the quickest
-    take-off leg + return leg (first such index).
+    are counted for ``members`` only.  The handover point is loop index ``handover``, or (None)
+    the loop cell with the quickest take-off leg + return leg (first such index).
     """
     smap = costs.survey_map
     g = smap.grid
     all_targets = {t.cell for t in smap.targets}
     own = {smap.targets[i].cell: smap.targets[i].name for i in members}
     n = len(loop) - 1
-    best = min(range(n), key=lambda q: (float(costs.out_s[g.index(loop[q])] + costs.back_s[g.index(loop[q])]), q))
+    best = handover if handover is not None else min(
+        range(n), key=lambda q: (float(costs.out_s[g.index(loop[q])] + costs.back_s[g.index(loop[q])]), q))
     cells = [*loop[best:-1], *loop[:best], loop[best]]
     t = 0.0
     length = 0.0

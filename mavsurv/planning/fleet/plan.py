@@ -150,10 +150,22 @@ def plan_fleet(survey_map: SurveyMap, spec: FleetSpec | None = None, *, seed: in
             progress(steps, steps)
     if not results:
         raise InputError("no solver found routes within the endurance (a longer --endurance-s or more --drones)")
-    solver = min(results, key=lambda name: (results[name][1], list(results).index(name)))
-    plan = _build(survey_map, spec, costs, evaluator, results[solver][0], solver, base)
+    built: dict[str, FleetPlan | None] = {}
+    for name, (parts, model_v, _dt) in results.items():  # every candidate as flown: cell loops, their handovers
+        try:
+            ok = math.isfinite(model_v)
+            built[name] = _build(survey_map, spec, costs, evaluator, parts, name, base) if ok else None
+        except ReliefError:  # a lone target's hop that crosses another target's cell can outgrow a tight battery
+            built[name] = None
+    final = {name: p.worst_weighted_time_lag_s if p is not None else math.inf for name, p in built.items()}
+    solver = min(final, key=lambda name: (final[name], list(final).index(name)))
+    plan = built[solver]
+    if plan is None:
+        raise InputError("no partition fits the endurance: every slot's loop plus its legs to and from base must "
+                         "fit one battery (a longer --endurance-s or more --drones)")
     stats: dict[str, Any] = {
-        "solvers": {name: {"value_s": round(v, 6) if math.isfinite(v) else None, "time_s": round(dt, 4)}
+        "solvers": {name: {"value_s": round(final[name], 6) if math.isfinite(final[name]) else None,
+                           "model_value_s": round(v, 6) if math.isfinite(v) else None, "time_s": round(dt, 4)}
                     for name, (_p, v, dt) in results.items()},
         "evaluations": evaluator.evaluations, "plan_time_s": round(time.perf_counter() - t0, 4),
         "handover_cycle_s": plan.stats["handover_cycle_s"], "laps": plan.stats["laps"],
@@ -176,10 +188,17 @@ def _build(smap: SurveyMap, spec: FleetSpec, costs: FleetCosts, evaluator: Fleet
         handover.append(idx)
         lengths.append(length)
         seqs.append(seq)
-    try:
-        cycle = best_cycle(timings, spec)
-    except ReliefError as exc:
-        raise InputError(str(exc)) from None
+    cycle = best_cycle(timings, spec)
+    # the handover cell moves the pause: one pass of slot-by-slot descent over the targets' cells
+    for k, (loop, p) in enumerate(zip(loops, parts, strict=True)):
+        own = {smap.targets[i].cell for i in p}
+        for q in sorted({loop.index(c) for c in own} - {handover[k]}):
+            timing = loop_timing(costs, loop, p, handover=q)[0]
+            if timing.max_laps(spec.endurance_s) < 1:
+                continue
+            trial = best_cycle([*timings[:k], timing, *timings[k + 1:]], spec)
+            if trial.value < cycle.value * (1 - 1e-9):
+                timings[k], handover[k], cycle = timing, q, trial
     sorties, period = sorties_for(timings, cycle, spec, handover)
     names = [t.name for t in smap.targets]
     drones = []

@@ -1,8 +1,8 @@
 """The relief model: how sorties keep every loop slot flown, and the time lags that result.
 
 Each slot ``k`` flies a closed loop of lap time ``T_k`` (holds included) and is handed over
-at one fixed point of its loop, its **handover point** ``p_k`` (the loop cell with the
-quickest take-off leg + return leg).  All slots share one **handover cycle** ``H``: every
+at one fixed point of its loop, its **handover point** ``p_k`` (chosen by :mod:`.plan`: the
+loop cell with the quickest take-off leg + return leg, or a target's cell where that is better).  All slots share one **handover cycle** ``H``: every
 ``H`` seconds a vehicle joins slot ``k`` at ``p_k``, flies ``m_k`` whole laps (``m_k T_k <=
 H``, and take-off leg + ``m_k T_k`` + return leg ``<= endurance_s``) and leaves from ``p_k``
 for base.  For the remaining ``W_k = H - m_k T_k`` no vehicle flies the slot's loop: the loop
