@@ -2,12 +2,13 @@
 
 Each slot ``k`` flies a closed loop of lap time ``T_k`` (holds included) and is handed over
 at one fixed point of its loop, its **handover point** ``p_k`` (chosen by :mod:`.plan`: the
-loop cell with the quickest take-off leg + return leg, or a target's cell where that is better).  All slots share one **handover cycle** ``H``: every
-``H`` seconds a vehicle joins slot ``k`` at ``p_k``, flies ``m_k`` whole laps (``m_k T_k <=
-H``, and take-off leg + ``m_k T_k`` + return leg ``<= endurance_s``) and leaves from ``p_k``
-for base.  For the remaining ``W_k = H - m_k T_k`` no vehicle flies the slot's loop: the loop
-*pauses* at ``p_k`` and the interval that spans ``p_k`` grows by ``W_k``.  The slots'
-handovers are staggered by ``H / N``.
+loop cell with the quickest take-off leg + return leg, or a target's cell where that is
+better). All slots share one **handover cycle** ``H``: every ``H`` seconds a vehicle joins
+slot ``k`` at ``p_k``, flies ``m_k`` whole laps (``m_k T_k <= H``, and take-off leg + ``m_k
+T_k`` + return leg ``<= endurance_s``) and leaves from ``p_k`` for base. For the remaining
+``W_k = H - m_k T_k`` no vehicle flies the slot's loop: the loop *pauses* at ``p_k`` and the
+interval that spans ``p_k`` grows by ``W_k``. The slots' handovers are staggered by ``H /
+N``.
 
 Vehicles (``drones + spares`` of them) fly the handovers in turn: handover ``j`` (slot
 ``j mod N``) is flown by vehicle ``j mod V``, which next flies handover ``j + V``, ``V H / N``
@@ -19,7 +20,8 @@ slot's targets wait while its vehicle returns, swaps and flies out, and the wait
 
 :func:`best_cycle` tries every step ``b = m T_k`` (``b >= max T_k``): the laps that fit ``b``,
 at the smallest ``H >= b`` the vehicles' turn allows, and keeps the one with the smallest
-worst weighted lag; the schedule then repeats every ``lcm(N, V)`` handovers.
+worst weighted lag (ties: the smaller sum of weighted lags, then the longer cycle); the
+schedule then repeats every ``lcm(N, V)`` handovers.
 """
 
 from __future__ import annotations
@@ -118,6 +120,22 @@ def evaluate_cycle(slots: Sequence[SlotTiming], laps: Sequence[int], cycle_s: fl
     return Cycle(cycle_s=cycle_s, laps=tuple(laps), lags_s=lags, value=value)
 
 
+def _better(a: Cycle, b: Cycle, slots: Sequence[SlotTiming]) -> bool:
+    """Whether ``a`` goes before ``b``.
+
+    A smaller worst weighted lag; on a tie, a smaller sum of weighted lags; then a longer
+    cycle (fewer take-offs and battery swaps).
+    """
+    tol = 1e-9 * max(1.0, b.value)
+    if abs(a.value - b.value) > tol:
+        return a.value < b.value
+    w = {k: v for s in slots for k, v in s.weights.items()}
+    sa, sb = (sum(w[k] * x for k, x in c.lags_s.items()) for c in (a, b))
+    if abs(sa - sb) > 1e-9 * max(1.0, sb):
+        return sa < sb
+    return a.cycle_s > b.cycle_s + tol
+
+
 def best_cycle(slots: Sequence[SlotTiming], spec: FleetSpec) -> Cycle:
     """The handover cycle with the smallest worst weighted lag (module text).
 
@@ -140,7 +158,7 @@ def best_cycle(slots: Sequence[SlotTiming], spec: FleetSpec) -> Cycle:
         laps = [min(cap, math.floor(b / s.lap_s + _EPS)) for s, cap in zip(slots, caps, strict=True)]
         h = max(b, _feasible_cycle(slots, laps, spec))
         cyc = evaluate_cycle(slots, laps, h)
-        if best is None or cyc.value < best.value * (1 - 1e-12):
+        if best is None or _better(cyc, best, slots):
             best = cyc
     assert best is not None  # steps is never empty
     return best
