@@ -123,3 +123,16 @@ def test_unreachable_sortie_names_target_and_times(small: str) -> None:
     res = CliRunner().invoke(main, ["plan", "--grid", small, "--endurance-s", "30"])
     line = _one_line(res)
     assert "s out and" in line and "s back from base at 5 m/s" in line and "endurance of 30 s" in line
+
+
+def test_same_seed_same_plan_with_every_solver(small: str) -> None:
+    docs = []
+    for _ in range(2):
+        res = CliRunner().invoke(main, ["plan", "--grid", small, "--json", "--seed", "3"])
+        assert res.exit_code == 0, res.output
+        doc = json.loads(res.stdout)
+        for entry in doc["stats"]["solvers"].values():
+            entry.pop("time_s")
+        doc["stats"].pop("plan_time_s")
+        docs.append(doc)
+    assert docs[0] == docs[1]
