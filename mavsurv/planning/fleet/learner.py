@@ -8,7 +8,8 @@ target's nearest neighbours (a target can only move across a border), and ``θ``
 ``BETA`` on the starting partition's slot (the best classical partition of the same run).
 After each episode, ``θ[i, ·] += lr (r - b) (onehot(a_i) - π(· | i))`` with ``b`` a running
 mean of the rewards.  The best partition sampled is kept, then polished by first-improvement
-moves of single targets to a neighbouring slot (labelled ``+polish`` when that lowers it).
+moves of single targets to a neighbouring slot and exchanges of two neighbours (labelled
+``+polish`` when that lowers it).
 
 Randomness is a seeded ``numpy.random.Generator``; with ``time_limit_s`` None the learner
 runs a fixed number of episodes, so the same seed gives the same partition on any machine.
@@ -49,7 +50,10 @@ def _parts(assign: np.ndarray, n: int) -> Partition:
 
 def _polish(value: Callable[[Partition], float], parts: Partition, v: float, near: np.ndarray,
             deadline: float, rounds: int = 50) -> tuple[Partition, float]:
-    """Move single targets to a neighbouring slot while that lowers the value (at most ``rounds`` passes)."""
+    """Move single targets to a neighbouring slot, or swap two neighbours, while that lowers the value.
+
+    At most ``rounds`` passes.
+    """
     improved = True
     while improved and rounds > 0 and time.perf_counter() < deadline:
         rounds -= 1
@@ -67,7 +71,27 @@ def _polish(value: Callable[[Partition], float], parts: Partition, v: float, nea
                     if cv < v * (1 - 1e-9):
                         parts, v, improved = cand, cv, True
                         break
+        if not improved:
+            parts, v, improved = _swap(value, parts, v, near)
     return parts, v
+
+
+def _swap(value: Callable[[Partition], float], parts: Partition, v: float,
+          near: np.ndarray) -> tuple[Partition, float, bool]:
+    """The first exchange of two neighbouring targets of different slots that lowers the value."""
+    slot_of = {i: k for k, p in enumerate(parts) for i in p}
+    for i in sorted(slot_of):
+        for j in (int(x) for x in near[i]):
+            k, q = slot_of[i], slot_of[j]
+            if k == q or j < i:
+                continue
+            cand = [list(p) for p in parts]
+            cand[k][cand[k].index(i)] = j
+            cand[q][cand[q].index(j)] = i
+            cv = value(cand)
+            if cv < v * (1 - 1e-9):
+                return cand, cv, True
+    return parts, v, False
 
 
 def learn_partition(value: Callable[[Partition], float], start: Partition, *, seed: int,
