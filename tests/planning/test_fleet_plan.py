@@ -114,6 +114,7 @@ def check_plan(smap: SurveyMap, plan: FleetPlan) -> None:
     (3, 3, 1, 120.0, False),
     (4, 3, 0, 0.0, True),
     (5, 2, 2, 30.0, True),
+    (6, 2, 1, 900.0, False),  # one spare, long swaps: not enough vehicles ready, the loops wait
 ])
 def test_schedule_invariants_hold_when_flown(seed: int, drones: int, spares: int, swap_s: float,
                                              weighted: bool) -> None:
@@ -123,6 +124,8 @@ def test_schedule_invariants_hold_when_flown(seed: int, drones: int, spares: int
     plan = plan_fleet(smap, spec, seed=seed, speed_m_s=SPEED, hold_s=HOLD, method="learner")
     check_plan(smap, plan)
     assert plan.solver in plan.stats["solvers"]
+    if swap_s > spec.endurance_s:  # a vehicle is on the ground longer than it flies: each loop waits for one
+        assert max(plan.time_lags_s.values()) > 2 * max(d.loop_time_s for d in plan.drones)
     assert plan.worst_weighted_time_lag_s == pytest.approx(min(
         v["value_s"] for v in plan.stats["solvers"].values() if v["value_s"] is not None), rel=0.25)
 
