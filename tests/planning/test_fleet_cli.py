@@ -113,6 +113,8 @@ def test_out_writes_fleet_json(small: str, tmp_path: Path) -> None:
     (["--grid", "{small}", "--drones", "17"], "drones=17 not understood (1 to 16)"),
     (["--grid", "{small}", "--endurance-s", "0"], "--endurance-s"),
     (["--grid", "{small}", "--method", "exact"], "--method exact is not for a fleet"),
+    (["--grid", str(ROOT / "missions" / "estate-fleet-50x50.yaml"), "--endurance-s", "260", "-q"],
+     "no partition fits the endurance: every slot's loop plus its legs to and from base must fit one battery"),
 ])
 def test_bad_fleet_input_is_one_line(small: str, args: list[str], want: str) -> None:
     res = CliRunner().invoke(main, ["plan", *(a.replace("{small}", small) for a in args)])

@@ -75,7 +75,7 @@ def split_partition(costs: FleetCosts, n: int, value: Callable[[Partition], floa
             t += lg[q]
         parts = fill_empty(parts, costs)
         v = value(parts)
-        if v < best_v - 1e-9:
+        if best is None or v < best_v - 1e-9:  # inf when a slot does not fit a battery: kept only if none does
             best, best_v = parts, v
     assert best is not None
     return best

@@ -139,7 +139,8 @@ def plan_fleet(survey_map: SurveyMap, spec: FleetSpec | None = None, *, seed: in
             results[name] = (parts, evaluator(parts), time.perf_counter() - ts)
         if progress is not None:
             progress(len(results), steps)
-    if method in ("improved", "learner"):
+    start_v = min((r[1] for r in results.values()), default=math.inf)
+    if method in ("improved", "learner") and math.isfinite(start_v):  # nothing to learn from where nothing fits
         from mavsurv.planning.fleet.learner import learn_partition
 
         start = min(results.values(), key=lambda r: r[1])[0]
