@@ -105,6 +105,12 @@ def ortools_partition(costs: FleetCosts, n: int, endurance_s: float, time_limit_
     routing.GetDimensionOrDie("time").SetGlobalSpanCostCoefficient(100)
     params = pywrapcp.DefaultRoutingSearchParameters()
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    probe = pywrapcp.DefaultRoutingSearchParameters()
+    probe.CopyFrom(params)
+    probe.solution_limit = 1  # the first solution alone: where it finds none, the search would run to its limit
+    probe.time_limit.seconds = max(1, math.ceil(min(SAFETY_CAP_S, 0.1 * costs.n_targets)))
+    if routing.SolveWithParameters(probe) is None:
+        return None
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     if time_limit_s is None:
         params.solution_limit = ORTOOLS_SOLUTIONS_PER_TARGET * costs.n_targets
