@@ -113,6 +113,8 @@ def test_out_writes_fleet_json(small: str, tmp_path: Path) -> None:
     (["--grid", "{small}", "--drones", "17"], "drones=17 not understood (1 to 16)"),
     (["--grid", "{small}", "--endurance-s", "0"], "--endurance-s"),
     (["--grid", "{small}", "--method", "exact"], "--method exact is not for a fleet"),
+    (["--grid", str(ROOT / "missions" / "estate-fleet-50x50.yaml"), "--endurance-s", "260", "-q"],
+     "no partition fits the endurance: every slot's loop plus its legs to and from base must fit one battery"),
 ])
 def test_bad_fleet_input_is_one_line(small: str, args: list[str], want: str) -> None:
     res = CliRunner().invoke(main, ["plan", *(a.replace("{small}", small) for a in args)])
@@ -123,3 +125,16 @@ def test_unreachable_sortie_names_target_and_times(small: str) -> None:
     res = CliRunner().invoke(main, ["plan", "--grid", small, "--endurance-s", "30"])
     line = _one_line(res)
     assert "s out and" in line and "s back from base at 5 m/s" in line and "endurance of 30 s" in line
+
+
+def test_same_seed_same_plan_with_every_solver(small: str) -> None:
+    docs = []
+    for _ in range(2):
+        res = CliRunner().invoke(main, ["plan", "--grid", small, "--json", "--seed", "3"])
+        assert res.exit_code == 0, res.output
+        doc = json.loads(res.stdout)
+        for entry in doc["stats"]["solvers"].values():
+            entry.pop("time_s")
+        doc["stats"].pop("plan_time_s")
+        docs.append(doc)
+    assert docs[0] == docs[1]
