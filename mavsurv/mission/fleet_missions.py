@@ -41,14 +41,13 @@ from mavsurv.mission.items import MavCmd, Mission
 from mavsurv.mission.preflight import Limits, VehicleFacts, check_mission, errors, mission_time_s
 from mavsurv.planning.patrol.graph import MoveGraph, move_length_m
 from mavsurv.planning.route import Route
+from mavsurv.survey.fleet_spec import CLIMB_M_S
 from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
 
 if TYPE_CHECKING:
     from mavsurv.planning.fleet.records import DroneLoop, FleetPlan, Sortie
 
-#: Climb rate of the join-time estimate (the pre-flight mission-time estimate's, PX4 MPC_Z_V_AUTO_UP).
-CLIMB_M_S = 3.0
 #: Waits shorter than this are not written as a hold.
 MIN_WAIT_S = 0.5
 

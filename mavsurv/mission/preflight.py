@@ -33,14 +33,15 @@ from typing import Literal
 
 from mavsurv.mission import vehicle_params as vp
 from mavsurv.mission.items import MavCmd, MavFrame, Mission, MissionItem
+from mavsurv.survey.fleet_spec import CLIMB_M_S, DESCEND_M_S
 
 Severity = Literal["ok", "error", "skipped"]
 Action = Literal["upload", "clear", "start"]
 _QUADROTOR = 2  # MAV_TYPE_QUADROTOR
 
-#: Rough vertical rates for the mission-time estimate (PX4 MPC_Z_V_AUTO_UP 3 m/s, MPC_LAND_SPEED 0.7 m/s).
-_CLIMB_M_S = 3.0
-_DESCEND_M_S = 1.0
+#: Rough vertical rates for the mission-time estimate (one source with the fleet planner's sortie times).
+_CLIMB_M_S = CLIMB_M_S
+_DESCEND_M_S = DESCEND_M_S
 #: Items walked for the mission-time estimate before a mission counts as endless.
 _MAX_WALK = 200_000
 _HOLD_COMMANDS = (MavCmd.NAV_WAYPOINT, MavCmd.NAV_LOITER_TIME, MavCmd.NAV_DELAY, MavCmd.CONDITION_DELAY)

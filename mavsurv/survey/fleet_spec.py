@@ -18,6 +18,10 @@ from mavsurv.survey.map_fields import cell_field, int_field, num_field
 MAX_DRONES = 16
 """Most drones flying at once (system ids 1..drones+spares must stay below 255 with room for a GCS)."""
 MAX_SPARES = 16
+CLIMB_M_S = 3.0
+"""Climb rate sorties and the pre-flight mission-time estimate are timed with (PX4 MPC_Z_V_AUTO_UP's default)."""
+DESCEND_M_S = 1.0
+"""Descent rate of the same estimates (PX4's MPC_Z_V_AUTO_DN default; MPC_LAND_SPEED is 0.7 m/s near the ground)."""
 FLEET_FIELDS = ("drones", "endurance_s", "swap_s", "spares", "base", "layer_m")
 
 

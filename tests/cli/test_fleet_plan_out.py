@@ -17,6 +17,7 @@ from mavsurv.mission import formats
 from mavsurv.mission.fleet_files import read_fleet_file
 from mavsurv.mission.items import MavCmd
 from mavsurv.mission.preflight import mission_time_s
+from mavsurv.survey.fleet_spec import DESCEND_M_S
 
 ROOT = Path(__file__).resolve().parents[2]
 ESTATE = ROOT / "missions" / "estate-fleet-50x50.yaml"
@@ -57,9 +58,13 @@ def test_each_mission_flies_its_sortie_on_its_layer_within_the_endurance(estate)
         assert (round(takeoff.lat_deg, 6), round(takeoff.lon_deg, 6)) == tuple(round(v, 6) for v in base)
         assert (round(land.lat_deg, 6), round(land.lon_deg, 6)) == tuple(round(v, 6) for v in base)
         assert takeoff.z == smap.altitude_m + (s.sysid - 1) * ff.plan.spec.layer_m
-        # the flown mission (climb and descent included) lasts at least the schedule's sortie, within the battery
+        # the flown mission (climb and descent included) lasts the schedule's sortie, which is timed at the
+        # fleet's top layer: a lower vehicle descends for less, and every one lands within the battery
+        spec = ff.plan.spec
+        top_m, own_m = spec.altitude_m(spec.vehicles, smap.altitude_m), spec.altitude_m(s.sysid, smap.altitude_m)
         t = mission_time_s(m)
-        assert s.duration_s - 1.0 <= t <= ff.plan.spec.endurance_s
+        assert t == pytest.approx(s.duration_s - (top_m - own_m) / DESCEND_M_S, abs=1.0)
+        assert t <= spec.endurance_s
         jumps = [it for it in m.items if it.command == MavCmd.DO_JUMP]
         laps = ff.missions[i]["laps"]
         assert [it.param2 for it in jumps] == ([laps - 1] if laps > 1 else [])

@@ -15,7 +15,7 @@ import pytest
 
 from mavsurv.planning.fleet.bound import fleet_lower_bound
 from mavsurv.planning.fleet.costs import FleetCosts
-from mavsurv.planning.fleet.plan import plan_fleet
+from mavsurv.planning.fleet.plan import fleet_costs, plan_fleet
 from mavsurv.planning.fleet.relief import ReliefError, SlotTiming, best_cycle
 from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.survey.fleet_spec import FleetSpec
@@ -77,7 +77,7 @@ def test_lower_bound_below_brute_force(seed: int, k: int, drones: int, spares: i
     smap = random_patrol_map(seed, rows=12, cols=12, n_targets=k, n_blocks=2, max_block=3,
                              objective="patrol", weighted=seed % 2 == 0)
     spec = FleetSpec(drones=drones, endurance_s=endurance_s, swap_s=swap_s, spares=spares)
-    costs = FleetCosts.build(smap, smap.start, 5.0, 5.0)
+    costs = fleet_costs(smap, spec, 5.0, 5.0)  # as plan_fleet times it: climb and descent included
     exact = brute_force(costs, spec)
     assert math.isfinite(exact)
     bound = fleet_lower_bound(costs, spec)

@@ -12,7 +12,7 @@ import pytest
 from mavsurv.planning.fleet.plan import plan_fleet
 from mavsurv.planning.fleet.records import FleetPlan
 from mavsurv.planning.patrol.graph import MoveGraph, move_length_m
-from mavsurv.survey.fleet_spec import FleetSpec
+from mavsurv.survey.fleet_spec import CLIMB_M_S, DESCEND_M_S, FleetSpec
 from mavsurv.survey.random_maps import random_patrol_map
 from mavsurv.survey.survey_map import SurveyMap
 
@@ -26,6 +26,12 @@ def _leg_time(smap: SurveyMap, cells: tuple[tuple[int, int], ...]) -> float:
     for a, b in zip(cells, cells[1:], strict=False):
         t += move_length_m(a, b, smap.grid.cell_size_m) / SPEED + (HOLD if b in targets else 0.0)
     return t
+
+
+def _vertical_s(smap: SurveyMap, spec: FleetSpec) -> tuple[float, float]:
+    """Climb and descent of a sortie, timed at the fleet's top layer (every vehicle's sortie is timed so)."""
+    top_m = spec.altitude_m(spec.vehicles, smap.altitude_m)
+    return top_m / CLIMB_M_S, top_m / DESCEND_M_S
 
 
 def simulate_passes(smap: SurveyMap, plan: FleetPlan, periods: int) -> dict[str, list[float]]:
@@ -68,6 +74,7 @@ def check_plan(smap: SurveyMap, plan: FleetPlan) -> None:
     # sorties: within the endurance; legs to and from base as long as the fastest legal path
     graph = MoveGraph.build(smap, hold_m=HOLD * SPEED)
     g = smap.grid
+    climb_s, descend_s = _vertical_s(smap, spec)
     for s in plan.sorties:
         assert s.duration_s <= spec.endurance_s + 1e-9
         join = plan.drones[s.slot - 1].loop[s.join_index]
@@ -75,10 +82,10 @@ def check_plan(smap: SurveyMap, plan: FleetPlan) -> None:
         legs = graph.paths([(g.index(plan.base), g.index(join)), (g.index(leave), g.index(plan.base))])
         out = _leg_time(smap, legs[(g.index(plan.base), g.index(join))])
         out -= HOLD if join in smap.target_cells else 0.0
-        assert s.join_s - s.takeoff_s == pytest.approx(out)
+        assert s.join_s - s.takeoff_s == pytest.approx(climb_s + out)
         back = _leg_time(smap, legs[(g.index(leave), g.index(plan.base))])
         back += HOLD if leave in smap.target_cells else 0.0  # it holds on arriving there to leave
-        assert s.land_s - s.leave_s == pytest.approx(back)
+        assert s.land_s - s.leave_s == pytest.approx(back + descend_s)
     # each vehicle: one sortie at a time, and swap_s on the ground between two (across the period's wrap)
     by_vehicle: dict[int, list[tuple[float, float]]] = defaultdict(list)
     for rep in range(2):
@@ -164,9 +171,10 @@ def test_sortie_cells_take_as_long_as_the_sortie() -> None:
 
     smap = random_patrol_map(3, rows=20, cols=20, n_targets=8, n_blocks=3, objective="tour")
     plan = plan_fleet(smap, FleetSpec(drones=2, endurance_s=700.0, swap_s=30.0, spares=1), method="split")
+    climb_s, descend_s = _vertical_s(smap, plan.spec)
     for s in plan.sorties:
         cells, (i0, i1) = sortie_cells(smap, plan, s)
         assert cells[0] == cells[-1] == plan.base
         assert cells[i0] == cells[i1] == plan.drones[s.slot - 1].loop[s.join_index]
         hold_first = HOLD if cells[0] in smap.target_cells else 0.0
-        assert hold_first + _leg_time(smap, cells) == pytest.approx(s.duration_s)
+        assert climb_s + hold_first + _leg_time(smap, cells) + descend_s == pytest.approx(s.duration_s)

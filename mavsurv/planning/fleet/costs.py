@@ -23,6 +23,7 @@ from mavsurv.planning.fleet.relief import SlotTiming
 from mavsurv.planning.patrol.baselines import lkh_tour
 from mavsurv.planning.patrol.graph import MoveGraph, move_length_m
 from mavsurv.planning.patrol.loop import sequence_cells
+from mavsurv.survey.fleet_spec import CLIMB_M_S, DESCEND_M_S
 from mavsurv.survey.grid import Cell, move_allowed
 from mavsurv.survey.survey_map import SurveyMap
 
@@ -39,9 +40,13 @@ class FleetCosts:
         speed_m_s, hold_s: the clock.
         graph: the legal-move graph with holds.
         cost: ``K x K`` leg times between targets (hold at the destination included).
-        out_s: per cell index, base to arrival at the cell (its own hold excluded).
+        out_s: per cell index, take-off at base to arrival at the cell (its own hold excluded; the
+            climb to the fleet's top layer, ``climb_s``, included).
         back_s: per cell index, arrival at the cell to landing at base (its own hold included: the
-            vehicle leaving a loop passes its handover cell once more).
+            vehicle leaving a loop passes its handover cell once more; the descent, ``descend_s``, included).
+        climb_s, descend_s: the vertical part of every sortie at the fleet's top layer: every vehicle's
+            sortie is timed as the highest one's, so none outlasts its battery (a lower one holds at its
+            join point for the difference).
         weights: target weights.
     """
 
@@ -54,10 +59,13 @@ class FleetCosts:
     out_s: FloatArray = field(repr=False)
     back_s: FloatArray = field(repr=False)
     weights: FloatArray = field(repr=False)
+    climb_s: float = 0.0
+    descend_s: float = 0.0
 
     @classmethod
-    def build(cls, survey_map: SurveyMap, base: Cell, speed_m_s: float, hold_s: float) -> FleetCosts:
-        """The leg times of ``survey_map`` with sorties from ``base``."""
+    def build(cls, survey_map: SurveyMap, base: Cell, speed_m_s: float, hold_s: float,
+              top_alt_m: float = 0.0) -> FleetCosts:
+        """The leg times of ``survey_map`` with sorties from ``base``, climbing to ``top_alt_m`` above it."""
         smap = replace(survey_map, start=base, end=base, fleet=None)
         graph = MoveGraph.build(smap, hold_m=hold_s * speed_m_s)
         k = smap.n_targets
@@ -70,9 +78,11 @@ class FleetCosts:
         is_target[[g.index(t.cell) for t in smap.targets]] = True
         out = out - np.where(is_target, hold_s, 0.0)  # its hold is the loop's (the lap starts with it)
         back = back + np.where(is_target, hold_s, 0.0)  # the leaving vehicle holds there before it returns
+        climb_s, descend_s = top_alt_m / CLIMB_M_S, top_alt_m / DESCEND_M_S
         weights = np.array([t.weight for t in smap.targets], dtype=np.float64)
         return cls(survey_map=smap, base=base, speed_m_s=speed_m_s, hold_s=hold_s, graph=graph, cost=cost,
-                   out_s=out, back_s=back, weights=weights)
+                   out_s=out + climb_s, back_s=back + descend_s, weights=weights, climb_s=climb_s,
+                   descend_s=descend_s)
 
     @property
     def n_targets(self) -> int:

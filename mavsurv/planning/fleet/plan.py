@@ -75,7 +75,8 @@ def check_fleet_inputs(costs: FleetCosts, spec: FleetSpec) -> None:
         need = out + back
         if need > spec.endurance_s:
             raise InputError(f"target {t.name} is {out:.0f} s out and {back:.0f} s back from base at "
-                             f"{costs.speed_m_s:g} m/s: a sortie of at least {need:.0f} s, more than the endurance "
+                             f"{costs.speed_m_s:g} m/s, climb and descent included: a sortie of at least {need:.0f} s, "
+                             "more than the endurance "
                              f"of {spec.endurance_s:g} s")
 
 
@@ -85,7 +86,8 @@ def fleet_costs(survey_map: SurveyMap, spec: FleetSpec, speed_m_s: float, hold_s
         raise InputError(f"a fleet patrols a loop: the map's objective is {survey_map.objective}, not tour or patrol")
     if not (math.isfinite(speed_m_s) and speed_m_s > 0 and math.isfinite(hold_s) and hold_s >= 0):
         raise ValueError(f"speed_m_s={speed_m_s}, hold_s={hold_s} not understood.")
-    costs = FleetCosts.build(survey_map, spec.base if spec.base is not None else survey_map.start, speed_m_s, hold_s)
+    costs = FleetCosts.build(survey_map, spec.base if spec.base is not None else survey_map.start, speed_m_s, hold_s,
+                             top_alt_m=spec.altitude_m(spec.vehicles, survey_map.altitude_m))
     check_fleet_inputs(costs, spec)
     return costs
 
