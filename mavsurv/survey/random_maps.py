@@ -53,13 +53,14 @@ def random_map(
 def random_patrol_map(
     seed: int, *, rows: int = 50, cols: int = 50, n_targets: int = 16, n_blocks: int = 6,
     max_block: int = 6, objective: str = "tour", weighted: bool = False, cell_size_m: float = 10.0,
+    max_weight: int = 3,
 ) -> SurveyMap:
     """A valid random ``tour``/``patrol`` map with rectangular no-fly blocks (no end: it lands at the start).
 
     Blocks are ``n_blocks`` rectangles of 1..``max_block`` cells a side; targets
     and the start are drawn among the remaining cells; with ``weighted`` each
-    target gets a weight drawn from {1, 2, 3}.  Draws again until the map
-    validates (every target reachable).
+    target gets a weight drawn from {1, …, ``max_weight``} (default 3: the maps it always
+    gave).  Draws again until the map validates (every target reachable).
     """
     rng = np.random.default_rng(seed)
     for _ in range(1000):
@@ -69,7 +70,7 @@ def random_patrol_map(
             continue
         cells = rng.choice(np.asarray(free), size=n_targets + 1, replace=False)
         rc = [[int(c // cols), int(c % cols)] for c in cells]
-        weights = rng.integers(1, 4, size=n_targets) if weighted else np.ones(n_targets, dtype=int)
+        weights = rng.integers(1, max_weight + 1, size=n_targets) if weighted else np.ones(n_targets, dtype=int)
         data = {
             "name": f"random-{objective}-{rows}x{cols}-{n_targets}-{seed}",
             "origin": dict(_ORIGIN), "cell_size_m": cell_size_m, "rows": rows, "cols": cols,

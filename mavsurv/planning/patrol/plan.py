@@ -45,7 +45,7 @@ from mavsurv.survey.survey_map import SurveyMap
 LOOP_METHODS: tuple[str, ...] = ("improved", "exact")
 TOUR_SOLVERS: tuple[str, ...] = ("learner", "heldkarp", "lkh", "nn", "restarts")
 """Tour planners ``method="improved"`` can be forced to (``tour_solver``; the benchmark compares them)."""
-PATROL_SOLVERS: tuple[str, ...] = ("exact", "learner", "insertion")
+PATROL_SOLVERS: tuple[str, ...] = ("exact", "learner", "insertion", "passes")
 """Patrol planners ``method="improved"`` can be forced to (``patrol_solver``)."""
 HELD_KARP_TARGETS = 16
 """``tour --method exact`` runs Held–Karp up to this many targets, OR-Tools above."""
@@ -167,8 +167,8 @@ def plan_loop(
         tour_solver: force the tour planner of ``method="improved"``, one of
             :data:`TOUR_SOLVERS` (the benchmark's comparisons); None = the default choice.
         patrol_solver: force the patrol planner of ``method="improved"``, one of
-            :data:`PATROL_SOLVERS`; None = exact up to 6 targets, the learner up to 8,
-            tour + pass insertion above (measured: docs/patrol.md).
+            :data:`PATROL_SOLVERS`; None = exact up to 6 targets, the learner up to 8, the
+            pass-count learner against tour + pass insertion above (measured: docs/patrol.md).
 
     Raises:
         ValueError: an unknown objective, method or tour solver.
@@ -314,7 +314,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     )
 
     k = cost.shape[0]
-    choice = patrol_solver or ("exact" if k <= MAX_TARGETS else "learner" if k <= TREE_TARGETS else "insertion")
+    choice = patrol_solver or ("exact" if k <= MAX_TARGETS else "learner" if k <= TREE_TARGETS else "passes")
     if method == "improved" and choice == "exact":
         method = "exact"  # measured: the exhaustive search beats the learner at equal time up to 6 targets
         time_limit_s = DEFAULT_EXACT_PATROL_S if time_limit_s is None else time_limit_s
@@ -364,8 +364,34 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src,
                         optimality=words)
     seq = insert_passes(tuple(tour), model)
-    label = tour_name + ("+insertion" if objective(seq, model) < tour_value - 1e-9 * tour_value else "")
+    seq_value = objective(seq, model)
+    label = tour_name + ("+insertion" if seq_value < tour_value - 1e-9 * tour_value else "")
+    if choice == "passes":
+        seq, label = _passes(cost, weights, tour, seed, time_limit_s, seq, seq_value, label, stats)
     return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src)
+
+
+def _passes(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], tour: list[int], seed: int,
+            time_limit_s: float | None, heur: tuple[int, ...], heur_value: float, heur_label: str,
+            stats: dict[str, Any]) -> tuple[tuple[int, ...], str]:
+    """The pass-count learner (:mod:`.pass_learner`) against tour + insertion: the better loop and its label.
+
+    Labels: ``learner`` when a trial steered by learned values built the loop, ``pass-sweep`` when one
+    of the prior sweep's trials did, ``+insertion`` when the final pass polish lowered it; the
+    heuristic's own label when it is at least as good (it is the floor).
+    """
+    from mavsurv.planning.patrol.pass_learner import DEFAULT_TRIALS, learn_passes
+
+    res = learn_passes(cost, weights, tour, seed, trials=DEFAULT_TRIALS if time_limit_s is None else 10**9,
+                       time_limit_s=60.0 if time_limit_s is None else time_limit_s)
+    stats.update(insertion_value_s=round(heur_value, 6), pass_trials=res.trials, pass_best_trial=res.best_trial,
+                 pass_rounds=res.rounds, pass_learned_value_s=round(res.learned_value, 6),
+                 pass_value_s=round(res.value, 6), pass_capped=res.capped)
+    if res.value >= heur_value * (1 - 1e-9):
+        return heur, heur_label
+    label = ("learner" if res.learned else "pass-sweep") + ("+insertion" if res.value < res.learned_value
+                                                            * (1 - 1e-9) else "")
+    return res.seq, label
 
 
 def _route(graph: MoveGraph, loop: tuple[Cell, ...], method: str, seed: int) -> Route:

@@ -1,0 +1,221 @@
+"""The RL patrol planner at 9–200 targets: learned pass counts per weighted target (issue 18 item 3).
+
+The prefix tree of :mod:`.patrol_learner` is too bushy beyond 8 targets, and a
+single extra pass (``insert_passes``) rarely lowers the worst weighted lag of a
+tour: every heavy target sits at ``w · T`` and one more pass of one of them only
+lengthens the loop.  The loop has to be restructured as a whole: a heavy target
+comes back every round, a light one once in several.
+
+**Loop structure.**  One loop is ``R`` *rounds*.  Target ``i`` is passed in
+``f_i`` of them, ``f_i`` a divisor of ``R``, evenly spaced: rounds ``o_i, o_i +
+R/f_i, …``.  The targets passed every round form the backbone, in the order of the
+default tour; every other target is inserted, cheapest position first, into the
+rounds of the offset ``o_i`` that keeps the longest round shortest.  The loop is
+the rounds one after another.  The model lag of ``i`` is then about ``R / f_i``
+round lengths.
+
+**Semi-MDP over pass counts.**  A trial is an episode of decisions: first
+``R`` (one of :data:`ROUNDS`), then, target by target in the order of decreasing
+weight, the option "give target ``i`` ``f_i`` passes per loop" — the offset and
+the insertion positions follow greedily.  The cost of the episode is the worst
+weighted model lag of the loop it builds (:mod:`.pass_kernel`).  Values are
+learned per decision: ``Q(R)`` and ``Q(R, i, f)`` = the best cost of any trial
+that took that decision (the Bellman backup of a deterministic problem, kept as
+the minimum).  A trial picks each decision ε-greedily: the decision of least
+``Q``; a random neighbouring divisor with probability ε; a decision never tried
+reads the pass count proportional to the weight (``f ≈ R · w_i / w_max``), the
+first trial's prior.  ε falls linearly from 0.3 to 0.05 over the trials
+(seeded ``numpy.random.Generator``: same seed, same loop).
+
+The best trial's loop is then polished by pass insertions and removals
+(:func:`.pass_kernel.polish_passes`, a classical local search; the label says so
+when it changed the value).  The result never claims more than it did: the
+caller compares it with tour + ``insert_passes`` and flies whichever is better,
+named by what produced it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from mavsurv.planning.patrol.pass_kernel import polish_passes, weighted_lags
+
+FloatArray = npt.NDArray[np.float64]
+ROUNDS: tuple[int, ...] = (2, 3, 4, 6, 8)
+"""Rounds per loop the learner chooses among."""
+PRIOR_SCALES: tuple[float, ...] = (0.75, 1.0, 1.5)
+"""Pass-count priors ``f ≈ s · R · w_i / w_max`` the learner starts from."""
+_SHAPES: tuple[tuple[int, bool, float], ...] = tuple((r, sp, s) for r in ROUNDS for sp in (True, False)
+                                                     for s in PRIOR_SCALES)
+PRIOR_TRIALS = len(_SHAPES)
+"""The first trials: every (``R``, offsets, prior scale) once, from the prior counts (a sweep, not learning)."""
+DEFAULT_TRIALS = 300
+"""Trial budget of the default plan (a count: same seed, same loop on any machine)."""
+SOFT_P = 16.0
+"""The trials' cost: the ``p``-norm of the weighted lags (``p = 16``), a smooth stand-in for their maximum."""
+POLISH_MOVES = 400
+"""Most insertion/removal moves of the final polish."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PassLearnResult:
+    """What the pass-count learner reached.
+
+    Args:
+        seq: the best visit sequence (cyclic, from target 0), after the polish.
+        value: its worst weighted model lag (s).
+        learned_value: the best trial's value before the polish.
+        rounds: ``R`` of the best trial.
+        passes: ``f_i`` of the best trial, per target.
+        trials: trials run.
+        best_trial: the index of the trial that built the best loop: below :data:`PRIOR_TRIALS` it is
+            one of the prior sweep's (no learned value had steered it yet).
+        values: decision values stored.
+        capped: the wall-clock cap stopped it before its trial budget.
+    """
+
+    seq: tuple[int, ...]
+    value: float
+    learned_value: float
+    rounds: int
+    passes: tuple[int, ...]
+    trials: int
+    best_trial: int
+    values: int
+    capped: bool
+
+    @property
+    def learned(self) -> bool:
+        """The best loop came from a trial steered by learned values, not from the prior sweep."""
+        return self.best_trial >= PRIOR_TRIALS
+
+
+def seq_value(seq: list[int] | tuple[int, ...], cost: FloatArray, weights: FloatArray) -> float:
+    """Worst weighted model lag of a cyclic visit sequence (compiled :func:`.loop.sequence_lags`)."""
+    return float(np.max(weighted_lags(np.asarray(seq, dtype=np.int64), cost, weights)))
+
+
+def build_loop(tour: list[int], passes: list[int], rounds: int, spread: bool) -> list[int]:
+    """The visit sequence of ``R = rounds`` rounds with ``passes[i]`` passes of target ``i`` (module text).
+
+    Args:
+        tour: a tour over all targets: every round passes its targets in this order.
+        passes: per target, a divisor of ``rounds``.
+        rounds: ``R``.
+        spread: the offsets of the targets at tour position ``q``: ``q mod (R / f)`` (True: neighbours
+            alternate between rounds) or ``⌊q · (R / f) / K⌋`` (False: each round takes one arc of the tour).
+    """
+    k = len(tour)
+    rnd: list[list[int]] = [[] for _ in range(rounds)]
+    for q, i in enumerate(tour):
+        step = rounds // passes[i]
+        o = q % step if spread else q * step // k
+        for r in range(o, rounds, step):
+            rnd[r].append(i)
+    seq: list[int] = []
+    for one in rnd:
+        for i in one:
+            if not seq or seq[-1] != i:
+                seq.append(i)
+    while len(seq) > 1 and seq[-1] == seq[0]:
+        seq.pop()
+    z = seq.index(0)
+    return seq[z:] + seq[:z]
+
+
+def _divisors(r: int) -> list[int]:
+    return [d for d in range(1, r + 1) if r % d == 0]
+
+
+def learn_passes(cost: FloatArray, weights: FloatArray, tour: list[int], seed: int = 0, *,
+                 trials: int = DEFAULT_TRIALS, time_limit_s: float = 60.0, learn: bool = True) -> PassLearnResult:
+    """Learn pass counts per target by trials (module text) and polish the best loop.
+
+    Args:
+        cost: leg times ``c_ij`` (s), holds included.
+        weights: target weights.
+        tour: a tour over all targets (the backbone's order; e.g. LKH-3's).
+        seed: seed of the exploration.
+        trials: trial budget.
+        time_limit_s: wall-clock cap (a capped run says so: ``capped``).
+        learn: False = the same construction with uniformly random decisions and no values (the
+            equal-time ablation of the benchmark, not learning).
+    """
+    k = cost.shape[0]
+    rng = np.random.default_rng(seed)
+    order = sorted(range(k), key=lambda i: (-weights[i], i))
+    w_max = float(weights.max())
+    q_r: dict[tuple[int, bool, float], float] = {}
+    q_f: dict[tuple[int, bool, float, int, int], float] = {}
+    lags_of: dict[tuple[int, bool, float], FloatArray] = {}
+    best_val, best_seq, best_r, best_f, best_n = math.inf, list(tour), 1, [1] * k, -1
+    deadline = time.perf_counter() + time_limit_s
+    n = 0
+    capped = False
+    while n < trials:
+        if time.perf_counter() > deadline:
+            capped = True
+            break
+        eps = 0.3 - 0.25 * n / max(1, trials - 1)
+        shape = _pick_shape(q_r, rng, eps, n, learn)
+        r = shape[0]
+        divs = _divisors(r)
+        f = [1] * k
+        for i in order:
+            prior = min(divs, key=lambda d: (abs(d - shape[2] * r * weights[i] / w_max), -d))
+            f[i] = _pick_count(q_f, shape, i, prior, divs, rng, learn)
+        if learn and n >= len(_SHAPES) and shape in lags_of:  # explore around the shape's best loop
+            lag = lags_of[shape]
+            for _ in range(1 + int(rng.poisson(0.5 + 2 * eps))):
+                up = rng.random() < 0.5
+                # a target near the worst weighted lag gets a pass more, one with slack a pass less
+                cand = np.argsort(-lag if up else lag)[:max(1, int(rng.integers(1, 4)))]
+                i = int(cand[int(rng.integers(len(cand)))])
+                j = divs.index(f[i]) + (1 if up else -1)
+                f[i] = divs[min(max(j, 0), len(divs) - 1)]
+        seq = build_loop(tour, f, r, shape[1])
+        lags = weighted_lags(np.asarray(seq, dtype=np.int64), cost, weights) / weights
+        val = float(np.max(lags * weights))
+        soft = val * float(np.sum((lags * weights / val) ** SOFT_P)) ** (1.0 / SOFT_P)
+        n += 1
+        if learn:
+            if soft < q_r.get(shape, math.inf):
+                lags_of[shape] = lags * weights / val
+            q_r[shape] = min(q_r.get(shape, math.inf), soft)
+            for i in range(k):
+                key = (*shape, i, f[i])
+                q_f[key] = min(q_f.get(key, math.inf), soft)
+        if val < best_val:
+            best_val, best_seq, best_r, best_f, best_n = val, seq, r, f, n - 1
+    polished = polish_passes(np.asarray(best_seq, dtype=np.int64), cost, weights, POLISH_MOVES)
+    pol = [int(x) for x in polished]
+    pol_val = seq_value(pol, cost, weights)
+    if pol_val < best_val:
+        z = pol.index(0)
+        out, out_val = pol[z:] + pol[:z], pol_val
+    else:
+        out, out_val = best_seq, best_val
+    return PassLearnResult(seq=tuple(out), value=out_val, learned_value=best_val, rounds=best_r,
+                           passes=tuple(best_f), trials=n, best_trial=best_n, values=len(q_r) + len(q_f), capped=capped)
+
+
+def _pick_shape(q_r: dict[tuple[int, bool, float], float], rng: np.random.Generator, eps: float, n: int,
+                learn: bool) -> tuple[int, bool, float]:
+    if n < len(_SHAPES) or not learn:  # every shape once, from its prior; the ablation: always at random
+        return _SHAPES[n if learn else int(rng.integers(len(_SHAPES)))]
+    if rng.random() < eps:
+        return _SHAPES[int(rng.integers(len(_SHAPES)))]
+    return min(q_r, key=lambda sh: (q_r[sh], sh))
+
+
+def _pick_count(q_f: dict[tuple[int, bool, float, int, int], float], shape: tuple[int, bool, float], i: int,
+                prior: int, divs: list[int], rng: np.random.Generator, learn: bool) -> int:
+    if not learn:
+        return divs[int(rng.integers(len(divs)))]
+    tried = {d: q_f[(*shape, i, d)] for d in divs if (*shape, i, d) in q_f}
+    return min(tried, key=lambda d: (tried[d], abs(d - prior))) if tried else prior
