@@ -28,7 +28,7 @@ def test_the_bundled_site_flies_its_patrol_keeping_the_margin(tmp_path):
     assert res.exit_code == 0, res.output
     res = CliRunner().invoke(main, ["fly", "--grid", str(grid), "--speedup", "100", "--out", str(tmp_path / "fly")])
     assert res.exit_code == 0, res.output
-    assert "21 fence items" in res.stderr and "106 items reached" in res.stdout
+    assert "21 fence items" in res.stderr and "269 items reached" in res.stdout
     m = SurveyMap.from_yaml(grid)
     feats = json.loads((tmp_path / "fly" / "hofmatt-track.geojson").read_text())["features"]
     track = next(to_grid_frame(shapely.force_2d(shape(f["geometry"])), m.grid) for f in feats

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from mavsurv.planning import evaluate_loop, plan_loop
+from mavsurv.planning.patrol.bounds import window_bound
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.lp_bound import rate_lp_bound
 from mavsurv.planning.patrol.pass_learner import build_loop, learn_passes, seq_value
@@ -94,4 +95,6 @@ def test_the_pass_rate_lp_is_below_the_brute_force_optimum(seed: int) -> None:
     assert 0 < lp <= best * (1 + 1e-9)
     plan = plan_loop(smap, objective="patrol", seed=seed)
     assert plan.lower_bound <= best * (1 + 1e-9)
-    assert "pass-rate LP" in plan.bound_source
+    assert "windows" in plan.bound_source
+    w_b = window_bound(cost, w)
+    assert 0 < w_b <= best * (1 + 1e-9)

@@ -18,6 +18,9 @@ where a node has degree > 2.  The spanning trees come from
   ``i → j → u → i``; or it holds none, and then ``I`` lies inside one interval of
   ``j`` that runs ``j → i → … u … → i → j``: ``lag_j ≥ c_ji + c_iu + c_ui + c_ij``.
   So ``W ≥ min(w_i · tri, w_j · (c_ji + c_iu + c_ui + c_ij))`` for every triple;
+* **windows** (:func:`window_bound`): every closed time window of length
+  ``W / ω`` holds a pass of each target of weight ``≥ ω``, so the drone flies a
+  Hamiltonian path through them inside it: ``W ≥ ω · HP(H_ω)``;
 * a loop of period ``T`` that passes ``i`` ``n_i`` times has ``lag_i ≥ T / n_i``
   and ``T ≥ Σ_i n_i · m_i`` (``m_i``: the cheapest leg out of ``i``), and ``T ≥``
   the tour bound: :func:`patrol_bound` finds the smallest ``W`` for which integer
@@ -33,6 +36,7 @@ import numpy.typing as npt
 from scipy.sparse.csgraph import minimum_spanning_tree
 
 from mavsurv.errors import MavsurvError
+from mavsurv.planning.patrol.heldkarp import held_karp
 
 FloatArray = npt.NDArray[np.float64]
 BOUND_RTOL = 1e-9
@@ -133,8 +137,47 @@ def triple_bound(cost: FloatArray, weights: FloatArray) -> float:
     return best
 
 
+WINDOW_EXACT = 13
+"""Up to this many targets of weight ``≥ ω`` the window bound's path is exact (Held–Karp), beyond a 1-tree bound."""
+
+
+def window_bound(cost: FloatArray, weights: FloatArray) -> float:
+    """``max_ω ω · HP(H_ω)`` over the weights ``ω`` of the map (valid for every loop).
+
+    Proof.  Let ``W`` be the loop's worst weighted lag and ``H_ω`` the targets of weight
+    ``≥ ω``; each ``h ∈ H_ω`` has ``lag_h ≤ W / w_h ≤ W / ω =: Λ``.  In any closed window
+    ``[t, t + Λ]`` target ``h`` is passed: its last pass ``s ≤ t`` is followed by the next
+    one at ``s' ≤ s + lag_h ≤ t + Λ``, and ``s' > t``.  Take one pass of each ``h ∈ H_ω`` in
+    the window, in time order.  From the arrival at ``a`` to the arrival at the next
+    chosen ``b`` the drone holds at ``a`` and flies a legal path to ``b``, holding at every
+    target cell it passes: at least ``c_ab − hold + hold = c_ab`` (``c_ab`` counts the
+    hold at ``b``; every hold is ``hold_s``).  So ``Λ ≥`` the cheapest Hamiltonian path
+    ``HP(H_ω)`` through ``H_ω``, i.e. ``W ≥ ω · HP(H_ω)``.  ``HP`` is computed on
+    ``min(c, cᵀ)`` (a path costs at least that in either direction) as the optimal tour
+    through ``H_ω`` and a dummy node at cost 0 from and to everything: Held–Karp up to
+    :data:`WINDOW_EXACT` targets, else the Lagrangian 1-tree bound on that tour
+    (:func:`one_tree_bound`, itself a lower bound).
+    """
+    best = 0.0
+    for omega in sorted({float(x) for x in weights}):
+        h = np.nonzero(weights >= omega)[0]
+        if len(h) < 2:
+            continue
+        sub = cost[np.ix_(h, h)]
+        aug = np.zeros((len(h) + 1, len(h) + 1))
+        aug[1:, 1:] = np.minimum(sub, sub.T)
+        np.fill_diagonal(aug, 0.0)
+        if len(h) <= WINDOW_EXACT:
+            path = held_karp(aug).length
+        else:
+            some_tour = float(sum(aug[q, (q + 1) % len(aug)] for q in range(len(aug))))
+            path = one_tree_bound(aug, some_tour)
+        best = max(best, omega * path)
+    return best
+
+
 def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, tour_lower: float,
-                 tour_upper: float) -> float:
+                 tour_upper: float, *, windows: bool = True) -> float:
     """A lower bound on the largest weighted time lag of any patrol loop.
 
     Args:
@@ -144,13 +187,15 @@ def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, 
             target in between (``2 · cell / speed + hold``), for consecutive passes.
         tour_lower: a lower bound on the loop period (a tour bound on ``cost``).
         tour_upper: the period of some tour (caps the bisection).
+        windows: include :func:`window_bound` (False: the bound before issue 18, for the benchmark).
     """
     k = cost.shape[0]
     off = cost + np.diag(np.full(k, np.inf))
     round_trip = (cost + cost.T) + np.diag(np.full(k, -np.inf))
     base = float(np.max(weights * round_trip.max(axis=1)))
     m = np.minimum(off.min(axis=1), min_return)
-    base = max(base, float(weights @ m), triple_bound(cost, weights))
+    base = max(base, float(weights @ m), triple_bound(cost, weights),
+               window_bound(cost, weights) if windows else 0.0)
     t0 = max(tour_lower, float(m.sum()))
     lo, hi = base, max(base, float(weights.max()) * max(tour_upper, t0))
     if not _fits(hi, weights, m, t0):

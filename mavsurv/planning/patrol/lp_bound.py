@@ -46,8 +46,6 @@ _SCALE = 1e6
 _SAFETY = 1e-7
 _SOURCES = 8
 """Separation tries minimum cuts from the 8 heaviest targets to every other one."""
-LP_TARGETS = 60
-"""Largest map the plan runs the LP on (``K²`` variables; beyond, the other bounds alone)."""
 
 
 def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, rounds: int = 30,

@@ -38,7 +38,6 @@ from mavsurv.planning.patrol.loop import (
     sequence_cells,
     sequence_length,
 )
-from mavsurv.planning.patrol.lp_bound import LP_TARGETS, rate_lp_bound
 from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
@@ -330,10 +329,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         tour, tour_low, tour_name = base.seq, base.lower_bound, base.solver
     tour_len = sequence_length(tour, cost)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
-    src = "patrol bound over every loop: round trips, triples, pass counts"
-    if k <= LP_TARGETS:
-        floor = max(floor, rate_lp_bound(cost, weights, ret))
-        src += ", pass-rate LP"
+    src = "patrol bound over every loop: round trips, triples, windows, pass counts"
     model = model_for(cost, weights, ret, floor, 2 * k)
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
