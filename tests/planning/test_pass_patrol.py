@@ -96,5 +96,5 @@ def test_the_pass_rate_lp_is_below_the_brute_force_optimum(seed: int) -> None:
     plan = plan_loop(smap, objective="patrol", seed=seed)
     assert plan.lower_bound <= best * (1 + 1e-9)
     assert "windows" in plan.bound_source
-    w_b = window_bound(cost, w)
+    w_b = window_bound(cost, w, ret)
     assert 0 < w_b <= best * (1 + 1e-9)

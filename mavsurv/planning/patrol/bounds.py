@@ -20,7 +20,9 @@ where a node has degree > 2.  The spanning trees come from
   So ``W ≥ min(w_i · tri, w_j · (c_ji + c_iu + c_ui + c_ij))`` for every triple;
 * **windows** (:func:`window_bound`): every closed time window of length
   ``W / ω`` holds a pass of each target of weight ``≥ ω``, so the drone flies a
-  Hamiltonian path through them inside it: ``W ≥ ω · HP(H_ω)``;
+  Hamiltonian path through them inside it: ``W ≥ ω · HP(H_ω)``; cut into ``m``
+  sub-windows, each holds the targets of weight ``≥ mω``, and every lighter target
+  of ``H_ω`` adds at least its cheapest removal ``δ_x``;
 * a loop of period ``T`` that passes ``i`` ``n_i`` times has ``lag_i ≥ T / n_i``
   and ``T ≥ Σ_i n_i · m_i`` (``m_i``: the cheapest leg out of ``i``), and ``T ≥``
   the tour bound: :func:`patrol_bound` finds the smallest ``W`` for which integer
@@ -141,39 +143,78 @@ WINDOW_EXACT = 13
 """Up to this many targets of weight ``≥ ω`` the window bound's path is exact (Held–Karp), beyond a 1-tree bound."""
 
 
-def window_bound(cost: FloatArray, weights: FloatArray) -> float:
-    """``max_ω ω · HP(H_ω)`` over the weights ``ω`` of the map (valid for every loop).
+def window_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray) -> float:
+    """``max ω · (m · HP(H_mω) + Σ_{x ∈ H_ω∖H_mω} (passes of x) · δ_x)`` over ``ω``, ``m ≥ 1`` (every loop).
 
-    Proof.  Let ``W`` be the loop's worst weighted lag and ``H_ω`` the targets of weight
-    ``≥ ω``; each ``h ∈ H_ω`` has ``lag_h ≤ W / w_h ≤ W / ω =: Λ``.  In any closed window
-    ``[t, t + Λ]`` target ``h`` is passed: its last pass ``s ≤ t`` is followed by the next
-    one at ``s' ≤ s + lag_h ≤ t + Λ``, and ``s' > t``.  Take one pass of each ``h ∈ H_ω`` in
-    the window, in time order.  From the arrival at ``a`` to the arrival at the next
-    chosen ``b`` the drone holds at ``a`` and flies a legal path to ``b``, holding at every
-    target cell it passes: at least ``c_ab − hold + hold = c_ab`` (``c_ab`` counts the
-    hold at ``b``; every hold is ``hold_s``).  So ``Λ ≥`` the cheapest Hamiltonian path
-    ``HP(H_ω)`` through ``H_ω``, i.e. ``W ≥ ω · HP(H_ω)``.  ``HP`` is computed on
-    ``min(c, cᵀ)`` (a path costs at least that in either direction) as the optimal tour
-    through ``H_ω`` and a dummy node at cost 0 from and to everything: Held–Karp up to
-    :data:`WINDOW_EXACT` targets, else the Lagrangian 1-tree bound on that tour
-    (:func:`one_tree_bound`, itself a lower bound).
+    Proof.  Let ``W`` be the loop's worst weighted lag and ``H_θ`` the targets of weight
+    ``≥ θ``; each ``h ∈ H_θ`` has ``lag_h ≤ W / w_h ≤ W / θ``.  A half-open window
+    ``(a, a + W / θ]`` holds a pass of every ``h ∈ H_θ``: the last pass ``s ≤ a`` is followed
+    by the next at ``s' ≤ s + lag_h ≤ a + W / θ``, and ``s' > a``.  Cut a window of length
+    ``Λ = W / ω`` into ``m`` such sub-windows of length ``W / (mω)``; choose in each one
+    pass of every target of ``H_mω``; an other ``x ∈ H_ω`` has a pass in each of
+    ``n_x = ⌊w_x / ω⌋`` disjoint half-open windows of length ``W / w_x`` inside ``Λ``:
+    choose those ``n_x`` passes, each counted in the sub-window it lies in; or else, as
+    any ``g = ⌈mω / w_x⌉`` consecutive sub-windows span at least ``lag_x``, one pass in each
+    of ``n'_x = ⌊m / g⌋`` disjoint groups of ``g``: never two in one sub-window.  From the arrival at one chosen pass
+    ``a`` to the arrival at the next ``b`` the drone holds at ``a`` and flies to ``b``,
+    holding at every target cell on the way: at least ``c_ab`` (which counts the hold at
+    ``b``; every hold is ``hold_s``).  So each sub-window lasts at least the cost of the
+    path through its chosen passes, and the ``m`` of them at most ``Λ``.  Take out the
+    ``x`` of a sub-window's path one at a time (``H_mω`` is not empty, so the path keeps
+    another pass): between neighbours ``a ≠ b`` the path gets shorter by ``c_ax + c_xb −
+    c_ab``, at an end by one leg: each ``≥ δ_x`` := the least of these over ``a, b ∈ H_ω``;
+    between two passes of ``x`` itself (only in the first choice) by ``c_xx ≥ ret_x``.
+    What is left passes every target of ``H_mω``: at least ``HP(H_mω)``, its cheapest
+    Hamiltonian path.  Hence ``W / ω ≥ m · HP(H_mω) + Σ max(n_x min(δ_x, ret_x), n'_x δ_x)``
+    (the choice is made per target).  (``m = 1``: ``W ≥ ω ·
+    HP(H_ω)``.)  ``HP`` is computed on ``min(c, cᵀ)`` (a path costs at least that in
+    either direction) as the optimal tour through ``H_θ`` and a dummy node at cost 0 from
+    and to everything: Held–Karp up to :data:`WINDOW_EXACT` targets, else the Lagrangian
+    1-tree bound on that tour (:func:`one_tree_bound`, itself a lower bound).
     """
+    levels = sorted({float(x) for x in weights})
+    paths = {theta: _path_bound(cost, np.nonzero(weights >= theta)[0]) for theta in levels}
     best = 0.0
-    for omega in sorted({float(x) for x in weights}):
-        h = np.nonzero(weights >= omega)[0]
-        if len(h) < 2:
+    for omega in levels:
+        h_om = np.nonzero(weights >= omega)[0]
+        if len(h_om) < 2:
             continue
-        sub = cost[np.ix_(h, h)]
-        aug = np.zeros((len(h) + 1, len(h) + 1))
-        aug[1:, 1:] = np.minimum(sub, sub.T)
-        np.fill_diagonal(aug, 0.0)
-        if len(h) <= WINDOW_EXACT:
-            path = held_karp(aug).length
-        else:
-            some_tour = float(sum(aug[q, (q + 1) % len(aug)] for q in range(len(aug))))
-            path = one_tree_bound(aug, some_tour)
-        best = max(best, omega * path)
+        delta = {int(x): _removal(cost, int(x), h_om) for x in h_om}
+        for m in range(1, int(float(weights.max()) // omega) + 1):
+            top = np.nonzero(weights >= m * omega)[0]
+            if len(top) == 0:
+                break
+            theta = min(t for t in levels if t >= m * omega)
+            rest = sum(max(math.floor(weights[x] / omega) * min(delta[int(x)], float(min_return[x])),
+                           m // math.ceil(m * omega / weights[x] - 1e-12) * delta[int(x)])
+                       for x in h_om if weights[x] < m * omega)
+            best = max(best, omega * (m * paths[theta] + rest))
     return best
+
+
+def _path_bound(cost: FloatArray, h: npt.NDArray[np.intp]) -> float:
+    """A lower bound on the cheapest Hamiltonian path through targets ``h`` (see :func:`window_bound`)."""
+    if len(h) < 2:
+        return 0.0
+    sub = cost[np.ix_(h, h)]
+    aug = np.zeros((len(h) + 1, len(h) + 1))
+    aug[1:, 1:] = np.minimum(sub, sub.T)
+    np.fill_diagonal(aug, 0.0)
+    if len(h) <= WINDOW_EXACT:
+        return held_karp(aug).length
+    some_tour = float(sum(aug[q, (q + 1) % len(aug)] for q in range(len(aug))))
+    return one_tree_bound(aug, some_tour, iterations=100)  # any step's best is a bound; 100 keep it quick
+
+
+def _removal(cost: FloatArray, x: int, h: npt.NDArray[np.intp]) -> float:
+    """``δ_x``: the least a path through targets of ``h`` gets shorter when ``x`` is taken out of it."""
+    s = h[h != x]
+    ends = min(float(cost[s, x].min()), float(cost[x, s].min()))
+    if len(s) < 2:
+        return ends
+    mid = cost[s, x][:, None] + cost[x, s][None, :] - cost[np.ix_(s, s)]
+    np.fill_diagonal(mid, np.inf)
+    return min(ends, float(mid.min()))
 
 
 def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, tour_lower: float,
@@ -195,7 +236,7 @@ def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, 
     base = float(np.max(weights * round_trip.max(axis=1)))
     m = np.minimum(off.min(axis=1), min_return)
     base = max(base, float(weights @ m), triple_bound(cost, weights),
-               window_bound(cost, weights) if windows else 0.0)
+               window_bound(cost, weights, min_return) if windows else 0.0)
     t0 = max(tour_lower, float(m.sum()))
     lo, hi = base, max(base, float(weights.max()) * max(tour_upper, t0))
     if not _fits(hi, weights, m, t0):

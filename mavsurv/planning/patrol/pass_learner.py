@@ -8,24 +8,30 @@ comes back every round, a light one once in several.
 
 **Loop structure.**  One loop is ``R`` *rounds*.  Target ``i`` is passed in
 ``f_i`` of them, ``f_i`` a divisor of ``R``, evenly spaced: rounds ``o_i, o_i +
-R/f_i, …``.  The targets passed every round form the backbone, in the order of the
-default tour; every other target is inserted, cheapest position first, into the
-rounds of the offset ``o_i`` that keeps the longest round shortest.  The loop is
-the rounds one after another.  The model lag of ``i`` is then about ``R / f_i``
-round lengths.
+R/f_i, …`` (``o_i < R/f_i``, its *offset*).  Every round passes its targets in the
+order of the default tour (LKH-3's); the loop is the rounds one after another.  The
+model lag of ``i`` is then about ``R / f_i`` round lengths.
 
-**Semi-MDP over pass counts.**  A trial is an episode of decisions: first
-``R`` (one of :data:`ROUNDS`), then, target by target in the order of decreasing
-weight, the option "give target ``i`` ``f_i`` passes per loop" — the offset and
-the insertion positions follow greedily.  The cost of the episode is the worst
-weighted model lag of the loop it builds (:mod:`.pass_kernel`).  Values are
-learned per decision: ``Q(R)`` and ``Q(R, i, f)`` = the best cost of any trial
-that took that decision (the Bellman backup of a deterministic problem, kept as
-the minimum).  A trial picks each decision ε-greedily: the decision of least
-``Q``; a random neighbouring divisor with probability ε; a decision never tried
-reads the pass count proportional to the weight (``f ≈ R · w_i / w_max``), the
-first trial's prior.  ε falls linearly from 0.3 to 0.05 over the trials
-(seeded ``numpy.random.Generator``: same seed, same loop).
+**Semi-MDP over pass counts and rounds.**  A trial is an episode of decisions:
+the *shape* (``R`` from :data:`ROUNDS`, the rule of the default offsets, and the
+scale ``s`` of the prior counts ``f ≈ s · R · w_i / w_max``), then per target its
+pass count ``f_i`` (heaviest first), then per target its offset ``o_i``.  The
+episode's cost is the ``p``-norm (:data:`SOFT_P`) of the weighted model lags of
+the loop it builds (:mod:`.pass_kernel`), a smooth stand-in for their maximum that
+sees every target near the worst.  Values are learned per decision, ``Q(shape)``,
+``Q(shape, i, f)`` and ``Q(shape, i, f, o)``: the least cost of any trial that took
+it (the Bellman backup of a deterministic problem, kept as a minimum).  The first
+:data:`PRIOR_TRIALS` trials sweep every shape once with the prior counts and
+default offsets (no learned value steers them: a sweep, labelled ``pass-sweep``
+when it wins).  After that a trial takes the shape of least ``Q`` (another one at
+random with probability ε, falling linearly from 0.3 to 0.05), each target's count
+and offset of least ``Q`` (untried: the prior), then explores: one or two
+targets near the worst weighted lag get a pass more, or ones with slack a pass
+less, and one or two targets move to another round (seeded
+``numpy.random.Generator``: same seed, same loop).  Greedy on these values rebuilds
+the best loop found, so the learning acts like a stochastic local search over pass
+counts and offsets steered by the values of the decisions; it is measured against
+equal-time classical baselines in ``benchmarks/bench_patrol_passes.py``.
 
 The best trial's loop is then polished by pass insertions and removals
 (:func:`.pass_kernel.polish_passes`, a classical local search; the label says so
@@ -54,7 +60,7 @@ _SHAPES: tuple[tuple[int, bool, float], ...] = tuple((r, sp, s) for r in ROUNDS 
                                                      for s in PRIOR_SCALES)
 PRIOR_TRIALS = len(_SHAPES)
 """The first trials: every (``R``, offsets, prior scale) once, from the prior counts (a sweep, not learning)."""
-DEFAULT_TRIALS = 300
+DEFAULT_TRIALS = 2000
 """Trial budget of the default plan (a count: same seed, same loop on any machine)."""
 SOFT_P = 16.0
 """The trials' cost: the ``p``-norm of the weighted lags (``p = 16``), a smooth stand-in for their maximum."""
@@ -100,7 +106,8 @@ def seq_value(seq: list[int] | tuple[int, ...], cost: FloatArray, weights: Float
     return float(np.max(weighted_lags(np.asarray(seq, dtype=np.int64), cost, weights)))
 
 
-def build_loop(tour: list[int], passes: list[int], rounds: int, spread: bool) -> list[int]:
+def build_loop(tour: list[int], passes: list[int], rounds: int, spread: bool,
+               offsets: list[int] | None = None) -> list[int]:
     """The visit sequence of ``R = rounds`` rounds with ``passes[i]`` passes of target ``i`` (module text).
 
     Args:
@@ -109,12 +116,13 @@ def build_loop(tour: list[int], passes: list[int], rounds: int, spread: bool) ->
         rounds: ``R``.
         spread: the offsets of the targets at tour position ``q``: ``q mod (R / f)`` (True: neighbours
             alternate between rounds) or ``⌊q · (R / f) / K⌋`` (False: each round takes one arc of the tour).
+        offsets: per target, its first round ``o_i < R / f_i``, instead of that rule.
     """
     k = len(tour)
     rnd: list[list[int]] = [[] for _ in range(rounds)]
     for q, i in enumerate(tour):
         step = rounds // passes[i]
-        o = q % step if spread else q * step // k
+        o = offsets[i] if offsets is not None else _rule(q, step, k, spread)
         for r in range(o, rounds, step):
             rnd[r].append(i)
     seq: list[int] = []
@@ -126,6 +134,11 @@ def build_loop(tour: list[int], passes: list[int], rounds: int, spread: bool) ->
         seq.pop()
     z = seq.index(0)
     return seq[z:] + seq[:z]
+
+
+def _rule(q: int, step: int, k: int, spread: bool) -> int:
+    """The default first round of the target at tour position ``q`` (:func:`build_loop`)."""
+    return q % step if spread else q * step // k
 
 
 def _divisors(r: int) -> list[int]:
@@ -152,6 +165,7 @@ def learn_passes(cost: FloatArray, weights: FloatArray, tour: list[int], seed: i
     w_max = float(weights.max())
     q_r: dict[tuple[int, bool, float], float] = {}
     q_f: dict[tuple[int, bool, float, int, int], float] = {}
+    q_o: dict[tuple[int, bool, float, int, int, int], float] = {}
     lags_of: dict[tuple[int, bool, float], FloatArray] = {}
     best_val, best_seq, best_r, best_f, best_n = math.inf, list(tour), 1, [1] * k, -1
     deadline = time.perf_counter() + time_limit_s
@@ -172,13 +186,29 @@ def learn_passes(cost: FloatArray, weights: FloatArray, tour: list[int], seed: i
         if learn and n >= len(_SHAPES) and shape in lags_of:  # explore around the shape's best loop
             lag = lags_of[shape]
             for _ in range(1 + int(rng.poisson(0.5 + 2 * eps))):
+                if rng.random() < 0.5:
+                    continue  # this move goes to an offset (below)
                 up = rng.random() < 0.5
                 # a target near the worst weighted lag gets a pass more, one with slack a pass less
                 cand = np.argsort(-lag if up else lag)[:max(1, int(rng.integers(1, 4)))]
                 i = int(cand[int(rng.integers(len(cand)))])
                 j = divs.index(f[i]) + (1 if up else -1)
                 f[i] = divs[min(max(j, 0), len(divs) - 1)]
-        seq = build_loop(tour, f, r, shape[1])
+        offs = [0] * k
+        for q, i in enumerate(tour):
+            step = r // f[i]
+            rule = _rule(q, step, k, shape[1])
+            tried = {o: q_o[(*shape, i, f[i], o)] for o in range(step) if (*shape, i, f[i], o) in q_o}
+            if not learn:
+                offs[i] = int(rng.integers(step))
+            else:
+                offs[i] = min(tried, key=lambda o: (tried[o], o != rule)) if tried else rule
+        if learn and n >= len(_SHAPES):  # explore: one or two targets to another round
+            movable = [i for i in range(k) if f[i] < r]
+            for _ in range(int(rng.integers(1, 3)) if movable else 0):
+                i = movable[int(rng.integers(len(movable)))]
+                offs[i] = int(rng.integers(r // f[i]))
+        seq = build_loop(tour, f, r, shape[1], offs)
         lags = weighted_lags(np.asarray(seq, dtype=np.int64), cost, weights) / weights
         val = float(np.max(lags * weights))
         soft = val * float(np.sum((lags * weights / val) ** SOFT_P)) ** (1.0 / SOFT_P)
@@ -190,6 +220,8 @@ def learn_passes(cost: FloatArray, weights: FloatArray, tour: list[int], seed: i
             for i in range(k):
                 key = (*shape, i, f[i])
                 q_f[key] = min(q_f.get(key, math.inf), soft)
+                okey = (*shape, i, f[i], offs[i])
+                q_o[okey] = min(q_o.get(okey, math.inf), soft)
         if val < best_val:
             best_val, best_seq, best_r, best_f, best_n = val, seq, r, f, n - 1
     polished = polish_passes(np.asarray(best_seq, dtype=np.int64), cost, weights, POLISH_MOVES)
@@ -201,7 +233,8 @@ def learn_passes(cost: FloatArray, weights: FloatArray, tour: list[int], seed: i
     else:
         out, out_val = best_seq, best_val
     return PassLearnResult(seq=tuple(out), value=out_val, learned_value=best_val, rounds=best_r,
-                           passes=tuple(best_f), trials=n, best_trial=best_n, values=len(q_r) + len(q_f), capped=capped)
+                           passes=tuple(best_f), trials=n, best_trial=best_n,
+                           values=len(q_r) + len(q_f) + len(q_o), capped=capped)
 
 
 def _pick_shape(q_r: dict[tuple[int, bool, float], float], rng: np.random.Generator, eps: float, n: int,
