@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -235,6 +236,36 @@ def learn_passes(cost: FloatArray, weights: FloatArray, tour: list[int], seed: i
     return PassLearnResult(seq=tuple(out), value=out_val, learned_value=best_val, rounds=best_r,
                            passes=tuple(best_f), trials=n, best_trial=best_n,
                            values=len(q_r) + len(q_f) + len(q_o), capped=capped)
+
+
+def against_heuristic(cost: FloatArray, weights: FloatArray, tour: list[int], seed: int, time_limit_s: float | None,
+                      heuristic: tuple[tuple[int, ...], float, str],
+                      stats: dict[str, Any]) -> tuple[tuple[int, ...], str]:
+    """The default above 8 targets: this learner against tour + insertion; the better loop and its label.
+
+    Args:
+        cost: leg times (s).
+        weights: target weights.
+        tour: the default tour (the rounds' order).
+        seed: seed of the exploration.
+        time_limit_s: None = :data:`DEFAULT_TRIALS` trials (60 s cap); a number = a wall-clock budget.
+        heuristic: the tour + ``insert_passes`` loop, its model value and its label (the floor).
+        stats: the plan's stats, updated with this learner's figures.
+
+    Labels: ``learner`` when a trial steered by learned values built the loop, ``pass-sweep``
+    when one of the prior sweep's trials did, ``+insertion`` when the final pass polish lowered
+    it; the heuristic's own label when it is at least as good.
+    """
+    heur, heur_value, heur_label = heuristic
+    res = learn_passes(cost, weights, tour, seed, trials=DEFAULT_TRIALS if time_limit_s is None else 10**9,
+                       time_limit_s=60.0 if time_limit_s is None else time_limit_s)
+    stats.update(insertion_value_s=round(heur_value, 6), pass_trials=res.trials, pass_best_trial=res.best_trial,
+                 pass_rounds=res.rounds, pass_learned_value_s=round(res.learned_value, 6),
+                 pass_value_s=round(res.value, 6), pass_capped=res.capped)
+    if res.value >= heur_value * (1 - 1e-9):
+        return heur, heur_label
+    polished = res.value < res.learned_value * (1 - 1e-9)
+    return res.seq, ("learner" if res.learned else "pass-sweep") + ("+insertion" if polished else "")
 
 
 def _pick_shape(q_r: dict[tuple[int, bool, float], float], rng: np.random.Generator, eps: float, n: int,

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -202,6 +202,12 @@ def plan_loop(
     loop = sequence_cells(graph, seq)
     ev = evaluate_loop(survey_map, loop, speed_m_s, hold_s)
     value = ev.length_m if goal == "tour" else ev.worst_weighted_lag_s
+    if out.floor is not None:  # the heuristic floor, compared as flown (a cell loop may pass a target between entries)
+        alt_loop = sequence_cells(graph, rotate_for_legs(out.floor[0], dist, k, k + 1))
+        alt_ev = evaluate_loop(survey_map, alt_loop, speed_m_s, hold_s)
+        if alt_ev.worst_weighted_lag_s <= value:
+            out = replace(out, solver=out.floor[1], stats={**out.stats, "floor_won_as_flown": True})
+            loop, ev, value = alt_loop, alt_ev, alt_ev.worst_weighted_lag_s
     route = _route(dist_graph, loop, method, seed)
     stats = {**out.stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
     lower = check_bound(out.lower_bound, value, out.bound_source)
@@ -223,6 +229,8 @@ class _Planned:
     lower_bound: float
     bound_source: str
     optimality: str = ""
+    floor: tuple[list[int], str] | None = None
+    """A heuristic loop and its label that the plan flies instead if it is at least as good as flown."""
 
 
 _ONE_TREE = "1-tree (Held-Karp Lagrangian)"
@@ -367,31 +375,13 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     seq_value = objective(seq, model)
     label = tour_name + ("+insertion" if seq_value < tour_value - 1e-9 * tour_value else "")
     if choice == "passes":
-        seq, label = _passes(cost, weights, tour, seed, time_limit_s, seq, seq_value, label, stats)
+        from mavsurv.planning.patrol.pass_learner import against_heuristic
+
+        best, best_label = against_heuristic(cost, weights, tour, seed, time_limit_s, (seq, seq_value, label), stats)
+        if best != seq:
+            return _Planned(seq=list(best), solver=best_label, stats=stats, lower_bound=floor, bound_source=src,
+                            floor=(list(seq), label))
     return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src)
-
-
-def _passes(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], tour: list[int], seed: int,
-            time_limit_s: float | None, heur: tuple[int, ...], heur_value: float, heur_label: str,
-            stats: dict[str, Any]) -> tuple[tuple[int, ...], str]:
-    """The pass-count learner (:mod:`.pass_learner`) against tour + insertion: the better loop and its label.
-
-    Labels: ``learner`` when a trial steered by learned values built the loop, ``pass-sweep`` when one
-    of the prior sweep's trials did, ``+insertion`` when the final pass polish lowered it; the
-    heuristic's own label when it is at least as good (it is the floor).
-    """
-    from mavsurv.planning.patrol.pass_learner import DEFAULT_TRIALS, learn_passes
-
-    res = learn_passes(cost, weights, tour, seed, trials=DEFAULT_TRIALS if time_limit_s is None else 10**9,
-                       time_limit_s=60.0 if time_limit_s is None else time_limit_s)
-    stats.update(insertion_value_s=round(heur_value, 6), pass_trials=res.trials, pass_best_trial=res.best_trial,
-                 pass_rounds=res.rounds, pass_learned_value_s=round(res.learned_value, 6),
-                 pass_value_s=round(res.value, 6), pass_capped=res.capped)
-    if res.value >= heur_value * (1 - 1e-9):
-        return heur, heur_label
-    label = ("learner" if res.learned else "pass-sweep") + ("+insertion" if res.value < res.learned_value
-                                                            * (1 - 1e-9) else "")
-    return res.seq, label
 
 
 def _route(graph: MoveGraph, loop: tuple[Cell, ...], method: str, seed: int) -> Route:
