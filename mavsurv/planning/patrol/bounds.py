@@ -189,6 +189,37 @@ def window_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray) 
                            m // math.ceil(m * omega / weights[x] - 1e-12) * delta[int(x)])
                        for x in h_om if weights[x] < m * omega)
             best = max(best, omega * (m * paths[theta] + rest))
+        if len(h_om) <= WINDOW_EXACT:
+            best = max(best, omega * _rooted_path(cost, h_om, min_return))
+    return best
+
+
+ROOTED_STARTS = 6
+"""How many start targets :func:`_rooted_path` tries (the ones farthest from the others)."""
+
+
+def _rooted_path(cost: FloatArray, h: npt.NDArray[np.intp], min_return: FloatArray) -> float:
+    """``max_i`` over some ``i ∈ h``: the cheapest walk from ``i`` through every other target of ``h`` and ``i`` again.
+
+    Valid in :func:`window_bound`'s argument with ``m = 1`` and the window opened just after a
+    pass of ``i`` at ``s``: ``(s, s + W / ω]`` holds a pass of every other ``h`` and the next
+    pass of ``i`` (``lag_i ≤ W / ω``), so the walk from the arrival at ``i`` through those
+    passes, in time order, lasts at most ``W / ω``.  Exact by Held–Karp on the directed legs,
+    ``i`` again reached from ``i`` itself in ``≥ ret_i``, the walk ending anywhere (closing legs 0).
+    """
+    far = np.argsort(-cost[np.ix_(h, h)].sum(axis=1), kind="stable")[:ROOTED_STARTS]
+    best = 0.0
+    for q in far:
+        i = int(h[q])
+        nodes = [i, *(int(x) for x in h if x != i), i]  # start, the others, i again
+        n = len(nodes)
+        m = np.zeros((n, n))
+        for a in range(n):
+            for b in range(1, n):
+                if a != b:
+                    m[a, b] = min_return[i] if nodes[a] == nodes[b] else cost[nodes[a], nodes[b]]
+        m[:, 0] = 0.0  # the walk ends anywhere
+        best = max(best, held_karp(m).length)
     return best
 
 
