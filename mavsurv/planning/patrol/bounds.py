@@ -22,7 +22,9 @@ where a node has degree > 2.  The spanning trees come from
   ``W / ω`` holds a pass of each target of weight ``≥ ω``, so the drone flies a
   Hamiltonian path through them inside it: ``W ≥ ω · HP(H_ω)``; cut into ``m``
   sub-windows, each holds the targets of weight ``≥ mω``, and every lighter target
-  of ``H_ω`` adds at least its cheapest removal ``δ_x``;
+  of ``H_ω`` adds at least its cheapest removal ``δ_x``; opened just after a pass of
+  ``i ∈ H_ω``, it also holds ``i``'s next pass (a walk from ``i`` through ``H_ω`` and
+  ``i`` again);
 * a loop of period ``T`` that passes ``i`` ``n_i`` times has ``lag_i ≥ T / n_i``
   and ``T ≥ Σ_i n_i · m_i`` (``m_i``: the cheapest leg out of ``i``), and ``T ≥``
   the tour bound: :func:`patrol_bound` finds the smallest ``W`` for which integer
