@@ -67,6 +67,8 @@ SOFT_P = 16.0
 """The trials' cost: the ``p``-norm of the weighted lags (``p = 16``), a smooth stand-in for their maximum."""
 POLISH_MOVES = 400
 """Most insertion/removal moves of the final polish."""
+POLISH_WORK = 4e9
+"""Fewer moves on large loops: at most about this many sequence steps in all (``K · m²`` a move)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -225,7 +227,8 @@ def learn_passes(cost: FloatArray, weights: FloatArray, tour: list[int], seed: i
                 q_o[okey] = min(q_o.get(okey, math.inf), soft)
         if val < best_val:
             best_val, best_seq, best_r, best_f, best_n = val, seq, r, f, n - 1
-    polished = polish_passes(np.asarray(best_seq, dtype=np.int64), cost, weights, POLISH_MOVES)
+    moves = min(POLISH_MOVES, max(10, int(POLISH_WORK // (k * len(best_seq) ** 2))))  # a move costs K·m²
+    polished = polish_passes(np.asarray(best_seq, dtype=np.int64), cost, weights, moves)
     pol = [int(x) for x in polished]
     pol_val = seq_value(pol, cost, weights)
     if pol_val < best_val:
