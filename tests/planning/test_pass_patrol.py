@@ -2,7 +2,7 @@
 
 * Patrol at 20 targets (weights 1–5): the default plan is never worse than tour +
   ``insert_passes`` on 10 seeded maps, and names what produced its value.
-* The pass-rate LP bound is below the best cell loop over every cyclic visit
+* The window, interval and pass-rate LP bounds are below the best cell loop over every cyclic visit
   sequence of up to ``2K`` passes (flown as cell loops, ``evaluate_loop``) on 32
   small random maps: that brute-force figure is an upper figure for the optimum over
   all walks, so a valid bound over every walk must stay below it (no clamp: the
@@ -17,8 +17,9 @@ import numpy as np
 import pytest
 
 from mavsurv.planning import evaluate_loop, plan_loop
-from mavsurv.planning.patrol.bounds import window_bound
+from mavsurv.planning.patrol.bounds import interval_bound, window_bound
 from mavsurv.planning.patrol.graph import MoveGraph
+from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.planning.patrol.lp_bound import rate_lp_bound
 from mavsurv.planning.patrol.pass_learner import build_loop, learn_passes, seq_value
 from mavsurv.survey.random_maps import random_patrol_map
@@ -98,3 +99,5 @@ def test_the_pass_rate_lp_is_below_the_brute_force_optimum(seed: int) -> None:
     assert "windows" in plan.bound_source
     w_b = window_bound(cost, w, ret)
     assert 0 < w_b <= best * (1 + 1e-9)
+    i_b = interval_bound(cost, w, held_karp(cost).length)
+    assert 0 < i_b <= best * (1 + 1e-9)

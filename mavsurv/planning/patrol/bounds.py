@@ -25,6 +25,10 @@ where a node has degree > 2.  The spanning trees come from
   of ``H_ω`` adds at least its cheapest removal ``δ_x``; opened just after a pass of
   ``i ∈ H_ω``, it also holds ``i``'s next pass (a walk from ``i`` through ``H_ω`` and
   ``i`` again);
+* **intervals** (:func:`interval_bound`): the triples' argument with all other
+  targets at once: the interval of ``i`` that holds a pass of ``u`` is a closed walk
+  through the targets passed in it, and every target not passed in it has an interval
+  around it;
 * a loop of period ``T`` that passes ``i`` ``n_i`` times has ``lag_i ≥ T / n_i``
   and ``T ≥ Σ_i n_i · m_i`` (``m_i``: the cheapest leg out of ``i``), and ``T ≥``
   the tour bound: :func:`patrol_bound` finds the smallest ``W`` for which integer
@@ -138,6 +142,51 @@ def triple_bound(cost: FloatArray, weights: FloatArray) -> float:
         bad[:, i] = True
         val[bad] = -np.inf
         best = max(best, float(val.max()))
+    return best
+
+
+INTERVAL_ROOTS = 6
+""":func:`interval_bound` tries the 6 heaviest targets as ``i``, each with its 4 farthest ``u``."""
+
+
+def interval_bound(cost: FloatArray, weights: FloatArray, tour_lower: float) -> float:
+    """``max_{i,u} min_θ g_iu(θ)``: the triple bound's argument with every other target at once.
+
+    Proof.  Fix targets ``i ≠ u``.  A pass of ``u`` lies in some revisit interval ``I`` of
+    ``i``; let ``V`` be the other targets passed during ``I``.  ``I`` is a closed walk from
+    ``i`` through ``u`` and ``V``, so ``|I| ≥ τ(V)``, the shortest closed tour through
+    ``{i, u} ∪ V`` (legs ``c``, holds included), and ``W ≥ w_i τ(V)``.  A target ``j ∉ V``
+    is not passed during ``I``, so one interval of ``j`` holds ``I`` and the legs from ``j``
+    to ``i`` and back: ``W ≥ w_j (c_ji + τ(V) + c_ij)``.  Let ``θ`` be the largest weight
+    outside ``V`` (0 if none): ``V`` holds every target heavier than ``θ``, so ``τ(V) ≥
+    τ_θ := τ({j : w_j > θ})``, and some ``j ∉ V`` weighs ``θ``, so ``W ≥ g(θ) :=
+    max(w_i τ_θ, θ (r_θ + τ_θ))`` with ``r_θ`` the least ``c_ji + c_ij`` over targets of
+    weight ``θ``.  ``V`` is not known: ``W ≥ min_θ g(θ)``.  ``τ_θ`` is exact (Held–Karp)
+    while ``{i, u} ∪ V_θ`` has at most 12 targets; beyond, the largest ``τ`` of a smaller set
+    (``τ`` grows with the set) and, for ``θ = 0`` (every target), ``tour_lower``.
+    """
+    k = cost.shape[0]
+    best = 0.0
+    for i in np.argsort(-weights, kind="stable")[:INTERVAL_ROOTS]:
+        for u in np.argsort(-(cost[i] + cost[:, i]), kind="stable")[:4]:
+            if u == i:
+                continue
+            others = [j for j in range(k) if j not in (i, u)]
+            g: list[float] = []
+            tau = 0.0
+            for theta in sorted({float(weights[j]) for j in others} | {0.0}, reverse=True):
+                heavier = [j for j in others if weights[j] > theta]
+                if theta == 0.0:
+                    tau = max(tau, tour_lower)
+                    g.append(float(weights[i]) * tau)
+                    continue
+                if len(heavier) + 2 <= 12:
+                    nodes = [int(i), int(u), *heavier]
+                    tau = max(tau, float(cost[i, u] + cost[u, i]) if len(nodes) == 2
+                              else held_karp(cost[np.ix_(nodes, nodes)]).length)
+                r = min(float(cost[j, i] + cost[i, j]) for j in others if weights[j] == theta)
+                g.append(max(float(weights[i]) * tau, theta * (r + tau)))
+            best = max(best, min(g) if g else 0.0)
     return best
 
 
@@ -261,7 +310,8 @@ def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, 
             target in between (``2 · cell / speed + hold``), for consecutive passes.
         tour_lower: a lower bound on the loop period (a tour bound on ``cost``).
         tour_upper: the period of some tour (caps the bisection).
-        windows: include :func:`window_bound` (False: the bound before issue 18, for the benchmark).
+        windows: include :func:`window_bound` and :func:`interval_bound` (False: the bound before
+            issue 18, for the benchmark).
     """
     k = cost.shape[0]
     off = cost + np.diag(np.full(k, np.inf))
@@ -269,7 +319,8 @@ def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, 
     base = float(np.max(weights * round_trip.max(axis=1)))
     m = np.minimum(off.min(axis=1), min_return)
     base = max(base, float(weights @ m), triple_bound(cost, weights),
-               window_bound(cost, weights, min_return) if windows else 0.0)
+               window_bound(cost, weights, min_return) if windows else 0.0,
+               interval_bound(cost, weights, tour_lower) if windows else 0.0)
     t0 = max(tour_lower, float(m.sum()))
     lo, hi = base, max(base, float(weights.max()) * max(tour_upper, t0))
     if not _fits(hi, weights, m, t0):
