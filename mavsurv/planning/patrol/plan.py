@@ -337,7 +337,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         tour, tour_low, tour_name = base.seq, base.lower_bound, base.solver
     tour_len = sequence_length(tour, cost)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
-    src = "patrol bound over every loop: round trips, triples, windows, pass counts"
+    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts"
     model = model_for(cost, weights, ret, floor, 2 * k)
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
