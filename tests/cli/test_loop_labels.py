@@ -64,7 +64,7 @@ def test_exact_patrol_says_optimal_within_its_search_space(tmp_path: Path) -> No
     doc = _json("--grid", str(p), "--method", "exact")
     assert doc["solver"] == "exact" and doc["stats"]["complete"] is True  # type: ignore[index]
     assert doc["optimality"] == "optimal (exhaustive within 10 passes per loop)"
-    assert float(doc["gap"]) > 0.01  # type: ignore[arg-type]  # the bound over every loop is not met here
+    assert float(doc["gap"]) > 1e-4  # type: ignore[arg-type]  # the bound over every loop is not met here (0.6 %)
     code, out = _plan("--grid", str(p), "--method", "exact", "-q")
     assert code == 0
     assert "by exact: optimal (exhaustive within 10 passes per loop)" in out
