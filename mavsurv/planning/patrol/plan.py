@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -45,7 +45,7 @@ from mavsurv.survey.survey_map import SurveyMap
 LOOP_METHODS: tuple[str, ...] = ("improved", "exact")
 TOUR_SOLVERS: tuple[str, ...] = ("learner", "heldkarp", "lkh", "nn", "restarts")
 """Tour planners ``method="improved"`` can be forced to (``tour_solver``; the benchmark compares them)."""
-PATROL_SOLVERS: tuple[str, ...] = ("exact", "learner", "insertion")
+PATROL_SOLVERS: tuple[str, ...] = ("exact", "learner", "insertion", "passes")
 """Patrol planners ``method="improved"`` can be forced to (``patrol_solver``)."""
 HELD_KARP_TARGETS = 16
 """``tour --method exact`` runs Held–Karp up to this many targets, OR-Tools above."""
@@ -175,8 +175,8 @@ def plan_loop(
         tour_solver: force the tour planner of ``method="improved"``, one of
             :data:`TOUR_SOLVERS` (the benchmark's comparisons); None = the default choice.
         patrol_solver: force the patrol planner of ``method="improved"``, one of
-            :data:`PATROL_SOLVERS`; None = exact up to 6 targets, the learner up to 8,
-            tour + pass insertion above (measured: docs/patrol.md).
+            :data:`PATROL_SOLVERS`; None = exact up to 6 targets, the learner up to 8, the
+            pass-count learner against tour + pass insertion above (measured: docs/patrol.md).
 
     Raises:
         ValueError: an unknown objective, method or tour solver.
@@ -211,6 +211,12 @@ def plan_loop(
     loop = sequence_cells(graph, seq)
     ev = evaluate_loop(survey_map, loop, speed_m_s, hold_s)
     value = ev.length_m if goal == "tour" else ev.worst_weighted_lag_s
+    if out.floor is not None:  # the heuristic floor, compared as flown (a cell loop may pass a target between entries)
+        alt_loop = sequence_cells(graph, rotate_for_legs(out.floor[0], dist, k, k + 1))
+        alt_ev = evaluate_loop(survey_map, alt_loop, speed_m_s, hold_s)
+        if alt_ev.worst_weighted_lag_s <= value:
+            out = replace(out, solver=out.floor[1], stats={**out.stats, "floor_won_as_flown": True})
+            loop, ev, value = alt_loop, alt_ev, alt_ev.worst_weighted_lag_s
     route = _route(dist_graph, loop, method, seed)
     stats = {**out.stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
     multipliers = stats.pop(MULTIPLIERS_KEY, None)
@@ -234,6 +240,8 @@ class _Planned:
     lower_bound: float
     bound_source: str
     optimality: str = ""
+    floor: tuple[list[int], str] | None = None
+    """A heuristic loop and its label that the plan flies instead if it is at least as good as flown."""
 
 
 _ONE_TREE = "1-tree (Held-Karp Lagrangian)"
@@ -331,7 +339,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     )
 
     k = cost.shape[0]
-    choice = patrol_solver or ("exact" if k <= MAX_TARGETS else "learner" if k <= TREE_TARGETS else "insertion")
+    choice = patrol_solver or ("exact" if k <= MAX_TARGETS else "learner" if k <= TREE_TARGETS else "passes")
     if method == "improved" and choice == "exact":
         method = "exact"  # measured: the exhaustive search beats the learner at equal time up to 6 targets
         time_limit_s = DEFAULT_EXACT_PATROL_S if time_limit_s is None else time_limit_s
@@ -348,8 +356,8 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         pi = base.stats.get(MULTIPLIERS_KEY)
     tour_len = sequence_length(tour, cost)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
+    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts"
     model = model_for(cost, weights, ret, floor, 2 * k)
-    src = "patrol bound over every loop: round trips, triples, pass counts"
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
                              "max_passes": model.max_passes}
@@ -385,7 +393,15 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src,
                         optimality=words)
     seq = insert_passes(tuple(tour), model)
-    label = tour_name + ("+insertion" if objective(seq, model) < tour_value - 1e-9 * tour_value else "")
+    seq_value = objective(seq, model)
+    label = tour_name + ("+insertion" if seq_value < tour_value - 1e-9 * tour_value else "")
+    if choice == "passes":
+        from mavsurv.planning.patrol.pass_learner import against_heuristic
+
+        best, best_label = against_heuristic(cost, weights, tour, seed, time_limit_s, (seq, seq_value, label), stats)
+        if best != seq:
+            return _Planned(seq=list(best), solver=best_label, stats=stats, lower_bound=floor, bound_source=src,
+                            floor=(list(seq), label))
     return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src)
 
 
