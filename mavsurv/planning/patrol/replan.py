@@ -213,7 +213,7 @@ def _patrol(cost: FloatArray, weights: FloatArray, ret: FloatArray, warm: WarmSt
     stats.pop("_hk_order", None)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
     model = model_for(cost, weights, ret, floor, 2 * k)
-    src = "patrol bound over every loop: round trips, triples, pass counts"
+    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts"
     old = repaired_sequence(warm, smap, cost, once=False).seq
     cands = [(value_of(s, model), i, s) for i, s in enumerate((insert_passes(old, model),
                                                                insert_passes(tuple(tour), model)))]
@@ -237,14 +237,26 @@ def _patrol(cost: FloatArray, weights: FloatArray, ret: FloatArray, warm: WarmSt
                  else f"not proved: the learner stopped at its cap ({pl.trials:,} trials) before converging")
         return _Planned(seq=list(best), solver=label, stats=stats, lower_bound=floor, bound_source=src,
                         optimality=words)
+    rounds = list(tour)
     if tour_low < tour_len * (1 - _EPS):  # the tour is not proved: compare with the cold plan's, cheap here
-        alt = insert_passes(tuple(held_karp(cost).order if k <= HELD_KARP_TARGETS else lkh_tour(cost).order), model)
+        cold_tour = list(held_karp(cost).order if k <= HELD_KARP_TARGETS else lkh_tour(cost).order)
+        alt = insert_passes(tuple(cold_tour), model)
         alt_value = value_of(alt, model)
         stats["cold_check_value"] = round(alt_value, 6)
+        if sequence_length(cold_tour, cost) < tour_len * (1 - _EPS):
+            rounds = cold_tour  # the pass learner's rounds follow the shorter tour, as in a cold plan
         if alt_value < best_value * (1 - _EPS):
             name = "heldkarp" if k <= HELD_KARP_TARGETS else "lkh"
             label = f"{name}+insertion (warm start {100 * (best_value / alt_value - 1):.2f} % worse)"
-            best = alt
+            best, best_value = alt, alt_value
+    # as a cold plan above 8 targets: the pass-count learner against the tour + insertion floor; it learns
+    # afresh (its values are not kept in route.json), so the warm start saves only the legs and the bound here
+    from mavsurv.planning.patrol.pass_learner import against_heuristic
+
+    learned, learned_label = against_heuristic(cost, weights, rounds, seed, None, (tuple(best), best_value, label),
+                                               stats)
+    if learned_label != label:
+        best, label = learned, learned_label + (" (from the warm start)" if rounds == list(tour) else " (re-plan)")
     return _Planned(seq=list(best), solver=label, stats=stats, lower_bound=floor, bound_source=src)
 
 
