@@ -38,6 +38,6 @@ def bundled_maps() -> dict[str, SurveyMap]:
 
 @pytest.fixture(scope="session")
 def bundled_loop_maps() -> dict[str, SurveyMap]:
-    """Every map in missions/ with objective tour or patrol, by name."""
+    """Every one-drone map in missions/ with objective tour or patrol, by name (fleet maps: docs/fleet.md)."""
     maps = {p.stem: SurveyMap.from_yaml(p) for p in sorted(MISSIONS.glob("*.yaml"))}
-    return {name: m for name, m in maps.items() if m.objective != "route"}
+    return {name: m for name, m in maps.items() if m.objective != "route" and m.fleet is None}

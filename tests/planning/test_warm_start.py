@@ -38,7 +38,8 @@ def test_the_multiplier_1_tree_from_zero_is_the_cold_bound(seed) -> None:
     cost = MoveGraph.build(smap).terminal_distances()[:k, :k]
     upper = lkh_tour(cost).length
     got = lagrangian_one_tree(cost, upper)
-    assert got.bound == one_tree_bound(cost, upper)  # the same steps, the same float
+    assert got.bound == one_tree_bound(cost, upper)  # one_tree_bound is this function's bound
+    assert 0.99 * upper <= got.bound <= upper * (1 + 1e-12)  # below LKH-3's tour, within 1 % of it here
     # any multipliers give a valid bound; the old ones, on the same costs, need one step here
     again = lagrangian_one_tree(cost, upper, pi0=np.asarray(got.pi))
     assert again.bound <= upper * (1 + 1e-12) and again.steps < got.steps

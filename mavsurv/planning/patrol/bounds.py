@@ -41,10 +41,10 @@ import math
 
 import numpy as np
 import numpy.typing as npt
-from scipy.sparse.csgraph import minimum_spanning_tree
 
 from mavsurv.errors import MavsurvError
 from mavsurv.planning.patrol.heldkarp import held_karp
+from mavsurv.planning.patrol.multipliers import lagrangian_one_tree
 
 FloatArray = npt.NDArray[np.float64]
 BOUND_RTOL = 1e-9
@@ -75,49 +75,7 @@ def one_tree_bound(cost: FloatArray, upper: float, iterations: int = 300) -> flo
         upper: the length of some tour (scales the subgradient steps).
         iterations: subgradient steps.
     """
-    k = cost.shape[0]
-    if k < 3:
-        return float(cost[0, 1] + cost[1, 0]) if k == 2 else 0.0
-    c = 0.5 * (cost + cost.T)
-    pi = np.zeros(k)
-    best = -math.inf
-    lam = 2.0
-    stall = 0
-    for _ in range(iterations):
-        cp = c + pi[:, None] + pi[None, :]
-        value, deg = _one_tree(cp)
-        value -= 2.0 * float(pi.sum())
-        if value > best + 1e-12:
-            best, stall = value, 0
-        else:
-            stall += 1
-            if stall >= 10:
-                lam, stall = lam / 2.0, 0
-        g = deg - 2.0
-        norm = float(g @ g)
-        if norm == 0.0 or lam < 1e-6:
-            break  # the 1-tree is a tour: the bound is tight
-        pi += lam * max(upper - value, 1e-9 * upper) / norm * g
-    return best
-
-
-def _one_tree(cp: FloatArray) -> tuple[float, npt.NDArray[np.float64]]:
-    """Cost and node degrees of the cheapest 1-tree (node 0 special)."""
-    k = cp.shape[0]
-    sub = cp[1:, 1:]
-    shift = 1.0 - float(sub.min())  # scipy drops zero entries: make every arc positive
-    dense = sub + shift
-    np.fill_diagonal(dense, 0.0)
-    tree = minimum_spanning_tree(dense).tocoo()
-    deg = np.zeros(k)
-    np.add.at(deg, tree.row + 1, 1.0)
-    np.add.at(deg, tree.col + 1, 1.0)
-    value = float(tree.data.sum()) - shift * (k - 2)
-    two = np.argsort(cp[0, 1:])[:2] + 1
-    value += float(cp[0, two].sum())
-    deg[0] = 2.0
-    deg[two] += 1.0
-    return value, deg
+    return lagrangian_one_tree(cost, upper, iterations=iterations).bound
 
 
 def triple_bound(cost: FloatArray, weights: FloatArray) -> float:

@@ -1,6 +1,6 @@
 """Held–Karp's Lagrangian 1-tree bound that keeps its node multipliers, so that a re-plan can start from them.
 
-:func:`lagrangian_one_tree` is the subgradient of :func:`.bounds.one_tree_bound`
+:func:`lagrangian_one_tree` is the subgradient behind :func:`.bounds.one_tree_bound`
 (the same steps, the same 1-trees: with no start multipliers it returns the same
 bound, checked by ``tests/planning/test_warm_start.py``) that also returns the
 penalties ``π`` it reached and the steps it took.  The penalties are what the
@@ -19,8 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-
-from mavsurv.planning.patrol.bounds import _one_tree
+from scipy.sparse.csgraph import minimum_spanning_tree
 
 FloatArray = npt.NDArray[np.float64]
 WARM_PATIENCE = 5
@@ -110,3 +109,22 @@ def lagrangian_one_tree(cost: FloatArray, upper: float, *, pi0: FloatArray | Non
             break  # settled: the last steps no longer raise the bound
         pi += lam * max(upper - value, 1e-9 * upper) / norm * g
     return OneTreeBound(bound=best, pi=tuple(float(x) for x in pi), steps=steps, tight=tight)
+
+
+def _one_tree(cp: FloatArray) -> tuple[float, npt.NDArray[np.float64]]:
+    """Cost and node degrees of the cheapest 1-tree (node 0 special)."""
+    k = cp.shape[0]
+    sub = cp[1:, 1:]
+    shift = 1.0 - float(sub.min())  # scipy drops zero entries: make every arc positive
+    dense = sub + shift
+    np.fill_diagonal(dense, 0.0)
+    tree = minimum_spanning_tree(dense).tocoo()
+    deg = np.zeros(k)
+    np.add.at(deg, tree.row + 1, 1.0)
+    np.add.at(deg, tree.col + 1, 1.0)
+    value = float(tree.data.sum()) - shift * (k - 2)
+    two = np.argsort(cp[0, 1:])[:2] + 1
+    value += float(cp[0, two].sum())
+    deg[0] = 2.0
+    deg[two] += 1.0
+    return value, deg
