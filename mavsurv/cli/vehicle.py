@@ -28,6 +28,7 @@ from mavsurv.cli.common import (
     signing_options,
 )
 from mavsurv.cli.files import MISSION_SUFFIXES, options_from_flags, require_expressible_loop
+from mavsurv.cli.fleet_fly import fleet_fly_options, fly_fleet_cmd, is_fleet, pop_fleet
 from mavsurv.cli.grid_options import (
     AUTOPILOT_NUMBERING,
     check_source,
@@ -273,6 +274,7 @@ def clear_cmd(udp: str | None, udpin: str | None, tcp: str | None, serial: str |
 @click.option("--view-hold-s", default=30.0, show_default=True, type=FiniteFloat(0, 86400),
               help="With --view: keep the page up this long after the flight (Ctrl-C ends it sooner).")
 @signing_options
+@fleet_fly_options
 def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, speedup: float, as_json: bool,
             out_dir: str | None, max_sim_s: float, method: str, seed: int, objective: str | None, quiet: bool,
             progress_lines: bool, view: bool, view_hold_s: float, **flags: Any) -> None:
@@ -287,7 +289,20 @@ def fly_cmd(mission_file: str | None, grid: str | None, autopilot: str | None, s
     from mavsurv.mission.builder import convert_autopilot
 
     check_source(mission_file, grid)
+    fleet = pop_fleet(flags)
     pre = pop_preflight(flags)
+    if is_fleet(grid, fleet, objective):
+        assert grid is not None
+        ctx = click.get_current_context()
+        given = ctx.get_parameter_source("speedup") == click.core.ParameterSource.COMMANDLINE
+        if ctx.get_parameter_source("method") == click.core.ParameterSource.COMMANDLINE:
+            raise click.UsageError("--method is the one-drone planner's; a fleet is planned by --fleet-method")
+        fly_fleet_cmd(grid, fleet, seed=seed, objective=objective,
+                      speedup=speedup if given else None, as_json=as_json, quiet=quiet,
+                      unsupported=[f for f, on in (("--view", view), ("--out", out_dir is not None),
+                                                   ("--autopilot ardupilot", autopilot == "ardupilot")) if on],
+                      options=options_from_flags("px4", **flags))
+        return
     if flags.get("loop") == -1:
         raise click.BadParameter("fly needs a finite loop count (--loop N, N >= 0)", param_hint="--loop")
     targets = None

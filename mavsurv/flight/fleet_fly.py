@@ -11,9 +11,11 @@ loopback) per vehicle and flies the relief schedule in the fleet's simulated clo
   once it is on the ground and disarmed, and is started (arm, MISSION_START) at its take-off
   time, less the start latency measured on the previous starts (in sim seconds); a start waits
   for a swapped battery (>= :data:`FULL_PCT`), and for the base to be clear: no other vehicle
-  airborne within :data:`~mavsurv.flight.fleet_measure.HORIZONTAL_MIN_M` of it below the
-  starting vehicle's layer plus one layer (every vehicle climbs and lands at the one base, so
-  two take-offs at once would climb through each other); a start after its time counts as late;
+  starting, nor airborne (or armed on the pad) below the starting vehicle's layer plus one layer
+  and near enough to be over the base before the climb is through (10 m plus the climb time at
+  3 m/s, plus 2 s, at the plan's speed): every vehicle climbs and lands at the one base, so a
+  take-off under another's take-off or landing would climb through it; a start after its time
+  counts as late;
 * **a lost drone** (``fail=(K, T)``, :meth:`EmulatedFleet.fail`): once vehicle K is seen on
   the ground after T, the remaining vehicles re-plan (``replan``, timed in wall seconds)
   with one vehicle fewer; the new schedule starts at the sim time the re-plan ended: the
@@ -51,7 +53,7 @@ from mavsurv.flight.fleet_report import FleetFlightReport, PhaseReport, drone_ro
 from mavsurv.flight.fleet_vehicle import VehicleWorker
 from mavsurv.flight.fly import mission_acceptance_radius_m
 from mavsurv.flight.timelag import horizontal_distance_m
-from mavsurv.mission.fleet_missions import SortieMission, fleet_missions
+from mavsurv.mission.fleet_missions import CLIMB_M_S, SortieMission, fleet_missions
 from mavsurv.mission.items import MavCmd, Mission
 from mavsurv.planning.fleet.records import FleetPlan
 from mavsurv.survey.fleet_spec import FleetSpec
@@ -181,7 +183,8 @@ def fly_fleet(
             say(f"speed-up {speedup:g} limited to {fleet.effective_speedup:g} by the fleet's position telemetry")
         workers = {sid: VehicleWorker(sid, fleet.address_of(sid)) for sid in spec.sysids()}
         try:
-            run = _Run(fleet, workers, say, stall_timeout_s, (home[0], home[1]), spec.layer_m, radius)
+            run = _Run(fleet, workers, say, stall_timeout_s, (home[0], home[1]), spec.layer_m, radius,
+                       plan.speed_m_s)
             origin, end_s = run.begin(plan, survey_map, missions, {s: s for s in spec.sysids()},
                                       duration_s=hours * 3600.0)
             fail_at = None if fail is None else (fail[0], origin + fail[1])
@@ -202,8 +205,9 @@ class _Run:
     """The scheduler: sortie instances per vehicle, flown in sim time."""
 
     def __init__(self, fleet: Any, workers: Mapping[int, VehicleWorker], say: StatusFn, stall_s: float,
-                 base: tuple[float, float], layer_m: float, radius_m: float) -> None:
+                 base: tuple[float, float], layer_m: float, radius_m: float, speed_m_s: float) -> None:
         self.fleet = fleet
+        self.speed_m_s = speed_m_s
         self.radius_m = radius_m
         self.out_lead_s = 0.0
         self.joins = 0
@@ -350,12 +354,17 @@ class _Run:
         """No other vehicle airborne near the base below ``v``'s layer plus one (see the module text)."""
         assert v.current is not None
         climb = max((it.z for it in v.current.mission.items if it.command == MavCmd.NAV_TAKEOFF), default=0.0)
+        # near enough to be over the base before this climb is through its layer (+2 s)
+        reach_m = HORIZONTAL_MIN_M + (climb / CLIMB_M_S + 2.0) * self.speed_m_s
         for o in self.vehicles.values():
-            if o is v or not o.worker.samples:
+            if o is v or not o.worker.samples or o.phase == "down":
                 continue
+            if o.phase == "starting":  # about to climb from the base
+                self.held_for_base += 1
+                return False
             _t, lat, lon, _alt, rel = o.worker.samples[-1]
-            if AIRBORNE_ALT_M < rel < climb + self.layer_m and \
-                    horizontal_distance_m(lat, lon, *self.base) < HORIZONTAL_MIN_M:
+            low = rel < climb + self.layer_m and (rel > AIRBORNE_ALT_M or o.phase == "flying")
+            if low and horizontal_distance_m(lat, lon, *self.base) < reach_m:
                 self.held_for_base += 1
                 return False
         return True
