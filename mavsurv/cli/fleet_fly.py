@@ -105,15 +105,27 @@ def fly_fleet_cmd(grid: str, fleet: dict[str, Any], *, seed: int, objective: str
         raise click.UsageError(f"--drones needs --endurance-s: the map {grid} has no fleet: block")
     else:
         spec = FleetSpec(drones=drones, endurance_s=endurance)
+    hours = fleet["hours"] or 1.0
+    fail = fleet["fail_drone"]
+    if fail is not None:  # checked before the planning, not after it
+        if fail[0] not in spec.sysids():
+            raise click.UsageError(f"--fail-drone {fail[0]}@{fail[1]:g}: no vehicle {fail[0]} in a fleet of "
+                                   f"{spec.vehicles} (system ids 1..{spec.vehicles})")
+        if fail[1] >= hours * 3600.0:
+            raise click.UsageError(f"--fail-drone {fail[0]}@{fail[1]:g}: the time must lie within the "
+                                   f"--hours flown ({hours * 3600.0:g} s)")
+        if spec.vehicles < 2:
+            raise click.UsageError("--fail-drone needs a fleet of 2 vehicles or more")
     speed = options.speed_m_s if options.speed_m_s is not None else 5.0
     hold = options.hold_s if options.hold_s is not None else 5.0
     say = None if (quiet or as_json) else (lambda m: click.echo(f"mavsurv: {m}", err=True))
     plan = plan_fleet(smap, spec, seed=seed, speed_m_s=speed, hold_s=hold, method=fleet["fleet_method"] or "improved")
     if say is not None:
-        say(f"planned {spec.drones} drones + {spec.spares} spares by {plan.solver}: worst weighted time lag "
+        spares = f"{spec.spares} spare{'' if spec.spares == 1 else 's'}"
+        say(f"planned {spec.drones} drones + {spares} by {plan.solver}: worst weighted time lag "
             f"{plan.worst_weighted_time_lag_s:.1f} s (lower bound {plan.lower_bound:.1f} s)")
-    report = fly_fleet(plan, smap, hours=fleet["hours"] or 1.0, speedup=speedup or FLEET_SPEEDUP,
-                       port_per_vehicle=bool(fleet["port_per_vehicle"]), fail=fleet["fail_drone"],
+    report = fly_fleet(plan, smap, hours=hours, speedup=speedup or FLEET_SPEEDUP,
+                       port_per_vehicle=bool(fleet["port_per_vehicle"]), fail=fail,
                        replan=replanner(smap, speed_m_s=speed, hold_s=hold, seed=seed,
                                         method=fleet["replan_method"] or "split"),
                        mission_options=options, status=say)

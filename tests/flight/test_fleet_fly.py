@@ -7,17 +7,13 @@ Sim time is short (a few sim minutes after the schedule starts) at 60x; nothing 
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import pytest
+from fleet_hand import hand_plan
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from fleet_hand import hand_plan  # noqa: E402
-
-from mavsurv.errors import InputError  # noqa: E402
-from mavsurv.flight.fleet_fly import fly_fleet, one_vehicle_fewer  # noqa: E402
+from mavsurv.errors import InputError
+from mavsurv.flight.fleet_fly import fly_fleet, one_vehicle_fewer
 
 SPEEDUP = 60.0
 
