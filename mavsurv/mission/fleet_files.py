@@ -6,8 +6,9 @@ leaves ``DIR`` as it was.  Files:
 
 * ``NAME-d<slot>.plan|.waypoints|.geojson|.kml`` and the relief roles' ``NAME-s<j>-d<slot>.*``
   (names: :mod:`mavsurv.mission.fleet_missions`);
-* ``fleet.json``: :meth:`FleetPlan.to_dict` plus two keys of its own, ``missions`` (per sortie,
-  in ``relief.sorties`` order: its file stem, laps, altitude, join wait) and ``survey_map`` (the
+* ``fleet.json``: :meth:`FleetPlan.to_dict` (its ``stats`` without wall times) plus two keys of its
+  own, ``missions`` (per sortie, in ``relief.sorties`` order: its file stem, laps, altitude, join
+  wait) and ``survey_map`` (the
   map in its ``map.yaml`` form, so that ``show``, ``view`` and ``upload --fleet`` need nothing else);
 * ``route.png``: each slot's loop in its own colour (:mod:`mavsurv.mission.fleet_plot`).
 
@@ -65,6 +66,7 @@ class FleetFile:
 def fleet_document(plan: FleetPlan, survey_map: SurveyMap, missions: list[SortieMission]) -> dict[str, Any]:
     """``fleet.json``'s content (see the module text)."""
     doc = plan.to_dict()
+    doc["stats"] = reproducible_stats(doc["stats"])
     doc["missions"] = [
         {"sortie": i, "name": m.name, "sysid": m.sortie.sysid, "slot": m.sortie.slot, "role": m.sortie.role,
          "laps": m.laps, "altitude_m": m.altitude_m, "join_wait_s": round(m.wait_s, 3),
@@ -72,6 +74,16 @@ def fleet_document(plan: FleetPlan, survey_map: SurveyMap, missions: list[Sortie
         for i, m in enumerate(missions)]
     doc["survey_map"] = survey_map.to_dict()
     return doc
+
+
+def reproducible_stats(stats: dict[str, Any]) -> dict[str, Any]:
+    """The plan's stats without its wall times (``*time_s`` keys, also per solver): the file is reproducible."""
+    def keep(d: Any) -> Any:
+        if isinstance(d, dict):
+            return {k: keep(v) for k, v in d.items() if not (isinstance(k, str) and k.endswith("time_s"))}
+        return d
+
+    return dict(keep(stats))
 
 
 def write_fleet_outputs(plan: FleetPlan, survey_map: SurveyMap, out_dir: str | os.PathLike[str], *,
@@ -188,7 +200,7 @@ def schedule_lines(ff: FleetFile) -> list[str]:
         loop = plan.drones[s.slot - 1].loop
         n = len(loop) - 1
         m = names.get(i)
-        what = f"{m['name']}, {m.get('laps', '?')} laps at {m.get('altitude_m', '?'):g} m" if m else "no mission file"
+        what = _mission_words(m) if m else "no mission file"
         lines.append(f"  sysid {s.sysid} ({s.role}) slot {s.slot}: take-off {s.takeoff_s:.1f} s, "
                      f"land {s.land_s:.1f} s ({s.duration_s:.0f} s on the battery); {what}")
         lines.append(f"    joins at {s.join_s:.1f} s at loop index {s.join_index}: "
@@ -204,6 +216,17 @@ def schedule_lines(ff: FleetFile) -> list[str]:
             lines.append(f"  slot {a.slot}: sysid {a.sysid} -> sysid {b.sysid} at {b.join_s:.1f} s, "
                          f"{_where(smap, cell)}")
     return lines
+
+
+def _mission_words(m: dict[str, Any]) -> str:
+    """``NAME, 2 laps at 35 m`` for a ``missions`` entry."""
+    laps, alt = m.get("laps"), m.get("altitude_m")
+    words = str(m["name"])
+    if isinstance(laps, int):
+        words += f", {laps} lap{'' if laps == 1 else 's'}"
+    if isinstance(alt, (int, float)):
+        words += f" at {alt:g} m"
+    return words
 
 
 def _handovers(plan: FleetPlan) -> list[tuple[Any, Any]]:

@@ -8,14 +8,11 @@ of the page's test contract (``docs/view.md``): ``area``, ``grid``, ``no-fly``,
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from mavsurv.errors import InputError
-from mavsurv.mission import formats
 from mavsurv.mission.builder import MissionOptions, build_mission
 from mavsurv.mission.fence import corner_latlon, no_fly_regions, region_outlines
 from mavsurv.mission.formats._common import command_name
@@ -25,7 +22,7 @@ from mavsurv.planning.route import Route
 from mavsurv.survey.survey_map import SurveyMap
 
 LatLon = tuple[float, float]
-KINDS = ("area", "grid", "no-fly", "target", "leg", "item", "fence")
+KINDS = ("area", "grid", "no-fly", "target", "leg", "item", "fence", "base")
 MAP_SUFFIXES = (".yaml", ".yml")
 
 
@@ -41,6 +38,8 @@ class Shape:
         name: the element's name (a target's, an item's ``#seq COMMAND``), or None.
         radius_m: a circle's radius.
         info: fields shown on hover (targets) or click (items), as text.
+        colour: the stroke colour (``#rrggbb``) when it is not the kind's (a fleet slot's legs), or None.
+        data: more ``data-*`` attributes of the element (e.g. ``{"data-slot": "2"}``).
     """
 
     kind: str
@@ -49,6 +48,8 @@ class Shape:
     name: str | None = None
     radius_m: float = 0.0
     info: dict[str, str] = field(default_factory=dict)
+    colour: str | None = None
+    data: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -60,6 +61,14 @@ class Shape:
             raise ValueError(f"{self.kind} {self.name!r}: points must be finite, and empty only when listed.")
         if self.radius_m < 0 or not math.isfinite(self.radius_m):
             raise ValueError(f"radius_m={self.radius_m} not understood.")
+        if self.colour is not None and not _is_hex_colour(self.colour):
+            raise ValueError(f"colour={self.colour!r} not understood (#rrggbb).")
+        if not all(k.startswith("data-") and k[5:].replace("-", "").isalnum() for k in self.data):
+            raise ValueError(f"data={self.data!r}: keys must be data-* attribute names.")
+
+
+def _is_hex_colour(text: str) -> bool:
+    return len(text) == 7 and text[0] == "#" and all(c in "0123456789abcdefABCDEF" for c in text[1:])
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -68,6 +77,8 @@ class Scene:
 
     title: str
     shapes: tuple[Shape, ...]
+    schedule: tuple[dict[str, str], ...] = ()
+    """A fleet's sorties, one row each (listed beside the map; keys are the columns)."""
 
     def of_kind(self, kind: str) -> list[Shape]:
         """The shapes of one kind, in drawing order."""
@@ -196,31 +207,6 @@ def scene_from_mission(mission: Mission, title: str) -> Scene:
     if not any(s.points for s in shapes):
         raise InputError(f"{title}: the mission has no item with a position to draw")
     return Scene(title=title, shapes=tuple(shapes))
-
-
-def load_scene(path: str | Path) -> Scene:
-    """A scene from a ``route.json``, a ``map.yaml`` or a mission file (``.plan``, ``.waypoints``, ...).
-
-    Raises:
-        InputError: an unreadable or unknown file, in one line naming it.
-    """
-    p = Path(path)
-    suffix = p.suffix.lower()
-    if suffix in MAP_SUFFIXES:
-        return scene_from_map(SurveyMap.from_yaml(p))
-    if suffix == ".json":
-        try:
-            head = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise InputError(f"{p}: cannot read: {exc}") from None
-        kind = head.get("file_type") if isinstance(head, dict) else None
-        if kind == "mavsurv-route":
-            return scene_from_route(Route.read(p))
-        if isinstance(head, dict) and "drones" in head:
-            raise InputError(f"{p}: a fleet file; this mavsurv cannot plan or draw fleets yet")
-        raise InputError(f"{p}: not a route.json (file_type {kind!r}, expected 'mavsurv-route')")
-    mission = formats.read(p)
-    return scene_from_mission(mission, p.stem)
 
 
 def scene_json(scene: Scene) -> dict[str, Any]:
