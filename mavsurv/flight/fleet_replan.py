@@ -113,3 +113,31 @@ class LossReplanner:
 
     def __exit__(self, *exc: object) -> None:
         self.watch.close()
+
+
+def upload_replanned(result: ReplanResult, survey_map: SurveyMap, address_of: Callable[[int], str], *,
+                     options: object = None, timeout_s: float = 10.0) -> dict[int, str | None]:
+    """Upload each remaining vehicle's first sortie of the new plan (verified); per vehicle None or the error.
+
+    Starting them is the schedule's business (``upload --fleet --start``); a vehicle in the air
+    takes the new mission at once on PX4 (a mission upload in flight replaces the current one).
+    """
+    from mavsurv.errors import MavsurvError
+    from mavsurv.link import LinkParams, VehicleLink
+    from mavsurv.mission.fleet_missions import fleet_missions
+
+    missions = fleet_missions(result.plan, survey_map, options=options)  # type: ignore[arg-type]
+    first: dict[int, int] = {}
+    for i, s in sorted(enumerate(result.plan.sorties), key=lambda p: p[1].takeoff_s):
+        first.setdefault(s.sysid, i)
+    out: dict[int, str | None] = {}
+    for new, i in sorted(first.items()):
+        sysid = result.sysid_of[new]
+        try:
+            with VehicleLink.connect(f"udpout:{address_of(sysid)}", timeout_s=timeout_s, params=LinkParams(),
+                                     target_sysid=sysid) as link:
+                link.upload(missions[i].mission, fence=False, verify=True)
+            out[sysid] = None
+        except MavsurvError as exc:
+            out[sysid] = str(exc)
+    return out
