@@ -172,7 +172,15 @@ class FlightPage:
 @click.option("--plan", "plan", metavar="ROUTE_JSON", type=click.Path(dir_okay=False),
               help="Draw this plan (route.json) and show each target's wait against its planned time lag.")
 @click.option("--fleet", "fleet", metavar="FLEET_JSON", type=click.Path(dir_okay=False),
-              help="A fleet plan (not supported yet).")
+              help="A fleet plan (fleet.json of plan --out DIR): with --replan-on-loss, re-plan when a vehicle "
+                   "goes silent (the live page of a fleet is not supported yet).")
+@click.option("--replan-on-loss", is_flag=True,
+              help="With --fleet: a vehicle without HEARTBEAT for --heartbeat-timeout-s re-plans the fleet with one "
+                   "vehicle fewer and uploads the new missions to the others (docs/fleet.md).")
+@click.option("--heartbeat-timeout-s", default=5.0, show_default=True, type=click.FloatRange(0.5, 3600),
+              help="With --replan-on-loss: the silence that counts as a lost vehicle.")
+@click.option("--max-replans", type=click.IntRange(1), default=None,
+              help="With --replan-on-loss: stop after this many re-plans (default: until Ctrl-C).")
 @click.option("--http", "http", default="127.0.0.1:8765", show_default=True, metavar="HOST:PORT",
               help="Where the page is served (port 0: a free one).")
 @click.option("--allow-remote", is_flag=True, help="Allow a non-loopback --http address; a token is then "
@@ -182,7 +190,8 @@ class FlightPage:
 @click.option("--rate-hz", default=10.0, show_default=True, type=click.FloatRange(0.5, 50),
               help="Snapshots pushed to the page per second.")
 @click.option("-q", "--quiet", is_flag=True, help="Only the address line.")
-def watch_cmd(grid: str | None, plan: str | None, fleet: str | None, http: str, allow_remote: bool, control: bool,
+def watch_cmd(grid: str | None, plan: str | None, fleet: str | None, replan_on_loss: bool, heartbeat_timeout_s: float,
+              max_replans: int | None, http: str, allow_remote: bool, control: bool,
               rate_hz: float, quiet: bool, **opts: Any) -> None:
     """Listen to every vehicle on the link and serve a live page: positions, trails, modes, battery, GPS,
     and per target the time since it was last passed (amber from 80 % of its planned time lag, red when
@@ -195,8 +204,16 @@ def watch_cmd(grid: str | None, plan: str | None, fleet: str | None, http: str, 
     from mavsurv.view.live_page import live_parts
     from mavsurv.view.tracker import Tracker
 
+    if fleet is not None and replan_on_loss:
+        from mavsurv.cli.fleet_watch import watch_fleet
+
+        watch_fleet(fleet, address(opts), timeout_s=heartbeat_timeout_s, max_replans=max_replans, quiet=quiet)
+        return
+    if replan_on_loss:
+        raise click.UsageError("--replan-on-loss needs --fleet FLEET_JSON")
     if fleet is not None:
-        raise InputError(f"--fleet {fleet}: fleets are not planned yet; watch one plan with --plan")
+        raise InputError(f"--fleet {fleet}: the live page of a fleet is not supported yet; "
+                         "use --replan-on-loss, or watch one plan with --plan")
     if grid is not None and plan is not None:
         raise click.UsageError("--grid and --plan: give one")
     host, port = _http(http)
