@@ -111,7 +111,7 @@ def main() -> None:
     ap.add_argument("--scenarios", default="A,B")
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--fail", action="store_true", help="also lose vehicle 2 in the steady state and re-plan")
-    ap.add_argument("--speedup", type=float, default=60.0)
+    ap.add_argument("--speedup", type=float, default=20.0)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     rows = []

@@ -19,7 +19,7 @@ from mavsurv.cli.common import FiniteFloat, echo_json
 FLEET_FLAGS = ("drones", "endurance_s", "hours", "fail_drone", "port_per_vehicle", "replan_method", "fleet_method")
 _DEFAULTS = (None, False, "split", "improved")
 #: The fleet flight's default speed-up (the fleet's position-telemetry ceiling may lower it).
-FLEET_SPEEDUP = 60.0
+FLEET_SPEEDUP = 20.0
 
 
 def _fail_drone(_ctx: click.Context, _param: click.Parameter, value: str | None) -> tuple[int, float] | None:

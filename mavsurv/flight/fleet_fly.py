@@ -16,6 +16,10 @@ loopback) per vehicle and flies the relief schedule in the fleet's simulated clo
   3 m/s, plus 2 s, at the plan's speed): every vehicle climbs and lands at the one base, so a
   take-off under another's take-off or landing would climb through it; a start after its time
   counts as late;
+* while any upload or start runs, the fleet's clock runs at :data:`JOB_SPEEDUP` (measured on this
+  machine: a 146-item upload to one of three vehicles took 0.18 s of wall time at 1x, 0.3 s at 5x,
+  0.23 s at 20x and 4.4 s at 60x, where the emulator's loop no longer keeps up), so that the
+  mission protocol takes about the simulated time it takes a real fleet, not a minute;
 * **a lost drone** (``fail=(K, T)``, :meth:`EmulatedFleet.fail`): once vehicle K is seen on
   the ground after T, the remaining vehicles re-plan (``replan``, timed in wall seconds)
   with one vehicle fewer; the new schedule starts at the sim time the re-plan ended: the
@@ -61,6 +65,8 @@ from mavsurv.survey.survey_map import SurveyMap
 
 #: A start waits until the battery reports this much (a swapped pack).
 FULL_PCT = 95.0
+#: The simulated clock's speed-up while a vehicle's upload or start runs (see the module text).
+JOB_SPEEDUP = 5.0
 StatusFn = Callable[[str], None]
 ReplanFn = Callable[[FleetSpec], FleetPlan]
 
@@ -130,7 +136,7 @@ def fly_fleet(
     survey_map: SurveyMap,
     *,
     hours: float,
-    speedup: float = 200.0,
+    speedup: float = 20.0,
     port_per_vehicle: bool = False,
     fail: tuple[int, float] | None = None,
     replan: ReplanFn | None = None,
@@ -183,8 +189,8 @@ def fly_fleet(
             say(f"speed-up {speedup:g} limited to {fleet.effective_speedup:g} by the fleet's position telemetry")
         workers = {sid: VehicleWorker(sid, fleet.address_of(sid)) for sid in spec.sysids()}
         try:
-            run = _Run(fleet, workers, say, stall_timeout_s, (home[0], home[1]), spec.layer_m, radius,
-                       plan.speed_m_s)
+            run = _Run(fleet, workers, say, stall_timeout_s, (home[0], home[1]), spec.layer_m,
+                       max(radius, 0.5 * survey_map.grid.cell_size_m), plan.speed_m_s)
             origin, end_s = run.begin(plan, survey_map, missions, {s: s for s in spec.sysids()},
                                       duration_s=hours * 3600.0)
             fail_at = None if fail is None else (fail[0], origin + fail[1])
@@ -195,7 +201,7 @@ def fly_fleet(
         finally:
             for w in workers.values():
                 w.close()
-        effective = fleet.effective_speedup
+        effective = run.effective or fleet.effective_speedup
     wall = time.monotonic() - wall0
     return _report(plan, survey_map, workers, targets, radius, origin, end_s, fail, fail_at, replanned, run,
                    effective, wall)
@@ -208,6 +214,8 @@ class _Run:
                  base: tuple[float, float], layer_m: float, radius_m: float, speed_m_s: float) -> None:
         self.fleet = fleet
         self.speed_m_s = speed_m_s
+        self.speedup = float(fleet.speedup)
+        self.effective = 0.0  # the largest speed-up the clock ran at between jobs
         self.radius_m = radius_m
         self.out_lead_s = 0.0
         self.joins = 0
@@ -244,6 +252,7 @@ class _Run:
                 v.job = v.worker.submit(rtl)
             elif sid in first:
                 v.job = v.worker.upload(first[sid][1])
+        self._pace()
         for v in self.vehicles.values():
             self._wait_job(v)
         origin = self.fleet.sim_time_s() + 1.0
@@ -287,6 +296,7 @@ class _Run:
                     result = on_loss(remaining, airborne)
             for v in self.vehicles.values():
                 self._step(v, now)
+            self._pace()
             time.sleep(0.01)
 
     def _finish_job(self, v: _Vehicle) -> bool:
@@ -304,8 +314,19 @@ class _Run:
         return True
 
     def _wait_job(self, v: _Vehicle) -> None:
+        self._pace()
         while not self._finish_job(v):
             time.sleep(0.01)
+        self._pace()
+
+    def _pace(self) -> None:
+        """The clock at :data:`JOB_SPEEDUP` while any job runs, else at the requested speed-up."""
+        busy = any(v.job is not None for v in self.vehicles.values())
+        if not busy:
+            self.effective = max(self.effective, float(self.fleet.effective_speedup))
+        want = min(self.speedup, JOB_SPEEDUP) if busy else self.speedup
+        if self.fleet.speedup != want:
+            self.fleet.speedup = want
 
     def _step(self, v: _Vehicle, now: float) -> None:
         if v.phase == "down" or not self._finish_job(v):
@@ -340,7 +361,11 @@ class _Run:
                 v.job, v.phase = w.start(len(v.current.mission.items)), "starting"
 
     def _check_join(self, v: _Vehicle) -> None:
-        """At its join point on its layer: learn how late take-off-to-join runs against the plan."""
+        """At its join point on its layer: learn how late take-off-to-join runs against the plan.
+
+        "At" is within half a cell or the acceptance radius (the autopilot cuts corners inside
+        its acceptance radius, so a tighter circle can miss the first arrival).
+        """
         assert v.current is not None
         t, lat, lon, _alt, rel = v.worker.samples[-1]
         if rel < v.current.cruise_m - 1.0 or horizontal_distance_m(lat, lon, *v.current.join_ll) > self.radius_m:

@@ -2,7 +2,7 @@
 
 The plan is tests/fleet_hand.py's (two loop slots and a spare over the 10 x 10 yard), so that these
 tests do not depend on the planner; the re-plan after a loss is the same plan without the spare.
-Sim time is short (a few sim minutes after the schedule starts) at 60x; nothing is timed.
+Sim time is short (a few sim minutes after the schedule starts) at 20x; nothing is timed.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from fleet_hand import hand_plan
 from mavsurv.errors import InputError
 from mavsurv.flight.fleet_fly import fly_fleet, one_vehicle_fewer
 
-SPEEDUP = 60.0
+SPEEDUP = 20.0
 
 
 def _without_spare(plan):
