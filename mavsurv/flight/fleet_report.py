@@ -128,8 +128,9 @@ class FleetFlightReport:
                 out.append(f"  {name}: worst revisit {got}, planned {r['planned_time_lag_s']} s")
         for d in self.drones:
             bat = ", ".join(f"{p:g} %" for p in d["battery_at_landing_pct"] if p is not None) or "-"
-            out.append(f"  drone {d['sysid']}: {d['sorties']} sorties, {d['distance_m']:.0f} m, battery at landing "
-                       f"{bat}{' (lost)' if d['lost'] else ''}")
+            n = d["sorties"]
+            out.append(f"  drone {d['sysid']}: {n} sortie{'' if n == 1 else 's'}, {d['distance_m']:.0f} m, "
+                       f"battery at landing {bat}{' (lost)' if d['lost'] else ''}")
         s = self.separation
         hz = "n/a" if s.min_horizontal_m is None else f"{s.min_horizontal_m:.1f} m"
         vt = "n/a" if s.min_vertical_m is None else f"{s.min_vertical_m:.2f} m"
