@@ -45,15 +45,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from mavsurv.errors import InputError, LinkError
-from mavsurv.flight.fleet_measure import (
-    AIRBORNE_ALT_M,
-    HORIZONTAL_MIN_M,
-    fleet_revisits,
-    min_separation,
-    steady_start_s,
-    vehicle_sorties,
-)
-from mavsurv.flight.fleet_report import FleetFlightReport, PhaseReport, drone_rows
+from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M, HORIZONTAL_MIN_M
+from mavsurv.flight.fleet_report import FleetFlightReport, flight_report
 from mavsurv.flight.fleet_vehicle import VehicleWorker
 from mavsurv.flight.fly import mission_acceptance_radius_m
 from mavsurv.flight.timelag import horizontal_distance_m
@@ -203,8 +196,9 @@ def fly_fleet(
                 w.close()
         effective = run.effective or fleet.effective_speedup
     wall = time.monotonic() - wall0
-    return _report(plan, survey_map, workers, targets, radius, origin, end_s, fail, fail_at, replanned, run,
-                   effective, wall)
+    return flight_report(plan, survey_map, {sid: (w.samples, w.battery) for sid, w in workers.items()},
+                         targets, radius, origin, end_s, fail, fail_at, replanned,
+                         {sid: v.late_s for sid, v in run.vehicles.items()}, effective, wall)
 
 
 class _Run:
@@ -414,34 +408,3 @@ def _replan(plan: FleetPlan, smap: SurveyMap, replan: ReplanFn | None, remaining
         f"{plan2.worst_weighted_time_lag_s:.1f} s; new missions uploaded in flight to "
         f"{', '.join(map(str, sorted(in_air))) or 'none'}")
     return {"plan": plan2, "wall_s": wall, "start_s": origin, "sysid_of": sysid_of, "in_air": sorted(in_air)}
-
-
-def _report(plan: FleetPlan, smap: SurveyMap, workers: Mapping[int, VehicleWorker],
-            targets: Mapping[str, tuple[float, float]], radius: float, origin: float, end_s: float,
-            fail: tuple[int, float] | None, fail_at: tuple[int, float] | None, replanned: dict[str, Any] | None,
-            run: _Run, effective: float, wall_s: float) -> FleetFlightReport:
-    tracks = {sid: sorted(w.samples) for sid, w in workers.items()}
-    last = max((tr[-1][0] for tr in tracks.values() if tr), default=0.0)
-    stop = min(end_s, last)
-    first_end = min(fail_at[1] if fail_at is not None else stop, stop)
-    lo = min(steady_start_s([(s.takeoff_s, s.land_s) for s in plan.sorties], plan.schedule_period_s, origin),
-             first_end)
-    phases = [PhaseReport.measure("plan", plan, fleet_revisits(tracks, targets, radius, lo, first_end), lo, first_end)]
-    if replanned is not None:
-        p2: FleetPlan = replanned["plan"]
-        lo2 = min(replanned["start_s"] + max(s.land_s for s in p2.sorties), stop)
-        phases.append(PhaseReport.measure("after-loss", p2, fleet_revisits(tracks, targets, radius, lo2, stop),
-                                          lo2, stop))
-    sep = min_separation(tracks, plan.spec.layer_m)
-    drones = drone_rows({sid: vehicle_sorties(tracks[sid], w.battery) for sid, w in workers.items()},
-                        {sid: v.late_s for sid, v in run.vehicles.items()},
-                        down=fail[0] if fail is not None else None)
-    return FleetFlightReport(map_name=smap.name, hours=(end_s - origin) / 3600.0, start_s=origin, sim_end_s=stop,
-                             effective_speedup=effective, wall_s=wall_s, acceptance_radius_m=radius,
-                             phases=tuple(phases), drones=drones, separation=sep, fail=fail, tracks=tracks,
-                             replan=None if replanned is None else {
-                                 "wall_s": round(replanned["wall_s"], 3), "start_s": round(replanned["start_s"], 3),
-                                 "solver": replanned["plan"].solver, "within_5_s": replanned["wall_s"] <= 5.0,
-                                 "sysid_of": {str(k): v for k, v in replanned["sysid_of"].items()},
-                                 "flown_from_the_air": replanned["in_air"],
-                                 "worst_weighted_time_lag_s": round(replanned["plan"].worst_weighted_time_lag_s, 3)})

@@ -14,8 +14,19 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from mavsurv.flight.fleet_measure import FleetSample, Separation, SortieFlown, TargetRevisit
+from mavsurv.flight.fleet_measure import (
+    BatterySample,
+    FleetSample,
+    Separation,
+    SortieFlown,
+    TargetRevisit,
+    fleet_revisits,
+    min_separation,
+    steady_start_s,
+    vehicle_sorties,
+)
 from mavsurv.planning.fleet.records import FleetPlan
+from mavsurv.survey.survey_map import SurveyMap
 
 #: Measured time lags count as matching the plan within this share (issue 19, item 6).
 LAG_TOLERANCE = 0.05
@@ -143,3 +154,36 @@ class FleetFlightReport:
                        f"{self.replan['wall_s']:.2f} s wall ({self.replan['solver']})"
                        f"{'' if self.replan['within_5_s'] else ', MORE than 5 s'}")
         return "\n".join(out)
+
+
+def flight_report(plan: FleetPlan, smap: SurveyMap,
+                  recorded: Mapping[int, tuple[Sequence[FleetSample], Sequence[BatterySample]]],
+                  targets: Mapping[str, tuple[float, float]], radius: float, origin: float, end_s: float,
+                  fail: tuple[int, float] | None, fail_at: tuple[int, float] | None,
+                  replanned: Mapping[str, Any] | None, late_s: Mapping[int, Sequence[float]],
+                  effective: float, wall_s: float) -> FleetFlightReport:
+    """Measure a flown fleet: per vehicle its (track, battery) samples; the windows of :mod:`.fleet_fly`."""
+    tracks = {sid: sorted(tr) for sid, (tr, _b) in recorded.items()}
+    last = max((tr[-1][0] for tr in tracks.values() if tr), default=0.0)
+    stop = min(end_s, last)
+    first_end = min(fail_at[1] if fail_at is not None else stop, stop)
+    lo = min(steady_start_s([(s.takeoff_s, s.land_s) for s in plan.sorties], plan.schedule_period_s, origin),
+             first_end)
+    phases = [PhaseReport.measure("plan", plan, fleet_revisits(tracks, targets, radius, lo, first_end), lo, first_end)]
+    if replanned is not None:
+        p2: FleetPlan = replanned["plan"]
+        lo2 = min(replanned["start_s"] + max(s.land_s for s in p2.sorties), stop)
+        phases.append(PhaseReport.measure("after-loss", p2, fleet_revisits(tracks, targets, radius, lo2, stop),
+                                          lo2, stop))
+    sep = min_separation(tracks, plan.spec.layer_m)
+    drones = drone_rows({sid: vehicle_sorties(tracks[sid], bat) for sid, (_tr, bat) in recorded.items()},
+                        late_s, down=fail[0] if fail is not None else None)
+    return FleetFlightReport(map_name=smap.name, hours=(end_s - origin) / 3600.0, start_s=origin, sim_end_s=stop,
+                             effective_speedup=effective, wall_s=wall_s, acceptance_radius_m=radius,
+                             phases=tuple(phases), drones=drones, separation=sep, fail=fail, tracks=tracks,
+                             replan=None if replanned is None else {
+                                 "wall_s": round(replanned["wall_s"], 3), "start_s": round(replanned["start_s"], 3),
+                                 "solver": replanned["plan"].solver, "within_5_s": replanned["wall_s"] <= 5.0,
+                                 "sysid_of": {str(k): v for k, v in replanned["sysid_of"].items()},
+                                 "flown_from_the_air": replanned["in_air"],
+                                 "worst_weighted_time_lag_s": round(replanned["plan"].worst_weighted_time_lag_s, 3)})
