@@ -25,7 +25,7 @@ Warning levels and the failsafe (the default is PX4's ``COM_LOW_BAT_ACT=3``):
   "Dangerous battery level!, landing";
 * ArduPilot ``libraries/AP_BattMonitor/AP_BattMonitor_Params.cpp``: ``BATT_FS_LOW_ACT`` and
   ``BATT_FS_CRT_ACT`` default 0 (None); Copter 1 Land, 2 RTL.  ``AP_BattMonitor::check_failsafes()``
-  says "Battery 1 is low 14.85V used 4250 mAh" (and "critical").  ArduPilot triggers on voltage or
+  says "Battery 1 is low 13.82V used 4250 mAh" (and "critical").  ArduPilot triggers on voltage or
   mAh (``BATT_LOW_VOLT``/``BATT_CRT_MAH``); the emulator uses PX4's remaining shares for both.
 
 Both autopilots leave the failsafe off by default, and a vehicle whose battery runs out falls.
@@ -33,7 +33,9 @@ The emulator's default ``action="rtl"`` is PX4's ``COM_LOW_BAT_ACT=3`` (ArduPilo
 RTL, ``BATT_FS_CRT_ACT=2``; then land at the emergency share); ``"land"`` lands at critical
 (``COM_LOW_BAT_ACT=2``, ``BATT_FS_CRT_ACT=1``); ``"warn"`` only warns (the autopilots' default) —
 and when the charge reaches 0 % the emulator lands the vehicle whatever the action, instead of
-dropping it.
+dropping it.  ArduPilot has no third level: with "rtl" the emulator lands an ArduPilot vehicle at
+PX4's emergency share too.  The texts "Battery 1 is critical, landing" (that landing),
+"Battery empty, landing" and "Battery swapped" are the emulator's own, no autopilot's.
 
 Swapping: the autopilots do not swap batteries, an operator does.  The emulator models it as:
 landed and disarmed for ``swap_s`` of simulated time, the battery is full again

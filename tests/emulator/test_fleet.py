@@ -3,7 +3,7 @@ one simulated clock, a battery per vehicle, a simulated failure, a per-vehicle f
 
 from __future__ import annotations
 
-import math
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -13,67 +13,12 @@ from mavsurv.emulator.fault_modes import FaultModes
 from mavsurv.emulator.fleet import EmulatedFleet
 from mavsurv.mission.items import MavMissionResult
 
-from .conftest import HOME, Gcs, square_items
+from .conftest import CMD_ARM, HOME, FleetGcs, square_items
 
 pytestmark = pytest.mark.timeout(120)
 
-CMD_ARM, CMD_TAKEOFF, CMD_REQUEST_MESSAGE = 400, 22, 512
+CMD_REQUEST_MESSAGE = 512
 MSG_AUTOPILOT_VERSION = 148
-
-
-class FleetGcs(Gcs):
-    """The conftest ground station, talking to one system id and hearing only it."""
-
-    def __init__(self, address: str, target: int, **kw: Any) -> None:
-        self.target = target
-        super().__init__(address, **kw)
-
-    def recv(self, types: Any, timeout_s: float | None = None, cond: Any = None) -> Any:
-        def mine(m: Any) -> bool:
-            return bool(m.get_srcSystem() == self.target and (cond is None or cond(m)))
-
-        return super().recv(types, timeout_s=timeout_s, cond=mine)
-
-    def send_item(self, it: Any, seq: int | None = None, mission_type: int | None = None) -> None:
-        fields = it.wire_fields()
-        if mission_type is not None:
-            fields["mission_type"] = mission_type
-        self.mav.mission_item_int_send(self.target, 1, **fields)
-
-    def upload(self, items: list[Any], mission_type: int = 0, retries: int = 10, timeout_s: float = 1.5) -> int:
-        self.drain()
-        self.mav.mission_count_send(self.target, 1, len(items), mission_type)
-        for _ in range(200 * (retries + 1)):
-            m = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout_s=timeout_s)
-            if m is None:
-                self.mav.mission_count_send(self.target, 1, len(items), mission_type)
-                continue
-            if m.get_type() == "MISSION_ACK":
-                return int(m.type)
-            self.send_item(items[m.seq], mission_type=mission_type)
-        raise TimeoutError("upload: no ACK")
-
-    def command(self, command: int, *params: float, retries: int = 5) -> int:
-        p = [*params, *([0.0] * (7 - len(params)))]
-        for _ in range(retries):
-            self.mav.command_long_send(self.target, 1, command, 0, *p)
-            ack = self.recv("COMMAND_ACK", timeout_s=1.0, cond=lambda m: m.command == command)
-            if ack is not None:
-                return int(ack.result)
-        raise TimeoutError(f"no COMMAND_ACK for {command}")
-
-    def takeoff(self, alt_m: float = 10.0) -> None:
-        assert self.command(CMD_ARM, 1.0) == 0
-        assert self.command(CMD_TAKEOFF, 0, 0, 0, math.nan, math.nan, math.nan, alt_m) == 0
-
-    def texts(self, timeout_s: float, until: str) -> list[str]:
-        """STATUSTEXTs from the target until one contains ``until`` (all of them returned)."""
-        out: list[str] = []
-        while (m := self.recv("STATUSTEXT", timeout_s=timeout_s)) is not None:
-            out.append(m.text)
-            if until in m.text:
-                break
-        return out
 
 
 @pytest.fixture
@@ -163,6 +108,12 @@ def test_one_shared_clock_every_vehicle_at_the_same_simulated_time(fleet):
     assert snaps[1].sim_time_s > 5.0
 
 
+def test_the_speedup_ceiling_holds_for_the_fleets_total_position_stream():
+    assert EmulatedFleet(3, speedup=1000.0).effective_speedup == pytest.approx(1000.0 / 5.0 / 3)
+    assert EmulatedFleet(3, speedup=1000.0, position_hz=1.0).effective_speedup == pytest.approx(1000.0 / 3)
+    assert EmulatedFleet(3, speedup=50.0).effective_speedup == 50.0
+
+
 def test_the_battery_drains_in_flight_and_both_status_messages_report_it(fleet):
     f = fleet(2, speedup=20.0, endurance_s=400.0)
     g = FleetGcs(f.addresses[0], target=1)
@@ -247,8 +198,33 @@ def test_one_vehicle_of_the_fleet_nacks_uploads_the_others_accept(fleet):
         ({"n_vehicles": 2, "home": [HOME]}, "homes"),
         ({"n_vehicles": 2, "endurance_s": 0.0}, "endurance_s"),
         ({"n_vehicles": 2, "battery_action": "pray"}, "action"),
+        ({"n_vehicles": 2, "position_hz": 0.0}, "position_hz"),
     ],
 )
 def test_bad_fleet_arguments_are_refused_naming_them(kw, needle):
     with pytest.raises(ValueError, match=needle):
         EmulatedFleet(**kw)
+
+
+@pytest.mark.parametrize("port_per_vehicle", [False, True])
+def test_three_vehicles_fly_their_own_missions_at_once(fleet, port_per_vehicle):
+    f = fleet(3, port_per_vehicle=port_per_vehicle, speedup=20.0, endurance_s=1200.0)
+    gs = {k: FleetGcs(f.address_of(k), target=k) for k in f.sysids}
+    for k, g in gs.items():
+        assert g.upload(square_items("px4", side_m=20.0 * k, alt_m=10.0 + 5 * k)) == 0
+    for g in gs.values():
+        assert g.command(300, 0, 0) == 0  # MISSION_START (PX4 arms on it)
+    peak = dict.fromkeys(gs, 0.0)
+    deadline = time.monotonic() + 90.0
+    while True:
+        snaps = f.snapshots()
+        for k, s in snaps.items():
+            peak[k] = max(peak[k], s.rel_alt_m)
+        if all(s.mission_finished and not s.armed for s in snaps.values()):
+            break
+        assert time.monotonic() < deadline, snaps
+        time.sleep(0.02)
+    assert [round(peak[k]) for k in (1, 2, 3)] == [15, 20, 25]  # each flew its own mission
+    for k in gs:
+        s = f.snapshot(k)
+        assert s.landed and s.battery_pct is not None and 90 < s.battery_pct < 100
