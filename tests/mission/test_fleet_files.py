@@ -132,3 +132,34 @@ def test_a_broken_fleet_json_is_one_line(tmp_path, written):
     bad.write_text(json.dumps(doc))
     with pytest.raises(PlanFormatError, match="not a plain file name"):
         read_fleet_file(bad)
+
+
+def test_builder_notes_are_told_per_mission(tmp_path):
+    from fleet_hand import MAP
+
+    from mavsurv.mission.builder import MissionOptions
+    from mavsurv.survey.survey_map import SurveyMap
+
+    near = tmp_path / "near.yaml"  # a no-fly cell beside slot 2's loop at [7,4]
+    near.write_text(MAP.read_text().replace("no_fly: [[5, 5], [5, 6]]", "no_fly: [[6, 4]]"))
+    smap, plan = hand_plan(SurveyMap.from_yaml(near))
+    notes: list[str] = []
+    write_fleet_outputs(plan, smap, tmp_path / "out", options=MissionOptions(acceptance_radius_m=9.5),
+                        note=notes.append, png=False)
+    assert notes == ["yard-d2: acceptance radius capped at 1 waypoint (from 9.5 m, down to 7.97 m at item 13, "
+                     "cell [7, 4]) so that corner cutting keeps the 2 m no-fly margin"]
+    held = formats.read(tmp_path / "out" / "yard-d2.plan")
+    assert [it.param2 for it in held.items if it.seq == 13] == [pytest.approx(7.97, abs=0.01)]
+
+
+def test_show_of_a_plan_json_without_its_map_gives_cells_only(tmp_path):
+    _, plan = hand_plan()
+    bare = tmp_path / "plan.json"
+    bare.write_text(json.dumps(plan.to_dict()))  # plan --json's fleet keys: no map, no mission names
+    res = CliRunner().invoke(main, ["show", str(bare)])
+    assert res.exit_code == 0, res.output
+    assert "base [0,1]; speed 5 m/s" in res.stdout
+    assert "    leaves at 262.3 s at loop index 4: [3,5]\n" in res.stdout
+    assert "sysid 3 (spare) slot 1: take-off 132.7 s, land 313.3 s (181 s on the battery); no mission file" in res.stdout
+    res = CliRunner().invoke(main, ["show", str(bare), "--png", str(tmp_path / "x.png")])
+    assert res.exit_code == 2 and "embeds no map" in res.stderr and not (tmp_path / "x.png").exists()
