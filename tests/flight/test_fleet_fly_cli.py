@@ -34,7 +34,9 @@ def test_fly_a_fleet_json() -> None:
     for name, row in doc["targets"].items():
         assert row["planned_time_lag_s"] == round(doc["plan"]["time_lags_s"][name], 3)
         assert row["visits"] >= 1
-    assert sum(d["sorties"] for d in doc["drones"]) >= 3
+    # every sortie the schedule starts more than 2 sim minutes before the end was flown
+    due = {s["sysid"] for s in doc["plan"]["relief"]["sorties"] if s["takeoff_s"] < 0.12 * 3600 - 120}
+    assert due and all(doc["drones"][sid - 1]["sorties"] >= 1 for sid in due), due
     assert doc["separation"]["layer_m"] == 5.0 and doc["separation"]["horizontal_min_m"] == 10.0
     assert doc["replan"] is None
 
