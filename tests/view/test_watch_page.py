@@ -193,7 +193,7 @@ def test_allow_remote_requires_the_token_on_every_request_and_socket(open_page):
 @pytest.mark.parametrize(("args", "line"), [
     (["--udp", "127.0.0.1:9", "--http", "0.0.0.0:0"], "--http 0.0.0.0 is not a loopback address"),
     (["--udp", "127.0.0.1:9", "--http", "nonsense"], "--http 'nonsense' not understood"),
-    (["--udp", "127.0.0.1:9", "--fleet", "x.json"], "fleets are not planned yet"),
+    (["--udp", "127.0.0.1:9", "--fleet", "x.json"], "the live page of a fleet is not supported yet"),
 ])
 def test_bad_watch_options_are_one_line_and_exit_2(args, line):
     r = subprocess.run([sys.executable, "-m", "mavsurv", "watch", *args], cwd=ROOT, capture_output=True, text=True,
