@@ -23,9 +23,10 @@ def hand_plan(smap=None, *, laps=3, spare_laps=2, wait_s=10.0, layer_m=None, end
     """(map, FleetPlan) with sortie times computed on the planner's clock (fleet_missions.loop_time_s)."""
     from dataclasses import replace
 
-    from mavsurv.mission.fleet_missions import CLIMB_M_S, _arc_s, _paths, loop_time_s
+    from mavsurv.mission.fleet_missions import _arc_s, _paths, loop_time_s
     from mavsurv.planning.fleet.records import DroneLoop, FleetPlan, Sortie
     from mavsurv.planning.patrol.graph import move_length_m
+    from mavsurv.survey.fleet_spec import CLIMB_M_S
     from mavsurv.survey.survey_map import SurveyMap
 
     smap = smap or SurveyMap.from_yaml(MAP)

@@ -161,7 +161,7 @@ def emulate(
     serial_path: str | None,
     **kw: Any,
 ) -> None:
-    """Run the bundled emulated PX4 or ArduPilot quadcopter, or a fleet of them.
+    """Run emulated PX4 or ArduPilot quadcopters.
 
     It is sysid 1 (unless --sysid), compid 1, and speaks MAVLink 2 over UDP (and with
     --serial over a serial line too) until Ctrl-C.  With --vehicles N: N vehicles,

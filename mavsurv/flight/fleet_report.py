@@ -145,10 +145,12 @@ class FleetFlightReport:
         s = self.separation
         hz = "n/a" if s.min_horizontal_m is None else f"{s.min_horizontal_m:.1f} m"
         vt = "n/a" if s.min_vertical_m is None else f"{s.min_vertical_m:.2f} m"
-        out.append(f"minimum separation: {hz} horizontal, {vt} vertical; "
-                   + ("separated at every instant" if s.separated else
-                      f"NOT separated: {s.min_horizontal_within_layer_m:.1f} m apart within a layer "
-                      f"(vehicles {s.closest_pair} at {s.closest_at_s:.1f} s)"))
+        if s.separated:  # the two minima come from different instants: say so, or they read as a near miss
+            out.append(f"separation: at every instant >= {s.layer_m:g} m vertically or >= {s.horizontal_min_m:g} m "
+                       f"horizontally (closest {hz} horizontally and {vt} vertically, never both at once)")
+        else:
+            out.append(f"separation: NOT kept: {s.min_horizontal_within_layer_m:.1f} m apart horizontally within "
+                       f"{s.layer_m:g} m vertically (vehicles {s.closest_pair} at {s.closest_at_s:.1f} s)")
         if self.replan is not None:
             out.append(f"re-plan after losing vehicle {self.fail[0] if self.fail else '?'}: "
                        f"{self.replan['wall_s']:.2f} s wall ({self.replan['solver']})"
