@@ -75,6 +75,9 @@ def plan_grid(grid: str, method: str, seed: int, objective: str | None, options:
     from mavsurv.survey.survey_map import SurveyMap
 
     smap = SurveyMap.from_yaml(grid, objective=objective)
+    if smap.fleet is not None:  # one drone's loop is not what a fleet flies: check and upload must not judge it
+        raise click.UsageError(f"{grid} has a fleet: block: plan it with `mavsurv plan --grid {grid} --out DIR`, "
+                               "then check DIR's missions one by one or `mavsurv upload --fleet DIR`")
     planned = plan_mission(smap, method=method, seed=seed, options=options)
     for note in planned.notes:
         click.echo(f"mavsurv: note: {note}", err=True)

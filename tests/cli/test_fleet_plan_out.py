@@ -90,3 +90,14 @@ def test_a_sortie_mission_above_the_ceiling_refuses_the_plan_and_writes_nothing(
     assert len(err) == 1 and err[0].startswith("mavsurv: error: yard-s1-d1 (sortie of sysid 3 on slot 1 (take-off ")
     assert "): altitude: item 0 at 140 m relative to home is above 120 m (and " in err[0]
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("command", [["check"], ["upload", "--udp", "127.0.0.1:9"]])
+def test_check_and_upload_refuse_a_fleet_map_as_one_drone(command):
+    """check --grid and upload --grid plan one drone's loop: a fleet map is refused, nothing is sent."""
+    res = CliRunner().invoke(main, [*command, "--grid", "missions/estate-fleet-50x50.yaml"])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert lines[-1].startswith("Error: ") or lines[-1].startswith("mavsurv: error: "), res.output
+    assert "has a fleet: block" in res.output and "upload --fleet DIR" in res.output
+    assert "Traceback" not in res.output
