@@ -112,6 +112,10 @@ def sweep_cmd(maps: tuple[str, ...], methods: tuple[str, ...], objectives: tuple
     seeds = parse_seeds(n_seeds, seed_list)
     _check_address(scheduler, workers)
     sources = [MapSource.read(p) for p in paths]
+    for src in sources:
+        if src.fleet:
+            click.echo(f"mavsurv: note: {src.path}: its fleet: block is not swept; its jobs plan one drone's loop "
+                       "(a fleet: mavsurv plan, docs/fleet.md)", err=True)
     jobs = build_grid(sources, _names(objectives), _names(methods), seeds)
     out = Path(out_dir)
     check_out_dir(out)

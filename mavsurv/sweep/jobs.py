@@ -36,6 +36,8 @@ class MapSource:
     sha256: str
     text: str
     objective: str = "route"
+    fleet: bool = False
+    """The map has a ``fleet:`` block, which a sweep does not plan (each job plans one drone's loop)."""
 
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> MapSource:
@@ -51,7 +53,7 @@ class MapSource:
             raise InputError(f"{p}: not a UTF-8 text file") from None
         smap = SurveyMap.from_yaml_text(text, path=p)
         return cls(path=p, name=smap.name, sha256=hashlib.sha256(data).hexdigest(), text=text,
-                   objective=smap.objective)
+                   objective=smap.objective, fleet=smap.fleet is not None)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

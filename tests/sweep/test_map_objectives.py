@@ -55,3 +55,10 @@ def test_a_map_its_objective_cannot_plan_is_refused_before_any_job(tmp_path: Pat
         build_grid([MapSource.read(MISSIONS / "paper-6x6.yaml"), MapSource.read(big)], None, ["exact"], [0])
     with pytest.raises(InputError, match="not offered by its objective tour"):
         build_grid([MapSource.read(MISSIONS / "paper-6x6.yaml"), estate], None, ["paper"], [0])
+
+
+def test_a_fleet_map_is_marked_so_the_sweep_can_say_it_plans_one_drone() -> None:
+    from mavsurv.sweep.jobs import MapSource
+
+    assert MapSource.read("missions/estate-fleet-50x50.yaml").fleet
+    assert not MapSource.read("missions/estate-50x50.yaml").fleet
