@@ -166,7 +166,9 @@ def upload_cmd(mission_file: str | None, grid: str | None, fleet_dir: str | None
             got = link.set_param(name, value)
             click.echo(f"mavsurv: set {name} = {got:g} (read back)", err=True)
         mission = _keepable(mission, flavour, {name for name, _ in param_values})
-        nearest = _nearest_item(link, mission, facts) if start_at is not None else None
+        from mavsurv.link.vehicle_commands import nearest_item_in_flight
+
+        nearest = nearest_item_in_flight(link, mission, facts) if start_at is not None else None
         n = len(mission.items) + (len(mission.fence) + len(mission.rally) if fence else 0)
         with Progress("uploading", n * (1 if no_verify else 2), quiet) as bar:
             res = link.upload(mission, fence=fence, verify=not no_verify, progress=None if bar.quiet else bar)
@@ -194,19 +196,6 @@ def upload_cmd(mission_file: str | None, grid: str | None, fleet_dir: str | None
                 link.start(arm_timeout_s=ready_timeout_s, status=status, expect_items=len(mission.items))
             started = "; armed and started"
     click.echo(f"uploaded {res.summary()} to {mission.autopilot} at {addr}{fenced}{started}")
-
-
-def _nearest_item(link: Any, mission: Any, facts: Any) -> Any:
-    """The new mission's waypoint nearest to the flying vehicle (exit 1 before the upload if it is not flying)."""
-    from mavsurv.errors import MavsurvError
-    from mavsurv.link.vehicle_commands import position
-    from mavsurv.mission.nearest import nearest_waypoint
-
-    if not (facts.armed and facts.in_air):
-        raise MavsurvError("--start-at nearest replaces a mission in flight; the vehicle is not flying "
-                           "(nothing uploaded; upload without --start-at, or with --start)")
-    lat, lon, _ = position(link)
-    return nearest_waypoint(mission, lat, lon)
 
 
 def _parse_set_params(given: tuple[str, ...]) -> list[tuple[str, float]]:

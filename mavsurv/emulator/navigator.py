@@ -240,11 +240,7 @@ class Navigator(Manoeuvres):
         return ACCEPTED
 
     def set_mission(self, items: tuple[MissionItem, ...]) -> None:
-        """A new mission was stored: restart from its first item, or fly on when replaced in flight.
-
-        In flight in a mission mode the index is kept (:mod:`.mission_replace`, from PX4's and
-        ArduPilot's source); elsewhere the new mission starts from its first item, counters reset.
-        """
+        """A new mission: kept index in flight in a mission mode (:mod:`.mission_replace`), else from item 1."""
         flying, old = self.armed and not self.landed and self.behaviour is Behaviour.MISSION, self.current_seq
         self.items = items
         if flying and self.has_mission():
@@ -328,8 +324,7 @@ class Navigator(Manoeuvres):
     def fence_breach(self, text: str) -> None:
         """The geofence was breached: say so (critical) and take its action (emulator/geofence.py)."""
         self.note(text, CRITICAL, "fence_breach")
-        act = self.geofence.action
-        if act is not None:
+        if (act := self.geofence.action) is not None:
             self._enter_mode(MODE_FOR[self.flavour][act])
 
     def failsafe(self, text: str, severity: int, event: str, act: Behaviour | None) -> None:

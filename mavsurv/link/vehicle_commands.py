@@ -244,3 +244,18 @@ def enable_fence(link: CommandLink, action: str = "rtl") -> dict[str, float]:
     else:
         plan = {"GF_ACTION": float(values[action])}
     return {name: set_param(link, name, v) for name, v in plan.items()}
+
+
+def nearest_item_in_flight(link: CommandLink, mission: Any, facts: Any) -> Any:
+    """``upload --start-at nearest``: the new mission's waypoint nearest to the flying vehicle.
+
+    Raises MavsurvError (exit 1, before anything is uploaded) when the vehicle is not flying.
+    """
+    from mavsurv.errors import MavsurvError
+    from mavsurv.mission.nearest import nearest_waypoint
+
+    if not (facts.armed and facts.in_air):
+        raise MavsurvError("--start-at nearest replaces a mission in flight; the vehicle is not flying "
+                           "(nothing uploaded; upload without --start-at, or with --start)")
+    lat, lon, _ = position(link)
+    return nearest_waypoint(mission, lat, lon)

@@ -23,7 +23,8 @@ from mavsurv.survey.random_maps import random_map
 from mavsurv.survey.survey_map import SurveyMap
 
 ROOT = Path(__file__).resolve().parents[2]
-MAPS = sorted((ROOT / "missions").glob("*.yaml")) + sorted((ROOT / "tests" / "mission" / "data").glob("*.yaml"))
+MAPS = [p for p in sorted((ROOT / "missions").glob("*.yaml")) + sorted((ROOT / "tests" / "mission" / "data").glob("*.yaml"))
+        if SurveyMap.from_yaml(p).fleet is None]  # a fleet map's missions: tests/cli/test_fleet_plan_out.py
 
 
 def track_clearance_m(smap: SurveyMap, track) -> float:

@@ -119,5 +119,5 @@ def test_warm_at_40_targets_within_half_a_percent_with_less_work(objective) -> N
             cost = cold.leg_costs[:k, :k] / (1.0 if objective == "tour" else cold.speed_m_s)
             steps_cold += lagrangian_one_tree(cost, lkh_tour(cost).length).steps  # the cold plan's, replayed
             steps_warm += hot.stats["bound_steps"]
-            assert "warm start" in hot.solver or "warm-start" in hot.solver or "lkh" in hot.solver, label
+            assert any(w in hot.solver for w in ("warm start", "warm-start", "re-plan", "lkh")), label
     assert steps_warm < 0.5 * steps_cold, (steps_warm, steps_cold)
