@@ -72,17 +72,24 @@ def or_opt(order: Sequence[int], cost: npt.NDArray[np.float64]) -> list[int]:
 
 def polish(order: Sequence[int], cost: npt.NDArray[np.float64]) -> list[int]:
     """2-opt and Or-opt alternately until neither improves; rotated back to start at ``order[0]``."""
+    return counted_polish(order, cost)[0]
+
+
+def counted_polish(order: Sequence[int], cost: npt.NDArray[np.float64]) -> tuple[list[int], int]:
+    """:func:`polish`, and how many 2-opt + Or-opt rounds it took (a re-plan's work, ``docs/replan.md``)."""
     first = int(order[0])
     t = list(order)
     before = _length(t, cost)
+    rounds = 0
     while True:
+        rounds += 1
         t = or_opt(two_opt(t, cost), cost)
         after = _length(t, cost)
         if after >= before - _EPS:
             break
         before = after
     k = t.index(first)
-    return t[k:] + t[:k]
+    return t[k:] + t[:k], rounds
 
 
 def _length(t: Sequence[int], cost: npt.NDArray[np.float64]) -> float:

@@ -56,7 +56,7 @@ from mavsurv.planning.patrol.plan import (
     _Planned,
     _route,
 )
-from mavsurv.planning.patrol.polish import or_opt, two_opt
+from mavsurv.planning.patrol.polish import counted_polish
 from mavsurv.planning.patrol.warm import WarmStart, repaired_sequence
 from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
@@ -133,23 +133,6 @@ def _start_end_distances(graph: MoveGraph, start: int, end: int) -> FloatArray:
     out[k:, :] = rows
     out[:, k:] = rows.T
     return out
-
-
-def counted_polish(order: Sequence[int], cost: FloatArray) -> tuple[list[int], int]:
-    """:func:`.polish.polish` that also counts its 2-opt + Or-opt rounds (the polish's work)."""
-    first = int(order[0])
-    t = list(order)
-    before = sequence_length(t, cost)
-    rounds = 0
-    while True:
-        rounds += 1
-        t = or_opt(two_opt(t, cost), cost)
-        after = sequence_length(t, cost)
-        if after >= before - _EPS:
-            break
-        before = after
-    z = t.index(first)
-    return t[z:] + t[:z], rounds
 
 
 def _repaired_tour(cost: FloatArray, warm: WarmStart, smap: SurveyMap,
