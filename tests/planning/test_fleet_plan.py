@@ -9,7 +9,7 @@ from collections import defaultdict
 
 import pytest
 
-from mavsurv.planning.fleet.plan import plan_fleet
+from mavsurv.planning.fleet.plan import BASE_CLEAR_M, BASE_CLEAR_S, plan_fleet
 from mavsurv.planning.fleet.records import FleetPlan
 from mavsurv.planning.patrol.graph import MoveGraph, move_length_m
 from mavsurv.survey.fleet_spec import CLIMB_M_S, DESCEND_M_S, FleetSpec
@@ -75,6 +75,9 @@ def check_plan(smap: SurveyMap, plan: FleetPlan) -> None:
     graph = MoveGraph.build(smap, hold_m=HOLD * SPEED)
     g = smap.grid
     climb_s, descend_s = _vertical_s(smap, spec)
+    clear_s = climb_s + descend_s + BASE_CLEAR_M / SPEED + BASE_CLEAR_S
+    lands = [o.land_s + r * plan.schedule_period_s for o in plan.sorties for r in range(-2, 3)]
+    moved = {s.takeoff_s for s in plan.sorties if any(abs(s.takeoff_s - (t - clear_s)) < 1e-6 for t in lands)}
     for s in plan.sorties:
         assert s.duration_s <= spec.endurance_s + 1e-9
         join = plan.drones[s.slot - 1].loop[s.join_index]
@@ -82,7 +85,10 @@ def check_plan(smap: SurveyMap, plan: FleetPlan) -> None:
         legs = graph.paths([(g.index(plan.base), g.index(join)), (g.index(leave), g.index(plan.base))])
         out = _leg_time(smap, legs[(g.index(plan.base), g.index(join))])
         out -= HOLD if join in smap.target_cells else 0.0
-        assert s.join_s - s.takeoff_s == pytest.approx(climb_s + out)
+        # take-off leg plus climb; more where the take-off moved earlier to keep clear of a landing at
+        # base (relief.py, "Base clearance"; tests/planning/test_fleet_base_clear.py): it holds at its join
+        assert s.join_s - s.takeoff_s >= climb_s + out - 1e-6
+        assert s.takeoff_s in moved or s.join_s - s.takeoff_s == pytest.approx(climb_s + out)
         back = _leg_time(smap, legs[(g.index(leave), g.index(plan.base))])
         back += HOLD if leave in smap.target_cells else 0.0  # it holds on arriving there to leave
         assert s.land_s - s.leave_s == pytest.approx(back + descend_s)

@@ -31,6 +31,17 @@ from mavsurv.survey.fleet_spec import FleetSpec
 from mavsurv.survey.survey_map import SurveyMap
 
 FLEET_METHODS = ("improved", "split", "ortools", "pyvrp", "learner")
+# Base clearance (relief.py module text): a take-off keeps clear of a landing by the climb and the
+# descent at the top layer, the landing vehicle's approach over the horizontal separation minimum
+# (10 m, as the flight's base-clear rule in mavsurv/flight/fleet_fly.py) and BASE_CLEAR_S more
+# (the flight rule's 2 s plus landing detection); after a landing by BASE_CLEAR_S.
+BASE_CLEAR_M = 10.0
+BASE_CLEAR_S = 5.0
+
+
+def base_clear_s(costs: FleetCosts) -> float:
+    """How long before a landing at base no take-off is scheduled (s)."""
+    return costs.climb_s + costs.descend_s + BASE_CLEAR_M / costs.speed_m_s + BASE_CLEAR_S
 
 
 class FleetEvaluator:
@@ -202,7 +213,7 @@ def _build(smap: SurveyMap, spec: FleetSpec, costs: FleetCosts, evaluator: Fleet
             trial = best_cycle([*timings[:k], timing, *timings[k + 1:]], spec)
             if trial.value < cycle.value * (1 - 1e-9):
                 timings[k], handover[k], cycle = timing, q, trial
-    sorties, period = sorties_for(timings, cycle, spec, handover)
+    sorties, period = sorties_for(timings, cycle, spec, handover, clear_s=base_clear_s(costs), after_s=BASE_CLEAR_S)
     names = [t.name for t in smap.targets]
     drones = []
     for k, (loop, timing, length, seq) in enumerate(zip(loops, timings, lengths, seqs, strict=True)):

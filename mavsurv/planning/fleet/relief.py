@@ -22,6 +22,15 @@ slot's targets wait while its vehicle returns, swaps and flies out, and the wait
 at the smallest ``H >= b`` the vehicles' turn allows, and keeps the one with the smallest
 worst weighted lag (ties: the smaller sum of weighted lags, then the longer cycle); the
 schedule then repeats every ``lcm(N, V)`` handovers.
+
+**Base clearance.** Every vehicle takes off and lands at the one base, and the flight holds a
+take-off while another vehicle is over the base (:mod:`mavsurv.flight.fleet_fly`): a take-off
+timed at a landing would join late and stretch the lag.  :func:`sorties_for` therefore moves
+a take-off that falls within ``clear_s`` before a landing (or ``after_s`` after it) to
+``clear_s`` before that landing: the vehicle holds at its join point for the difference, so
+its join, loop and lags are unchanged and only the sortie grows.  It does so only where the
+sortie stays within the endurance and the vehicle has landed and swapped its battery by then;
+otherwise the take-off keeps its time (and the flight holds it).
 """
 
 from __future__ import annotations
@@ -164,12 +173,38 @@ def best_cycle(slots: Sequence[SlotTiming], spec: FleetSpec) -> Cycle:
     return best
 
 
+def _clear_takeoff(s: Sortie, others: Sequence[Sortie], period_s: float, spec: FleetSpec,
+                   clear_s: float, after_s: float) -> Sortie:
+    """``s`` with its take-off moved to ``clear_s`` before any landing it would meet (module text)."""
+    if clear_s <= 0.0:
+        return s
+    reps = range(-2, 3)
+    lands = sorted(o.land_s + r * period_s for o in others for r in reps if o.sysid != s.sysid)
+    # the vehicle's own previous landing (across the period's wrap), plus its battery swap
+    ready = max((o.land_s + r * period_s for o in others for r in reps
+                 if o.sysid == s.sysid and o.land_s + r * period_s <= s.takeoff_s + _EPS), default=-math.inf)
+    take = s.takeoff_s
+    for _ in range(len(lands) + 1):
+        hit = [t for t in lands if t - clear_s < take - _EPS and take < t + after_s - _EPS]
+        if not hit:
+            break
+        take = min(hit) - clear_s
+    else:  # pragma: no cover - every step moves before one more landing
+        return s
+    if s.land_s - take > spec.endurance_s + _EPS or take < ready + spec.swap_s - _EPS:
+        return s
+    return Sortie(sysid=s.sysid, slot=s.slot, role=s.role, takeoff_s=take, join_s=s.join_s, leave_s=s.leave_s,
+                  land_s=s.land_s, join_index=s.join_index, leave_index=s.leave_index)
+
+
 def sorties_for(slots: Sequence[SlotTiming], cycle: Cycle, spec: FleetSpec,
-                handover_index: Sequence[int]) -> tuple[tuple[Sortie, ...], float]:
+                handover_index: Sequence[int], *, clear_s: float = 0.0,
+                after_s: float = 0.0) -> tuple[tuple[Sortie, ...], float]:
     """The sorties of one period of the schedule and the period (``lcm(N, V)`` handovers).
 
     ``handover_index[k]`` is slot ``k``'s handover point as an index of its loop's cells.
-    Times start at 0 with the first take-off.
+    Times start at 0 with the first take-off.  A take-off within ``clear_s`` before
+    or ``after_s`` after a landing moves earlier (module text: base clearance).
     """
     n, v = len(slots), spec.drones + spec.spares
     events = math.lcm(n, v)
@@ -185,4 +220,11 @@ def sorties_for(slots: Sequence[SlotTiming], cycle: Cycle, spec: FleetSpec,
         out.append(Sortie(sysid=sysid, slot=k + 1, role="primary" if sysid <= spec.drones else "spare",
                           takeoff_s=join - s.out_s, join_s=join, leave_s=leave, land_s=leave + s.back_s,
                           join_index=handover_index[k], leave_index=handover_index[k]))
-    return tuple(out), events * step
+    period = events * step
+    cleared = [_clear_takeoff(s, out, period, spec, clear_s, after_s) for s in out]
+    shift = -min(0.0, min(s.takeoff_s for s in cleared))  # the first take-off stays at 0
+    if shift > 0.0:
+        cleared = [Sortie(sysid=s.sysid, slot=s.slot, role=s.role, takeoff_s=s.takeoff_s + shift,
+                          join_s=s.join_s + shift, leave_s=s.leave_s + shift, land_s=s.land_s + shift,
+                          join_index=s.join_index, leave_index=s.leave_index) for s in cleared]
+    return tuple(cleared), period
