@@ -18,8 +18,8 @@ from mavsurv.survey.fleet_spec import FleetSpec
 from mavsurv.survey.random_maps import random_patrol_map
 
 
-def _conflicts(sorties: Sequence[Sortie], period_s: float, clear_s: float,
-               after_s: float) -> list[tuple[Sortie, float]]:
+def _conflicts(sorties: Sequence[Sortie], period_s: float, clear_s: Sequence[float],
+               after_s: float) -> list[tuple[Sortie, float, float]]:
     """(sortie, landing) pairs of different vehicles, the sortie's take-off within the clearance of the landing."""
     out = []
     for s in sorties:
@@ -28,8 +28,9 @@ def _conflicts(sorties: Sequence[Sortie], period_s: float, clear_s: float,
                 continue
             for r in range(-2, 3):
                 land = o.land_s + r * period_s
-                if land - clear_s < s.takeoff_s - 1e-6 and s.takeoff_s < land + after_s - 1e-6:
-                    out.append((s, land))
+                c = clear_s[o.slot - 1]
+                if land - c < s.takeoff_s - 1e-6 and s.takeoff_s < land + after_s - 1e-6:
+                    out.append((s, land, c))
     return out
 
 
@@ -52,10 +53,10 @@ def test_a_takeoff_at_a_landing_moves_earlier_and_holds_at_its_join() -> None:
     spec = FleetSpec(drones=2, endurance_s=1200.0, swap_s=0.0, spares=1)
     cycle = best_cycle([slot, slot2], spec)
     plain, period = sorties_for([slot, slot2], cycle, spec, [0, 0])
-    assert _conflicts(plain, period, 40.0, 5.0)  # the case this guards against
+    assert _conflicts(plain, period, [40.0, 40.0], 5.0)  # the case this guards against
     cleared, period2 = sorties_for([slot, slot2], cycle, spec, [0, 0], clear_s=40.0, after_s=5.0)
     assert period2 == period
-    assert not _conflicts(cleared, period, 40.0, 5.0)
+    assert not _conflicts(cleared, period, [40.0, 40.0], 5.0)
     assert _turn_ok(cleared, period, spec)
     shift = cleared[0].join_s - plain[0].join_s  # the whole schedule moves so the first take-off is at 0
     assert min(s.takeoff_s for s in cleared) == 0.0
@@ -87,8 +88,10 @@ def test_planned_takeoffs_keep_clear_of_landings(seed: int, drones: int, spares:
     plan = plan_fleet(smap, spec, seed=seed, speed_m_s=5.0, hold_s=5.0, method="learner")
     top_m = spec.altitude_m(spec.vehicles, smap.altitude_m)
     costs = FleetCosts.build(smap, plan.base, 5.0, 5.0, top_alt_m=top_m)
-    clear_s = base_clear_s(costs)
-    for s, land in _conflicts(plan.sorties, plan.schedule_period_s, clear_s, BASE_CLEAR_S):
+    by_slot = {s.slot: s.leave_index for s in plan.sorties}
+    clear = [base_clear_s(costs, d.loop, by_slot[d.slot]) for d in plan.drones]
+    assert all(c >= costs.descend_s + BASE_CLEAR_S for c in clear)
+    for s, land, clear_s in _conflicts(plan.sorties, plan.schedule_period_s, clear, BASE_CLEAR_S):
         # kept only where taking off clear_s before that landing would outlast the battery, or come
         # before the vehicle has landed from its previous sortie and swapped its battery
         ready = max(o.land_s + r * plan.schedule_period_s for o in plan.sorties for r in range(-2, 3)

@@ -9,7 +9,8 @@ from collections import defaultdict
 
 import pytest
 
-from mavsurv.planning.fleet.plan import BASE_CLEAR_M, BASE_CLEAR_S, plan_fleet
+from mavsurv.planning.fleet.costs import FleetCosts
+from mavsurv.planning.fleet.plan import base_clear_s, plan_fleet
 from mavsurv.planning.fleet.records import FleetPlan
 from mavsurv.planning.patrol.graph import MoveGraph, move_length_m
 from mavsurv.survey.fleet_spec import CLIMB_M_S, DESCEND_M_S, FleetSpec
@@ -75,9 +76,10 @@ def check_plan(smap: SurveyMap, plan: FleetPlan) -> None:
     graph = MoveGraph.build(smap, hold_m=HOLD * SPEED)
     g = smap.grid
     climb_s, descend_s = _vertical_s(smap, spec)
-    clear_s = climb_s + descend_s + BASE_CLEAR_M / SPEED + BASE_CLEAR_S
-    lands = [o.land_s + r * plan.schedule_period_s for o in plan.sorties for r in range(-2, 3)]
-    moved = {s.takeoff_s for s in plan.sorties if any(abs(s.takeoff_s - (t - clear_s)) < 1e-6 for t in lands)}
+    costs = FleetCosts.build(smap, plan.base, SPEED, HOLD, top_alt_m=spec.altitude_m(spec.vehicles, smap.altitude_m))
+    clear = {o.slot: base_clear_s(costs, plan.drones[o.slot - 1].loop, o.leave_index) for o in plan.sorties}
+    lands = [o.land_s + r * plan.schedule_period_s - clear[o.slot] for o in plan.sorties for r in range(-2, 3)]
+    moved = {s.takeoff_s for s in plan.sorties if any(abs(s.takeoff_s - t) < 1e-6 for t in lands)}
     for s in plan.sorties:
         assert s.duration_s <= spec.endurance_s + 1e-9
         join = plan.drones[s.slot - 1].loop[s.join_index]

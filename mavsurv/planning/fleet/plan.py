@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from mavsurv.errors import InputError
@@ -27,21 +27,38 @@ from mavsurv.planning.fleet.costs import FleetCosts, loop_timing, sequence_loop,
 from mavsurv.planning.fleet.records import DroneLoop, FleetPlan
 from mavsurv.planning.fleet.relief import ReliefError, best_cycle, sorties_for
 from mavsurv.planning.patrol.bounds import check_bound
+from mavsurv.planning.patrol.graph import move_length_m
 from mavsurv.survey.fleet_spec import FleetSpec
 from mavsurv.survey.survey_map import SurveyMap
 
 FLEET_METHODS = ("improved", "split", "ortools", "pyvrp", "learner")
-# Base clearance (relief.py module text): a take-off keeps clear of a landing by the climb and the
-# descent at the top layer, the landing vehicle's approach over the horizontal separation minimum
-# (10 m, as the flight's base-clear rule in mavsurv/flight/fleet_fly.py) and BASE_CLEAR_S more
-# (the flight rule's 2 s plus landing detection); after a landing by BASE_CLEAR_S.
+# Base clearance (relief.py module text), after the flight's base-clear rule (mavsurv/flight/fleet_fly.py,
+# _FleetRun._base_clear): a take-off is held while a lower vehicle is within 10 m plus the climb time
+# (+2 s) at cruise speed of the base.  The plan keeps a take-off out of the time a landing vehicle spends
+# in that radius (at the top layer's climb, BASE_CLEAR_S for the 2 s): its loop's last stretch inside the
+# radius before its handover point, its return leg and descent, plus BASE_CLEAR_S; and BASE_CLEAR_S after.
 BASE_CLEAR_M = 10.0
 BASE_CLEAR_S = 5.0
 
 
-def base_clear_s(costs: FleetCosts) -> float:
-    """How long before a landing at base no take-off is scheduled (s)."""
-    return costs.climb_s + costs.descend_s + BASE_CLEAR_M / costs.speed_m_s + BASE_CLEAR_S
+def base_clear_s(costs: FleetCosts, loop: Sequence[tuple[int, int]], handover: int) -> float:
+    """How long before a landing at base, by a vehicle leaving ``loop`` at index ``handover``, no take-off goes (s)."""
+    g = costs.survey_map.grid
+    size = g.cell_size_m
+    radius_m = BASE_CLEAR_M + (costs.climb_s + BASE_CLEAR_S) * costs.speed_m_s
+    targets = set(costs.survey_map.target_cells)
+    n = len(loop) - 1
+
+    def near(c: tuple[int, int]) -> bool:
+        return math.hypot(c[0] - costs.base[0], c[1] - costs.base[1]) * size <= radius_m
+
+    t = 0.0
+    for q in range(handover, handover - n, -1):  # backwards from the handover point while inside the radius
+        prev, cur = loop[(q - 1) % n], loop[q % n]
+        if not near(prev):
+            break
+        t += move_length_m(prev, cur, size) / costs.speed_m_s + (costs.hold_s if prev in targets else 0.0)
+    return float(costs.back_s[g.index(loop[handover])]) + t + BASE_CLEAR_S
 
 
 class FleetEvaluator:
@@ -213,7 +230,8 @@ def _build(smap: SurveyMap, spec: FleetSpec, costs: FleetCosts, evaluator: Fleet
             trial = best_cycle([*timings[:k], timing, *timings[k + 1:]], spec)
             if trial.value < cycle.value * (1 - 1e-9):
                 timings[k], handover[k], cycle = timing, q, trial
-    sorties, period = sorties_for(timings, cycle, spec, handover, clear_s=base_clear_s(costs), after_s=BASE_CLEAR_S)
+    clear = [base_clear_s(costs, loop, h) for loop, h in zip(loops, handover, strict=True)]
+    sorties, period = sorties_for(timings, cycle, spec, handover, clear_s=clear, after_s=BASE_CLEAR_S)
     names = [t.name for t in smap.targets]
     drones = []
     for k, (loop, timing, length, seq) in enumerate(zip(loops, timings, lengths, seqs, strict=True)):
