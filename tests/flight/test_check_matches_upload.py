@@ -23,7 +23,8 @@ from mavsurv.mission.preflight import mission_time_s
 from mavsurv.survey.survey_map import SurveyMap
 
 ROOT = Path(__file__).resolve().parents[2]
-MAPS = sorted((ROOT / "missions").glob("*.yaml"))
+MAPS = [p for p in sorted((ROOT / "missions").glob("*.yaml")) if SurveyMap.from_yaml(p).fleet is None]
+FLEET_MAPS = [p for p in sorted((ROOT / "missions").glob("*.yaml")) if SurveyMap.from_yaml(p).fleet is not None]
 HARBOUR_PATROL = ROOT / "missions" / "harbour-patrol-12x12.yaml"
 REFUSED = "mavsurv: error: pre-flight check failed: "
 
@@ -87,6 +88,18 @@ def test_check_and_upload_give_the_same_verdict_and_mission(path: Path, extra: l
     with Emulator(autopilot="px4", home=home) as emu:
         upload = _invoke("upload", "--grid", str(path), "--udp", emu.address, "-q", *extra)
         _agree(check, upload, emu, home, "px4")
+
+
+@pytest.mark.parametrize("path", FLEET_MAPS, ids=lambda p: p.stem)
+def test_a_fleet_map_is_refused_alike_by_check_and_upload_and_nothing_reaches_the_vehicle(path: Path) -> None:
+    """One drone's loop is not what a fleet flies: both refuse the map in one line, exit 2."""
+    check = _invoke("check", "--grid", str(path))
+    with Emulator(autopilot="px4", home=_home(path)) as emu:
+        upload = _invoke("upload", "--grid", str(path), "--udp", emu.address, "-q")
+        assert emu.mission() == ()
+    assert check.exit_code == upload.exit_code == 2
+    assert check.stderr == upload.stderr
+    assert "has a fleet: block" in check.stderr and check.stderr.count("\n") == 1
 
 
 def test_issue_17_cases() -> None:
