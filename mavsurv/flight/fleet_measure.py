@@ -45,6 +45,7 @@ import numpy as np
 import pymap3d
 
 from mavsurv.flight.timelag import TrackPoint, target_visits, track_distance_m
+from mavsurv.survey.fleet_spec import HORIZONTAL_SEPARATION_M
 
 FleetSample = tuple[float, float, float, float, float]
 """(t_s, lat_deg, lon_deg, alt_m above MSL, rel_alt_m above home)."""
@@ -56,7 +57,7 @@ AIRBORNE_ALT_M = 0.5
 #: Vertical separation is judged to this tolerance: GLOBAL_POSITION_INT gives altitude in mm.
 VERTICAL_TOLERANCE_M = 0.01
 #: Horizontal separation that suffices whatever the vertical one (issue 19, item 6).
-HORIZONTAL_MIN_M = 10.0
+HORIZONTAL_MIN_M = HORIZONTAL_SEPARATION_M
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

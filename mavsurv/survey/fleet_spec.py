@@ -22,6 +22,9 @@ CLIMB_M_S = 3.0
 """Climb rate sorties and the pre-flight mission-time estimate are timed with (PX4 MPC_Z_V_AUTO_UP's default)."""
 DESCEND_M_S = 1.0
 """Descent rate of the same estimates (PX4's MPC_Z_V_AUTO_DN default; MPC_LAND_SPEED is 0.7 m/s near the ground)."""
+HORIZONTAL_SEPARATION_M = 10.0
+"""Two vehicles at least this far apart horizontally are separated whatever their altitudes (else ``layer_m``
+vertically): the fleet flight's measure and take-off hold, and the planner's base clearance, use this one figure."""
 FLEET_FIELDS = ("drones", "endurance_s", "swap_s", "spares", "base", "layer_m")
 
 

@@ -28,7 +28,7 @@ from mavsurv.planning.fleet.records import DroneLoop, FleetPlan
 from mavsurv.planning.fleet.relief import ReliefError, best_cycle, sorties_for
 from mavsurv.planning.patrol.bounds import check_bound
 from mavsurv.planning.patrol.graph import move_length_m
-from mavsurv.survey.fleet_spec import FleetSpec
+from mavsurv.survey.fleet_spec import HORIZONTAL_SEPARATION_M, FleetSpec
 from mavsurv.survey.survey_map import SurveyMap
 
 FLEET_METHODS = ("improved", "split", "ortools", "pyvrp", "learner")
@@ -37,7 +37,7 @@ FLEET_METHODS = ("improved", "split", "ortools", "pyvrp", "learner")
 # (+2 s) at cruise speed of the base.  The plan keeps a take-off out of the time a landing vehicle spends
 # in that radius (at the top layer's climb, BASE_CLEAR_S for the 2 s): its loop's last stretch inside the
 # radius before its handover point, its return leg and descent, plus BASE_CLEAR_S; and BASE_CLEAR_S after.
-BASE_CLEAR_M = 10.0
+BASE_CLEAR_M = HORIZONTAL_SEPARATION_M
 BASE_CLEAR_S = 5.0
 
 
