@@ -74,7 +74,9 @@ def test_upload_start_at_nearest_flies_on_from_the_nearest_item(autopilot, tmp_p
         held = emu.mission(0)
         assert len(held) == len(new.items) != len(old.items)
         assert [(it.command, it.x, it.y) for it in held[1:]] == [(it.command, it.x, it.y) for it in new.items[1:]]
-        assert now.current_seq == seq and now.armed and not now.landed
+        # at 10x the vehicle may already have reached that item (it is the nearest one) and moved on to the next
+        assert now.current_seq == seq or (now.current_seq == seq + 1 and seq in now.reached_seqs), now
+        assert now.armed and not now.landed
         assert new.items[seq].command == 16 and seq > 1  # a loop waypoint: not the takeoff, not item 0
         # the vehicle was somewhere on the old loop: never farther from the chosen waypoint than any point
         # of the old route is from its nearest new waypoint (the exact choice: the hovering test below)
