@@ -49,11 +49,11 @@ from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M, HORIZONTAL_MIN_M
 from mavsurv.flight.fleet_report import FleetFlightReport, flight_report
 from mavsurv.flight.fleet_vehicle import VehicleWorker
 from mavsurv.flight.fly import mission_acceptance_radius_m
-from mavsurv.flight.timelag import horizontal_distance_m
 from mavsurv.mission.fleet_missions import SortieMission, fleet_missions
 from mavsurv.mission.items import MavCmd, Mission
 from mavsurv.planning.fleet.records import FleetPlan
 from mavsurv.survey.fleet_spec import CLIMB_M_S, FleetSpec
+from mavsurv.survey.grid import horizontal_distance_m
 from mavsurv.survey.survey_map import SurveyMap
 
 #: A start waits until the battery reports this much (a swapped pack).

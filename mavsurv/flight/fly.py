@@ -41,13 +41,13 @@ from mavsurv.errors import LinkError, LinkTimeout
 from mavsurv.flight.timelag import (
     TargetVisits,
     TrackPoint,
-    horizontal_distance_m,
     normalise_track,
     time_lags,
     track_distance_m,
 )
 from mavsurv.link import LinkParams, VehicleLink
 from mavsurv.mission.items import MavCmd, Mission
+from mavsurv.survey.grid import horizontal_distance_m
 
 StatusFn = Callable[[str], None]
 DEFAULT_ACCEPTANCE_RADIUS_M = 2.0

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import pymap3d
 
+from mavsurv.survey.grid import horizontal_distance_m
+
 TrackPoint = tuple[float, float, float, float]
 """(t_s, lat_deg, lon_deg, rel_alt_m)."""
 
@@ -58,15 +60,6 @@ def _enu_m(lat_deg: float, lon_deg: float, lat0_deg: float, lon0_deg: float) -> 
     """(east, north) metres of a point on the WGS-84 tangent plane at (lat0, lon0), by pymap3d."""
     e, n, _u = pymap3d.geodetic2enu(lat_deg, lon_deg, 0.0, lat0_deg, lon0_deg, 0.0)
     return float(e), float(n)
-
-
-def horizontal_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float) -> float:
-    """Horizontal distance in metres between two nearby points (local tangent plane).
-
-    >>> round(horizontal_distance_m(47.0, 8.0, 47.001, 8.0), 1)
-    111.2
-    """
-    return math.hypot(*_enu_m(lat2_deg, lon2_deg, lat1_deg, lon1_deg))
 
 
 def track_distance_m(track: Sequence[TrackPoint]) -> float:

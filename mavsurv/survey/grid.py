@@ -351,3 +351,16 @@ def king_distances(grid: GeoGrid, source: Cell, blocked: Iterable[Cell] = ()) ->
     dist = king_distance_grid(grid, source, blocked)
     rr, cc = np.nonzero(dist >= 0)
     return {(int(r), int(c)): int(dist[r, c]) for r, c in zip(rr, cc, strict=True)}
+
+
+def horizontal_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float) -> float:
+    """Horizontal distance in metres between two nearby points, on the WGS-84 tangent plane at the first.
+
+    The one distance of flown tracks: time lags (:mod:`mavsurv.flight.timelag`), the fleet's
+    separation and base rules, and the live page's passes (:mod:`mavsurv.view.tracker`).
+
+    >>> round(horizontal_distance_m(47.0, 8.0, 47.001, 8.0), 1)
+    111.2
+    """
+    e, n, _u = pymap3d.geodetic2enu(lat2_deg, lon2_deg, 0.0, lat1_deg, lon1_deg, 0.0)
+    return math.hypot(float(e), float(n))

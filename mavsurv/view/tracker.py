@@ -18,7 +18,8 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-EARTH_RADIUS_M = 6371008.8  # mean radius; distances here are metres over a few hundred metres
+from mavsurv.survey.grid import horizontal_distance_m
+
 AMBER_FRACTION = 0.8
 
 
@@ -56,13 +57,6 @@ class WatchedTarget:
             raise ValueError(f"target {self.name!r}: position not understood.")
         if self.planned_lag_s is not None and not (math.isfinite(self.planned_lag_s) and self.planned_lag_s > 0):
             raise ValueError(f"target {self.name!r}: planned_lag_s={self.planned_lag_s} not understood.")
-
-
-def horizontal_m(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
-    """Equirectangular distance, metres: exact enough within a site (error < 0.1 % under 10 km)."""
-    x = math.radians(lon2 - lon1) * math.cos(math.radians((lat1 + lat2) / 2))
-    y = math.radians(lat2 - lat1)
-    return EARTH_RADIUS_M * math.hypot(x, y)
 
 
 _FIELDS = ("mode", "armed", "autopilot", "lat_deg", "lon_deg", "rel_alt_m", "heading_deg", "current_seq",
@@ -122,11 +116,11 @@ class Tracker:
         if rec.lat_deg is None or rec.lon_deg is None:
             return
         lat, lon = rec.lat_deg, rec.lon_deg
-        if not v.trail or horizontal_m(*v.trail[-1], lat, lon) >= self.trail_step_m:
+        if not v.trail or horizontal_distance_m(*v.trail[-1], lat, lon) >= self.trail_step_m:
             v.trail.append((lat, lon))
         airborne = (rec.rel_alt_m or 0.0) > 1.0
         for t in self.targets:
-            if airborne and horizontal_m(lat, lon, t.lat_deg, t.lon_deg) <= self.pass_radius_m:
+            if airborne and horizontal_distance_m(lat, lon, t.lat_deg, t.lon_deg) <= self.pass_radius_m:
                 self._last_pass_s[t.name] = rec.time_s
                 self._passed_by[t.name] = rec.sysid
 
