@@ -221,6 +221,10 @@ def _warm_start(path: str, smap: SurveyMap, method: str) -> Any:
     if problem:
         click.echo(f"mavsurv: warning: --warm-start {path} not used: {problem}; planning cold", err=True)
         return None
+    from mavsurv.planning.patrol.patrol_learner import TREE_TARGETS
+
+    if smap.objective == "patrol" and smap.n_targets > TREE_TARGETS and warm.pass_record is None:
+        click.echo(f"mavsurv: warning: --warm-start {path}: {warm.pass_note}; re-planning the passes cold", err=True)
     return warm
 
 
@@ -271,6 +275,11 @@ def _replan_line(lp: Any) -> str:
             plural(st.get("dijkstra_sources", 0), "Dijkstra source")]
     if "bound_steps" in st:
         work.insert(1, plural(st["bound_steps"], "1-tree step"))
+    if st.get("pass_learner") == "seeded":
+        work.append(plural(st["pass_trials"], "learner trial") + (" (seeded, stable)" if st["pass_converged"]
+                                                                   else " (seeded, at its budget)"))
+    elif "pass_trials" in st:
+        work.append(plural(st["pass_trials"], "learner trial") + " (cold)")
     return f"re-planned from {rep['from']}: {', '.join(changes)}; work: {', '.join(work)}"
 
 

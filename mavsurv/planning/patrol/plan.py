@@ -78,6 +78,7 @@ class LoopPlan:
             re-plan (:mod:`.replan`).
         leg_costs: the move graph's terminal distances the loop was planned on (targets, start,
             end; metres, holds included for a patrol), kept for a re-plan.
+        pass_memory: what the pass-count learner learned (None: it did not run), kept for a re-plan.
     """
 
     route: Route
@@ -96,6 +97,7 @@ class LoopPlan:
     visits: tuple[int, ...] = field(default=(), compare=False)
     multipliers: tuple[float, ...] | None = field(default=None, compare=False, repr=False)
     leg_costs: npt.NDArray[np.float64] | None = field(default=None, compare=False, repr=False)
+    pass_memory: Any = field(default=None, compare=False, repr=False)
 
     @property
     def gap(self) -> float:
@@ -219,7 +221,7 @@ def plan_loop(
             loop, ev, value = alt_loop, alt_ev, alt_ev.worst_weighted_lag_s
     route = _route(dist_graph, loop, method, seed)
     stats = {**out.stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
-    multipliers = stats.pop(MULTIPLIERS_KEY, None)
+    multipliers, memory = stats.pop(MULTIPLIERS_KEY, None), stats.pop(PASS_MEMORY_KEY, None)
     lower = check_bound(out.lower_bound, value, out.bound_source)
     words = out.optimality
     if goal == "patrol" and lower >= value * (1 - 1e-9):  # the bound over every loop is met
@@ -227,7 +229,7 @@ def plan_loop(
     return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method=method, solver=out.solver,
                     value=value, lower_bound=lower, bound_source=out.bound_source, optimality=words,
                     speed_m_s=speed_m_s, hold_s=hold_s, stats=stats, visits=tuple(seq), multipliers=multipliers,
-                    leg_costs=legs)
+                    leg_costs=legs, pass_memory=memory)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -245,8 +247,8 @@ class _Planned:
 
 
 _ONE_TREE = "1-tree (Held-Karp Lagrangian)"
-MULTIPLIERS_KEY = "_multipliers"
-"""Key of the 1-tree multipliers in a planner's stats (moved to :attr:`LoopPlan.multipliers`)."""
+MULTIPLIERS_KEY, PASS_MEMORY_KEY = "_multipliers", "_pass_memory"
+"""Keys of the 1-tree multipliers and the pass learner's memory in a planner's stats (moved to the LoopPlan)."""
 _HK_SRC = "held-karp (exact)"
 
 
@@ -285,8 +287,8 @@ def _tour(cost: npt.NDArray[np.float64], method: str, seed: int, time_limit_s: f
         res = lkh_tour(cost)
     lb, src, pi = _tour_bound(cost, res.length)
     return _Planned(seq=list(res.order), solver=res.label, stats={"restarts": res.restarts, MULTIPLIERS_KEY: pi},
-                    lower_bound=lb,
-                    bound_source=src, optimality="optimal (Held-Karp)" if lb >= res.length * (1 - 1e-12) else "")
+                    lower_bound=lb, bound_source=src,
+                    optimality="optimal (Held-Karp)" if lb >= res.length * (1 - 1e-12) else "")
 
 
 def _tour_bound(cost: npt.NDArray[np.float64], upper: float) -> tuple[float, str, tuple[float, ...] | None]:
@@ -398,7 +400,8 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     if choice == "passes":
         from mavsurv.planning.patrol.pass_learner import against_heuristic
 
-        best, best_label = against_heuristic(cost, weights, tour, seed, time_limit_s, (seq, seq_value, label), stats)
+        best, best_label, stats[PASS_MEMORY_KEY] = against_heuristic(cost, weights, tour, seed, time_limit_s,
+                                                                      (seq, seq_value, label), stats)
         if best != seq:
             return _Planned(seq=list(best), solver=best_label, stats=stats, lower_bound=floor, bound_source=src,
                             floor=(list(seq), label))

@@ -52,6 +52,7 @@ from mavsurv.planning.patrol.plan import (
     DEFAULT_EXACT_PATROL_S,
     HELD_KARP_TARGETS,
     MULTIPLIERS_KEY,
+    PASS_MEMORY_KEY,
     LoopPlan,
     _Planned,
     _route,
@@ -104,7 +105,7 @@ def replan_loop(survey_map: SurveyMap, warm: WarmStart, *, objective: str | None
     route = _route(dist_graph, loop, "improved", seed)
     stats = {**out.stats, "dijkstra_sources": sources + dijkstra_sources + 2,
              "plan_time_s": round(time.perf_counter() - t0, 4)}
-    multipliers = stats.pop(MULTIPLIERS_KEY, None)
+    multipliers, memory = stats.pop(MULTIPLIERS_KEY, None), stats.pop(PASS_MEMORY_KEY, None)
     lower = check_bound(out.lower_bound, value, out.bound_source)
     words = out.optimality
     if goal == "patrol" and lower >= value * (1 - 1e-9):
@@ -112,7 +113,7 @@ def replan_loop(survey_map: SurveyMap, warm: WarmStart, *, objective: str | None
     return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method="improved", solver=out.solver,
                     value=value, lower_bound=lower, bound_source=out.bound_source, optimality=words,
                     speed_m_s=speed_m_s, hold_s=hold_s, stats=stats, visits=tuple(seq), multipliers=multipliers,
-                    leg_costs=tdist)
+                    leg_costs=tdist, pass_memory=memory)
 
 
 def _distances(graph: MoveGraph, warm: WarmStart) -> tuple[FloatArray, int]:
@@ -198,11 +199,18 @@ def _patrol(cost: FloatArray, weights: FloatArray, ret: FloatArray, warm: WarmSt
     model = model_for(cost, weights, ret, floor, 2 * k)
     src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts"
     old = repaired_sequence(warm, smap, cost, once=False).seq
+    stats.update(tour_value_s=round(value_of(tour, model), 6), max_passes=model.max_passes)
+    if k > TREE_TARGETS and warm.pass_record is not None:  # the pass learner, seeded: no insertion runs here
+        from mavsurv.planning.patrol.pass_seed import seeded_passes
+
+        rounds = _rounds(cost, tour, tour_low, tour_len)
+        seq, label = seeded_passes(cost, weights, rounds, old, warm, smap, seed, stats)
+        stats["repaired_value"] = round(value_of(old, model), 6)
+        return _Planned(seq=list(seq), solver=label, stats=stats, lower_bound=floor, bound_source=src)
     cands = [(value_of(s, model), i, s) for i, s in enumerate((insert_passes(old, model),
                                                                insert_passes(tuple(tour), model)))]
     best_value, which, best = min(cands)
-    stats.update(repaired_value=round(value_of(old, model), 6), tour_value_s=round(value_of(tour, model), 6),
-                 max_passes=model.max_passes)
+    stats["repaired_value"] = round(value_of(old, model), 6)
     label = SOLVER + ("+insertion" if which == 0 else "+polish+insertion")
     if k <= MAX_TARGETS:  # as a cold plan: the exhaustive search, from the repaired sequence
         ex = exact_patrol(model, best, DEFAULT_EXACT_PATROL_S)
@@ -232,15 +240,25 @@ def _patrol(cost: FloatArray, weights: FloatArray, ret: FloatArray, warm: WarmSt
             name = "heldkarp" if k <= HELD_KARP_TARGETS else "lkh"
             label = f"{name}+insertion (warm start {100 * (best_value / alt_value - 1):.2f} % worse)"
             best, best_value = alt, alt_value
-    # as a cold plan above 8 targets: the pass-count learner against the tour + insertion floor; it learns
-    # afresh (its values are not kept in route.json), so the warm start saves only the legs and the bound here
+    # the old file kept no pass-learner record (e.g. an older mavsurv wrote it): the pass-count learner learns
+    # afresh, as a cold plan does, against the best tour + insertion loop; the warm start saves the legs and bound
     from mavsurv.planning.patrol.pass_learner import against_heuristic
 
-    learned, learned_label = against_heuristic(cost, weights, rounds, seed, None, (tuple(best), best_value, label),
-                                               stats)
+    stats["pass_learner"] = f"cold: {warm.pass_note}"
+    learned, learned_label, stats[PASS_MEMORY_KEY] = against_heuristic(cost, weights, rounds, seed, None,
+                                                                        (tuple(best), best_value, label), stats)
     if learned_label != label:
         best, label = learned, learned_label + (" (from the warm start)" if rounds == list(tour) else " (re-plan)")
     return _Planned(seq=list(best), solver=label, stats=stats, lower_bound=floor, bound_source=src)
+
+
+def _rounds(cost: FloatArray, tour: list[int], tour_low: float, tour_len: float) -> list[int]:
+    """The pass learner's rounds: the repaired tour, or the cold plan's (cheap here) when not proved and shorter."""
+    k = cost.shape[0]
+    if tour_low >= tour_len * (1 - _EPS):
+        return tour
+    alt = list(held_karp(cost).order if k <= HELD_KARP_TARGETS else lkh_tour(cost).order)
+    return alt if sequence_length(alt, cost) < tour_len * (1 - _EPS) else tour
 
 
 def _cells_reusing(graph: MoveGraph, seq: Sequence[int], warm: WarmStart,

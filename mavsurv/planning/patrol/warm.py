@@ -62,6 +62,9 @@ class WarmStart:
         leg_costs: the old move graph's terminal distances (None when not saved), rows in
             the old map's order: targets, start, end.
         leg_hold_m: the hold (metres) those distances carry on every move into a target.
+        pass_record: what the old plan's pass-count learner learned (:func:`.pass_seed.read_record`),
+            None when the file has none; ``pass_note`` then says why, for the line that the re-plan
+            learns its passes cold.
     """
 
     path: str
@@ -74,6 +77,8 @@ class WarmStart:
     legs: dict[tuple[Cell, Cell], tuple[Cell, ...]] = field(default_factory=dict, repr=False)
     leg_costs: FloatArray | None = field(default=None, repr=False)
     leg_hold_m: float = 0.0
+    pass_record: dict[str, Any] | None = field(default=None, repr=False)
+    pass_note: str = "it has no pass-learner record (the old plan ran none, or an older mavsurv wrote it)"
 
     def old_rows(self, survey_map: SurveyMap) -> list[int]:
         """Per terminal of ``survey_map`` (targets, start, end), its row in :attr:`leg_costs` (-1: none).
@@ -162,11 +167,25 @@ def warm_from_text(text: str, path: str) -> WarmStart:
         visits, mult, unit = _record(rec) if isinstance(rec, dict) else (_visits_of(route.survey_map, loop), {}, "")
         legs = _split_legs(route.survey_map, loop, visits)
         costs, hold_m = _leg_costs(rec, route.survey_map.n_targets + 2) if isinstance(rec, dict) else (None, 0.0)
+        passes = _pass_record(rec, route.survey_map)
     except (TypeError, ValueError, KeyError) as exc:
         return WarmStart(path=path, problem=f"its warm-start record is damaged ({exc})", old_map=route.survey_map,
                          objective=objective)
     return WarmStart(path=path, old_map=route.survey_map, objective=objective, visits=visits, multipliers=mult,
-                     multipliers_unit=unit, legs=legs, leg_costs=costs, leg_hold_m=hold_m)
+                     multipliers_unit=unit, legs=legs, leg_costs=costs, leg_hold_m=hold_m, **passes)
+
+
+def _pass_record(rec: Any, smap: SurveyMap) -> dict[str, Any]:
+    """The ``pass_record``/``pass_note`` fields of a warm-start record ({}: it has none)."""
+    from mavsurv.planning.patrol.pass_seed import RECORD_KEY as PASS_KEY
+    from mavsurv.planning.patrol.pass_seed import read_record
+
+    if not isinstance(rec, dict) or PASS_KEY not in rec:
+        return {}
+    got, note = read_record(rec[PASS_KEY])
+    if got is not None and set(got["passes"]) != {t.name for t in smap.targets}:
+        raise ValueError("the pass-learner record's targets are not the old map's")
+    return {"pass_record": got, "pass_note": note}
 
 
 def _leg_costs(rec: dict[str, Any], n: int) -> tuple[FloatArray | None, float]:
@@ -231,6 +250,11 @@ def warm_record(lp: LoopPlan) -> dict[str, Any]:
     if lp.leg_costs is not None:
         rec["leg_hold_m"] = 0.0 if lp.objective == "tour" else lp.hold_s * lp.speed_m_s
         rec["leg_costs"] = [[float(x) for x in row] for row in lp.leg_costs]
+    if lp.pass_memory is not None:
+        from mavsurv.planning.patrol.pass_seed import RECORD_KEY as PASS_KEY
+        from mavsurv.planning.patrol.pass_seed import memory_record
+
+        rec[PASS_KEY] = memory_record(lp.pass_memory, names)
     return rec
 
 
