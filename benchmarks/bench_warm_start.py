@@ -10,8 +10,9 @@ map is planned cold and re-planned warm (``replan_loop``), one after the other i
 the same process.  Reported per change: wall-time ratio cold / warm (whole
 ``plan_loop`` / ``replan_loop``, graphs and legs included), value ratio warm /
 cold (1.0000 = equal), bound ratio warm / cold, and the work of each: 1-tree steps
-(minimum spanning trees; the cold plan's steps replayed on the same legs) and
-Dijkstra sources.
+(minimum spanning trees; the cold plan's steps replayed on the same legs),
+Dijkstra sources and, for a patrol, the pass-count learner's trials (a warm
+re-plan seeds it from the old plan's record, ``mavsurv/planning/patrol/pass_seed.py``).
 
     python3 benchmarks/bench_warm_start.py              # 5 seeds (~2 min on 2 busy cores)
     python3 benchmarks/bench_warm_start.py --seeds 2 --targets 20
@@ -65,14 +66,17 @@ def run(seeds: int, k: int, n: int) -> list[dict[str, Any]]:
                              "warm_s": t2 - t1, "value": hot.value / cold.value,
                              "bound": hot.lower_bound / cold.lower_bound, "solver": hot.solver,
                              "steps_cold": _cold_bound_steps(cold), "steps_warm": hot.stats.get("bound_steps", 0),
-                             "dijkstra_cold": sources_cold, "dijkstra_warm": hot.stats["dijkstra_sources"]})
+                             "dijkstra_cold": sources_cold, "dijkstra_warm": hot.stats["dijkstra_sources"],
+                             "trials_cold": cold.stats.get("pass_trials", 0),
+                             "trials_warm": hot.stats.get("pass_trials", 0)})
     return rows
 
 
 def table(rows: list[dict[str, Any]]) -> list[str]:
     out = ["| objective | change | cold / warm time (median, min) | warm / cold value (worst) | warm / cold bound "
-           "(worst) | 1-tree steps cold → warm (median) | Dijkstra sources cold → warm (median) | solvers |",
-           "|---|---|---|---|---|---|---|---|"]
+           "(worst) | 1-tree steps cold → warm (median) | Dijkstra sources cold → warm (median) | learner trials cold → "
+           "warm (median) | solvers |",
+           "|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(r["objective"], r["change"]) for r in rows}, key=lambda x: (x[0] != "tour", x[1]))
     for obj, kind in keys:
         rs = [r for r in rows if r["objective"] == obj and r["change"] == kind]
@@ -83,7 +87,12 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
                    f"{statistics.median(r['steps_cold'] for r in rs):.0f} → "
                    f"{statistics.median(r['steps_warm'] for r in rs):.0f} | "
                    f"{statistics.median(r['dijkstra_cold'] for r in rs):.0f} → "
-                   f"{statistics.median(r['dijkstra_warm'] for r in rs):.0f} | {', '.join(solvers)} |")
+                   f"{statistics.median(r['dijkstra_warm'] for r in rs):.0f} | "
+                   f"{statistics.median(r['trials_cold'] for r in rs):.0f} → "
+                   f"{statistics.median(r['trials_warm'] for r in rs):.0f} | {', '.join(solvers)} |")
+    for r in rows:  # every re-plan, for the record of which change missed what
+        out.append(f"    {r['objective']} seed {r['seed']} {r['change']}: {r['cold_s'] / r['warm_s']:.1f}×, "
+                   f"value {r['value']:.4f}, {r['solver']}")
     all_r = [r["cold_s"] / r["warm_s"] for r in rows]
     total = sum(r["cold_s"] for r in rows) / sum(r["warm_s"] for r in rows)
     out.append("")

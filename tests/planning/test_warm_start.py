@@ -99,7 +99,7 @@ def test_warm_equals_cold_exactly_on_small_maps_with_fewer_dijkstra_runs(objecti
         assert hot.stats["dijkstra_sources"] < _cold_sources(new_map.n_targets, objective), kind
 
 
-@pytest.mark.parametrize("objective", ["tour", "patrol"])
+@pytest.mark.parametrize("objective", ["tour"])  # a patrol's, with its learner seeded: test_warm_passes.py
 def test_warm_at_40_targets_within_half_a_percent_with_less_work(objective) -> None:
     steps_cold = steps_warm = 0
     for seed in (0, 1):

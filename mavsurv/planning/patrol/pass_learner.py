@@ -117,6 +117,9 @@ class PassStart:
     epsilon: tuple[float, float] = (0.1, 0.02)
     sweep: bool = True
     polish_top: int = 3
+    margin: float = 0.05
+    """The old values are scaled up by this fraction more: a decision is preferred once a trial on the new map
+    confirms it (values only fall), never for a stale old value below every new trial."""
     """The final pass polish runs from the best loops of this many shapes (a cold run: from the best loop)."""
     """Trials 1 … :data:`PRIOR_TRIALS` sweep every shape once (counts: the seeded values, else the prior)."""
 
@@ -257,7 +260,7 @@ def learn_passes(cost: FloatArray, weights: FloatArray, tour: list[int], seed: i
         soft = val * float(np.sum((lags * weights / val) ** SOFT_P)) ** (1.0 / SOFT_P)
         n += 1
         if start is not None and n == 1:  # the old values, in the new map's units: scaled by the replay's cost
-            rho = soft / start.memory.soft
+            rho = soft / start.memory.soft * (1.0 + start.margin)
             q_r = {key: v * rho for key, v in start.memory.q_r.items()}
             q_f = {key: v * rho for key, v in start.memory.q_f.items()}
             q_o = {key: v * rho for key, v in start.memory.q_o.items()}

@@ -51,7 +51,10 @@ SAVED_SHAPES = 3
 WARM_TRIALS = 300
 """Trial budget of a seeded re-plan (the cold plan's: :data:`.pass_learner.DEFAULT_TRIALS`, 2,000)."""
 WARM_PATIENCE = 40
-TOUR_FLOOR = True
+WARM_POLISH_TOP = 3
+"""The seeded run's final pass polish starts from the best loops of this many shapes."""
+WARM_MARGIN = 0.05
+"""The old values are scaled 5 % above the replay's cost (:attr:`.pass_learner.PassStart.margin`)."""
 """A seeded re-plan stops once this many trials in a row found no better loop (its stability test)."""
 
 
@@ -150,7 +153,7 @@ def seeded_start(rec: dict[str, Any], smap: SurveyMap, old_map: SurveyMap, tour:
     memory = PassMemory(shape=(r, spread, scale), passes=tuple(passes), offsets=tuple(offsets), soft=rec["soft"],
                         learned=rec["learned"], q_r=q_r, q_f=q_f, q_o=q_o)
     return PassStart(shape=(r, spread, scale), passes=tuple(passes), offsets=tuple(offsets), memory=memory,
-                     patience=WARM_PATIENCE)
+                     patience=WARM_PATIENCE, polish_top=WARM_POLISH_TOP, margin=WARM_MARGIN)
 
 
 def _nearest(divs: list[int], x: float) -> int:
@@ -221,7 +224,7 @@ def seeded_passes(cost: FloatArray, weights: FloatArray, rounds: list[int], old_
     start = seeded_start(warm.pass_record, smap, warm.old_map, rounds)
     res = learn_passes(cost, weights, rounds, seed, trials=WARM_TRIALS, start=start)
     floors: list[tuple[float, int, tuple[int, ...]]] = []
-    for base in (old_seq, rounds) if TOUR_FLOOR else (old_seq,):
+    for base in (old_seq, rounds):  # the old loop and the rounds' tour, each polished by pass insertions/removals
         arr = np.asarray(base, dtype=np.int64)
         moves = min(POLISH_MOVES, max(10, int(POLISH_WORK // (k * len(arr) ** 2))))
         pol = [int(x) for x in polish_passes(arr, cost, weights, moves)]
