@@ -1,11 +1,22 @@
 """The pass-rate LP: a lower bound on the worst weighted time lag of *every* patrol loop (issue 18 item 4).
 
-Take any loop (any closed walk over the targets, flown again and again), its
-period ``T``, its worst weighted lag ``W = max_i w_i · lag_i`` and ``L_i = W / w_i``
-(so ``lag_i ≤ L_i``).  Cut the period at the passes: between consecutive
-passes it flies a *leg* ``a → b`` (``a = b`` allowed: out and back), which takes
-at least ``c_ab`` (the fastest leg, the hold at ``b`` included) or ``ret_a`` when
-``a = b``.  Let ``x_ab`` = (legs ``a → b`` per period) / ``T`` and ``y = W · x``.
+**Reduction (no target passed twice in a row).**  If a loop passes target ``i`` at
+``p`` and next at ``p'`` with no other target passed in between, cut the walk
+between them out (both ends are ``i``'s cell, so it stays a closed walk of the
+cell graph) and let the two passes be one.  ``i`` loses its interval ``(p, p']``
+and keeps the others unchanged (the one ending at ``p`` and the one starting at
+``p'`` do not contain the cut); every interval of another target that contained
+the cut gets shorter by ``p' − p``; no interval grows.  So the loop without the
+repeat is at least as good, and repeating this ends (a period has finitely many
+passes) in a loop with no target passed twice in a row.  The optimum over every
+loop is therefore reached (as an infimum) by such loops, and a bound valid for
+them is valid for all.
+
+Take such a loop, its period ``T``, its worst weighted lag ``W = max_i w_i ·
+lag_i`` and ``L_i = W / w_i`` (so ``lag_i ≤ L_i``).  Cut the period at the passes:
+between consecutive passes it flies a *leg* ``a → b`` with ``a ≠ b``, which takes at
+least ``c_ab`` (the fastest leg, the hold at ``b`` included).  Let ``x_ab`` = (legs
+``a → b`` per period) / ``T`` and ``y = W · x``.
 
 1. **Time**: the legs fill the period, ``Σ c_ab x_ab ≤ 1``, so ``Σ c_ab y_ab ≤ W``.
 2. **Passes**: target ``i`` has ``n_i`` passes, and ``n_i`` intervals summing to
@@ -21,14 +32,19 @@ at least ``c_ab`` (the fastest leg, the hold at ``b`` included) or ``ret_a`` whe
    ``S`` per period, ``a``, give ``Σ_{s∈S, t∉S} y_st ≥ W / (L_u + L_v) =
    w_u w_v / (w_u + w_v) =: h(S)``.
 
-So ``W ≥ LP* := min Σ c y`` over ``y ≥ 0`` with 2. and 3.  The LP is solved by
-HiGHS (``scipy.optimize.linprog(method="highs")``); the cuts of 3. are added
-where the current solution violates them, found by maximum flows between
-target pairs (``scipy.sparse.csgraph.maximum_flow``; any set is a valid cut, so an
-inexact separation only weakens the bound, never invalidates it).  The value
-returned is HiGHS's optimum times ``1 − 1e-7`` (its feasibility tolerance):
-rounded down, never up.  It bounds every loop, cell by cell, not only the
-planners' visit sequences.
+So ``W ≥ LP* := min Σ c y`` over ``y ≥ 0`` on the legs ``a ≠ b`` with 2. and 3.  The
+reduction is what keeps out the legs ``i → i`` (out of ``i``'s cell and back, ``ret_i``):
+the LP before it (``self_legs=True``, kept for the benchmark's comparison) let a heavy
+target meet its pass rate by such cheap out-and-back legs, which no good loop flies
+(measured: the LP rose by up to 1.44 × on the 20-target weighted maps,
+``benchmarks/bench_patrol_passes.py``).  The LP is solved by HiGHS
+(``scipy.optimize.linprog(method="highs")``); the cuts of 3. are added where the
+current solution violates them, found by maximum flows between target pairs
+(a Gomory–Hu tree by Gusfield's algorithm,
+``scipy.sparse.csgraph.maximum_flow``; any set is a valid cut, so an inexact or
+capped separation only weakens the bound, never invalidates it).  The value returned
+is HiGHS's optimum times ``1 − 1e-7`` (its feasibility tolerance): rounded down,
+never up.  It bounds every loop, cell by cell, not only the planners' visit sequences.
 """
 
 from __future__ import annotations
@@ -38,62 +54,62 @@ import time
 import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linprog
-from scipy.sparse import csr_matrix
+from scipy.sparse import coo_matrix, csr_matrix, vstack
 from scipy.sparse.csgraph import maximum_flow
 
 FloatArray = npt.NDArray[np.float64]
 _SCALE = 1e6
 _SAFETY = 1e-7
-_SOURCES = 8
-"""Separation tries minimum cuts from the 8 heaviest targets to every other one."""
+PLAN_ROUNDS = 12
+"""Cut rounds of the LP in the default plan (a fixed count, so the bound does not depend on the machine)."""
 
 
-def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, rounds: int = 30,
-                  time_limit_s: float = 5.0) -> float:
+def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, self_legs: bool = False,
+                  rounds: int = 30, time_limit_s: float | None = None) -> float:
     """``LP*`` of the module text (a lower bound on the worst weighted lag of every loop).
 
     Args:
         cost: leg times ``c_ij`` (s), hold at the destination included (``i ≠ j``).
         weights: target weights.
-        ret: quickest way out of target ``i`` and back (s).
+        ret: quickest way out of target ``i`` and back (s); used only with ``self_legs``.
+        self_legs: also allow legs ``i → i`` at ``ret_i`` (the weaker LP before the reduction).
         rounds: most cut-separation rounds (fewer cuts: a lower, still valid, bound).
-        time_limit_s: stop adding cuts after this long (still valid).
+        time_limit_s: stop adding cuts after this long (still valid; None: only ``rounds``).
     """
     k = cost.shape[0]
     if k < 2:
         return 0.0
-    c = cost.astype(np.float64).copy()
-    np.fill_diagonal(c, ret)
-    n = k * k
-    # balance: out(i) - in(i) = 0; degree: out(i) >= w_i
-    a_eq = np.zeros((k, n))
-    a_deg = np.zeros((k, n))
-    for i in range(k):
-        a_eq[i, i * k:(i + 1) * k] += 1.0
-        a_eq[i, i::k] -= 1.0
-        a_deg[i, i * k:(i + 1) * k] = -1.0
-    cuts: list[npt.NDArray[np.float64]] = []
+    legs = [(a, b) for a in range(k) for b in range(k) if a != b or self_legs]
+    src = np.array([a for a, _ in legs])
+    dst = np.array([b for _, b in legs])
+    c = np.where(src == dst, ret[src], cost[src, dst]).astype(np.float64)
+    m = len(legs)
+    col = np.arange(m)
+    out_of = coo_matrix((np.ones(m), (src, col)), shape=(k, m)).tocsr()
+    into = coo_matrix((np.ones(m), (dst, col)), shape=(k, m)).tocsr()
+    a_eq = out_of - into  # balance: out(i) - in(i) = 0
+    cuts: list[csr_matrix] = []
     rhs: list[float] = []
-    deadline = time.perf_counter() + time_limit_s
+    deadline = None if time_limit_s is None else time.perf_counter() + time_limit_s
     best = 0.0
     for _ in range(rounds):
-        a_ub = np.vstack([a_deg, *cuts]) if cuts else a_deg
-        b_ub = np.concatenate([-weights, -np.asarray(rhs)]) if cuts else -weights
-        res = linprog(c.ravel(), A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.zeros(k), bounds=(0, None),
-                      method="highs")
+        a_ub = vstack([-out_of, *cuts]).tocsr()  # out(i) >= w_i; cut(S) >= h(S)
+        b_ub = np.concatenate([-weights, -np.asarray(rhs, dtype=np.float64)])
+        res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.zeros(k), bounds=(0, None), method="highs")
         if res.status != 0:
             break
         best = float(res.fun) * (1.0 - _SAFETY)
-        y = np.asarray(res.x).reshape(k, k)
+        y = np.zeros((k, k))
+        y[src, dst] = np.asarray(res.x)
         new = _violated_cuts(y, weights)
-        if not new or time.perf_counter() > deadline:
+        if not new or (deadline is not None and time.perf_counter() > deadline):
             break
         for s in new:
-            row = np.zeros((k, k))
             inside = np.zeros(k, dtype=bool)
             inside[list(s)] = True
-            row[np.ix_(inside, ~inside)] = -1.0
-            cuts.append(row.ravel())
+            crossing = np.nonzero(inside[src] & ~inside[dst])[0]
+            cuts.append(csr_matrix((-np.ones(len(crossing)), (np.zeros(len(crossing), dtype=np.int64), crossing)),
+                                   shape=(1, m)))
             rhs.append(_h(weights, inside))
     return best
 
@@ -105,27 +121,29 @@ def _h(weights: FloatArray, inside: npt.NDArray[np.bool_]) -> float:
 
 
 def _violated_cuts(y: FloatArray, weights: FloatArray) -> list[frozenset[int]]:
-    """Sets ``S`` whose cut constraint ``y`` violates: the source side of a minimum ``u → v`` cut."""
+    """Sets ``S`` whose cut constraint ``y`` violates, among the cuts of a Gomory–Hu tree of ``y + yᵀ``.
+
+    At the LP's solution the legs into and out of every set balance, so a set's out-crossing is half
+    its cut in the symmetric graph ``y + yᵀ``; Gusfield's algorithm (``k − 1`` maximum flows,
+    ``scipy.sparse.csgraph.maximum_flow``) gives a minimum cut for every pair of targets.  Each set
+    found is checked against ``y`` itself before it is returned.
+    """
     k = y.shape[0]
-    cap = np.floor(np.where(np.eye(k, dtype=bool), 0.0, y) * _SCALE).astype(np.int64)
-    graph = csr_matrix(cap)
-    order = np.argsort(-weights, kind="stable")[:_SOURCES]
+    sym = np.where(np.eye(k, dtype=bool), 0.0, y + y.T)
+    graph = csr_matrix(np.floor(sym * _SCALE).astype(np.int32 if sym.max() * _SCALE < 2**30 else np.int64))
+    parent = [0] * k
     found: dict[frozenset[int], None] = {}
-    for u in order:
-        for v in range(k):
-            if v == u:
-                continue
-            need = weights[u] * weights[v] / (weights[u] + weights[v])
-            flow = maximum_flow(graph, int(u), int(v))
-            if flow.flow_value >= need * _SCALE * (1 - 1e-6):
-                continue
-            side = _source_side(graph, flow.flow, int(u))
-            inside = np.zeros(k, dtype=bool)
-            inside[list(side)] = True
-            if y[np.ix_(inside, ~inside)].sum() < _h(weights, inside) * (1 - 1e-6):
-                found[frozenset(side)] = None
-        if len(found) >= 2 * k:
-            break
+    for s in range(1, k):
+        t = parent[s]
+        flow = maximum_flow(graph, s, t)
+        side = _source_side(graph, flow.flow, s)
+        for i in range(s + 1, k):
+            if i in side and parent[i] == t:
+                parent[i] = s
+        inside = np.zeros(k, dtype=bool)
+        inside[list(side)] = True
+        if y[np.ix_(inside, ~inside)].sum() < _h(weights, inside) * (1 - 1e-6):
+            found[frozenset(side)] = None
     return list(found)
 
 

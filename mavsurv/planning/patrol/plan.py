@@ -38,6 +38,7 @@ from mavsurv.planning.patrol.loop import (
     sequence_cells,
     sequence_length,
 )
+from mavsurv.planning.patrol.lp_bound import PLAN_ROUNDS, rate_lp_bound
 from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
@@ -356,8 +357,9 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         pi = base.stats.get(MULTIPLIERS_KEY)
     tour_len = sequence_length(tour, cost)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
-    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts"
+    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts, pass-rate LP"
     model = model_for(cost, weights, ret, floor, 2 * k)
+    floor = max(floor, rate_lp_bound(cost, weights, ret, rounds=PLAN_ROUNDS))  # reported; the model keeps its own
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
                              "max_passes": model.max_passes}
