@@ -32,7 +32,25 @@ least ``c_ab`` (the fastest leg, the hold at ``b`` included).  Let ``x_ab`` = (l
    ``S`` per period, ``a``, give ``Σ_{s∈S, t∉S} y_st ≥ W / (L_u + L_v) =
    w_u w_v / (w_u + w_v) =: h(S)``.
 
-So ``W ≥ LP* := min Σ c y`` over ``y ≥ 0`` on the legs ``a ≠ b`` with 2. and 3.  The
+4. **Shuttles** (with a known bound ``W ≥ F``, e.g. :func:`.bounds.patrol_bound`).
+   *Fastest legs*: a leg flown slower than ``c_ab`` can be replaced by a fastest path
+   from ``a`` to ``b`` (holding at any target cell it crosses: extra passes only split
+   intervals); no interval grows, so again such loops reach the optimum, and with the
+   first reduction (applied after: it keeps the remaining legs) every leg takes
+   exactly ``c_ab``.  Then an interval of ``i`` that is a *shuttle* ``i → j → i``
+   lasts ``ρ_ij = c_ij + c_ji``.  With ``s_ij`` such shuttles per period, the other
+   ``n_i − Σ_j s_ij`` intervals of ``i`` last at most ``L_i`` each and fill the rest
+   of the period: ``(n_i − Σ_j s_ij) L_i ≥ T − Σ_j s_ij ρ_ij``, i.e. (times ``w_i / T``,
+   ``σ = W s / T``) ``Σ_b y_ib ≥ w_i + Σ_j σ_ij (1 − w_i ρ_ij / W)``.  The coefficient
+   is ``≥ a_ij := max(0, 1 − w_i ρ_ij / F)`` (``W ≥ F``, and ``W ≥ w_i ρ_ij`` as some
+   interval of ``i`` holds a pass of ``j``), so with ``a_ij`` in its place the
+   inequality still holds.  A pass of ``j`` entered from ``i`` and left to ``i`` is the
+   middle of a shuttle of ``i``; of the ``n_j`` passes of ``j``, ``y_ij``'s share come
+   from ``i`` and ``y_ji``'s leave to ``i``, so ``σ_ij ≥ y_ij + y_ji − Σ_b y_jb`` (and
+   ``σ ≥ 0``).  Without item 4 the LP met a heavy target's pass rate by shuttling it
+   with a close neighbour, passes no good loop spends.
+
+So ``W ≥ LP* := min Σ c y`` over ``y ≥ 0`` on the legs ``a ≠ b`` (and ``σ ≥ 0``) with 2.–4.  The
 reduction is what keeps out the legs ``i → i`` (out of ``i``'s cell and back, ``ret_i``):
 the LP before it (``self_legs=True``, kept for the benchmark's comparison) let a heavy
 target meet its pass rate by such cheap out-and-back legs, which no good loop flies
@@ -54,7 +72,7 @@ import time
 import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linprog
-from scipy.sparse import coo_matrix, csr_matrix, vstack
+from scipy.sparse import coo_matrix, csr_matrix, hstack, vstack
 from scipy.sparse.csgraph import maximum_flow
 
 FloatArray = npt.NDArray[np.float64]
@@ -65,7 +83,7 @@ PLAN_ROUNDS = 12
 
 
 def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, self_legs: bool = False,
-                  rounds: int = 30, time_limit_s: float | None = None) -> float:
+                  floor: float = 0.0, rounds: int = 30, time_limit_s: float | None = None) -> float:
     """``LP*`` of the module text (a lower bound on the worst weighted lag of every loop).
 
     Args:
@@ -73,6 +91,8 @@ def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, sel
         weights: target weights.
         ret: quickest way out of target ``i`` and back (s); used only with ``self_legs``.
         self_legs: also allow legs ``i → i`` at ``ret_i`` (the weaker LP before the reduction).
+        floor: a lower bound ``F`` already proved for every loop; ``> 0`` (and no ``self_legs``) adds
+            the shuttle terms of item 4.
         rounds: most cut-separation rounds (fewer cuts: a lower, still valid, bound).
         time_limit_s: stop adding cuts after this long (still valid; None: only ``rounds``).
     """
@@ -88,19 +108,30 @@ def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, sel
     out_of = coo_matrix((np.ones(m), (src, col)), shape=(k, m)).tocsr()
     into = coo_matrix((np.ones(m), (dst, col)), shape=(k, m)).tocsr()
     a_eq = out_of - into  # balance: out(i) - in(i) = 0
+    deg = -out_of  # out(i) >= w_i
+    extra: list[csr_matrix] = []
+    if floor > 0 and not self_legs:  # item 4: sigma_ij, one per leg i -> j, after the legs
+        a = np.maximum(0.0, 1.0 - weights[src] * (cost[src, dst] + cost[dst, src]) / floor)
+        deg = hstack([deg, coo_matrix((a, (src, col)), shape=(k, m))]).tocsr()  # -out(i) + sum a sigma <= -w_i
+        back = np.array([dst[q] * (k - 1) + (src[q] if src[q] < dst[q] else src[q] - 1) for q in range(m)])
+        pair = coo_matrix((np.ones(2 * m), (np.r_[col, col], np.r_[col, back])), shape=(m, m)).tocsr()
+        extra = [hstack([pair - out_of[dst, :], -coo_matrix((np.ones(m), (col, col)), shape=(m, m))]).tocsr()]
+        c = np.concatenate([c, np.zeros(m)])
+        a_eq = hstack([a_eq, csr_matrix((k, m))]).tocsr()
+    width = len(c)
     cuts: list[csr_matrix] = []
     rhs: list[float] = []
     deadline = None if time_limit_s is None else time.perf_counter() + time_limit_s
     best = 0.0
     for _ in range(rounds):
-        a_ub = vstack([-out_of, *cuts]).tocsr()  # out(i) >= w_i; cut(S) >= h(S)
-        b_ub = np.concatenate([-weights, -np.asarray(rhs, dtype=np.float64)])
+        a_ub = vstack([deg, *extra, *cuts]).tocsr()  # degrees, shuttles, cut(S) >= h(S)
+        b_ub = np.concatenate([-weights, np.zeros(m * len(extra)), -np.asarray(rhs, dtype=np.float64)])
         res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.zeros(k), bounds=(0, None), method="highs")
         if res.status != 0:
             break
         best = float(res.fun) * (1.0 - _SAFETY)
         y = np.zeros((k, k))
-        y[src, dst] = np.asarray(res.x)
+        y[src, dst] = np.asarray(res.x)[:m]
         new = _violated_cuts(y, weights)
         if not new or (deadline is not None and time.perf_counter() > deadline):
             break
@@ -109,7 +140,7 @@ def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, sel
             inside[list(s)] = True
             crossing = np.nonzero(inside[src] & ~inside[dst])[0]
             cuts.append(csr_matrix((-np.ones(len(crossing)), (np.zeros(len(crossing), dtype=np.int64), crossing)),
-                                   shape=(1, m)))
+                                   shape=(1, width)))
             rhs.append(_h(weights, inside))
     return best
 

@@ -359,10 +359,11 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
     src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts, pass-rate LP"
     model = model_for(cost, weights, ret, floor, 2 * k)
-    floor = max(floor, rate_lp_bound(cost, weights, ret, rounds=PLAN_ROUNDS))  # reported; the model keeps its own
+    lp = rate_lp_bound(cost, weights, ret, floor=floor, rounds=PLAN_ROUNDS)  # reported; the model keeps its floor
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
-                             "max_passes": model.max_passes}
+                             "max_passes": model.max_passes, "combinatorial_bound_s": floor, "rate_lp_bound_s": lp}
+    floor = max(floor, lp)
     if pi is not None:
         stats[MULTIPLIERS_KEY] = pi
     if method == "exact":

@@ -1,0 +1,79 @@
+"""The pass-rate LP with its two reductions (no repeated pass, shuttles) against exact patrols (issue 18 item 4).
+
+* On 32 small random weighted maps (3–5 targets, weights up to 5) every form of
+  :func:`.lp_bound.rate_lp_bound` and the plan's reported bound stay below the exhaustive
+  patrol optimum within ``2K`` passes (:func:`.exact_patrol.exact_patrol`: a real loop's
+  model value, so an upper figure for the optimum over every walk; no clamp, the
+  assertions can fail).
+* On a 20-target map the LP without out-and-back legs and with the shuttle terms is
+  measurably higher than the LP before and than the combinatorial bound, and it is
+  what the plan reports.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mavsurv.planning import plan_loop
+from mavsurv.planning.patrol.bounds import patrol_bound
+from mavsurv.planning.patrol.exact_patrol import exact_patrol
+from mavsurv.planning.patrol.graph import MoveGraph
+from mavsurv.planning.patrol.heldkarp import held_karp
+from mavsurv.planning.patrol.lp_bound import PLAN_ROUNDS, rate_lp_bound
+from mavsurv.planning.patrol.patrol_learner import model_for
+from mavsurv.survey.random_maps import random_patrol_map
+from mavsurv.survey.survey_map import SurveyMap
+
+SPEED_M_S, HOLD_S = 5.0, 5.0
+
+
+def _legs(smap: SurveyMap) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    k = smap.n_targets
+    cost = MoveGraph.build(smap, hold_m=HOLD_S * SPEED_M_S).terminal_distances()[:k, :k] / SPEED_M_S
+    w = np.array([t.weight for t in smap.targets], dtype=float)
+    ret = np.full(k, 2.0 * smap.grid.cell_size_m / SPEED_M_S + HOLD_S)
+    return cost, w, ret
+
+
+@pytest.mark.parametrize("seed", range(32))
+def test_every_rate_lp_is_below_the_exact_patrol(seed: int) -> None:
+    k = 3 + seed % 3
+    smap = random_patrol_map(1000 + seed, rows=9, cols=9, n_targets=k, n_blocks=2, max_block=2, objective="patrol",
+                             weighted=True, max_weight=5)
+    cost, w, ret = _legs(smap)
+    hk = held_karp(cost)
+    floor = patrol_bound(cost, w, ret, hk.length, hk.length)
+    ex = exact_patrol(model_for(cost, w, ret, floor, 2 * k), tuple(hk.order), 120.0)
+    assert ex.complete
+    best = ex.value
+    old = rate_lp_bound(cost, w, ret, self_legs=True)
+    plain = rate_lp_bound(cost, w, ret)
+    shuttles = rate_lp_bound(cost, w, ret, floor=floor, rounds=PLAN_ROUNDS)
+    for lp in (old, plain, shuttles):
+        assert 0 < lp <= best * (1 + 1e-9)
+    assert floor <= best * (1 + 1e-9)
+    assert plain >= old * (1 - 1e-6)  # fewer legs: never lower
+    assert shuttles >= plain * (1 - 1e-6)  # more constraints: never lower
+    plan = plan_loop(smap, objective="patrol", seed=seed)
+    assert plan.lower_bound <= best * (1 + 1e-9)
+    assert plan.lower_bound >= max(floor, shuttles) * (1 - 1e-9)
+    assert "pass-rate LP" in plan.bound_source
+
+
+def test_the_reductions_raise_the_lp_on_a_20_target_map() -> None:
+    smap = random_patrol_map(1, rows=50, cols=50, n_targets=20, n_blocks=10, max_block=6, objective="patrol",
+                             weighted=True, max_weight=5)
+    cost, w, ret = _legs(smap)
+    plan = plan_loop(smap, seed=1)
+    old = rate_lp_bound(cost, w, ret, self_legs=True)
+    plain = rate_lp_bound(cost, w, ret)
+    floor = plan.stats.get("combinatorial_bound_s")
+    assert floor is not None
+    shuttles = rate_lp_bound(cost, w, ret, floor=float(floor), rounds=PLAN_ROUNDS)
+    assert plain > 1.2 * old  # measured 1748.5 against 1370.3 s
+    assert shuttles > 1.05 * plain  # measured 1854.5 s
+    assert shuttles > 1.15 * float(floor)  # the round trips, triples, windows, intervals: 1563.1 s
+    assert plan.stats["rate_lp_bound_s"] == pytest.approx(shuttles, rel=1e-12)
+    assert plan.lower_bound == pytest.approx(shuttles, rel=1e-12)
+    assert plan.value > plan.lower_bound
