@@ -16,9 +16,12 @@ process, one after the other:
   construction with uniformly random decisions and no values (``learn=False``), then the
   same polish; and the prior sweep alone (its first trials, no learned value), polished.
   "learner / this" below 1: the learner is better;
-* **bounds**: the plan's bound (round trips, triples, windows, pass counts), the
-  bound before issue 18 (``windows=False``), the pass-rate LP (``lp_bound``, HiGHS,
-  20 s cap) and the gap ``value / bound − 1`` of the default plan; and the harbour map.
+* **bounds**: the plan's bound now (the largest of the combinatorial bound — round
+  trips, triples, windows, intervals, pass counts, from the plan's stats — and the
+  pass-rate LP with shuttle terms, ``lp_bound``, HiGHS), the bound before issue 18
+  (``windows=False``), the LP with out-and-back legs (as before the reduction, 20 s
+  cap, up to 40 targets) and without them (no shuttle terms), each as the gap
+  ``value / bound − 1`` of the default plan's loop; and the harbour map.
 
     python3 benchmarks/bench_patrol_passes.py              # 5 maps each of 20 and 40 targets, 3 of 100
     python3 benchmarks/bench_patrol_passes.py --maps 2     # quicker
@@ -66,7 +69,7 @@ def one_map(n: int, k: int, seed: int) -> dict[str, Any]:
     from mavsurv.planning.patrol.bounds import one_tree_bound, patrol_bound
     from mavsurv.planning.patrol.graph import MoveGraph
     from mavsurv.planning.patrol.loop import sequence_length
-    from mavsurv.planning.patrol.lp_bound import rate_lp_bound
+    from mavsurv.planning.patrol.lp_bound import PLAN_ROUNDS, rate_lp_bound
     from mavsurv.planning.patrol.pass_learner import PRIOR_TRIALS, learn_passes
     from mavsurv.survey.random_maps import random_patrol_map
 
@@ -89,14 +92,20 @@ def one_map(n: int, k: int, seed: int) -> dict[str, Any]:
     restarts, n_restarts = _restarts_insertion(cost, w, ret, seed, t_learn)
     length = sequence_length(tour, cost)
     old = patrol_bound(cost, w, ret, one_tree_bound(cost, length), length, windows=False)
+    comb = float(plan.stats["combinatorial_bound_s"])
     t0 = time.perf_counter()
-    lp = rate_lp_bound(cost, w, ret, time_limit_s=20.0) if k <= 40 else float("nan")
+    lp_self = rate_lp_bound(cost, w, ret, self_legs=True, time_limit_s=20.0) if k <= 40 else float("nan")
+    lp_self_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    lp_plain = rate_lp_bound(cost, w, ret, rounds=PLAN_ROUNDS)
     lp_s = time.perf_counter() - t0
     return {"map": f"{n}x{n}, {k}", "seed": seed, "default/heur": plan.value / heur.value, "solver": plan.solver,
             "plan_s": plan_s, "learn_s": t_learn, "vs_restarts": learned.value / restarts, "restarts": n_restarts,
             "vs_random": learned.value / rand.value, "vs_sweep": learned.value / sweep.value,
             "learned": learned.learned, "gap": plan.gap, "gap_old": plan.value / old - 1,
-            "gap_lp": plan.value / lp - 1, "lp_s": lp_s, "bound_new/old": plan.lower_bound / old}
+            "gap_comb": plan.value / comb - 1, "gap_lp_self": plan.value / lp_self - 1, "lp_self_s": lp_self_s,
+            "gap_lp_plain": plan.value / lp_plain - 1, "lp_s": lp_s,
+            "bound_now/comb": plan.lower_bound / comb}
 
 
 def harbour() -> str:
@@ -128,6 +137,7 @@ def main() -> None:
           "restarts at equal time (mean, worst) | / random decisions | / prior sweep | learned trial best "
           "| gap before | gap now (mean, worst) | gap LP (mean) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    lines = []
     for n, k in SIZES:
         rs = [r for r in rows if r["map"] == f"{n}x{n}, {k}"]
         if not rs:
@@ -142,7 +152,22 @@ def main() -> None:
               f"| {mm('vs_random')[0]:.4f}, {mm('vs_random')[1]:.4f} | {mm('vs_sweep')[0]:.4f}, "
               f"{mm('vs_sweep')[1]:.4f} | {sum(r['learned'] for r in rs)}/{len(rs)} "
               f"| {100 * go[0]:.1f} % | {100 * g[0]:.1f} %, {100 * g[1]:.1f} % "
-              f"| {100 * statistics.mean(r['gap_lp'] for r in rs):.1f} % |")
+              f"| {100 * statistics.mean(r['gap_lp_self'] for r in rs):.1f} % |")
+        lines.append(f"| {n}x{n}, {k} | {len(rs)} | {100 * go[0]:.1f} % | {_mw(rs, 'gap_comb')} "
+                     f"| {_mw(rs, 'gap_lp_self')} | {_mw(rs, 'gap_lp_plain')} | {_mw(rs, 'gap')} "
+                     f"| {min(r['gap'] for r in rs) * 100:.1f} % | {sum(r['gap'] <= 0.10 for r in rs)}/{len(rs)} "
+                     f"| {statistics.mean(r['bound_now/comb'] for r in rs):.3f} | {max(r['lp_s'] for r in rs):.2f} |")
+    print("\nCertificates (gap = value / bound - 1 of the default plan's loop; mean, worst):\n")
+    print("| map | maps | bound before issue 18 | combinatorial (before this change) | LP with out-and-back legs "
+          "| LP without | plan's bound now (LP with shuttles) | best map now | maps <= 10 % | bound now / before "
+          "| LP s (max) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n".join(lines))
+
+
+def _mw(rs: list[dict[str, Any]], key: str) -> str:
+    vals = [r[key] for r in rs if r[key] == r[key]]
+    return f"{100 * statistics.mean(vals):.1f} %, {100 * max(vals):.1f} %" if vals else "—"
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@
   patrol optimum within ``2K`` passes (:func:`.exact_patrol.exact_patrol`: a real loop's
   model value, so an upper figure for the optimum over every walk; no clamp, the
   assertions can fail).
-* On a 20-target map the LP without out-and-back legs and with the shuttle terms is
+* On a 20-target map the LP without out-and-back legs, with the shuttle terms and the cuts with time, is
   measurably higher than the LP before and than the combinatorial bound, and it is
   what the plan reports.
 """
@@ -72,7 +72,7 @@ def test_the_reductions_raise_the_lp_on_a_20_target_map() -> None:
     assert floor is not None
     shuttles = rate_lp_bound(cost, w, ret, floor=float(floor), rounds=PLAN_ROUNDS)
     assert plain > 1.2 * old  # measured 1748.5 against 1370.3 s
-    assert shuttles > 1.05 * plain  # measured 1854.5 s
+    assert shuttles > 1.05 * plain  # measured 1931.9 s (shuttles and cuts with time)
     assert shuttles > 1.15 * float(floor)  # the round trips, triples, windows, intervals: 1563.1 s
     assert plan.stats["rate_lp_bound_s"] == pytest.approx(shuttles, rel=1e-12)
     assert plan.lower_bound == pytest.approx(shuttles, rel=1e-12)

@@ -33,6 +33,10 @@ where a node has degree > 2.  The spanning trees come from
   and ``T ≥ Σ_i n_i · m_i`` (``m_i``: the cheapest leg out of ``i``), and ``T ≥``
   the tour bound: :func:`patrol_bound` finds the smallest ``W`` for which integer
   pass counts ``n_i ≥ w_i T / W`` fit, by bisection.
+
+The plan reports the larger of :func:`patrol_bound` and the pass-rate LP of
+:mod:`.lp_bound` (legs per period as variables, solved by HiGHS), which takes this
+bound as its known floor for the shuttle terms.
 """
 
 from __future__ import annotations

@@ -50,7 +50,17 @@ least ``c_ab`` (the fastest leg, the hold at ``b`` included).  Let ``x_ab`` = (l
    ``σ ≥ 0``).  Without item 4 the LP met a heavy target's pass rate by shuttling it
    with a close neighbour, passes no good loop spends.
 
-So ``W ≥ LP* := min Σ c y`` over ``y ≥ 0`` on the legs ``a ≠ b`` (and ``σ ≥ 0``) with 2.–4.  The
+5. **Cuts with time** (with the fastest legs of 4. and ``W ≥ F``).  For a set ``S`` as in 3.
+   and its heaviest ``u``: an interval of ``u`` that passes a target outside ``S`` holds a
+   whole run outside (it starts and ends at ``u ∈ S``), so at most ``a`` intervals of ``u`` do,
+   each ``≤ L_u``; the others pass targets of ``S`` only, so they lie in the time of the legs
+   with both ends in ``S``, ``I_S = Σ_{s,t∈S} c_st · (legs s → t per period)``.  Hence
+   ``T ≤ a L_u + I_S``, i.e. (over ``T``, times ``w_u``) ``Σ_{s∈S, t∉S} y_st ≥ w_u (1 − Σ_{s,t∈S} c_st y_st / W)
+   ≥ w_u − (w_u / F) Σ_{s,t∈S} c_st y_st``; the same for the complement of ``S`` and its
+   heaviest ``v`` (its out-crossings are ``a`` too).  So the time a loop spends circling inside a
+   cluster does not count towards the passes its heaviest target needs while the loop is away.
+
+So ``W ≥ LP* := min Σ c y`` over ``y ≥ 0`` on the legs ``a ≠ b`` (and ``σ ≥ 0``) with 2.–5.  The
 reduction is what keeps out the legs ``i → i`` (out of ``i``'s cell and back, ``ret_i``):
 the LP before it (``self_legs=True``, kept for the benchmark's comparison) let a heavy
 target meet its pass rate by such cheap out-and-back legs, which no good loop flies
@@ -92,7 +102,7 @@ def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, sel
         ret: quickest way out of target ``i`` and back (s); used only with ``self_legs``.
         self_legs: also allow legs ``i → i`` at ``ret_i`` (the weaker LP before the reduction).
         floor: a lower bound ``F`` already proved for every loop; ``> 0`` (and no ``self_legs``) adds
-            the shuttle terms of item 4.
+            the shuttle terms of item 4 and the cuts with time of item 5.
         rounds: most cut-separation rounds (fewer cuts: a lower, still valid, bound).
         time_limit_s: stop adding cuts after this long (still valid; None: only ``rounds``).
     """
@@ -124,7 +134,7 @@ def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, sel
     deadline = None if time_limit_s is None else time.perf_counter() + time_limit_s
     best = 0.0
     for _ in range(rounds):
-        a_ub = vstack([deg, *extra, *cuts]).tocsr()  # degrees, shuttles, cut(S) >= h(S)
+        a_ub = vstack([deg, *extra, *cuts]).tocsr()  # degrees, shuttles, cuts (3., 5.)
         b_ub = np.concatenate([-weights, np.zeros(m * len(extra)), -np.asarray(rhs, dtype=np.float64)])
         res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.zeros(k), bounds=(0, None), method="highs")
         if res.status != 0:
@@ -132,16 +142,13 @@ def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, sel
         best = float(res.fun) * (1.0 - _SAFETY)
         y = np.zeros((k, k))
         y[src, dst] = np.asarray(res.x)[:m]
-        new = _violated_cuts(y, weights)
+        leg_y = np.asarray(res.x)[:m]
+        new = _violated_rows(_cut_sets(y), leg_y, src, dst, c[:m], weights, floor if not self_legs else 0.0)
         if not new or (deadline is not None and time.perf_counter() > deadline):
             break
-        for s in new:
-            inside = np.zeros(k, dtype=bool)
-            inside[list(s)] = True
-            crossing = np.nonzero(inside[src] & ~inside[dst])[0]
-            cuts.append(csr_matrix((-np.ones(len(crossing)), (np.zeros(len(crossing), dtype=np.int64), crossing)),
-                                   shape=(1, width)))
-            rhs.append(_h(weights, inside))
+        for q, coef, bound in new:
+            cuts.append(csr_matrix((-coef, (np.zeros(len(q), dtype=np.int64), q)), shape=(1, width)))
+            rhs.append(bound)
     return best
 
 
@@ -151,13 +158,35 @@ def _h(weights: FloatArray, inside: npt.NDArray[np.bool_]) -> float:
     return wu * wv / (wu + wv)
 
 
-def _violated_cuts(y: FloatArray, weights: FloatArray) -> list[frozenset[int]]:
-    """Sets ``S`` whose cut constraint ``y`` violates, among the cuts of a Gomory–Hu tree of ``y + yᵀ``.
+def _violated_rows(sets: list[frozenset[int]], y: FloatArray, src: npt.NDArray[np.intp], dst: npt.NDArray[np.intp],
+                   c: FloatArray, weights: FloatArray, floor: float,
+                   ) -> list[tuple[npt.NDArray[np.intp], FloatArray, float]]:
+    """The rows ``Σ coef · y[q] ≥ bound`` of items 3 and 5 over ``sets`` that the legs ``y`` violate."""
+    k = len(weights)
+    out: list[tuple[npt.NDArray[np.intp], FloatArray, float]] = []
+    for s in sets:
+        inside = np.zeros(k, dtype=bool)
+        inside[list(s)] = True
+        cross = np.nonzero(inside[src] & ~inside[dst])[0]
+        rows = [(cross, np.ones(len(cross)), _h(weights, inside))]
+        if floor > 0:  # item 5, for S and for its complement
+            for part in (inside, ~inside):
+                heavy = float(weights[part].max())
+                internal = np.nonzero(part[src] & part[dst])[0]
+                rows.append((np.r_[cross, internal], np.r_[np.ones(len(cross)), heavy * c[internal] / floor], heavy))
+        for q, coef, bound in rows:
+            if float(coef @ y[q]) < bound * (1 - 1e-6):
+                out.append((q, coef, bound))
+    return out
+
+
+def _cut_sets(y: FloatArray) -> list[frozenset[int]]:
+    """The source sides of a Gomory–Hu tree of ``y + yᵀ``: a minimum cut for every pair of targets.
 
     At the LP's solution the legs into and out of every set balance, so a set's out-crossing is half
     its cut in the symmetric graph ``y + yᵀ``; Gusfield's algorithm (``k − 1`` maximum flows,
-    ``scipy.sparse.csgraph.maximum_flow``) gives a minimum cut for every pair of targets.  Each set
-    found is checked against ``y`` itself before it is returned.
+    ``scipy.sparse.csgraph.maximum_flow``) gives the sets.  Every row built on them is checked
+    against ``y`` itself before it is added.
     """
     k = y.shape[0]
     sym = np.where(np.eye(k, dtype=bool), 0.0, y + y.T)
@@ -171,10 +200,7 @@ def _violated_cuts(y: FloatArray, weights: FloatArray) -> list[frozenset[int]]:
         for i in range(s + 1, k):
             if i in side and parent[i] == t:
                 parent[i] = s
-        inside = np.zeros(k, dtype=bool)
-        inside[list(side)] = True
-        if y[np.ix_(inside, ~inside)].sum() < _h(weights, inside) * (1 - 1e-6):
-            found[frozenset(side)] = None
+        found[frozenset(side)] = None
     return list(found)
 
 
