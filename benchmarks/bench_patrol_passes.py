@@ -69,7 +69,7 @@ def one_map(n: int, k: int, seed: int) -> dict[str, Any]:
     from mavsurv.planning.patrol.bounds import one_tree_bound, patrol_bound
     from mavsurv.planning.patrol.graph import MoveGraph
     from mavsurv.planning.patrol.loop import sequence_length
-    from mavsurv.planning.patrol.lp_bound import PLAN_ROUNDS, rate_lp_bound
+    from mavsurv.planning.patrol.lp_bound import plan_rounds, rate_lp_bound
     from mavsurv.planning.patrol.pass_learner import PRIOR_TRIALS, learn_passes
     from mavsurv.survey.random_maps import random_patrol_map
 
@@ -97,7 +97,7 @@ def one_map(n: int, k: int, seed: int) -> dict[str, Any]:
     lp_self = rate_lp_bound(cost, w, ret, self_legs=True, time_limit_s=20.0) if k <= 40 else float("nan")
     lp_self_s = time.perf_counter() - t0
     t0 = time.perf_counter()
-    lp_plain = rate_lp_bound(cost, w, ret, rounds=PLAN_ROUNDS)
+    lp_plain = rate_lp_bound(cost, w, ret, rounds=plan_rounds(k))
     lp_s = time.perf_counter() - t0
     return {"map": f"{n}x{n}, {k}", "seed": seed, "default/heur": plan.value / heur.value, "solver": plan.solver,
             "plan_s": plan_s, "learn_s": t_learn, "vs_restarts": learned.value / restarts, "restarts": n_restarts,

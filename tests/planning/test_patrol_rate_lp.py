@@ -20,7 +20,7 @@ from mavsurv.planning.patrol.bounds import patrol_bound
 from mavsurv.planning.patrol.exact_patrol import exact_patrol
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.heldkarp import held_karp
-from mavsurv.planning.patrol.lp_bound import PLAN_ROUNDS, rate_lp_bound
+from mavsurv.planning.patrol.lp_bound import plan_rounds, rate_lp_bound
 from mavsurv.planning.patrol.patrol_learner import model_for
 from mavsurv.survey.random_maps import random_patrol_map
 from mavsurv.survey.survey_map import SurveyMap
@@ -49,7 +49,7 @@ def test_every_rate_lp_is_below_the_exact_patrol(seed: int) -> None:
     best = ex.value
     old = rate_lp_bound(cost, w, ret, self_legs=True)
     plain = rate_lp_bound(cost, w, ret)
-    shuttles = rate_lp_bound(cost, w, ret, floor=floor, rounds=PLAN_ROUNDS)
+    shuttles = rate_lp_bound(cost, w, ret, floor=floor, rounds=plan_rounds(k))
     for lp in (old, plain, shuttles):
         assert 0 < lp <= best * (1 + 1e-9)
     assert floor <= best * (1 + 1e-9)
@@ -70,7 +70,7 @@ def test_the_reductions_raise_the_lp_on_a_20_target_map() -> None:
     plain = rate_lp_bound(cost, w, ret)
     floor = plan.stats.get("combinatorial_bound_s")
     assert floor is not None
-    shuttles = rate_lp_bound(cost, w, ret, floor=float(floor), rounds=PLAN_ROUNDS)
+    shuttles = rate_lp_bound(cost, w, ret, floor=float(floor), rounds=plan_rounds(20))
     assert plain > 1.2 * old  # measured 1748.5 against 1370.3 s
     assert shuttles > 1.05 * plain  # measured 1931.9 s (shuttles and cuts with time)
     assert shuttles > 1.15 * float(floor)  # the round trips, triples, windows, intervals: 1563.1 s

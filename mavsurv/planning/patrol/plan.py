@@ -38,7 +38,7 @@ from mavsurv.planning.patrol.loop import (
     sequence_cells,
     sequence_length,
 )
-from mavsurv.planning.patrol.lp_bound import PLAN_ROUNDS, rate_lp_bound
+from mavsurv.planning.patrol.lp_bound import plan_rounds, rate_lp_bound
 from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
@@ -359,7 +359,7 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
     src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts, pass-rate LP"
     model = model_for(cost, weights, ret, floor, 2 * k)
-    lp = rate_lp_bound(cost, weights, ret, floor=floor, rounds=PLAN_ROUNDS)  # reported; the model keeps its floor
+    lp = rate_lp_bound(cost, weights, ret, floor=floor, rounds=plan_rounds(k))  # reported; the model keeps its floor
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
                              "max_passes": model.max_passes, "combinatorial_bound_s": floor, "rate_lp_bound_s": lp}
