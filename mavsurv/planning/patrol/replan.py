@@ -45,6 +45,7 @@ from mavsurv.planning.patrol.bounds import check_bound, patrol_bound
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.planning.patrol.loop import evaluate_loop, rotate_for_legs, sequence_length
+from mavsurv.planning.patrol.lp_bound import plan_rounds, rate_lp_bound
 from mavsurv.planning.patrol.multipliers import WARM_PATIENCE, WARM_SETTLE_RTOL, lagrangian_one_tree
 from mavsurv.planning.patrol.plan import (
     _HK_SRC,
@@ -196,7 +197,8 @@ def _patrol(cost: FloatArray, weights: FloatArray, ret: FloatArray, warm: WarmSt
     stats.pop("_hk_order", None)
     floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
     model = model_for(cost, weights, ret, floor, 2 * k)
-    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts"
+    floor = max(floor, rate_lp_bound(cost, weights, ret, floor=floor, rounds=plan_rounds(k)))  # as in a cold plan
+    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts, pass-rate LP"
     old = repaired_sequence(warm, smap, cost, once=False).seq
     cands = [(value_of(s, model), i, s) for i, s in enumerate((insert_passes(old, model),
                                                                insert_passes(tuple(tour), model)))]
