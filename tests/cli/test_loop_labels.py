@@ -57,14 +57,15 @@ def test_harbour_patrol_is_proved_optimal_over_every_loop() -> None:
 
 
 def test_exact_patrol_says_optimal_within_its_search_space(tmp_path: Path) -> None:
-    smap = random_patrol_map(3, rows=12, cols=12, n_targets=5, n_blocks=3, max_block=3, objective="patrol",
+    # seed 0: on seed 3 (all weights 2) the pass-rate LP now meets the exact loop, so the gap is 0 there
+    smap = random_patrol_map(0, rows=12, cols=12, n_targets=5, n_blocks=3, max_block=3, objective="patrol",
                              weighted=True)
     p = tmp_path / "weighted.yaml"
     p.write_text(yaml.safe_dump(smap.to_dict()))
     doc = _json("--grid", str(p), "--method", "exact")
     assert doc["solver"] == "exact" and doc["stats"]["complete"] is True  # type: ignore[index]
     assert doc["optimality"] == "optimal (exhaustive within 10 passes per loop)"
-    assert float(doc["gap"]) > 1e-4  # type: ignore[arg-type]  # the bound over every loop is not met here (0.6 %)
+    assert float(doc["gap"]) > 1e-4  # type: ignore[arg-type]  # the bound over every loop is not met here (7.1 %)
     code, out = _plan("--grid", str(p), "--method", "exact", "-q")
     assert code == 0
     assert "by exact: optimal (exhaustive within 10 passes per loop)" in out

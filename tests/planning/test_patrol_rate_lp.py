@@ -77,3 +77,14 @@ def test_the_reductions_raise_the_lp_on_a_20_target_map() -> None:
     assert plan.stats["rate_lp_bound_s"] == pytest.approx(shuttles, rel=1e-12)
     assert plan.lower_bound == pytest.approx(shuttles, rel=1e-12)
     assert plan.value > plan.lower_bound
+
+
+def test_with_equal_weights_the_lp_meets_the_exact_loop() -> None:
+    """All weights 2: the best loop is the best tour, and the LP (a subtour LP then) proves it."""
+    smap = random_patrol_map(3, rows=12, cols=12, n_targets=5, n_blocks=3, max_block=3, objective="patrol",
+                             weighted=True)
+    assert {t.weight for t in smap.targets} == {2.0}
+    plan = plan_loop(smap, method="exact")
+    assert plan.stats["complete"] is True
+    assert plan.stats["rate_lp_bound_s"] > plan.stats["combinatorial_bound_s"] * 1.005  # 172.91 against 171.88 s
+    assert plan.value * (1 - 1e-6) <= plan.lower_bound <= plan.value * (1 + 1e-9)  # met, to the LP's 1e-7 margin
