@@ -55,24 +55,25 @@ least ``c_ab`` (the fastest leg, the hold at ``b`` included).  Let ``x_ab`` = (l
    whole run outside (it starts and ends at ``u ∈ S``), so at most ``a`` intervals of ``u`` do,
    each ``≤ L_u``; the others pass targets of ``S`` only, so they lie in the time of the legs
    with both ends in ``S``, ``I_S = Σ_{s,t∈S} c_st · (legs s → t per period)``.  Hence
-   ``T ≤ a L_u + I_S``, i.e. (over ``T``, times ``w_u``) ``Σ_{s∈S, t∉S} y_st ≥ w_u (1 − Σ_{s,t∈S} c_st y_st / W)
-   ≥ w_u − (w_u / F) Σ_{s,t∈S} c_st y_st``; the same for the complement of ``S`` and its
-   heaviest ``v`` (its out-crossings are ``a`` too).  So the time a loop spends circling inside a
-   cluster does not count towards the passes its heaviest target needs while the loop is away.
+   ``T ≤ a L_u + I_S``, i.e. (over ``T``, times ``w_u``)
+   ``Σ_{s∈S, t∉S} y_st ≥ w_u (1 − Σ_{s,t∈S} c_st y_st / W) ≥ w_u − (w_u / F) Σ_{s,t∈S} c_st y_st``;
+   the same for the complement of ``S`` and its heaviest ``v`` (its out-crossings are ``a``
+   too).  So the time a loop spends circling inside a cluster does not count towards the
+   passes its heaviest target needs while the loop is away.
 
 So ``W ≥ LP* := min Σ c y`` over ``y ≥ 0`` on the legs ``a ≠ b`` (and ``σ ≥ 0``) with 2.–5.  The
 reduction is what keeps out the legs ``i → i`` (out of ``i``'s cell and back, ``ret_i``):
 the LP before it (``self_legs=True``, kept for the benchmark's comparison) let a heavy
 target meet its pass rate by such cheap out-and-back legs, which no good loop flies
-(measured: the LP rose by up to 1.44 × on the 20-target weighted maps,
-``benchmarks/bench_patrol_passes.py``).  The LP is solved by HiGHS
-(``scipy.optimize.linprog(method="highs")``); the cuts of 3. are added where the
-current solution violates them, found by maximum flows between target pairs
-(a Gomory–Hu tree by Gusfield's algorithm,
-``scipy.sparse.csgraph.maximum_flow``; any set is a valid cut, so an inexact or
-capped separation only weakens the bound, never invalidates it).  The value returned
-is HiGHS's optimum times ``1 − 1e-7`` (its feasibility tolerance): rounded down,
-never up.  It bounds every loop, cell by cell, not only the planners' visit sequences.
+(measured: the LP rose by 1.15–1.31 × on the 20-target and 1.19–1.37 × on the
+40-target weighted maps, ``benchmarks/bench_patrol_passes.py``).  The LP is solved by
+HiGHS (``scipy.optimize.linprog(method="highs")``).  The rows of 3. and 5. are added
+where the current solution violates them, on the sets of a Gomory–Hu tree of the
+solution (Gusfield's algorithm, ``scipy.sparse.csgraph.maximum_flow``); any set gives
+valid rows, so an inexact or capped separation only weakens the bound, never
+invalidates it.  The value returned is HiGHS's optimum times ``1 − 1e-7`` (its
+feasibility tolerance): rounded down, never up.  It bounds every loop, cell by cell,
+not only the planners' visit sequences.
 """
 
 from __future__ import annotations
