@@ -16,7 +16,7 @@ from click.testing import CliRunner
 
 from mavsurv.cli import main
 from mavsurv.planning import plan_loop
-from mavsurv.planning.patrol import plan as plan_mod
+from mavsurv.planning.patrol import lp_bound as lp_mod
 from mavsurv.survey.random_maps import random_patrol_map
 from mavsurv.survey.survey_map import SurveyMap
 
@@ -107,8 +107,8 @@ def test_learner_labels_follow_what_the_polish_did() -> None:
 
 def test_cli_turns_an_invalid_bound_into_one_line_and_exit_1(monkeypatch: pytest.MonkeyPatch) -> None:
     # A deliberately broken bound (10x too high) must surface, never print as "gap 0.00 %".
-    real = plan_mod.patrol_bound
-    monkeypatch.setattr(plan_mod, "patrol_bound", lambda *a: 10.0 * real(*a))
+    real = lp_mod.patrol_bound  # the combinatorial bound behind every plan's reported one (lp_bound.plan_bounds)
+    monkeypatch.setattr(lp_mod, "patrol_bound", lambda *a: 10.0 * real(*a))
     res = CliRunner().invoke(main, ["plan", "--grid", str(HARBOUR), "--method", "exact", "-q"])
     assert res.exit_code == 1, res.output
     lines = [ln for ln in res.output.splitlines() if ln.strip()]

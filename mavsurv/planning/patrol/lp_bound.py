@@ -86,6 +86,8 @@ from scipy.optimize import linprog
 from scipy.sparse import coo_matrix, csr_matrix, hstack, vstack
 from scipy.sparse.csgraph import maximum_flow
 
+from mavsurv.planning.patrol.bounds import patrol_bound
+
 FloatArray = npt.NDArray[np.float64]
 _SCALE = 1e6
 _SAFETY = 1e-7
@@ -97,6 +99,20 @@ the machine); beyond, 4: at 100 targets 12 rounds took 7.2 s for a bound 1.0004 
 def plan_rounds(k: int) -> int:
     """Cut rounds of the LP in the default plan for ``k`` targets (see :data:`PLAN_ROUNDS`)."""
     return PLAN_ROUNDS if k <= 50 else 4
+
+
+#: What a plan's patrol bound is made of (a cold plan and a warm re-plan alike).
+PLAN_BOUND_SOURCE = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts, pass-rate LP"
+
+
+def plan_bounds(cost: FloatArray, weights: FloatArray, ret: FloatArray, tour_low: float,
+                tour_len: float) -> tuple[float, float]:
+    """A plan's two patrol bounds: (combinatorial :func:`.bounds.patrol_bound`, the pass-rate LP on top of it).
+
+    The plan reports the larger (:data:`PLAN_BOUND_SOURCE`); the learner's model keeps the first.
+    """
+    floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
+    return floor, rate_lp_bound(cost, weights, ret, floor=floor, rounds=plan_rounds(cost.shape[0]))
 
 
 def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, self_legs: bool = False,

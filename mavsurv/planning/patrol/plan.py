@@ -1,14 +1,12 @@
 """``plan_loop``: the entry point of the ``tour`` and ``patrol`` planners.
 
-It builds the legal-move graph (:mod:`.graph`), the leg costs between targets,
-runs the chosen planner over visit sequences, expands the best sequence into a
-cell loop, rotates it so that take-off leg + return leg are shortest, evaluates
-the revisit intervals as the mission flies them (:func:`.loop.evaluate_loop`)
-and certifies the result with a lower bound (:mod:`.bounds`).
+It builds the legal-move graph (:mod:`.graph`), the leg costs between targets, runs the chosen planner
+over visit sequences, expands the best sequence into a cell loop, rotates it so that take-off leg +
+return leg are shortest, evaluates the revisit intervals as the mission flies them
+(:func:`.loop.evaluate_loop`) and certifies the result with a lower bound (:mod:`.bounds`, :mod:`.lp_bound`).
 
-Methods: ``"improved"`` (default, the RL learners: :mod:`.learner`,
-:mod:`.patrol_learner`) and ``"exact"`` (the baselines: Held–Karp up to
-:data:`HELD_KARP_TARGETS` targets, OR-Tools beyond, for ``tour``;
+Methods: ``"improved"`` (default, the RL learners: :mod:`.learner`, :mod:`.patrol_learner`) and ``"exact"``
+(the baselines: Held–Karp up to :data:`HELD_KARP_TARGETS` targets, OR-Tools beyond, for ``tour``;
 :mod:`.exact_patrol` for ``patrol``).
 
 Units: ``tour`` values are metres of loop; ``patrol`` values are seconds of
@@ -27,7 +25,7 @@ import numpy.typing as npt
 
 from mavsurv.errors import InputError
 from mavsurv.planning.patrol.baselines import lkh_tour, nn_polish, restarts_polish
-from mavsurv.planning.patrol.bounds import check_bound, one_tree_bound, patrol_bound
+from mavsurv.planning.patrol.bounds import check_bound, one_tree_bound
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.planning.patrol.learner import TourLearnerParams, learn_tour
@@ -38,7 +36,7 @@ from mavsurv.planning.patrol.loop import (
     sequence_cells,
     sequence_length,
 )
-from mavsurv.planning.patrol.lp_bound import plan_rounds, rate_lp_bound
+from mavsurv.planning.patrol.lp_bound import PLAN_BOUND_SOURCE, plan_bounds
 from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
@@ -358,10 +356,9 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         tour, tour_low, tour_name = base.seq, base.lower_bound, base.solver
         pi = base.stats.get(MULTIPLIERS_KEY)
     tour_len = sequence_length(tour, cost)
-    floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
-    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts, pass-rate LP"
+    floor, lp = plan_bounds(cost, weights, ret, tour_low, tour_len)
+    src = PLAN_BOUND_SOURCE
     model = model_for(cost, weights, ret, floor, 2 * k)
-    lp = rate_lp_bound(cost, weights, ret, floor=floor, rounds=plan_rounds(k))  # reported; the model keeps its floor
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
                              "max_passes": model.max_passes, "combinatorial_bound_s": floor, "rate_lp_bound_s": lp}

@@ -41,11 +41,11 @@ import numpy.typing as npt
 from scipy.sparse.csgraph import dijkstra
 
 from mavsurv.planning.patrol.baselines import lkh_tour
-from mavsurv.planning.patrol.bounds import check_bound, patrol_bound
+from mavsurv.planning.patrol.bounds import check_bound
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.planning.patrol.loop import evaluate_loop, rotate_for_legs, sequence_length
-from mavsurv.planning.patrol.lp_bound import plan_rounds, rate_lp_bound
+from mavsurv.planning.patrol.lp_bound import PLAN_BOUND_SOURCE, plan_bounds
 from mavsurv.planning.patrol.multipliers import WARM_PATIENCE, WARM_SETTLE_RTOL, lagrangian_one_tree
 from mavsurv.planning.patrol.plan import (
     _HK_SRC,
@@ -196,10 +196,9 @@ def _patrol(cost: FloatArray, weights: FloatArray, ret: FloatArray, warm: WarmSt
     tour, tour_low, _, stats = _repaired_tour(cost, warm, smap, "s")
     tour_len = sequence_length(tour, cost)
     stats.pop("_hk_order", None)
-    floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
+    floor, lp = plan_bounds(cost, weights, ret, tour_low, tour_len)
     model = model_for(cost, weights, ret, floor, 2 * k)
-    floor = max(floor, rate_lp_bound(cost, weights, ret, floor=floor, rounds=plan_rounds(k)))  # as in a cold plan
-    src = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts, pass-rate LP"
+    floor, src = max(floor, lp), PLAN_BOUND_SOURCE  # as in a cold plan
     old = repaired_sequence(warm, smap, cost, once=False).seq
     stats.update(tour_value_s=round(value_of(tour, model), 6), max_passes=model.max_passes)
     if k > TREE_TARGETS and warm.pass_record is not None:  # the pass learner, seeded: no insertion runs here
