@@ -1,59 +1,42 @@
-"""``mavsurv watch --fleet FLEET_JSON --replan-on-loss``: re-plan a real fleet when a vehicle's HEARTBEAT stops.
+"""The real fleet's schedule from the CLI: ``upload --fleet DIR`` (its schedule) and ``watch --fleet --replan-on-loss``.
 
-Thin: :class:`~mavsurv.flight.fleet_replan.LossReplanner` watches the link; on a loss the fleet is
-re-planned with one vehicle fewer (the fast ``split`` path) over the map embedded in fleet.json,
-and each remaining vehicle gets its first sortie of the new plan uploaded and verified
-(:func:`~mavsurv.flight.fleet_replan.upload_replanned`).  One line per event on stdout; errors
-as ``mavsurv: error:`` lines.  Stops with Ctrl-C, or after ``--max-replans`` re-plans.
+Thin: both call :func:`mavsurv.flight.fleet_live.fly_live_fleet` (the scheduler the emulated flight
+uses, on wall time), with :func:`mavsurv.link.fleet_upload.upload_checked` as each vehicle's upload.
+``upload --fleet`` flies the missions of DIR's files; ``watch`` flies nothing until a vehicle's
+HEARTBEAT stops for ``--heartbeat-timeout-s``: then the fleet is re-planned with one vehicle fewer
+(the fast ``split`` path, :func:`~mavsurv.flight.fleet_replan.replanner`) over the map embedded in
+fleet.json, the vehicles in the air get their new sortie's mission in flight and the grounded ones
+follow the new schedule for ``--hours``.  One line per event on stdout; per-vehicle failures as
+``mavsurv: error: sysid K (...)`` lines and the exit status 10 + vehicles failed
+(:mod:`mavsurv.cli.fleet_upload`).  Stops with Ctrl-C (exit 130 unless a vehicle failed).
 """
 
 from __future__ import annotations
 
-import queue
 from typing import Any
 
 import click
 
 
-def watch_fleet(fleet_json: str, addr: Any, *, timeout_s: float, max_replans: int | None, quiet: bool) -> None:
-    """Watch, re-plan and upload until Ctrl-C or ``max_replans`` re-plans (see the module text)."""
+def watch_fleet(fleet_json: str, addr: Any, *, timeout_s: float, max_replans: int | None, quiet: bool,
+                hours: float | None = None, time_scale: float = 1.0) -> None:
+    """``watch --fleet FLEET_JSON --replan-on-loss`` (see the module text)."""
+    from mavsurv.cli.fleet_upload import _live, _where
     from mavsurv.errors import InputError
-    from mavsurv.flight.fleet_replan import LossReplanner, ReplanResult, replanner, upload_replanned
     from mavsurv.link.address import resolve
     from mavsurv.mission.fleet_files import read_fleet_file
+    from mavsurv.mission.fleet_missions import fleet_missions
+    from mavsurv.mission.preflight import Limits
 
     ff = read_fleet_file(fleet_json)
     if ff.survey_map is None:
         raise InputError(f"--fleet {fleet_json}: it embeds no map (use the fleet.json of plan --out DIR)")
-    smap, plan = ff.survey_map, ff.plan
-    events: queue.Queue[ReplanResult] = queue.Queue()
-    replan = replanner(smap, speed_m_s=plan.speed_m_s, hold_s=plan.hold_s)
     addr = resolve(addr)
     if addr.kind != "udp":
         raise click.UsageError("--replan-on-loss uploads the new missions over --udp HOST:PORT (the fleet's link)")
-    where = f"[{addr.host}]:{addr.port}" if ":" in addr.host else f"{addr.host}:{addr.port}"
-    done = 0
     if not quiet:
-        click.echo(f"mavsurv: watching vehicles {', '.join(map(str, plan.spec.sysids()))} at {where}; a vehicle "
-                   f"silent for {timeout_s:g} s re-plans the fleet", err=True)
-    with LossReplanner(addr, plan, replan, events.put, timeout_s=timeout_s) as lr:
-        try:
-            while max_replans is None or done < max_replans:
-                try:
-                    res = events.get(timeout=0.5)
-                except queue.Empty:
-                    for err in lr.errors:
-                        click.echo(f"mavsurv: error: {err}", err=True)
-                    lr.errors.clear()
-                    continue
-                done += 1
-                click.echo(f"vehicle {res.lost} lost (no HEARTBEAT for {res.silent_s:.1f} s); re-planned "
-                           f"{res.plan.spec.drones} drones + {res.plan.spec.spares} spares in {res.wall_s:.2f} s "
-                           f"({res.plan.solver}): worst weighted time lag {res.plan.worst_weighted_time_lag_s:.1f} s")
-                for sysid, failure in upload_replanned(res, smap, lambda _s: where).items():
-                    if failure is None:
-                        click.echo(f"  vehicle {sysid}: new mission uploaded and verified")
-                    else:
-                        click.echo(f"mavsurv: error: vehicle {sysid}: {failure}", err=True)
-        except KeyboardInterrupt:
-            click.echo("mavsurv: stopped", err=True)
+        click.echo(f"mavsurv: watching vehicles {', '.join(map(str, ff.plan.spec.sysids()))} at {_where(addr)}; "
+                   f"a vehicle silent for {timeout_s:g} s re-plans the fleet", err=True)
+    _live(ff, [addr], fleet_missions(ff.plan, ff.survey_map), hours=hours, time_scale=time_scale,
+          start_partial=True, limits=Limits(), force=False, fence=False, timeout_s=timeout_s, retries=3,
+          replan_on_loss=True, heartbeat_timeout_s=timeout_s, watch_only=True, max_replans=max_replans)

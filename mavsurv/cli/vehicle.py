@@ -29,6 +29,7 @@ from mavsurv.cli.common import (
 )
 from mavsurv.cli.files import MISSION_SUFFIXES, options_from_flags, require_expressible_loop
 from mavsurv.cli.fleet_fly import fleet_fly_options, fly_fleet_cmd, is_fleet, pop_fleet
+from mavsurv.cli.fleet_upload import fleet_upload_options, refuse_fleet_only
 from mavsurv.cli.grid_options import (
     AUTOPILOT_NUMBERING,
     check_source,
@@ -55,13 +56,10 @@ if TYPE_CHECKING:
 @click.argument("mission_file", required=False, type=click.Path(dir_okay=False))
 @click.option("--grid", type=click.Path(dir_okay=False), help="Plan over this map.yaml and upload the result.")
 @click.option("--fleet", "fleet_dir", type=click.Path(), default=None,
-              help="A fleet's plan --out DIR (or its fleet.json): each vehicle's first mission to its sysid, "
-                   "verified, then started on the schedule (docs/fleet.md). Exit 10 + N when N vehicles fail.")
-@click.option("--no-start", is_flag=True, help="With --fleet: upload and verify only, start nothing.")
-@click.option("--start-partial", is_flag=True,
-              help="With --fleet: start the vehicles that hold their mission even when others failed.")
-@click.option("--time-scale", default=1.0, show_default=True, type=FiniteFloat(0.1, 1000),
-              help="With --fleet: divide the schedule's take-off offsets by this (an emulator at --speedup).")
+              help="A fleet's plan --out DIR (or its fleet.json): the relief schedule on real vehicles: each "
+                   "sortie's mission to its sysid once it is on the ground, verified, started on time, for --hours "
+                   "(docs/fleet.md). Exit 10 + N when N vehicles fail.")
+@fleet_upload_options
 @address_options(udp_multiple=True)
 @click.option("--autopilot", type=AUTOPILOT_NUMBERING, default="auto", show_default=True,
               help="Mission numbering; auto = from the vehicle's HEARTBEAT (12 PX4, 3 ArduPilot).")
@@ -112,8 +110,7 @@ def upload_cmd(mission_file: str | None, grid: str | None, fleet_dir: str | None
         checked_fleet_upload(fleet_dir, mission_file, grid, udp, no_start, start_partial, time_scale, fence,
                              no_verify, timeout_s, retries, ready_timeout_s, quiet, pre, refused, flags)
         return
-    if no_start or start_partial or time_scale != 1.0:
-        raise click.UsageError("--no-start, --start-partial and --time-scale go with --fleet")
+    refuse_fleet_only(no_start, start_partial, time_scale, flags)
     udp = one_udp(udp)  # type: ignore[assignment]
     check_source(mission_file, grid)
     if fence_enable and not fence:

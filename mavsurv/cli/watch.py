@@ -176,7 +176,12 @@ class FlightPage:
                    "goes silent (the live page of a fleet is not supported yet).")
 @click.option("--replan-on-loss", is_flag=True,
               help="With --fleet: a vehicle without HEARTBEAT for --heartbeat-timeout-s re-plans the fleet with one "
-                   "vehicle fewer and uploads the new missions to the others (docs/fleet.md).")
+                   "vehicle fewer; the others get the new missions (in flight, or on the ground) and fly the new "
+                   "schedule for --hours, then the command ends (docs/fleet.md).")
+@click.option("--hours", "hours", default=None, type=click.FloatRange(0.001, 1000),
+              help="With --replan-on-loss: how long the new schedule runs after a re-plan (default 8 h).")
+@click.option("--time-scale", default=1.0, show_default=True, type=click.FloatRange(0.1, 1000),
+              help="With --replan-on-loss: schedule seconds per wall second (an emulator at --speedup).")
 @click.option("--heartbeat-timeout-s", default=5.0, show_default=True, type=click.FloatRange(0.5, 3600),
               help="With --replan-on-loss: the silence that counts as a lost vehicle.")
 @click.option("--max-replans", type=click.IntRange(1), default=None,
@@ -190,9 +195,9 @@ class FlightPage:
 @click.option("--rate-hz", default=10.0, show_default=True, type=click.FloatRange(0.5, 50),
               help="Snapshots pushed to the page per second.")
 @click.option("-q", "--quiet", is_flag=True, help="Only the address line.")
-def watch_cmd(grid: str | None, plan: str | None, fleet: str | None, replan_on_loss: bool, heartbeat_timeout_s: float,
-              max_replans: int | None, http: str, allow_remote: bool, control: bool,
-              rate_hz: float, quiet: bool, **opts: Any) -> None:
+def watch_cmd(grid: str | None, plan: str | None, fleet: str | None, replan_on_loss: bool, hours: float | None,
+              time_scale: float, heartbeat_timeout_s: float, max_replans: int | None, http: str, allow_remote: bool,
+              control: bool, rate_hz: float, quiet: bool, **opts: Any) -> None:
     """Listen to every vehicle on the link and serve a live page: positions, trails, modes, battery, GPS,
     and per target the time since it was last passed (amber from 80 % of its planned time lag, red when
     overdue).  A vehicle silent for 5 s is shown lost.  Stops with Ctrl-C.
@@ -207,8 +212,11 @@ def watch_cmd(grid: str | None, plan: str | None, fleet: str | None, replan_on_l
     if fleet is not None and replan_on_loss:
         from mavsurv.cli.fleet_watch import watch_fleet
 
-        watch_fleet(fleet, address(opts), timeout_s=heartbeat_timeout_s, max_replans=max_replans, quiet=quiet)
+        watch_fleet(fleet, address(opts), timeout_s=heartbeat_timeout_s, max_replans=max_replans, quiet=quiet,
+                    hours=hours, time_scale=time_scale)
         return
+    if hours is not None or time_scale != 1.0:
+        raise click.UsageError("--hours and --time-scale go with --fleet --replan-on-loss")
     if replan_on_loss:
         raise click.UsageError("--replan-on-loss needs --fleet FLEET_JSON")
     if fleet is not None:

@@ -7,6 +7,8 @@ that the ground-station side can be checked to report it, never as a success
 * ``nack_at=k``: the vehicle answers item k with a MISSION_ACK error
   (``nack_result``, MAV_MISSION_ERROR by default) and drops the upload — the
   devguide's "any request may be answered by a MISSION_ACK error" (facts §1.2);
+* ``nack_after_uploads=n``: ``nack_at`` strikes only once ``n`` mission uploads were accepted (a
+  vehicle that takes its first sortie and refuses the next; 0, the default: every upload);
 * ``silent_from=k``: from the request for item k on, the mission service says
   nothing more (no request, no ACK, no cancellation); heartbeats go on;
 * ``reboot_at=k``: when item k arrives the vehicle reboots: silent for
@@ -36,6 +38,8 @@ from mavsurv.emulator import protocol as proto
 from mavsurv.mission.items import MavMissionResult
 
 R = MavMissionResult
+#: Fields that tune a fault rather than turn one on.
+_SETTINGS = ("nack_result", "reboot_gap_s", "nack_after_uploads")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -45,6 +49,7 @@ class FaultModes:
     Args:
         nack_at: answer item k with ``nack_result`` (and drop the upload).
         nack_result: the MAV_MISSION_RESULT of that NACK.
+        nack_after_uploads: the NACK strikes only after this many accepted mission uploads.
         silent_from: from the request for item k on, the mission service is silent.
         reboot_at: reboot when item k arrives (once).
         reboot_gap_s: silence of a reboot, real seconds.
@@ -55,6 +60,7 @@ class FaultModes:
 
     nack_at: int | None = None
     nack_result: int = int(R.MAV_MISSION_ERROR)
+    nack_after_uploads: int = 0
     silent_from: int | None = None
     reboot_at: int | None = None
     reboot_gap_s: float = 2.0
@@ -67,6 +73,8 @@ class FaultModes:
             v = getattr(self, name)
             if v is not None and not 0 <= v < 65535:
                 raise ValueError(f"{name}={v} not understood (an item seq).")
+        if not 0 <= self.nack_after_uploads < 65535:
+            raise ValueError(f"nack_after_uploads={self.nack_after_uploads} not understood (a count >= 0).")
         if self.nack_result not in {int(r) for r in R} or self.nack_result == 0:
             raise ValueError(f"nack_result={self.nack_result} not understood (a MAV_MISSION_RESULT error).")
         if not (math.isfinite(self.reboot_gap_s) and 0 <= self.reboot_gap_s <= 60):
@@ -80,14 +88,14 @@ class FaultModes:
     def any(self) -> bool:
         """Whether any fault is on."""
         return any(getattr(self, f.name) is not None and getattr(self, f.name) is not False for f in fields(self)
-                   if f.name not in ("nack_result", "reboot_gap_s"))
+                   if f.name not in _SETTINGS)
 
     def describe(self) -> str:
         """``nack_at=3, rival_gcs`` (for the start-up line and the log)."""
         out = []
         for f in fields(self):
             v = getattr(self, f.name)
-            if f.name in ("nack_result", "reboot_gap_s") or v is None or v is False:
+            if f.name in _SETTINGS or v is None or v is False:
                 continue
             out.append(f.name if v is True else f"{f.name}={v:g}" if isinstance(v, float) else f"{f.name}={v}")
         return ", ".join(out)
@@ -108,6 +116,7 @@ class FaultyMissionServer(proto.MissionServer):
         self._silent = False
         self._lose_at_s: float | None = None
         self.silenced = 0
+        self.accepted_uploads = 0
 
     # -------------------------------------------------------------- helpers
     def _filter(self, replies: list[proto.Reply]) -> list[proto.Reply]:
@@ -124,6 +133,9 @@ class FaultyMissionServer(proto.MissionServer):
         return out
 
     def _accepted(self, replies: list[proto.Reply], now_s: float) -> None:
+        if any(isinstance(r, proto.Ack) and r.mission_type == 0 and r.result == R.MAV_MISSION_ACCEPTED
+               for r in replies):
+            self.accepted_uploads += 1
         if self.modes.lose_after_s is None:
             return
         if any(isinstance(r, proto.Changed) and r.mission_type == 0 for r in replies) and self.plan(0):
@@ -151,7 +163,7 @@ class FaultyMissionServer(proto.MissionServer):
             self._rebooted = True
             self.on_reboot(now_s)
             return []
-        if ours and m.nack_at == seq:
+        if ours and m.nack_at == seq and self.accepted_uploads >= m.nack_after_uploads:
             self._upload = None
             result = R(m.nack_result)
             return [proto.Ack(peer, result, mission_type),

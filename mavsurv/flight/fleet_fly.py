@@ -3,7 +3,9 @@
 :func:`fly_fleet` starts an :class:`~mavsurv.emulator.fleet.EmulatedFleet` (one UDP port
 for all vehicles, like a mesh radio, or a port each), connects one
 :class:`~mavsurv.flight.fleet_vehicle.VehicleWorker` (a VehicleLink, real MAVLink over
-loopback) per vehicle and flies the relief schedule in the fleet's simulated clock:
+loopback) per vehicle and flies the relief schedule with the one scheduler real vehicles use too
+(:class:`~mavsurv.flight.fleet_schedule.ScheduleRunner`), on the fleet's simulated clock
+(:class:`FleetSimClock`):
 
 * the schedule's sorties repeat every ``schedule_period_s``: sortie ``s`` of period ``k``
   takes off at ``s.takeoff_s + k * period`` (k = 0, 1, ...) until ``hours`` are flown;
@@ -39,85 +41,28 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
-from concurrent.futures import Future
-from dataclasses import dataclass, field, replace
 from typing import Any
 
 from mavsurv.errors import InputError, LinkError
-from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M, HORIZONTAL_MIN_M
 from mavsurv.flight.fleet_report import FleetFlightReport, flight_report
+from mavsurv.flight.fleet_schedule import (
+    FULL_PCT,
+    ReplanFn,
+    ScheduleRunner,
+    StatusFn,
+    one_vehicle_fewer,
+    switch_to_replan,
+)
 from mavsurv.flight.fleet_vehicle import VehicleWorker
 from mavsurv.flight.fly import mission_acceptance_radius_m
-from mavsurv.flight.timelag import horizontal_distance_m
 from mavsurv.mission.fleet_missions import SortieMission, fleet_missions
-from mavsurv.mission.items import MavCmd, Mission
 from mavsurv.planning.fleet.records import FleetPlan
-from mavsurv.survey.fleet_spec import CLIMB_M_S, FleetSpec
 from mavsurv.survey.survey_map import SurveyMap
 
-#: A start waits until the battery reports this much (a swapped pack).
-FULL_PCT = 95.0
+__all__ = ["FULL_PCT", "JOB_SPEEDUP", "FleetSimClock", "fly_fleet", "one_vehicle_fewer"]
+
 #: The simulated clock's speed-up while a vehicle's upload or start runs (see the module text).
 JOB_SPEEDUP = 5.0
-StatusFn = Callable[[str], None]
-ReplanFn = Callable[[FleetSpec], FleetPlan]
-
-
-def one_vehicle_fewer(spec: FleetSpec) -> FleetSpec:
-    """The fleet after losing a vehicle: one spare fewer if there is one, else one drone fewer."""
-    if spec.spares > 0:
-        return replace(spec, spares=spec.spares - 1)
-    if spec.drones <= 1:
-        raise InputError("a fleet of one drone cannot lose it and go on (--fail-drone needs 2 or more)")
-    return replace(spec, drones=spec.drones - 1)
-
-
-@dataclass(slots=True)
-class _Slot:
-    """One scheduled sortie instance for one vehicle (actual sysid)."""
-
-    takeoff_s: float
-    mission: Mission
-    label: str
-    plan_index: int
-    join_ll: tuple[float, float]
-    out_s: float  # planned take-off to join, the hold at the join included
-    wait_s: float  # that hold
-    cruise_m: float  # the take-off altitude (the vehicle's layer)
-
-
-@dataclass(slots=True)
-class _Vehicle:
-    worker: VehicleWorker
-    queue: list[_Slot] = field(default_factory=list)
-    phase: str = "idle"  # idle, uploading, ready, starting, flying, down
-    job: Future[Any] | None = None
-    current: _Slot | None = None
-    started: int = 0
-    late_s: list[float] = field(default_factory=list)
-    flying_since_s: float = 0.0
-    joined: bool = True
-
-
-def _instances(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMission], start_s: float, end_s: float,
-               sysid_of: Mapping[int, int]) -> dict[int, list[_Slot]]:
-    """Every sortie of every period from ``start_s`` until ``end_s``, per actual vehicle."""
-    out: dict[int, list[_Slot]] = {sid: [] for sid in sysid_of.values()}
-    period = plan.schedule_period_s
-    k = 0
-    while period > 0 and start_s + k * period < end_s:
-        for i, s in enumerate(plan.sorties):
-            t = start_s + s.takeoff_s + k * period
-            if t < end_s:
-                sm = missions[i]
-                join = smap.grid.cell_to_latlon(plan.drones[s.slot - 1].loop[s.join_index])
-                out[sysid_of[s.sysid]].append(_Slot(t, sm.mission, f"sortie {i} period {k}", i, join,
-                                                    s.join_s - s.takeoff_s, sm.wait_s, sm.altitude_m))
-        k += 1
-    for slots in out.values():
-        slots.sort(key=lambda sl: sl.takeoff_s)
-    return out
 
 
 def _missions(plan: FleetPlan, survey_map: SurveyMap, options: Any) -> list[SortieMission]:
@@ -181,230 +126,78 @@ def fly_fleet(
         if fleet.effective_speedup < speedup:
             say(f"speed-up {speedup:g} limited to {fleet.effective_speedup:g} by the fleet's position telemetry")
         workers = {sid: VehicleWorker(sid, fleet.address_of(sid)) for sid in spec.sysids()}
+        clock = FleetSimClock(fleet, stall_timeout_s)
         try:
-            run = _Run(fleet, workers, say, stall_timeout_s, (home[0], home[1]), spec.layer_m,
-                       max(radius, 0.5 * survey_map.grid.cell_size_m), plan.speed_m_s)
+            run = ScheduleRunner(clock, workers, say, (home[0], home[1]), spec.layer_m,
+                                 max(radius, 0.5 * survey_map.grid.cell_size_m), plan.speed_m_s)
             origin, end_s = run.begin(plan, survey_map, missions, {s: s for s in spec.sysids()},
                                       duration_s=hours * 3600.0)
             fail_at = None if fail is None else (fail[0], origin + fail[1])
             if fail_at is not None:
                 fleet.fail(*fail_at)
-            replanned = run.fly(end_s, fail_at, lambda remaining, airborne: _replan(
-                plan, survey_map, replan, remaining, airborne, mission_options, say, end_s, run))
+            assert replan is not None or fail_at is None
+            replanned = run.fly(end_s, _lost_after(run, fail_at), lambda remaining, airborne: switch_to_replan(
+                run, plan, survey_map, replan, remaining, airborne,  # type: ignore[arg-type]
+                lambda p: _missions(p, survey_map, mission_options), say, end_s))
         finally:
             for w in workers.values():
                 w.close()
-        effective = run.effective or fleet.effective_speedup
+        effective = clock.effective or fleet.effective_speedup
     wall = time.monotonic() - wall0
     return flight_report(plan, survey_map, {sid: (w.samples, w.battery) for sid, w in workers.items()},
                          targets, radius, origin, end_s, fail, fail_at, replanned,
                          {sid: v.late_s for sid, v in run.vehicles.items()}, effective, wall)
 
 
-class _Run:
-    """The scheduler: sortie instances per vehicle, flown in sim time."""
+class FleetSimClock:
+    """The emulated fleet's simulated clock, run at :data:`JOB_SPEEDUP` while any job runs."""
 
-    def __init__(self, fleet: Any, workers: Mapping[int, VehicleWorker], say: StatusFn, stall_s: float,
-                 base: tuple[float, float], layer_m: float, radius_m: float, speed_m_s: float) -> None:
+    unit = " (sim)"
+
+    def __init__(self, fleet: Any, stall_s: float) -> None:
         self.fleet = fleet
-        self.speed_m_s = speed_m_s
         self.speedup = float(fleet.speedup)
         self.effective = 0.0  # the largest speed-up the clock ran at between jobs
-        self.radius_m = radius_m
-        self.out_lead_s = 0.0
-        self.joins = 0
-        self.base = base
-        self.layer_m = layer_m
-        self.held_for_base = 0
-        self.vehicles = {sid: _Vehicle(w) for sid, w in workers.items()}
-        self.say = say
         self.stall_s = stall_s
-        self.lead_s = 0.0
+        self._last = (-1.0, time.monotonic())
 
-    def begin(self, plan: FleetPlan, smap: SurveyMap, missions: list[SortieMission], sysid_of: Mapping[int, int], *,
-              duration_s: float | None = None, end_s: float | None = None,
-              in_air: frozenset[int] = frozenset()) -> tuple[float, float]:
-        """Give every vehicle its first sortie's mission, then start the schedule; (its start, its end).
+    def now_s(self) -> float:
+        """The fleet's simulated time."""
+        return float(self.fleet.sim_time_s())
 
-        Vehicles in ``in_air`` fly their first sortie's mission from where they are (uploaded in
-        flight); other airborne vehicles return home; the rest get it uploaded on the ground.  The
-        schedule starts one sim second after the last of these is done, so no first take-off is
-        late for an upload.
-        """
-        first: dict[int, tuple[int, Mission]] = {}
-        for i, s in sorted(enumerate(plan.sorties), key=lambda p: p[1].takeoff_s):
-            first.setdefault(sysid_of[s.sysid], (i, missions[i].mission))
-        for sid, v in self.vehicles.items():
-            if v.phase == "down":
-                continue
-            self._wait_job(v)
-            if sid in in_air and sid in first:
-                v.job = v.worker.replace_in_air(first[sid][1])
-            elif v.phase == "flying":
-                from mavsurv.link.vehicle_commands import rtl
+    def vehicle_time_s(self, worker: VehicleWorker) -> float:
+        """The vehicle's last position sample's time (the fleet stamps it from its one clock)."""
+        return worker.sim_time_s
 
-                v.job = v.worker.submit(rtl)
-            elif sid in first:
-                v.job = v.worker.upload(first[sid][1])
-        self._pace()
-        for v in self.vehicles.values():
-            self._wait_job(v)
-        origin = self.fleet.sim_time_s() + 1.0
-        end = end_s if end_s is not None else origin + (duration_s or 0.0)
-        inst = _instances(plan, smap, missions, origin, end, sysid_of)
-        for sid, v in self.vehicles.items():
-            if v.phase == "down":
-                continue
-            slots = inst.get(sid, [])
-            v.queue = slots
-            if sid in first and slots and slots[0].plan_index == first[sid][0]:
-                v.current = slots.pop(0)
-                if sid in in_air:
-                    v.phase, v.flying_since_s = "flying", v.worker.sim_time_s
-                elif v.phase != "flying":
-                    v.phase = "ready"
-        return origin, end
-
-    def fly(self, end_s: float, fail: tuple[int, float] | None,
-            on_loss: Callable[[list[int], list[int]], Any]) -> Any:
-        """Run the schedule until ``end_s``; a loss calls ``on_loss(remaining, airborne)``, whose result is returned."""
-        result = None
-        last_t, last_wall = -1.0, time.monotonic()
-        while True:
-            now = self.fleet.sim_time_s()
-            if now >= end_s:
-                return result
-            if now > last_t:
-                last_t, last_wall = now, time.monotonic()
-            elif time.monotonic() - last_wall > self.stall_s:
-                raise LinkError(f"the emulated fleet's clock stopped at {now:.1f} s (sim)")
-            if fail is not None and result is None and now >= fail[1]:
-                v = self.vehicles[fail[0]]
-                if v.worker.on_ground and v.worker.sim_time_s >= fail[1]:
-                    self._wait_job(v)
-                    v.phase, v.queue, v.current = "down", [], None
-                    remaining = sorted(s for s, x in self.vehicles.items() if x.phase != "down")
-                    airborne = [s for s in remaining if not self.vehicles[s].worker.on_ground]
-                    self.say(f"vehicle {fail[0]} is down at {v.worker.sim_time_s:.1f} s (sim); re-planning "
-                             f"for {len(remaining)} vehicles")
-                    result = on_loss(remaining, airborne)
-            for v in self.vehicles.values():
-                self._step(v, now)
-            self._pace()
-            time.sleep(0.01)
-
-    def _finish_job(self, v: _Vehicle) -> bool:
-        """Whether the vehicle's job is done (raising its error)."""
-        if v.job is None:
-            return True
-        if not v.job.done():
-            return False
-        exc = v.job.exception()
-        v.job = None
-        if exc is not None:
-            if isinstance(exc, LinkError | InputError):
-                raise LinkError(f"vehicle {v.worker.sysid}: {exc}") from exc
-            raise exc
-        return True
-
-    def _wait_job(self, v: _Vehicle) -> None:
-        self._pace()
-        while not self._finish_job(v):
-            time.sleep(0.01)
-        self._pace()
-
-    def _pace(self) -> None:
+    def pace(self, busy: bool) -> None:
         """The clock at :data:`JOB_SPEEDUP` while any job runs, else at the requested speed-up."""
-        busy = any(v.job is not None for v in self.vehicles.values())
         if not busy:
             self.effective = max(self.effective, float(self.fleet.effective_speedup))
         want = min(self.speedup, JOB_SPEEDUP) if busy else self.speedup
         if self.fleet.speedup != want:
             self.fleet.speedup = want
 
-    def _step(self, v: _Vehicle, now: float) -> None:
-        if v.phase == "down" or not self._finish_job(v):
-            return
-        w = v.worker
-        if v.phase == "uploading":
-            v.phase = "ready"
-        elif v.phase == "starting":
-            assert v.current is not None
-            started = w.sim_time_s
-            latency = max(0.0, started - v.flying_since_s)
-            self.lead_s = 0.5 * self.lead_s + 0.5 * latency if v.started else latency
-            v.late_s.append(max(0.0, started - v.current.takeoff_s))
-            v.phase, v.started, v.flying_since_s, v.joined = "flying", v.started + 1, started, False
-            self.say(f"vehicle {w.sysid} took off at {started:.1f} s (sim) for {v.current.label}, planned "
-                     f"{v.current.takeoff_s:.1f} s")
-        if v.phase == "flying":
-            if not v.joined and v.current is not None:
-                self._check_join(v)
-            if w.on_ground and w.sim_time_s > v.flying_since_s + 1.0:
-                v.phase, v.current = "idle", None
-                self.say(f"vehicle {w.sysid} landed at {w.sim_time_s:.1f} s (sim), battery {w.battery_pct} %")
-            return
-        if v.phase == "idle" and v.queue and w.on_ground:
-            v.current = v.queue.pop(0)
-            v.job, v.phase = w.upload(v.current.mission), "uploading"
-        elif v.phase == "ready" and v.current is not None and \
-                now >= v.current.takeoff_s - self.lead_s - self.out_lead_s:
-            pct = w.battery_pct
-            if (pct is None or pct >= FULL_PCT) and self._base_clear(v):
-                v.flying_since_s = now
-                v.job, v.phase = w.start(len(v.current.mission.items)), "starting"
-
-    def _check_join(self, v: _Vehicle) -> None:
-        """At its join point on its layer: learn how late take-off-to-join runs against the plan.
-
-        "At" is within half a cell or the acceptance radius (the autopilot cuts corners inside
-        its acceptance radius, so a tighter circle can miss the first arrival).
-        """
-        assert v.current is not None
-        t, lat, lon, _alt, rel = v.worker.samples[-1]
-        if rel < v.current.cruise_m - 1.0 or horizontal_distance_m(lat, lon, *v.current.join_ll) > self.radius_m:
-            return
-        v.joined = True
-        late = (t - v.flying_since_s) + v.current.wait_s - v.current.out_s
-        self.out_lead_s = late if not self.joins else 0.5 * self.out_lead_s + 0.5 * late
-        self.joins += 1
-
-    def _base_clear(self, v: _Vehicle) -> bool:
-        """No other vehicle airborne near the base below ``v``'s layer plus one (see the module text)."""
-        assert v.current is not None
-        climb = max((it.z for it in v.current.mission.items if it.command == MavCmd.NAV_TAKEOFF), default=0.0)
-        # near enough to be over the base before this climb is through its layer (+2 s)
-        reach_m = HORIZONTAL_MIN_M + (climb / CLIMB_M_S + 2.0) * self.speed_m_s
-        for o in self.vehicles.values():
-            if o is v or not o.worker.samples or o.phase == "down":
-                continue
-            if o.phase == "starting":  # about to climb from the base
-                self.held_for_base += 1
-                return False
-            _t, lat, lon, _alt, rel = o.worker.samples[-1]
-            low = rel < climb + self.layer_m and (rel > AIRBORNE_ALT_M or o.phase == "flying")
-            if low and horizontal_distance_m(lat, lon, *self.base) < reach_m:
-                self.held_for_base += 1
-                return False
-        return True
+    def check(self, now_s: float) -> None:
+        """Raise :class:`LinkError` when simulated time has not advanced for ``stall_s`` wall seconds."""
+        last_t, last_wall = self._last
+        if now_s > last_t:
+            self._last = (now_s, time.monotonic())
+        elif time.monotonic() - last_wall > self.stall_s:
+            raise LinkError(f"the emulated fleet's clock stopped at {now_s:.1f} s (sim)")
 
 
-def _replan(plan: FleetPlan, smap: SurveyMap, replan: ReplanFn | None, remaining: list[int],
-            airborne: list[int], options: Any, say: StatusFn, end_s: float, run: _Run) -> dict[str, Any]:
-    """Re-plan for the remaining vehicles and switch them to the new schedule (see the module text)."""
-    assert replan is not None
-    spec2 = one_vehicle_fewer(plan.spec)
-    t0 = time.monotonic()
-    plan2 = replan(spec2)
-    wall = time.monotonic() - t0
-    missions2 = _missions(plan2, smap, options)
-    order = airborne + [s for s in remaining if s not in airborne]
-    sysid_of = dict(zip(plan2.spec.sysids(), order, strict=True))
-    t_first = min(s.takeoff_s for s in plan2.sorties)
-    flies_first = {sysid_of[s.sysid] for s in plan2.sorties if s.takeoff_s <= t_first + 1e-6}
-    in_air = frozenset(s for s in airborne if s in flies_first)
-    origin, _end = run.begin(plan2, smap, missions2, sysid_of, end_s=end_s, in_air=in_air)
-    say(f"re-planned in {wall:.2f} s (wall) by {plan2.solver}: worst weighted time lag "
-        f"{plan2.worst_weighted_time_lag_s:.1f} s; new missions uploaded in flight to "
-        f"{', '.join(map(str, sorted(in_air))) or 'none'}")
-    return {"plan": plan2, "wall_s": wall, "start_s": origin, "sysid_of": sysid_of, "in_air": sorted(in_air)}
+def _lost_after(run: ScheduleRunner, fail: tuple[int, float] | None) -> Any:
+    """The failing vehicle, once: when it is seen on the ground after its failure time."""
+    if fail is None:
+        return None
+    done = [False]
+
+    def lost(now: float) -> int | None:
+        if done[0] or now < fail[1]:
+            return None
+        w = run.vehicles[fail[0]].worker
+        if w.on_ground and w.sim_time_s >= fail[1]:
+            done[0] = True
+            return fail[0]
+        return None
+    return lost

@@ -24,7 +24,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from mavsurv.errors import InputError
-from mavsurv.flight.fleet_fly import one_vehicle_fewer
+from mavsurv.flight.fleet_schedule import one_vehicle_fewer
 from mavsurv.link.address import Address
 from mavsurv.link.heartbeat_watch import DEFAULT_HEARTBEAT_TIMEOUT_S, HeartbeatWatch
 from mavsurv.planning.fleet.records import FleetPlan

@@ -12,6 +12,14 @@ the emulated fleet stamps from its one shared clock):
 * ``samples``: (t_s, lat_deg, lon_deg, alt_m AMSL, rel_alt_m) per GLOBAL_POSITION_INT;
 * ``battery``: (t_s, remaining %) per SYS_STATUS / BATTERY_STATUS, timed by the last
   position sample (those messages carry no time stamp).
+
+On the ground (:attr:`VehicleWorker.on_ground`) means: disarmed (HEARTBEAT), EXTENDED_SYS_STATE
+not saying in the air (where the vehicle sends it: PX4 and ArduPilot do), and the last position
+within :data:`~mavsurv.flight.fleet_measure.AIRBORNE_ALT_M` of home.  ``silent_s`` is the wall
+time since its last HEARTBEAT (a lost vehicle).  The upload job is ``upload_fn(link, mission,
+in_air)`` (default: upload and read back; ``upload --fleet`` gives one that numbers the mission for
+the autopilot and runs the pre-flight checks first, :func:`mavsurv.link.fleet_upload.upload_checked`)
+and returns the mission as the vehicle holds it.
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ from __future__ import annotations
 import math
 import queue
 import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import Future
 from typing import Any, TypeVar
@@ -30,6 +39,16 @@ from mavsurv.mission.items import MavCmd, Mission
 from mavsurv.wire.dialect import mavlink
 
 T = TypeVar("T")
+UploadFn = Callable[[VehicleLink, Mission, bool], Mission]
+#: EXTENDED_SYS_STATE.landed_state values that say the vehicle is off the ground.
+_IN_AIR_STATES = frozenset({mavlink.MAV_LANDED_STATE_IN_AIR, mavlink.MAV_LANDED_STATE_TAKEOFF,
+                            mavlink.MAV_LANDED_STATE_LANDING})
+
+
+def plain_upload(link: VehicleLink, mission: Mission, in_air: bool) -> Mission:
+    """Upload ``mission`` as it is and read it back (the emulated flight's upload)."""
+    link.upload(mission, fence=False, verify=True)
+    return mission
 
 
 class VehicleWorker:
@@ -40,17 +59,23 @@ class VehicleWorker:
         address: ``HOST:PORT`` where it listens (the shared port, or its own).
         connect_timeout_s: how long to wait for its first HEARTBEAT.
         signing_key: MAVLink 2 signing key, if the vehicles sign.
+        params: the link's protocol timeouts and retries.
+        upload_fn: the upload job (see the module text).
     """
 
     def __init__(self, sysid: int, address: str, *, connect_timeout_s: float = 30.0,
-                 signing_key: bytes | None = None) -> None:
+                 signing_key: bytes | None = None, params: LinkParams | None = None,
+                 upload_fn: UploadFn = plain_upload) -> None:
         self.sysid = sysid
         self.address = address
         self.samples: list[FleetSample] = []
         self.battery: list[BatterySample] = []
+        self.landed_state: int | None = None
+        self._upload_fn = upload_fn
         self._jobs: queue.Queue[tuple[Callable[[VehicleLink], Any], Future[Any]] | None] = queue.Queue()
-        self._link = VehicleLink.connect(f"udpout:{address}", timeout_s=connect_timeout_s, params=LinkParams(),
-                                         target_sysid=sysid, signing_key=signing_key)
+        self._link = VehicleLink.connect(f"udpout:{address}", timeout_s=connect_timeout_s,
+                                         params=params or LinkParams(), target_sysid=sysid, signing_key=signing_key)
+        self._heard = time.monotonic()
         self._link.add_listener(self._listen)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=f"fleet-gcs-{sysid}", daemon=True)
@@ -69,8 +94,13 @@ class VehicleWorker:
 
     @property
     def on_ground(self) -> bool:
-        """Disarmed, and the last position sample on the ground."""
-        return not self.armed and self.rel_alt_m <= AIRBORNE_ALT_M
+        """Disarmed, not in the air by EXTENDED_SYS_STATE (where sent), the last position on the ground."""
+        return not self.armed and self.landed_state not in _IN_AIR_STATES and self.rel_alt_m <= AIRBORNE_ALT_M
+
+    @property
+    def silent_s(self) -> float:
+        """Wall seconds since its last HEARTBEAT (or since connecting)."""
+        return time.monotonic() - self._heard
 
     @property
     def battery_pct(self) -> float | None:
@@ -84,7 +114,11 @@ class VehicleWorker:
 
     def _listen(self, msg: Any) -> None:
         kind = msg.get_type()
-        if kind == "GLOBAL_POSITION_INT":
+        if kind == "HEARTBEAT":
+            self._heard = time.monotonic()
+        elif kind == "EXTENDED_SYS_STATE":
+            self.landed_state = int(msg.landed_state)
+        elif kind == "GLOBAL_POSITION_INT":
             self.samples.append((msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0,
                                  msg.relative_alt / 1000.0))
         elif kind in ("SYS_STATUS", "BATTERY_STATUS") and msg.battery_remaining >= 0 and self.samples:
@@ -97,25 +131,26 @@ class VehicleWorker:
         self._jobs.put((job, fut))
         return fut
 
-    def upload(self, mission: Mission) -> Future[Any]:
-        """Upload and verify a mission (not started)."""
-        return self.submit(lambda link: link.upload(mission, fence=False, verify=True))
+    def upload(self, mission: Mission) -> Future[Mission]:
+        """Upload and verify a mission (not started); the future holds the mission as the vehicle holds it."""
+        return self.submit(lambda link: self._upload_fn(link, mission, False))
 
     def start(self, n_items: int) -> Future[None]:
         """Arm and start the uploaded mission (refused if the vehicle no longer holds ``n_items`` items)."""
         return self.submit(lambda link: link.start(arm_timeout_s=30.0, expect_items=n_items))
 
-    def replace_in_air(self, mission: Mission) -> Future[None]:
+    def replace_in_air(self, mission: Mission) -> Future[Mission]:
         """Upload a new mission to a flying vehicle and fly it from its first item (MISSION_START 0).
 
         PX4 numbering: item 0 is the sortie's NAV_TAKEOFF, which in the air only sets the
         altitude of the vehicle's (new) layer before the first waypoint.
         """
-        def job(link: VehicleLink) -> None:
-            link.upload(mission, fence=False, verify=True)
-            res = link.command(MavCmd.MISSION_START, [0.0, float(len(mission.items) - 1)])
+        def job(link: VehicleLink) -> Mission:
+            held = self._upload_fn(link, mission, True)
+            res = link.command(MavCmd.MISSION_START, [0.0, float(len(held.items) - 1)])
             if res != mavlink.MAV_RESULT_ACCEPTED:
                 raise LinkError(f"vehicle {self.sysid}: MISSION_START of the re-planned mission refused ({res})")
+            return held
         return self.submit(job)
 
     def _run(self) -> None:

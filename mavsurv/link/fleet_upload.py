@@ -128,27 +128,48 @@ def _fail(res: VehicleResult, problem: str) -> None:
             res.link = None
 
 
+class PreflightRefused(MavsurvError):
+    """The mission or the vehicle failed a pre-flight check; nothing was uploaded."""
+
+
+def upload_checked(link: Any, mission: Mission, *, limits: Limits, fence: bool = False, verify: bool = True,
+                   force: bool = False) -> tuple[Mission, str]:
+    """Number ``mission`` for the vehicle's autopilot, check it, upload it and read it back.
+
+    Returns the mission as the vehicle holds it and the upload's summary.  The same steps as
+    ``upload``: what the autopilot does not keep is not sent (ArduCopter: a waypoint's acceptance
+    radius); the vehicle state, then the mission against its real home and parameters, are checked.
+
+    Raises:
+        PreflightRefused: a failed check (nothing uploaded).
+        MavsurvError: a NACK, a silent vehicle, a read-back that differs.
+    """
+    from mavsurv.link.vehicle_facts import fetch_vehicle_facts
+
+    flavour = link.autopilot
+    mission = convert_autopilot(mission, flavour) if flavour in ("px4", "ardupilot") else mission
+    mission = replace(mission, items=tuple(without_dropped(it, flavour) for it in mission.items))
+    facts = fetch_vehicle_facts(link)
+    bad = errors(check_vehicle_state(facts, "upload", force=force) + check_mission(mission, facts, limits))
+    if bad:
+        more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
+        raise PreflightRefused(f"pre-flight check failed: {bad[0].line()}{more}; nothing uploaded")
+    up = link.upload(mission, fence=fence, verify=verify)
+    return mission, f"{mission.autopilot} mission, {up.summary()}"
+
+
 def _upload_one(res: VehicleResult, *, connect: Callable[[FleetJob], Any], limits: Limits, fence: bool,
                 verify: bool, force: bool, keep: bool) -> None:
     """Connect, check, upload and verify one vehicle; failures go into ``res``."""
-    from mavsurv.link.vehicle_facts import fetch_vehicle_facts
-
     job = res.job
     try:
         link = res.link = connect(job)
-        flavour = link.autopilot
-        mission = convert_autopilot(job.mission, flavour) if flavour in ("px4", "ardupilot") else job.mission
-        # what the autopilot does not keep is not sent (ArduCopter: a waypoint's acceptance radius), as `upload`
-        mission = replace(mission, items=tuple(without_dropped(it, flavour) for it in mission.items))
-        facts = fetch_vehicle_facts(link)
-        bad = errors(check_vehicle_state(facts, "upload", force=force) + check_mission(mission, facts, limits))
-        if bad:
-            more = f" (and {len(bad) - 1} more)" if len(bad) > 1 else ""
-            _fail(res, f"pre-flight check failed: {bad[0].line()}{more}; nothing uploaded")
-            return
-        up = link.upload(mission, fence=fence, verify=verify)
+        mission, res.uploaded = upload_checked(link, job.mission, limits=limits, fence=fence, verify=verify,
+                                               force=force)
         res.job = replace(job, mission=mission)
-        res.uploaded = f"{mission.autopilot} mission, {up.summary()}"
+    except PreflightRefused as exc:
+        _fail(res, str(exc))
+        return
     except MavsurvError as exc:
         _fail(res, f"{type(exc).__name__}: {exc}")
         return

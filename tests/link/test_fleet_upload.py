@@ -53,7 +53,7 @@ def test_three_vehicles_each_get_their_own_mission_verified_and_started(fleet_di
     ff = read_fleet_file(out / "fleet.json")
     with ExitStack() as stack:
         emus = _emulators(stack, home)
-        args = ["upload", "--fleet", str(out), "--time-scale", str(SPEEDUP), "-q"]
+        args = ["upload", "--fleet", str(out), "--first-sorties-only", "--time-scale", str(SPEEDUP), "-q"]
         for e in emus:
             args += ["--udp", e.address]
         res = CliRunner().invoke(main, args)
@@ -156,7 +156,7 @@ def test_one_port_for_the_whole_fleet_like_a_mesh_radio(fleet_dir):
     with EmulatedFleet(3, speedup=SPEEDUP, home=home) as fleet:
         assert len(fleet.addresses) == 1
         res = CliRunner().invoke(main, ["upload", "--fleet", str(out), "--udp", fleet.addresses[0],
-                                        "--time-scale", str(SPEEDUP), "-q"])
+                                        "--first-sorties-only", "--time-scale", str(SPEEDUP), "-q"])
         assert res.exit_code == 0, res.output
         lines = res.stdout.strip().splitlines()
         assert [ln.split(" (")[0] for ln in lines] == ["sysid 1", "sysid 2", "sysid 3"]
