@@ -151,6 +151,7 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
     open_worker = connect or default_connect
     workers: dict[int, VehicleWorker] = {}
     unheard: list[int] = []
+    gone: set[int] = set()
     try:
         for sid, lv in out.items():
             try:
@@ -181,11 +182,13 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
 
         def lost(_now: float) -> int | None:
             if unheard:
+                gone.add(unheard[0])
                 return unheard.pop(0)
             if replan is None:
                 return None
             for sid, v in run.vehicles.items():
                 if v.phase not in ("down", "failed") and v.worker.silent_s > timeout_wall_s:
+                    gone.add(sid)
                     return sid
             return None
 
@@ -196,7 +199,7 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
             new_end = clock.now_s() + hours * 3600.0 if watch_only else end[0]
             try:
                 done = switch_to_replan(run, current[0], smap, replan, remaining, airborne,
-                                        lambda p: fleet_missions(p, smap), tell, new_end)
+                                        lambda p: fleet_missions(p, smap), tell, new_end, battery_guard=True)
             except MavsurvError as exc:
                 tell(f"re-plan failed: {exc}; the others fly on")
                 return None
@@ -217,6 +220,6 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
                 lv.uploaded, lv.started, lv.landed = v.uploaded, v.started, v.landed
                 if v.problem is not None:
                     lv.problem = v.problem
-                if v.phase == "down":
-                    lv.problem = lv.problem or "lost (no HEARTBEAT); the fleet was re-planned without it"
+        for sid in gone:
+            out[sid].problem = out[sid].problem or f"lost: no HEARTBEAT for over {heartbeat_timeout_s:g} s (wall)"
     return result

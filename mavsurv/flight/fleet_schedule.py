@@ -370,12 +370,14 @@ class ScheduleRunner:
 
 def switch_to_replan(run: ScheduleRunner, plan: FleetPlan, smap: SurveyMap, replan: ReplanFn, remaining: list[int],
                      airborne: list[int], missions_of: Callable[[FleetPlan], list[SortieMission]], say: StatusFn,
-                     end_s: float) -> dict[str, Any]:
+                     end_s: float, *, battery_guard: bool = False) -> dict[str, Any]:
     """Re-plan ``plan``'s fleet without one vehicle and switch the remaining ones to the new schedule.
 
     The new plan's system ids 1, 2, ... go to the remaining vehicles, airborne first; the airborne
     ones among the new plan's first take-offs get their new mission in flight, the others start
-    from the ground (:meth:`ScheduleRunner.begin`).  ``wall_s`` is the re-plan's wall time,
+    from the ground (:meth:`ScheduleRunner.begin`).  ``battery_guard`` (real vehicles): an airborne
+    vehicle whose reported charge (x the endurance) does not cover its new sortie returns home instead
+    (its first new sortie is left unflown; it flies its next from the ground).  ``wall_s`` is the re-plan's wall time,
     ``switch_wall_s`` the whole switch's (re-plan, missions, uploads, verified read-backs).
     """
     t0 = time.monotonic()
@@ -388,6 +390,16 @@ def switch_to_replan(run: ScheduleRunner, plan: FleetPlan, smap: SurveyMap, repl
     t_first = min(s.takeoff_s for s in plan2.sorties)
     flies_first = {sysid_of[s.sysid] for s in plan2.sorties if s.takeoff_s <= t_first + 1e-6}
     in_air = frozenset(s for s in airborne if s in flies_first)
+    if battery_guard:
+        need: dict[int, float] = {}
+        for s in sorted(plan2.sorties, key=lambda x: x.takeoff_s):
+            need.setdefault(sysid_of[s.sysid], s.land_s - s.takeoff_s)
+        for sid in sorted(in_air):
+            pct = run.vehicles[sid].worker.battery_pct
+            if pct is not None and pct / 100.0 * plan2.spec.endurance_s < need[sid]:
+                in_air -= {sid}
+                say(f"sysid {sid}: battery {pct:g} % does not cover its new sortie ({need[sid]:.0f} s): it returns "
+                    "home and flies its next sortie from the ground")
     origin, _end = run.begin(plan2, smap, missions2, sysid_of, end_s=end_s, in_air=in_air)
     switch = time.monotonic() - t0
     say(f"re-planned in {wall:.2f} s (wall) by {plan2.solver}: worst weighted time lag "
