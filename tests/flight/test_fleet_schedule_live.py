@@ -83,3 +83,30 @@ def test_a_vehicle_silent_in_flight_replans_and_the_others_fly_the_new_loops(fle
     assert any(ln.startswith("re-plan: 2 drones + 0 spares by split in ") for ln in lines), lines
     flew_new_loops(rec, new, (1, 3))
     assert "mavsurv: error: sysid 2 (at " in res.stderr and "lost: no HEARTBEAT for over 2 s" in res.stderr
+
+
+def test_ctrl_c_stops_the_schedule_cleanly_with_a_summary(fleet_dir) -> None:
+    import signal
+    import subprocess
+    import sys
+
+    out, ff, home, held = fleet_dir
+    with emulated(ff, home) as fleet, Recorder(fleet) as rec:
+        proc = subprocess.Popen([sys.executable, "-m", "mavsurv", "upload", "--fleet", str(out), "--udp",
+                                 fleet.addresses[0], "--time-scale", str(SPEEDUP), "-q"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        seen = []
+        for line in proc.stdout:  # until the first take-off
+            seen.append(line.rstrip("\n"))
+            if " started at " in line:
+                break
+        proc.send_signal(signal.SIGINT)
+        rest, err = proc.communicate(timeout=60)
+    lines = seen + rest.splitlines()
+    assert proc.returncode == 130, (lines, err)
+    assert "Traceback" not in err
+    assert "mavsurv: stopped (Ctrl-C) at " in err
+    summary = [ln for ln in lines if " sorties uploaded and verified, " in ln]
+    assert [ln.split(" (")[0] for ln in summary] == ["sysid 1", "sysid 2", "sysid 3"]
+    assert summary[0].endswith(": 1 sorties uploaded and verified, 1 started, 0 landed")
+    assert flown_names(rec, held)[1] == ["yard-d1"] and not rec.takeoffs[3]  # nothing started after the stop
