@@ -185,7 +185,8 @@ class FlightPage:
 @click.option("--heartbeat-timeout-s", default=5.0, show_default=True, type=click.FloatRange(0.5, 3600),
               help="With --replan-on-loss: the silence that counts as a lost vehicle.")
 @click.option("--max-replans", type=click.IntRange(1), default=None,
-              help="With --replan-on-loss: stop after this many re-plans (default: until Ctrl-C).")
+              help="With --replan-on-loss: re-plan at most this many times (a later loss is only reported; "
+                   "default: every loss).")
 @click.option("--http", "http", default="127.0.0.1:8765", show_default=True, metavar="HOST:PORT",
               help="Where the page is served (port 0: a free one).")
 @click.option("--allow-remote", is_flag=True, help="Allow a non-loopback --http address; a token is then "

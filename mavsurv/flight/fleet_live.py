@@ -16,9 +16,12 @@ running faster):
   what they were given.
 
 A vehicle whose connection, upload, read-back or start fails is out of the schedule (its later
-sorties are skipped) and the others go on.  With ``replan`` (``--replan-on-loss``) a vehicle whose
-HEARTBEAT stops for ``heartbeat_timeout_s`` wall seconds (or that never answers, when watching)
-re-plans the fleet without it (:func:`~mavsurv.flight.fleet_schedule.switch_to_replan`): the ones in
+sorties are skipped) and the others go on; so is one silent for :data:`SILENT_DROP_S` (its
+HEARTBEAT stopped) when there is no re-plan.  A loss is one vehicle silent while others are heard
+(all silent at once is this ground station's link or process stalling, not a loss; of several, the
+longest silent goes first).  With ``replan`` (``--replan-on-loss``) a vehicle whose HEARTBEAT stops
+for ``heartbeat_timeout_s`` wall seconds (or that never answers, when watching) re-plans the fleet
+without it (:func:`~mavsurv.flight.fleet_schedule.switch_to_replan`): the ones in
 the air get their new sortie in flight, the grounded ones follow the new schedule, which runs for
 ``hours`` from the re-plan when watching, to the same end otherwise.  Ctrl-C stops the run
 (``stopped``); the vehicles keep what they were given (nothing more is uploaded or started).
@@ -43,6 +46,8 @@ from mavsurv.survey.survey_map import SurveyMap
 
 #: ``upload --fleet``'s default ``--hours``: a working shift of relief (the demanding case carries on).
 DEFAULT_HOURS = 8.0
+#: Without a re-plan, a vehicle silent this long (wall s) is dropped from the schedule and counted failed.
+SILENT_DROP_S = 30.0
 
 
 class WallClock:
@@ -151,7 +156,8 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
     open_worker = connect or default_connect
     workers: dict[int, VehicleWorker] = {}
     unheard: list[int] = []
-    gone: set[int] = set()
+    gone: dict[int, str] = {}
+    clock = WallClock(time_scale)
     try:
         for sid, lv in out.items():
             try:
@@ -164,7 +170,6 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
                     lv.problem = f"{type(exc).__name__}: {exc}"
         m0 = missions[0].mission
         radius = max(mission_acceptance_radius_m(m.mission) for m in missions)
-        clock = WallClock(time_scale)
         run = ScheduleRunner(clock, workers, tell, (m0.home_lat_deg, m0.home_lon_deg), plan.spec.layer_m,
                              max(radius, 0.5 * smap.grid.cell_size_m), plan.speed_m_s, on_failure=fail)
         end = [math.inf]
@@ -178,23 +183,24 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
                 result.started = False
                 return result
         current = [plan]
-        timeout_wall_s = heartbeat_timeout_s
+        # without a re-plan a silent vehicle is only dropped (so that the run does not wait for it for ever)
+        timeout_wall_s = heartbeat_timeout_s if replan is not None else max(SILENT_DROP_S, heartbeat_timeout_s)
 
         def lost(_now: float) -> int | None:
             if unheard:
-                gone.add(unheard[0])
+                gone[unheard[0]] = f"lost: no HEARTBEAT within {heartbeat_timeout_s:g} s (wall) of connecting"
                 return unheard.pop(0)
-            if replan is None:
+            alive = {sid: v.worker.silent_s for sid, v in run.vehicles.items() if v.phase not in ("down", "failed")}
+            silent = [sid for sid, t in alive.items() if t > timeout_wall_s]
+            if not silent or (len(silent) == len(alive) > 1):  # all at once: our link or this process stalled
                 return None
-            for sid, v in run.vehicles.items():
-                if v.phase not in ("down", "failed") and v.worker.silent_s > timeout_wall_s:
-                    gone.add(sid)
-                    return sid
-            return None
+            sid = max(silent, key=lambda k: alive[k])
+            gone[sid] = f"lost: no HEARTBEAT for over {timeout_wall_s:g} s (wall)"
+            return sid
 
         def on_loss(remaining: list[int], airborne: list[int]) -> Any:
             if replan is None or not remaining or (max_replans is not None and len(result.replans) >= max_replans):
-                tell("no re-plan (--max-replans reached, or nobody left); the others fly on")
+                tell("no re-plan (not asked for, --max-replans reached, or nobody left); the others fly on")
                 return None
             new_end = clock.now_s() + hours * 3600.0 if watch_only else end[0]
             try:
@@ -210,7 +216,7 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
         run.fly(end[0], lost, on_loss, until_landed=True, end_of=lambda: end[0])
         result.end_s = clock.now_s()
     except KeyboardInterrupt:
-        result.stopped = True
+        result.stopped, result.end_s = True, clock.now_s()
     finally:
         for w in workers.values():
             w.close()
@@ -220,6 +226,6 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
                 lv.uploaded, lv.started, lv.landed = v.uploaded, v.started, v.landed
                 if v.problem is not None:
                     lv.problem = v.problem
-        for sid in gone:
-            out[sid].problem = out[sid].problem or f"lost: no HEARTBEAT for over {heartbeat_timeout_s:g} s (wall)"
+        for sid, why in gone.items():
+            out[sid].problem = out[sid].problem or why
     return result

@@ -225,12 +225,14 @@ class ScheduleRunner:
 
         ``lost(now)`` names a vehicle lost at that moment (or None); ``on_loss(remaining, airborne)``'s
         last result is returned.  ``until_landed``: after the end, no new sortie starts, and the run
-        goes on until every vehicle is on the ground with nothing more to fly.
+        goes on until every vehicle is on the ground with nothing more to fly (or none is left).
         """
         result = None
         while True:
             now = self.clock.now_s()
             end = end_of() if end_of is not None else end_s
+            if until_landed and all(v.phase in ("down", "failed") for v in self.vehicles.values()):
+                return result  # nobody left to fly
             if now >= end:
                 if not until_landed:
                     return result

@@ -1,38 +1,28 @@
-"""Re-plan on heartbeat loss for a real fleet: an emulated fleet on one port, one vehicle falls silent."""
+"""The re-plan after losing a vehicle: the reduced fleet, planned by the fast split path.
+
+The real-vehicle path (heartbeat loss, new missions uploaded, verified and started) is flown in
+tests/flight/test_fleet_watch_cli.py and tests/flight/test_fleet_schedule_live.py.
+"""
 
 from __future__ import annotations
 
-import math
-import queue
-
+import pytest
 from fleet_hand import hand_plan
 
-from mavsurv.emulator.fleet import EmulatedFleet
-from mavsurv.flight.fleet_replan import LossReplanner, ReplanResult, replanner, upload_replanned
-from mavsurv.link.address import parse_url
-from mavsurv.mission.fleet_missions import fleet_missions
+from mavsurv.errors import InputError
+from mavsurv.flight.fleet_replan import replanner
+from mavsurv.flight.fleet_schedule import one_vehicle_fewer
 
 
-def test_a_silent_vehicle_is_replanned_and_the_others_get_the_new_missions() -> None:
+def test_a_lost_vehicle_takes_a_spare_first_then_a_drone() -> None:
     smap, plan = hand_plan()
-    got: queue.Queue[ReplanResult] = queue.Queue()
     replan = replanner(smap, speed_m_s=plan.speed_m_s, hold_s=plan.hold_s)
-    with EmulatedFleet(3, speedup=1.0) as fleet:
-        with LossReplanner(parse_url(f"udpout:{fleet.addresses[0]}"), plan, replan, got.put, timeout_s=2.0) as lr:
-            # vehicle 2 goes silent, as in a reboot that never ends (the emulator's own silence)
-            fleet.vehicle(2).muted_until_s = math.inf
-            res = got.get(timeout=120.0)
-            assert lr.errors == []
-        assert res.lost == 2 and res.silent_s > 2.0
-        assert (res.plan.spec.drones, res.plan.spec.spares) == (2, 0)  # the spare is gone, not a loop
-        assert res.plan.solver == "split"
-        assert res.sysid_of == {1: 1, 2: 3}
-        assert got.empty()  # one loss, one re-plan
-        errors = upload_replanned(res, smap, fleet.address_of)
-        assert errors == {1: None, 3: None}
-        expected = fleet_missions(res.plan, smap)
-        first = {s.sysid: i for i, s in reversed(list(enumerate(res.plan.sorties)))}
-        for new, old in res.sysid_of.items():
-            held = fleet.mission(old)
-            assert len(held) == len(expected[first[new]].mission.items)
-        assert fleet.mission(2) == ()
+    spec = one_vehicle_fewer(plan.spec)
+    assert (spec.drones, spec.spares) == (2, 0)  # the spare is gone, not a loop
+    new = replan(spec)
+    assert new.solver == "split" and (new.spec.drones, new.spec.spares) == (2, 0)
+    assert sorted(t for d in new.drones for t in d.targets) == sorted(t.name for t in smap.targets)
+    assert all(s.land_s - s.takeoff_s <= spec.endurance_s + 1e-6 for s in new.sorties)
+    assert (one_vehicle_fewer(spec).drones, one_vehicle_fewer(spec).spares) == (1, 0)
+    with pytest.raises(InputError, match="cannot lose it"):
+        one_vehicle_fewer(one_vehicle_fewer(spec))

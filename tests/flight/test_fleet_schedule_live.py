@@ -73,16 +73,16 @@ def test_a_vehicle_that_nacks_its_second_sortie_is_reported_and_the_others_fly_o
 def test_a_vehicle_silent_in_flight_replans_and_the_others_fly_the_new_loops(fleet_dir) -> None:
     out, ff, home, _held = fleet_dir
     new = new_missions(ff)
-    with emulated(ff, home) as fleet, Recorder(fleet, mute=(2, 100.0)) as rec:  # sysid 2 falls silent on yard-d2
+    with emulated(ff, home) as fleet, Recorder(fleet, mute=(2, 90.0)) as rec:  # sysid 2 falls silent on yard-d2
         res = CliRunner().invoke(main, ["upload", "--fleet", str(out), "--udp", fleet.addresses[0], "--time-scale",
                                         str(SPEEDUP), "--hours", "0.1", "-q", "--replan-on-loss",
-                                        "--heartbeat-timeout-s", "2"])
+                                        "--heartbeat-timeout-s", "4"])
     assert res.exit_code == 11, res.output  # the lost vehicle counts as failed
     lines = res.stdout.splitlines()
     assert any(ln.startswith("sysid 2: lost at ") and ln.endswith("re-planning for 2 vehicles") for ln in lines)
     assert any(ln.startswith("re-plan: 2 drones + 0 spares by split in ") for ln in lines), lines
     flew_new_loops(rec, new, (1, 3))
-    assert "mavsurv: error: sysid 2 (at " in res.stderr and "lost: no HEARTBEAT for over 2 s" in res.stderr
+    assert "mavsurv: error: sysid 2 (at " in res.stderr and "lost: no HEARTBEAT for over 4 s (wall)" in res.stderr
 
 
 def test_ctrl_c_stops_the_schedule_cleanly_with_a_summary(fleet_dir) -> None:
@@ -110,3 +110,15 @@ def test_ctrl_c_stops_the_schedule_cleanly_with_a_summary(fleet_dir) -> None:
     assert [ln.split(" (")[0] for ln in summary] == ["sysid 1", "sysid 2", "sysid 3"]
     assert summary[0].endswith(": 1 sorties uploaded and verified, 1 started, 0 landed")
     assert flown_names(rec, held)[1] == ["yard-d1"] and not rec.takeoffs[3]  # nothing started after the stop
+
+
+def test_a_first_sortie_refused_starts_nobody_unless_start_partial(fleet_dir) -> None:
+    out, ff, home, held = fleet_dir
+    with emulated(ff, home, faults={1: FaultModes(nack_at=0)}) as fleet:
+        res = CliRunner().invoke(main, ["upload", "--fleet", str(out), "--udp", fleet.addresses[0], "--time-scale",
+                                        str(SPEEDUP), "-q", "--retries", "1"])
+        assert res.exit_code == 11, res.output
+        assert "mavsurv: nothing started (sysid 1 failed; --start-partial starts the others)" in res.stderr
+        assert not any(" started at " in ln for ln in res.stdout.splitlines())
+        assert not any(fleet.snapshot(k).armed for k in (1, 2, 3))
+        assert fleet.mission(1) == () and fleet.mission(2) == held["yard-d2"] and fleet.mission(3) == held["yard-s1-d1"]

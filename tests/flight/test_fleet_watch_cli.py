@@ -31,7 +31,7 @@ def test_watch_replans_when_a_vehicle_is_silent_and_the_others_fly_the_new_loops
         assert up.exit_code == 0, up.output  # all three started (the spare last)
         fleet.vehicle(2).muted_until_s = math.inf  # silent from now on
         res = CliRunner().invoke(main, ["watch", "--fleet", str(out / "fleet.json"), "--replan-on-loss",
-                                        "--heartbeat-timeout-s", "2", "--max-replans", "1", "--hours", "0.08",
+                                        "--heartbeat-timeout-s", "4", "--max-replans", "1", "--hours", "0.08",
                                         "--time-scale", str(SPEEDUP), "--udp", fleet.addresses[0]])
     assert res.exit_code == 11, res.output  # the lost vehicle counts as failed
     lines = res.stdout.splitlines()
@@ -41,7 +41,7 @@ def test_watch_replans_when_a_vehicle_is_silent_and_the_others_fly_the_new_loops
     assert not any(" started " in ln and ln.startswith("sysid 2") for ln in lines)
     flew_new_loops(rec, new, (1, 3))
     assert flown_names(rec, held)[2] == ["yard-d2"]  # vehicle 2 was never given anything new
-    assert "mavsurv: error: sysid 2 (at " in res.stderr and "lost: no HEARTBEAT for over 2 s" in res.stderr
+    assert "mavsurv: error: sysid 2 (at " in res.stderr and "lost: no HEARTBEAT within 4 s (wall) of connecting" in res.stderr
 
 
 def test_replan_on_loss_needs_a_fleet() -> None:
