@@ -178,6 +178,8 @@ class ScheduleRunner:
             self._wait_job(v)
             if v.phase in ("down", "failed"):
                 continue
+            if v.phase == "starting":  # its start went through: it is flying its old sortie
+                v.phase, v.started = "flying", v.started + 1
             if sid in in_air and sid in first:
                 v.job = v.worker.replace_in_air(first[sid][1])
                 v.current = None

@@ -17,8 +17,9 @@ from fleet_live import SPEEDUP, Recorder, emulated, flew_new_loops, flown_names,
 from mavsurv.cli import main
 from mavsurv.emulator.fault_modes import FaultModes
 
-#: Schedule seconds run: every take-off before 260 s (period 0's sorties up to sysid 2's second, yard-v2-d1).
-HOURS = "0.0722"
+#: Schedule seconds run: every take-off before 280 s (period 0 up to sysid 2's second sortie, yard-v2-d1, planned at
+#: 254 s: 26 s for a take-off held at the base; the next, yard-s1-d2, is planned at 327 s).
+HOURS = "0.0778"
 
 
 @pytest.fixture(scope="module")
