@@ -10,9 +10,9 @@ have landed.  ``--first-sorties-only`` (or ``--no-start``) is the one-shot path
 (:func:`mavsurv.link.fleet_upload.upload_fleet`): the first sorties uploaded and verified, started
 at their take-off offsets (not with ``--no-start``), then the command exits.
 
-Output: one line per event on stdout (``sysid K: NAME period P uploaded and verified (N items) at T s``,
-``... started at T s, planned T0 s``, ``sysid K: landed at T s, battery P %``), then one summary line
-per vehicle that did not fail; one ``mavsurv: error: sysid K (...): ...`` line per vehicle that
+Output: one line per event on stdout (``vehicle K: NAME period P uploaded and verified (N items) at T s``,
+``vehicle K took off at T s for NAME period P, planned T0 s``, ``vehicle K landed at T s, battery P %``),
+then one summary line per vehicle that did not fail; one ``mavsurv: error: sysid K (...): ...`` line per vehicle that
 failed on stderr, then one summary line.  Exit status:
 
 * 0: every vehicle flew its schedule (``--first-sorties-only``: holds its mission and was started);

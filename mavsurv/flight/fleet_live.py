@@ -147,7 +147,7 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
 
     def fail(sid: int, problem: str) -> None:
         out[sid].problem = problem
-        tell(f"sysid {sid}: failed: {problem}; its later sorties are skipped")
+        tell(f"vehicle {sid} failed: {problem}; its later sorties are skipped")
 
     def default_connect(sid: int, address: str) -> VehicleWorker:
         return VehicleWorker(sid, address, connect_timeout_s=heartbeat_timeout_s if watch_only else 15.0,
@@ -165,7 +165,7 @@ def fly_live_fleet(plan: FleetPlan, smap: SurveyMap, missions: list[SortieMissio
             except MavsurvError as exc:
                 if watch_only and replan is not None:
                     unheard.append(sid)
-                    tell(f"sysid {sid}: no HEARTBEAT ({exc})")
+                    tell(f"vehicle {sid}: no HEARTBEAT ({exc})")
                 else:
                     lv.problem = f"{type(exc).__name__}: {exc}"
         m0 = missions[0].mission

@@ -24,8 +24,8 @@ injected :class:`ScheduleClock`: the emulated fleet's simulated clock for ``fly 
   schedule: the vehicles in the air get their new sortie's mission in flight, uploaded then
   MISSION_START 0; the others follow the new schedule from the ground).
 
-Events are said in one line each (``sysid K: NAME period P uploaded and verified (N items) at T s``,
-``... started at T s, planned T0 s``, ``sysid K: landed at T s, battery P %``), on the schedule's clock.
+Events are said in one line each (``vehicle K: NAME period P uploaded and verified (N items) at T s``,
+``vehicle K took off at T s for NAME period P, planned T0 s``, ``vehicle K landed at T s, battery P %``).
 """
 
 from __future__ import annotations
@@ -199,7 +199,7 @@ class ScheduleRunner:
             self._wait_job(v)
             if sid in pending and v.phase not in ("down", "failed"):
                 v.uploaded += 1
-                self.say(f"sysid {sid}: {pending[sid]} ({v.held_items} items) at {self._t(self.clock.now_s())}")
+                self.say(f"vehicle {sid}: {pending[sid]} ({v.held_items} items) at {self._t(self.clock.now_s())}")
         origin = self.clock.now_s() + 1.0
         end = end_s if end_s is not None else origin + (duration_s or 0.0)
         inst = instances(plan, smap, missions, origin, end, sysid_of)
@@ -213,7 +213,7 @@ class ScheduleRunner:
                 if sid in in_air:
                     v.phase, v.flying_since_s = "flying", self.clock.vehicle_time_s(v.worker)
                     v.started += 1
-                    self.say(f"sysid {sid}: {v.current.label} started in flight at {self._t(self.clock.now_s())}")
+                    self.say(f"vehicle {sid}: {v.current.label} started in flight at {self._t(self.clock.now_s())}")
                 elif v.phase != "flying":
                     v.phase = "ready"
             elif v.phase in ("uploading", "starting-in-air"):
@@ -255,7 +255,7 @@ class ScheduleRunner:
                 remaining = sorted(s for s, x in self.vehicles.items() if x.phase not in ("down", "failed"))
                 airborne = [s for s in remaining if not self.vehicles[s].worker.on_ground]
                 at = self.clock.vehicle_time_s(gv.worker) if gv is not None else now
-                self.say(f"sysid {gone}: lost at {self._t(at)}; re-planning for {len(remaining)} vehicles")
+                self.say(f"vehicle {gone} is lost at {self._t(at)}; re-planning for {len(remaining)} vehicles")
                 result = on_loss(remaining, airborne)
             for v in self.vehicles.values():
                 self._step(v, now if now < end else math.inf)
@@ -306,7 +306,7 @@ class ScheduleRunner:
         if v.phase == "uploading":
             assert v.current is not None
             v.phase, v.uploaded = "ready", v.uploaded + 1
-            self.say(f"sysid {w.sysid}: {v.current.label} uploaded and verified ({v.held_items} items) at "
+            self.say(f"vehicle {w.sysid}: {v.current.label} uploaded and verified ({v.held_items} items) at "
                      f"{self._t(self.clock.now_s())}")
         elif v.phase == "starting":
             assert v.current is not None
@@ -315,14 +315,14 @@ class ScheduleRunner:
             self.lead_s = 0.5 * self.lead_s + 0.5 * latency if v.started else latency
             v.late_s.append(max(0.0, started - v.current.takeoff_s))
             v.phase, v.started, v.flying_since_s, v.joined = "flying", v.started + 1, started, False
-            self.say(f"sysid {w.sysid}: {v.current.label} started at {self._t(started)}, planned "
+            self.say(f"vehicle {w.sysid} took off at {self._t(started)} for {v.current.label}, planned "
                      f"{self._t(v.current.takeoff_s)}")
         if v.phase == "flying":
             if not v.joined and v.current is not None:
                 self._check_join(v)
             if w.on_ground and self.clock.vehicle_time_s(w) > v.flying_since_s + 1.0:
                 v.phase, v.current, v.landed = "idle", None, v.landed + 1
-                self.say(f"sysid {w.sysid}: landed at {self._t(self.clock.vehicle_time_s(w))}, battery "
+                self.say(f"vehicle {w.sysid} landed at {self._t(self.clock.vehicle_time_s(w))}, battery "
                          f"{w.battery_pct} %")
             return
         if v.phase == "idle" and v.queue and w.on_ground:
@@ -402,7 +402,7 @@ def switch_to_replan(run: ScheduleRunner, plan: FleetPlan, smap: SurveyMap, repl
             pct = run.vehicles[sid].worker.battery_pct
             if pct is not None and pct / 100.0 * plan2.spec.endurance_s < need[sid]:
                 in_air -= {sid}
-                say(f"sysid {sid}: battery {pct:g} % does not cover its new sortie ({need[sid]:.0f} s): it returns "
+                say(f"vehicle {sid}: battery {pct:g} % does not cover its new sortie ({need[sid]:.0f} s): it returns "
                     "home and flies its next sortie from the ground")
     origin, _end = run.begin(plan2, smap, missions2, sysid_of, end_s=end_s, in_air=in_air)
     switch = time.monotonic() - t0

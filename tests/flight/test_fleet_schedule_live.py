@@ -45,9 +45,9 @@ def test_the_relief_schedule_runs_on_the_vehicles(fleet_dir, port_per_vehicle) -
             assert len(reached) >= len(held[name]) // 2, (k, name, sorted(reached))
     lines = res.stdout.splitlines()
     for k, name in ((1, "yard-v1-d2"), (2, "yard-v2-d1"), (3, "yard-s1-d1")):
-        assert any(ln.startswith(f"sysid {k}: {name} period 0 uploaded and verified (") for ln in lines), lines
-        assert any(ln.startswith(f"sysid {k}: {name} period 0 started at ") for ln in lines), lines
-    assert sum(ln.startswith("sysid 1: landed at ") for ln in lines) == 2
+        assert any(ln.startswith(f"vehicle {k}: {name} period 0 uploaded and verified (") for ln in lines), lines
+        assert any(ln.startswith(f"vehicle {k} took off at ") and f" for {name} period 0, planned " in ln for ln in lines), lines
+    assert sum(ln.startswith("vehicle 1 landed at ") for ln in lines) == 2
     summary = [ln for ln in lines if " sorties uploaded and verified, " in ln]
     assert [ln.split(" (")[0] for ln in summary] == ["sysid 1", "sysid 2", "sysid 3"]
     assert summary[0].endswith(": 2 sorties uploaded and verified, 2 started, 2 landed")
@@ -68,7 +68,7 @@ def test_a_vehicle_that_nacks_its_second_sortie_is_reported_and_the_others_fly_o
     assert err[0].startswith("mavsurv: error: sysid 2 (at ") and "yard-v2-d1 period 0: upload failed: " in err[0]
     assert "MAV_MISSION_ERROR" in err[0]
     assert err[-1] == "mavsurv: error: 1 of 3 vehicles failed (sysid 2); exit 11 = 10 + vehicles failed"
-    assert not any(ln.startswith("sysid 2: yard-v2-d1 period 0 started") for ln in res.stdout.splitlines())
+    assert not any(ln.startswith("vehicle 2 took off") and "yard-v2-d1" in ln for ln in res.stdout.splitlines())
 
 
 def test_a_vehicle_silent_in_flight_replans_and_the_others_fly_the_new_loops(fleet_dir) -> None:
@@ -80,7 +80,7 @@ def test_a_vehicle_silent_in_flight_replans_and_the_others_fly_the_new_loops(fle
                                         "--heartbeat-timeout-s", "4"])
     assert res.exit_code == 11, res.output  # the lost vehicle counts as failed
     lines = res.stdout.splitlines()
-    assert any(ln.startswith("sysid 2: lost at ") and ln.endswith("re-planning for 2 vehicles") for ln in lines)
+    assert any(ln.startswith("vehicle 2 is lost at ") and ln.endswith("re-planning for 2 vehicles") for ln in lines)
     assert any(ln.startswith("re-plan: 2 drones + 0 spares by split in ") for ln in lines), lines
     flew_new_loops(rec, new, (1, 3))
     assert "mavsurv: error: sysid 2 (at " in res.stderr and "lost: no HEARTBEAT for over 4 s (wall)" in res.stderr
@@ -99,7 +99,7 @@ def test_ctrl_c_stops_the_schedule_cleanly_with_a_summary(fleet_dir) -> None:
         seen = []
         for line in proc.stdout:  # until the first take-off
             seen.append(line.rstrip("\n"))
-            if " started at " in line:
+            if " took off at " in line:
                 break
         proc.send_signal(signal.SIGINT)
         rest, err = proc.communicate(timeout=60)
@@ -120,6 +120,6 @@ def test_a_first_sortie_refused_starts_nobody_unless_start_partial(fleet_dir) ->
                                         str(SPEEDUP), "-q", "--retries", "1"])
         assert res.exit_code == 11, res.output
         assert "mavsurv: nothing started (sysid 1 failed; --start-partial starts the others)" in res.stderr
-        assert not any(" started at " in ln for ln in res.stdout.splitlines())
+        assert not any(" took off at " in ln for ln in res.stdout.splitlines())
         assert not any(fleet.snapshot(k).armed for k in (1, 2, 3))
         assert fleet.mission(1) == () and fleet.mission(2) == held["yard-d2"] and fleet.mission(3) == held["yard-s1-d1"]

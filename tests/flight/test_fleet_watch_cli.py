@@ -35,10 +35,10 @@ def test_watch_replans_when_a_vehicle_is_silent_and_the_others_fly_the_new_loops
                                         "--time-scale", str(SPEEDUP), "--udp", fleet.addresses[0]])
     assert res.exit_code == 11, res.output  # the lost vehicle counts as failed
     lines = res.stdout.splitlines()
-    assert lines[0].startswith("sysid 2: no HEARTBEAT (")
-    assert lines[1].startswith("sysid 2: lost at ") and lines[1].endswith("re-planning for 2 vehicles")
+    assert lines[0].startswith("vehicle 2: no HEARTBEAT (")
+    assert lines[1].startswith("vehicle 2 is lost at ") and lines[1].endswith("re-planning for 2 vehicles")
     assert any(ln.startswith("re-plan: 2 drones + 0 spares by split in ") for ln in lines), lines
-    assert not any(" started " in ln and ln.startswith("sysid 2") for ln in lines)
+    assert not any(ln.startswith("vehicle 2 took off") for ln in lines)
     flew_new_loops(rec, new, (1, 3))
     assert flown_names(rec, held)[2] == ["yard-d2"]  # vehicle 2 was never given anything new
     assert "mavsurv: error: sysid 2 (at " in res.stderr and "lost: no HEARTBEAT within 4 s (wall) of connecting" in res.stderr
