@@ -123,3 +123,20 @@ def test_a_first_sortie_refused_starts_nobody_unless_start_partial(fleet_dir) ->
         assert not any(" took off at " in ln for ln in res.stdout.splitlines())
         assert not any(fleet.snapshot(k).armed for k in (1, 2, 3))
         assert fleet.mission(1) == () and fleet.mission(2) == held["yard-d2"] and fleet.mission(3) == held["yard-s1-d1"]
+
+
+def test_schedule_options_that_do_not_go_together_exit_2_before_any_vehicle(fleet_dir) -> None:
+    out = str(fleet_dir[0])
+    run = CliRunner().invoke
+    for args, said in (
+        (["--first-sorties-only", "--hours", "1"], "--hours and --replan-on-loss run the schedule"),
+        (["--no-start", "--replan-on-loss"], "--hours and --replan-on-loss run the schedule"),
+        (["--heartbeat-timeout-s", "3"], "--heartbeat-timeout-s goes with --replan-on-loss"),
+        (["--no-verify"], "--no-verify goes with --first-sorties-only or --no-start"),
+    ):
+        res = run(main, ["upload", "--fleet", out, "--udp", "127.0.0.1:9", *args])
+        assert res.exit_code == 2 and said in res.stderr, (args, res.output)
+    res = run(main, ["upload", "x.plan", "--udp", "127.0.0.1:9", "--hours", "1"])
+    assert res.exit_code == 2 and "go with --fleet" in res.stderr
+    res = run(main, ["watch", "--udp", "127.0.0.1:9", "--hours", "1"])
+    assert res.exit_code == 2 and "--hours and --time-scale go with --fleet --replan-on-loss" in res.stderr
