@@ -10,12 +10,10 @@ loopback) per vehicle and flies the relief schedule in the fleet's simulated clo
 * a vehicle gets its next sortie's mission (:func:`mavsurv.mission.fleet_missions.sortie_mission`)
   once it is on the ground and disarmed, and is started (arm, MISSION_START) at its take-off
   time, less the start latency measured on the previous starts (in sim seconds); a start waits
-  for a swapped battery (>= :data:`FULL_PCT`), and for the base to be clear: no other vehicle
-  starting, nor airborne (or armed on the pad) below the starting vehicle's layer plus one layer
-  and near enough to be over the base before the climb is through (10 m plus the climb time at
-  3 m/s, plus 2 s, at the plan's speed): every vehicle climbs and lands at the one base, so a
-  take-off under another's take-off or landing would climb through it; a start after its time
-  counts as late;
+  for a swapped battery (>= :data:`FULL_PCT`) and for its pad to be clear by the rule the planner
+  times the schedule with (:func:`mavsurv.planning.fleet.clearance.takeoff_clear`, on telemetry
+  and the others' missions from MISSION_CURRENT on); each vehicle is homed at its own pad
+  (``plan.pad_of``); a start after its time counts as late;
 * while any upload or start runs, the fleet's clock runs at :data:`JOB_SPEEDUP` (measured on this
   machine: a 146-item upload to one of three vehicles took 0.18 s of wall time at 1x, 0.3 s at 5x,
   0.23 s at 20x and 4.4 s at 60x, where the emulator's loop no longer keeps up), so that the
@@ -45,15 +43,17 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from mavsurv.errors import InputError, LinkError
-from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M, HORIZONTAL_MIN_M
+from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M
 from mavsurv.flight.fleet_report import FleetFlightReport, flight_report
 from mavsurv.flight.fleet_vehicle import VehicleWorker
 from mavsurv.flight.fly import mission_acceptance_radius_m
-from mavsurv.flight.timelag import horizontal_distance_m
+from mavsurv.flight.timelag import horizontal_distance_m, local_xy
 from mavsurv.mission.fleet_missions import SortieMission, fleet_missions
 from mavsurv.mission.items import MavCmd, Mission
+from mavsurv.planning.fleet.clearance import Neighbour, climb_window_s, closest_ahead_m, takeoff_clear
 from mavsurv.planning.fleet.records import FleetPlan
-from mavsurv.survey.fleet_spec import CLIMB_M_S, FleetSpec
+from mavsurv.planning.fleet.tracks import clear_takeoffs
+from mavsurv.survey.fleet_spec import FleetSpec
 from mavsurv.survey.survey_map import SurveyMap
 
 #: A start waits until the battery reports this much (a swapped pack).
@@ -62,6 +62,7 @@ FULL_PCT = 95.0
 JOB_SPEEDUP = 5.0
 StatusFn = Callable[[str], None]
 ReplanFn = Callable[[FleetSpec], FleetPlan]
+NAV_POSITIONS = (MavCmd.NAV_TAKEOFF, MavCmd.NAV_WAYPOINT, MavCmd.NAV_LAND)
 
 
 def one_vehicle_fewer(spec: FleetSpec) -> FleetSpec:
@@ -173,10 +174,12 @@ def fly_fleet(
     missions = _missions(plan, survey_map, mission_options)
     m0 = missions[0].mission
     home = (m0.home_lat_deg, m0.home_lon_deg, m0.home_alt_m)  # the base
+    pads = {sid: survey_map.grid.cell_to_latlon(plan.pad_of(sid)) for sid in spec.sysids()}  # each one's home
     targets = {t.name: survey_map.grid.cell_to_latlon(t.cell) for t in survey_map.targets}
     radius = max(mission_acceptance_radius_m(m.mission) for m in missions)
     wall0 = time.monotonic()
-    with EmulatedFleet(spec.vehicles, port_per_vehicle=port_per_vehicle, speedup=speedup, home=home,
+    with EmulatedFleet(spec.vehicles, port_per_vehicle=port_per_vehicle, speedup=speedup,
+                       home=[(*pads[sid], home[2]) for sid in spec.sysids()],
                        endurance_s=spec.endurance_s, swap_s=spec.swap_s) as fleet:
         if fleet.effective_speedup < speedup:
             say(f"speed-up {speedup:g} limited to {fleet.effective_speedup:g} by the fleet's position telemetry")
@@ -184,6 +187,7 @@ def fly_fleet(
         try:
             run = _Run(fleet, workers, say, stall_timeout_s, (home[0], home[1]), spec.layer_m,
                        max(radius, 0.5 * survey_map.grid.cell_size_m), plan.speed_m_s)
+            run.pads = pads
             origin, end_s = run.begin(plan, survey_map, missions, {s: s for s in spec.sysids()},
                                       duration_s=hours * 3600.0)
             fail_at = None if fail is None else (fail[0], origin + fail[1])
@@ -216,6 +220,7 @@ class _Run:
         self.base = base
         self.layer_m = layer_m
         self.held_for_base = 0
+        self.pads: dict[int, tuple[float, float]] = {}  # each vehicle's pad (lat, lon); none: the base
         self.vehicles = {sid: _Vehicle(w) for sid, w in workers.items()}
         self.say = say
         self.stall_s = stall_s
@@ -370,23 +375,25 @@ class _Run:
         self.joins += 1
 
     def _base_clear(self, v: _Vehicle) -> bool:
-        """No other vehicle airborne near the base below ``v``'s layer plus one (see the module text)."""
+        """Whether ``v`` may start its climb now: the planner's rule (:func:`.clearance.takeoff_clear`)."""
         assert v.current is not None
         climb = max((it.z for it in v.current.mission.items if it.command == MavCmd.NAV_TAKEOFF), default=0.0)
-        # near enough to be over the base before this climb is through its layer (+2 s)
-        reach_m = HORIZONTAL_MIN_M + (climb / CLIMB_M_S + 2.0) * self.speed_m_s
+        pad = self.pads.get(v.worker.sysid, self.base)
+        reach = self.speed_m_s * climb_window_s(climb)
+        others = []
         for o in self.vehicles.values():
             if o is v or not o.worker.samples or o.phase == "down":
                 continue
-            if o.phase == "starting":  # about to climb from the base
-                self.held_for_base += 1
-                return False
             _t, lat, lon, _alt, rel = o.worker.samples[-1]
-            low = rel < climb + self.layer_m and (rel > AIRBORNE_ALT_M or o.phase == "flying")
-            if low and horizontal_distance_m(lat, lon, *self.base) < reach_m:
-                self.held_for_base += 1
-                return False
-        return True
+            active = o.phase in ("starting", "flying") or rel > AIRBORNE_ALT_M
+            ahead = [] if o.current is None else [
+                local_xy(pad, (it.lat_deg, it.lon_deg)) for it in o.current.mission.items
+                if it.seq >= o.worker.mission_seq and it.command in NAV_POSITIONS]
+            others.append(Neighbour(closest_ahead_m((0.0, 0.0), local_xy(pad, (lat, lon)), ahead, reach), rel, active))
+        if takeoff_clear(climb, self.layer_m, others):
+            return True
+        self.held_for_base += 1
+        return False
 
 
 def _replan(plan: FleetPlan, smap: SurveyMap, replan: ReplanFn | None, remaining: list[int],
@@ -397,9 +404,12 @@ def _replan(plan: FleetPlan, smap: SurveyMap, replan: ReplanFn | None, remaining
     t0 = time.monotonic()
     plan2 = replan(spec2)
     wall = time.monotonic() - t0
-    missions2 = _missions(plan2, smap, options)
     order = airborne + [s for s in remaining if s not in airborne]
     sysid_of = dict(zip(plan2.spec.sysids(), order, strict=True))
+    if plan.pads:  # the vehicles stay on their pads: the new plan's sorties fly from them
+        plan2 = replace(plan2, pads=tuple(plan.pad_of(sysid_of[k]) for k in plan2.spec.sysids()))
+        plan2 = replace(plan2, sorties=clear_takeoffs(plan2, smap))
+    missions2 = _missions(plan2, smap, options)
     t_first = min(s.takeoff_s for s in plan2.sorties)
     flies_first = {sysid_of[s.sysid] for s in plan2.sorties if s.takeoff_s <= t_first + 1e-6}
     in_air = frozenset(s for s in airborne if s in flies_first)

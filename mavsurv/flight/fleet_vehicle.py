@@ -47,6 +47,7 @@ class VehicleWorker:
         self.sysid = sysid
         self.address = address
         self.samples: list[FleetSample] = []
+        self.mission_seq = 0  # MISSION_CURRENT's seq: the item the vehicle flies to
         self.battery: list[BatterySample] = []
         self._jobs: queue.Queue[tuple[Callable[[VehicleLink], Any], Future[Any]] | None] = queue.Queue()
         self._link = VehicleLink.connect(f"udpout:{address}", timeout_s=connect_timeout_s, params=LinkParams(),
@@ -87,6 +88,8 @@ class VehicleWorker:
         if kind == "GLOBAL_POSITION_INT":
             self.samples.append((msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0,
                                  msg.relative_alt / 1000.0))
+        elif kind == "MISSION_CURRENT":
+            self.mission_seq = int(msg.seq)
         elif kind in ("SYS_STATUS", "BATTERY_STATUS") and msg.battery_remaining >= 0 and self.samples:
             self.battery.append((self.samples[-1][0], float(msg.battery_remaining)))
 

@@ -178,3 +178,8 @@ def normalise_track(samples: Iterable[TrackPoint], t0_s: float | None = None) ->
         return out
     base = out[0][0] if t0_s is None else t0_s
     return [(t - base, la, lo, alt) for t, la, lo, alt in out]
+
+
+def local_xy(origin: tuple[float, float], latlon: tuple[float, float]) -> tuple[float, float]:
+    """(east, north) metres of ``latlon`` from ``origin`` (the tangent plane of :func:`horizontal_distance_m`)."""
+    return _enu_m(latlon[0], latlon[1], origin[0], origin[1])

@@ -5,15 +5,16 @@ mission its vehicle flies on one battery, built by the single-drone builder
 (:func:`mavsurv.mission.builder.build_mission`) so that payload items, fence, acceptance
 radii and the no-fly margin checks are exactly a single mission's:
 
-1. NAV_TAKEOFF at the fleet's ``base`` to the vehicle's own altitude layer
+1. NAV_TAKEOFF at the vehicle's own pad (``plan.pad_of(sysid)``, :mod:`mavsurv.planning.fleet.pads`;
+   the fleet's ``base`` in a plan without pads) to the vehicle's own altitude layer
    (:meth:`FleetSpec.altitude_m`: ``altitude_m + (sysid - 1) * layer_m``);
-2. the fastest legal path (holds at target cells counted) from ``base`` to the loop's cell ``join_index``; that
+2. the fastest legal path (holds at target cells counted) from the pad to the loop's cell ``join_index``; that
    waypoint holds for the time the schedule leaves before the join (the vehicle waits on
    its layer, so it joins at ``join_s`` and not before);
 3. the loop, starting and ending at ``join_index``, flown ``laps`` times (one DO_JUMP
    repeating it ``laps - 1`` more times); then the part of the loop from ``join_index`` on
    to ``leave_index``;
-4. the fastest legal path back to ``base`` and NAV_LAND there.
+4. the fastest legal path back to the pad and NAV_LAND there.
 
 ``laps`` is what makes ``leave_s - join_s`` come out: whole laps of ``loop_time_s`` plus the
 arc from ``join_index`` to ``leave_index`` (same clock as the planner: ``speed_m_s``,
@@ -141,7 +142,7 @@ def _paths(smap: SurveyMap, base: Cell, join: Cell, leave: Cell,
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SortieRoute:
-    """A sortie's cells as a route from ``plan.base``.
+    """A sortie's cells as a route from its vehicle's pad (``plan.pad_of``).
 
     Attributes:
         route: the cells (``loop_span`` set when a whole lap is flown).
@@ -157,7 +158,7 @@ class SortieRoute:
 
 
 def sortie_route(plan: FleetPlan, survey_map: SurveyMap, sortie: Sortie) -> SortieRoute:
-    """The sortie's cells as a route from ``plan.base`` (with its ``loop_span``), its laps and its wait.
+    """The sortie's cells as a route from its vehicle's pad (with its ``loop_span``), its laps and its wait.
 
     Raises:
         InputError: the sortie's slot, indices or times do not fit its loop.
@@ -171,7 +172,8 @@ def sortie_route(plan: FleetPlan, survey_map: SurveyMap, sortie: Sortie) -> Sort
         if not 0 <= idx <= n:
             raise InputError(f"{_who(plan, sortie)}: {key} {idx} is not on the slot's loop of {n} moves")
     ji, li = sortie.join_index % n, sortie.leave_index % n
-    smap = replace(survey_map, start=plan.base) if survey_map.start != plan.base else survey_map
+    pad = plan.pad_of(sortie.sysid)
+    smap = replace(survey_map, start=pad) if survey_map.start != pad else survey_map
     speed, hold = plan.speed_m_s, plan.hold_s
     arc = _arc_s(loop, ji, li, smap, speed, hold)
     flown = sortie.leave_s - sortie.join_s
@@ -185,7 +187,7 @@ def sortie_route(plan: FleetPlan, survey_map: SurveyMap, sortie: Sortie) -> Sort
             f"{lap:.1f} s plus the {arc:.1f} s from loop index {ji} to {li} (off by {slack:.1f} s)")
     if laps == 0 and ji == li:
         raise InputError(f"{_who(plan, sortie)}: it joins and leaves at loop index {ji} without flying the loop")
-    up, down = _paths(smap, plan.base, loop[ji], loop[li], hold * speed)
+    up, down = _paths(smap, pad, loop[ji], loop[li], hold * speed)
     ring = tuple(loop[(ji + k) % n] for k in range(n + 1))  # the loop from the join point, closed
     arc_cells = tuple(loop[(ji + k) % n] for k in range(1, (li - ji) % n + 1))
     if laps >= 1:

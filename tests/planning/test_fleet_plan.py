@@ -9,8 +9,7 @@ from collections import defaultdict
 
 import pytest
 
-from mavsurv.planning.fleet.costs import FleetCosts
-from mavsurv.planning.fleet.plan import base_clear_s, plan_fleet
+from mavsurv.planning.fleet.plan import plan_fleet
 from mavsurv.planning.fleet.records import FleetPlan
 from mavsurv.planning.patrol.graph import MoveGraph, move_length_m
 from mavsurv.survey.fleet_spec import CLIMB_M_S, DESCEND_M_S, FleetSpec
@@ -76,24 +75,23 @@ def check_plan(smap: SurveyMap, plan: FleetPlan) -> None:
     graph = MoveGraph.build(smap, hold_m=HOLD * SPEED)
     g = smap.grid
     climb_s, descend_s = _vertical_s(smap, spec)
-    costs = FleetCosts.build(smap, plan.base, SPEED, HOLD, top_alt_m=spec.altitude_m(spec.vehicles, smap.altitude_m))
-    clear = {o.slot: base_clear_s(costs, plan.drones[o.slot - 1].loop, o.leave_index) for o in plan.sorties}
-    lands = [o.land_s + r * plan.schedule_period_s - clear[o.slot] for o in plan.sorties for r in range(-2, 3)]
-    moved = {s.takeoff_s for s in plan.sorties if any(abs(s.takeoff_s - t) < 1e-6 for t in lands)}
+    assert len(plan.pads) == spec.vehicles and len(set(plan.pads)) == spec.vehicles  # one pad each
     for s in plan.sorties:
         assert s.duration_s <= spec.endurance_s + 1e-9
         join = plan.drones[s.slot - 1].loop[s.join_index]
         leave = plan.drones[s.slot - 1].loop[s.leave_index]
-        legs = graph.paths([(g.index(plan.base), g.index(join)), (g.index(leave), g.index(plan.base))])
-        out = _leg_time(smap, legs[(g.index(plan.base), g.index(join))])
-        out -= HOLD if join in smap.target_cells else 0.0
-        # take-off leg plus climb; more where the take-off moved earlier to keep clear of a landing at
-        # base (relief.py, "Base clearance"; tests/planning/test_fleet_base_clear.py): it holds at its join
-        assert s.join_s - s.takeoff_s >= climb_s + out - 1e-6
-        assert s.takeoff_s in moved or s.join_s - s.takeoff_s == pytest.approx(climb_s + out)
-        back = _leg_time(smap, legs[(g.index(leave), g.index(plan.base))])
-        back += HOLD if leave in smap.target_cells else 0.0  # it holds on arriving there to leave
-        assert s.land_s - s.leave_s == pytest.approx(back + descend_s)
+        # legs are timed from the farthest pad (costs.py): every vehicle's own legs fit them
+        outs, backs = [], []
+        for pad in plan.pads:
+            legs = graph.paths([(g.index(pad), g.index(join)), (g.index(leave), g.index(pad))])
+            outs.append(_leg_time(smap, legs[(g.index(pad), g.index(join))])
+                        - (HOLD if join in smap.target_cells else 0.0))
+            backs.append(_leg_time(smap, legs[(g.index(leave), g.index(pad))])
+                         + (HOLD if leave in smap.target_cells else 0.0))  # it holds on arriving there to leave
+        # take-off leg plus climb; more where the take-off moved earlier, clear of the flight's take-off
+        # hold (tracks.py; tests/planning/test_fleet_pads_clearance.py): it holds at its join
+        assert s.join_s - s.takeoff_s >= climb_s + max(outs) - 1e-6
+        assert s.land_s - s.leave_s == pytest.approx(max(backs) + descend_s)
     # each vehicle: one sortie at a time, and swap_s on the ground between two (across the period's wrap)
     by_vehicle: dict[int, list[tuple[float, float]]] = defaultdict(list)
     for rep in range(2):
@@ -182,7 +180,9 @@ def test_sortie_cells_take_as_long_as_the_sortie() -> None:
     climb_s, descend_s = _vertical_s(smap, plan.spec)
     for s in plan.sorties:
         cells, (i0, i1) = sortie_cells(smap, plan, s)
-        assert cells[0] == cells[-1] == plan.base
+        assert cells[0] == cells[-1] == plan.pad_of(s.sysid)  # from and to its vehicle's own pad
         assert cells[i0] == cells[i1] == plan.drones[s.slot - 1].loop[s.join_index]
         hold_first = HOLD if cells[0] in smap.target_cells else 0.0
-        assert climb_s + hold_first + _leg_time(smap, cells) + descend_s == pytest.approx(s.duration_s)
+        # the legs are timed from the farthest pad: a nearer pad's vehicle holds at its join for the difference
+        assert climb_s + hold_first + _leg_time(smap, cells) + descend_s <= s.duration_s + 1e-6
+        assert _leg_time(smap, cells[i0:i1 + 1]) == pytest.approx(s.leave_s - s.join_s)

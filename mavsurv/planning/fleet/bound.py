@@ -2,13 +2,14 @@
 
 Claim: with ``V = drones + spares`` vehicles, endurance ``E``, ground time ``swap_s`` between
 sorties, leg times ``c`` (hold at the destination included), a hold at every pass, and
-``c_i = min(min_{j != i} c_ij, b_i)`` (``b_i``: a hold on target ``i``, then to base), every plan's
+``c_i = min(min_{j != i} c_ij, b_i)`` (``b_i``: a hold on target ``i``, then to the nearest
+take-off pad, :mod:`.pads`), every plan's
 worst weighted lag ``W`` satisfies
 
     sum_i c_i w_i / (W + c_i w_i) <= C,   C = V (E - o) / (E + swap_s),
 
-where ``o`` is the quickest take-off leg to any target (the obstacle-free king-move distance
-at cruise speed, which no legal path beats).  :func:`fleet_lower_bound` returns the smallest
+where ``o`` is the quickest take-off leg from any pad to any target (the obstacle-free king-move
+distance at cruise speed, which no legal path beats).  :func:`fleet_lower_bound` returns the smallest
 ``W`` that satisfies it (bisection; the left side falls as ``W`` grows).
 
 Proof.  A *visit* of a vehicle to target ``i`` runs from its arrival on ``i``'s cell from
@@ -49,11 +50,12 @@ def fleet_lower_bound(costs: FleetCosts, spec: FleetSpec) -> float:
     """The work-rate bound of the module text (seconds of weighted lag)."""
     k = costs.n_targets
     off = costs.cost + np.diag(np.full(k, np.inf))
-    back = np.array([costs.target_out_back(i)[1] for i in range(k)])
+    back_min = costs.back_min_s if costs.back_min_s is not None else costs.back_s
+    back = np.array([float(back_min[c]) for c in costs.graph.terminals[:k]])  # to the nearest pad
     cw = np.minimum(off.min(axis=1), back) * costs.weights
     size = costs.survey_map.grid.cell_size_m
-    br, bc = costs.base
-    cells = min(_octile(abs(t.cell[0] - br), abs(t.cell[1] - bc)) for t in costs.survey_map.targets)
+    cells = min(_octile(abs(t.cell[0] - br), abs(t.cell[1] - bc))
+                for br, bc in (costs.pads or (costs.base,)) for t in costs.survey_map.targets)
     o = cells * size / costs.speed_m_s
     e = spec.endurance_s
     cap = spec.vehicles * max(0.0, e - o) / (e + spec.swap_s)

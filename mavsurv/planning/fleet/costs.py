@@ -40,14 +40,18 @@ class FleetCosts:
         speed_m_s, hold_s: the clock.
         graph: the legal-move graph with holds.
         cost: ``K x K`` leg times between targets (hold at the destination included).
-        out_s: per cell index, take-off at base to arrival at the cell (its own hold excluded; the
-            climb to the fleet's top layer, ``climb_s``, included).
-        back_s: per cell index, arrival at the cell to landing at base (its own hold included: the
-            vehicle leaving a loop passes its handover cell once more; the descent, ``descend_s``, included).
+        out_s: per cell index, take-off at a pad to arrival at the cell (its own hold excluded; the
+            climb to the fleet's top layer, ``climb_s``, included), the longest over the pads.
+        back_s: per cell index, arrival at the cell to landing at a pad (its own hold included: the
+            vehicle leaving a loop passes its handover cell once more; the descent, ``descend_s``,
+            included), the longest over the pads.
         climb_s, descend_s: the vertical part of every sortie at the fleet's top layer: every vehicle's
             sortie is timed as the highest one's, so none outlasts its battery (a lower one holds at its
             join point for the difference).
         weights: target weights.
+        pads: the vehicles' take-off and landing pads, system id 1 first (:mod:`.pads`; ``(base,)``
+            when built without them).  Every sortie is timed from the farthest pad, so each
+            vehicle's own legs are no longer (it holds at its join for the difference).
     """
 
     survey_map: SurveyMap
@@ -61,28 +65,37 @@ class FleetCosts:
     weights: FloatArray = field(repr=False)
     climb_s: float = 0.0
     descend_s: float = 0.0
+    pads: tuple[Cell, ...] = ()
+    back_min_s: FloatArray | None = field(default=None, repr=False)
+    """Per cell index, like ``back_s`` but to the nearest pad (the lower bound's, :mod:`.bound`)."""
 
     @classmethod
     def build(cls, survey_map: SurveyMap, base: Cell, speed_m_s: float, hold_s: float,
-              top_alt_m: float = 0.0) -> FleetCosts:
-        """The leg times of ``survey_map`` with sorties from ``base``, climbing to ``top_alt_m`` above it."""
+              top_alt_m: float = 0.0, pads: tuple[Cell, ...] = ()) -> FleetCosts:
+        """The leg times of ``survey_map`` with sorties from ``pads`` (default: ``base``), climbing to ``top_alt_m``."""
         smap = replace(survey_map, start=base, end=base, fleet=None)
         graph = MoveGraph.build(smap, hold_m=hold_s * speed_m_s)
         k = smap.n_targets
         cost = graph.terminal_distances()[:k, :k] / speed_m_s
         g = smap.grid
-        b = g.index(base)
-        out = np.asarray(dijkstra(graph.matrix, directed=True, indices=b), dtype=np.float64) / speed_m_s
-        back = np.asarray(dijkstra(graph.matrix.T.tocsr(), directed=True, indices=b), dtype=np.float64) / speed_m_s
+        pads = pads or (base,)
+        idx = [g.index(p) for p in pads]
+        out = np.atleast_2d(np.asarray(dijkstra(graph.matrix, directed=True, indices=idx),
+                                       dtype=np.float64)).max(axis=0) / speed_m_s
+        back_all = np.atleast_2d(np.asarray(dijkstra(graph.matrix.T.tocsr(), directed=True, indices=idx),
+                                            dtype=np.float64)) / speed_m_s
+        back, back_min = back_all.max(axis=0), back_all.min(axis=0)
         is_target = np.zeros(g.n_cells, dtype=bool)
         is_target[[g.index(t.cell) for t in smap.targets]] = True
         out = out - np.where(is_target, hold_s, 0.0)  # its hold is the loop's (the lap starts with it)
-        back = back + np.where(is_target, hold_s, 0.0)  # the leaving vehicle holds there before it returns
+        held = np.where(is_target, hold_s, 0.0)
+        back = back + held  # the leaving vehicle holds there before it returns
+        back_min = back_min + held
         climb_s, descend_s = top_alt_m / CLIMB_M_S, top_alt_m / DESCEND_M_S
         weights = np.array([t.weight for t in smap.targets], dtype=np.float64)
         return cls(survey_map=smap, base=base, speed_m_s=speed_m_s, hold_s=hold_s, graph=graph, cost=cost,
                    out_s=out + climb_s, back_s=back + descend_s, weights=weights, climb_s=climb_s,
-                   descend_s=descend_s)
+                   descend_s=descend_s, pads=pads, back_min_s=back_min + descend_s)
 
     @property
     def n_targets(self) -> int:

@@ -17,50 +17,23 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from mavsurv.errors import InputError
 from mavsurv.planning.fleet.baselines import Partition, ortools_partition, pyvrp_partition, split_partition
 from mavsurv.planning.fleet.bound import BOUND_SOURCE, fleet_lower_bound
 from mavsurv.planning.fleet.costs import FleetCosts, loop_timing, sequence_loop, sequence_timing, slot_sequence
+from mavsurv.planning.fleet.pads import fleet_pads
 from mavsurv.planning.fleet.records import DroneLoop, FleetPlan
 from mavsurv.planning.fleet.relief import ReliefError, best_cycle, sorties_for
+from mavsurv.planning.fleet.tracks import clear_takeoffs
 from mavsurv.planning.patrol.bounds import check_bound
-from mavsurv.planning.patrol.graph import move_length_m
-from mavsurv.survey.fleet_spec import HORIZONTAL_SEPARATION_M, FleetSpec
+from mavsurv.survey.fleet_spec import FleetSpec
 from mavsurv.survey.survey_map import SurveyMap
 
 FLEET_METHODS = ("improved", "split", "ortools", "pyvrp", "learner")
-# Base clearance (relief.py module text), after the flight's base-clear rule (mavsurv/flight/fleet_fly.py,
-# _FleetRun._base_clear): a take-off is held while a lower vehicle is within 10 m plus the climb time
-# (+2 s) at cruise speed of the base.  The plan keeps a take-off out of the time a landing vehicle spends
-# in that radius (at the top layer's climb, BASE_CLEAR_S for the 2 s): its loop's last stretch inside the
-# radius before its handover point, its return leg and descent, plus BASE_CLEAR_S; and BASE_CLEAR_S after.
-BASE_CLEAR_M = HORIZONTAL_SEPARATION_M
-BASE_CLEAR_S = 5.0
-
-
-def base_clear_s(costs: FleetCosts, loop: Sequence[tuple[int, int]], handover: int) -> float:
-    """How long before a landing at base, by a vehicle leaving ``loop`` at index ``handover``, no take-off goes (s)."""
-    g = costs.survey_map.grid
-    size = g.cell_size_m
-    radius_m = BASE_CLEAR_M + (costs.climb_s + BASE_CLEAR_S) * costs.speed_m_s
-    targets = set(costs.survey_map.target_cells)
-    n = len(loop) - 1
-
-    def near(c: tuple[int, int]) -> bool:
-        return math.hypot(c[0] - costs.base[0], c[1] - costs.base[1]) * size <= radius_m
-
-    t = 0.0
-    for q in range(handover, handover - n, -1):  # backwards from the handover point while inside the radius
-        prev, cur = loop[(q - 1) % n], loop[q % n]
-        if not near(prev):
-            break
-        t += move_length_m(prev, cur, size) / costs.speed_m_s + (costs.hold_s if prev in targets else 0.0)
-    return float(costs.back_s[g.index(loop[handover])]) + t + BASE_CLEAR_S
-
-
 class FleetEvaluator:
     """Values a partition by the search model: a loop per slot over its targets, handover at a target."""
 
@@ -114,8 +87,13 @@ def fleet_costs(survey_map: SurveyMap, spec: FleetSpec, speed_m_s: float, hold_s
         raise InputError(f"a fleet patrols a loop: the map's objective is {survey_map.objective}, not tour or patrol")
     if not (math.isfinite(speed_m_s) and speed_m_s > 0 and math.isfinite(hold_s) and hold_s >= 0):
         raise ValueError(f"speed_m_s={speed_m_s}, hold_s={hold_s} not understood.")
-    costs = FleetCosts.build(survey_map, spec.base if spec.base is not None else survey_map.start, speed_m_s, hold_s,
-                             top_alt_m=spec.altitude_m(spec.vehicles, survey_map.altitude_m))
+    base = spec.base if spec.base is not None else survey_map.start
+    try:
+        pads = fleet_pads(survey_map, base, spec.vehicles)
+    except ValueError as exc:
+        raise InputError(f"the fleet's take-off pads: {exc}") from None
+    costs = FleetCosts.build(survey_map, base, speed_m_s, hold_s,
+                             top_alt_m=spec.altitude_m(spec.vehicles, survey_map.altitude_m), pads=pads)
     check_fleet_inputs(costs, spec)
     return costs
 
@@ -201,8 +179,6 @@ def plan_fleet(survey_map: SurveyMap, spec: FleetSpec | None = None, *, seed: in
         "evaluations": evaluator.evaluations, "plan_time_s": round(time.perf_counter() - t0, 4),
         "handover_cycle_s": plan.stats["handover_cycle_s"], "laps": plan.stats["laps"],
     }
-    from dataclasses import replace
-
     return replace(plan, stats=stats)
 
 
@@ -230,8 +206,7 @@ def _build(smap: SurveyMap, spec: FleetSpec, costs: FleetCosts, evaluator: Fleet
             trial = best_cycle([*timings[:k], timing, *timings[k + 1:]], spec)
             if trial.value < cycle.value * (1 - 1e-9):
                 timings[k], handover[k], cycle = timing, q, trial
-    clear = [base_clear_s(costs, loop, h) for loop, h in zip(loops, handover, strict=True)]
-    sorties, period = sorties_for(timings, cycle, spec, handover, clear_s=clear, after_s=BASE_CLEAR_S)
+    sorties, period = sorties_for(timings, cycle, spec, handover)
     names = [t.name for t in smap.targets]
     drones = []
     for k, (loop, timing, length, seq) in enumerate(zip(loops, timings, lengths, seqs, strict=True)):
@@ -240,8 +215,9 @@ def _build(smap: SurveyMap, spec: FleetSpec, costs: FleetCosts, evaluator: Fleet
                                 targets=tuple(order)))
     lags = {name: cycle.lags_s[name] for name in names}
     lower = check_bound(fleet_lower_bound(costs, spec), cycle.value, BOUND_SOURCE)
-    return FleetPlan(map_name=smap.name, objective=smap.objective, spec=spec, base=base, drones=tuple(drones),
+    plan = FleetPlan(map_name=smap.name, objective=smap.objective, spec=spec, base=base, drones=tuple(drones),
                      sorties=sorties, schedule_period_s=period, time_lags_s=lags,
                      worst_weighted_time_lag_s=cycle.value, lower_bound=lower, bound_source=BOUND_SOURCE,
                      solver=solver, speed_m_s=costs.speed_m_s, hold_s=costs.hold_s,
-                     stats={"handover_cycle_s": round(cycle.cycle_s, 6), "laps": list(cycle.laps)})
+                     stats={"handover_cycle_s": round(cycle.cycle_s, 6), "laps": list(cycle.laps)}, pads=costs.pads)
+    return replace(plan, sorties=clear_takeoffs(plan, smap))

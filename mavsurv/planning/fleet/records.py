@@ -138,6 +138,8 @@ class FleetPlan:
         solver: what produced the value (e.g. ``learner``, ``ortools-minmax``, ``split``).
         speed_m_s, hold_s: the prediction's cruise speed and hold per target pass.
         stats: planner figures (time, baselines' values in the same run, ...).
+        pads: each vehicle's take-off and landing cell, system id 1 first
+            (:mod:`mavsurv.planning.fleet.pads`); empty in a plan made before pads (all use ``base``).
     """
 
     map_name: str
@@ -155,8 +157,12 @@ class FleetPlan:
     speed_m_s: float
     hold_s: float
     stats: Mapping[str, Any] = field(default_factory=dict, compare=False)
+    pads: tuple[Cell, ...] = ()
 
     def __post_init__(self) -> None:
+        if self.pads and (len(self.pads) != self.spec.vehicles or len(set(self.pads)) != len(self.pads)):
+            raise ValueError(f"pads: {len(self.pads)} cells ({len(set(self.pads))} distinct) for "
+                             f"{self.spec.vehicles} vehicles.")
         if len(self.drones) != self.spec.drones:
             raise ValueError(f"{len(self.drones)} loops for a fleet of {self.spec.drones} drones.")
         if [d.slot for d in self.drones] != list(range(1, self.spec.drones + 1)):
@@ -173,6 +179,10 @@ class FleetPlan:
         if not (math.isfinite(self.lower_bound) and self.lower_bound >= 0):
             raise ValueError(f"lower_bound={self.lower_bound} not understood.")
 
+    def pad_of(self, sysid: int) -> Cell:
+        """Vehicle ``sysid``'s take-off and landing cell (``base`` in a plan without pads)."""
+        return self.pads[sysid - 1] if self.pads else self.base
+
     @property
     def gap(self) -> float:
         """``value / lower_bound - 1``: how far above the optimum the plan can at most be."""
@@ -186,6 +196,7 @@ class FleetPlan:
             "objective": self.objective,
             "fleet": self.spec.to_dict(),
             "base": list(self.base),
+            "pads": [{"sysid": i + 1, "cell": list(c)} for i, c in enumerate(self.pads)],
             "drones": [d.to_dict() for d in self.drones],
             "relief": {"schedule_period_s": round(self.schedule_period_s, 6),
                        "sorties": [s.to_dict() for s in self.sorties]},
@@ -222,4 +233,6 @@ class FleetPlan:
             lower_bound=float(d["lower_bound"]), bound_source=str(d["lower_bound_source"]),
             solver=str(d["solver"]), speed_m_s=float(d["speed_m_s"]), hold_s=float(d["hold_s"]),
             stats=dict(d.get("stats", {})),
+            pads=tuple((int(p["cell"][0]), int(p["cell"][1])) for p in sorted(d.get("pads", []),
+                                                                              key=lambda p: int(p["sysid"]))),
         )

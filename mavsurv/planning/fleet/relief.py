@@ -23,15 +23,9 @@ at the smallest ``H >= b`` the vehicles' turn allows, and keeps the one with the
 worst weighted lag (ties: the smaller sum of weighted lags, then the longer cycle); the
 schedule then repeats every ``lcm(N, V)`` handovers.
 
-**Base clearance.** Every vehicle takes off and lands at the one base, and the flight holds a
-take-off while another vehicle is over the base (:mod:`mavsurv.flight.fleet_fly`): a take-off
-timed at a landing would join late and stretch the lag.  :func:`sorties_for` therefore moves
-a take-off that falls within ``clear_s`` before a landing (or ``after_s`` after it) to
-``clear_s`` before that landing (``clear_s``: the landing vehicle's time near the base, see
-:func:`mavsurv.planning.fleet.plan.base_clear_s`): the vehicle holds at its join point for the difference, so
-its join, loop and lags are unchanged and only the sortie grows.  It does so only where the
-sortie stays within the endurance and the vehicle has landed and swapped its battery by then;
-otherwise the take-off keeps its time (and the flight holds it).
+**Take-off clearance.**  The flight holds a take-off while another vehicle could be over the
+climbing vehicle's pad below its layer (:mod:`.clearance`); :func:`mavsurv.planning.fleet.tracks.clear_takeoffs`
+moves the take-offs of these sorties that the rule would hold earlier, on their planned tracks.
 """
 
 from __future__ import annotations
@@ -174,38 +168,12 @@ def best_cycle(slots: Sequence[SlotTiming], spec: FleetSpec) -> Cycle:
     return best
 
 
-def _clear_takeoff(s: Sortie, others: Sequence[Sortie], period_s: float, spec: FleetSpec,
-                   clear_s: Sequence[float], after_s: float) -> Sortie:
-    """``s`` with its take-off moved to ``clear_s`` (of the landing's slot) before any landing it would meet."""
-    reps = range(-2, 3)
-    lands = sorted((o.land_s + r * period_s, clear_s[o.slot - 1]) for o in others for r in reps
-                   if o.sysid != s.sysid)
-    # the vehicle's own previous landing (across the period's wrap), plus its battery swap
-    ready = max((o.land_s + r * period_s for o in others for r in reps
-                 if o.sysid == s.sysid and o.land_s + r * period_s <= s.takeoff_s + _EPS), default=-math.inf)
-    take = s.takeoff_s
-    for _ in range(len(lands) + 1):
-        hit = [t - c for t, c in lands if c > 0.0 and t - c < take - _EPS and take < t + after_s - _EPS]
-        if not hit:
-            break
-        take = min(hit)
-    else:  # pragma: no cover - every step moves before one more landing
-        return s
-    if s.land_s - take > spec.endurance_s + _EPS or take < ready + spec.swap_s - _EPS:
-        return s
-    return Sortie(sysid=s.sysid, slot=s.slot, role=s.role, takeoff_s=take, join_s=s.join_s, leave_s=s.leave_s,
-                  land_s=s.land_s, join_index=s.join_index, leave_index=s.leave_index)
-
-
 def sorties_for(slots: Sequence[SlotTiming], cycle: Cycle, spec: FleetSpec,
-                handover_index: Sequence[int], *, clear_s: Sequence[float] | float = 0.0,
-                after_s: float = 0.0) -> tuple[tuple[Sortie, ...], float]:
+                handover_index: Sequence[int]) -> tuple[tuple[Sortie, ...], float]:
     """The sorties of one period of the schedule and the period (``lcm(N, V)`` handovers).
 
     ``handover_index[k]`` is slot ``k``'s handover point as an index of its loop's cells.
-    Times start at 0 with the first take-off.  A take-off within ``clear_s`` (one for all
-    slots, or per slot: of the landing vehicle's slot) before or ``after_s`` after a landing
-    moves earlier (module text: base clearance).
+    Times start at 0 with the first take-off.
     """
     n, v = len(slots), spec.drones + spec.spares
     events = math.lcm(n, v)
@@ -222,11 +190,12 @@ def sorties_for(slots: Sequence[SlotTiming], cycle: Cycle, spec: FleetSpec,
                           takeoff_s=join - s.out_s, join_s=join, leave_s=leave, land_s=leave + s.back_s,
                           join_index=handover_index[k], leave_index=handover_index[k]))
     period = events * step
-    clear = [float(clear_s)] * n if isinstance(clear_s, (int, float)) else [float(c) for c in clear_s]
-    cleared = [_clear_takeoff(s, out, period, spec, clear, after_s) for s in out]
-    shift = -min(0.0, min(s.takeoff_s for s in cleared))  # the first take-off stays at 0
-    if shift > 0.0:
-        cleared = [Sortie(sysid=s.sysid, slot=s.slot, role=s.role, takeoff_s=s.takeoff_s + shift,
-                          join_s=s.join_s + shift, leave_s=s.leave_s + shift, land_s=s.land_s + shift,
-                          join_index=s.join_index, leave_index=s.leave_index) for s in cleared]
-    return tuple(cleared), period
+    return tuple(first_at_zero(out)), period
+
+
+def first_at_zero(sorties: Sequence[Sortie]) -> tuple[Sortie, ...]:
+    """The sorties shifted so that the first take-off is at 0."""
+    shift = -min(s.takeoff_s for s in sorties)
+    return tuple(Sortie(sysid=s.sysid, slot=s.slot, role=s.role, takeoff_s=s.takeoff_s + shift,
+                        join_s=s.join_s + shift, leave_s=s.leave_s + shift, land_s=s.land_s + shift,
+                        join_index=s.join_index, leave_index=s.leave_index) for s in sorties)

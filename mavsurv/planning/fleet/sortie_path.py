@@ -1,4 +1,4 @@
-"""The cells one sortie flies: take-off leg, whole laps of its slot's loop, return leg.
+"""The cells one sortie flies: take-off leg from its vehicle's pad, whole laps of its slot's loop, return leg.
 
 The legs are the fastest legal paths with a hold at every target cell (the metric the
 planner timed them in, :mod:`.costs`), so a mission built from these cells at the plan's
@@ -23,14 +23,15 @@ def sortie_laps(plan: FleetPlan, sortie: Sortie) -> int:
 
 
 def sortie_cells(survey_map: SurveyMap, plan: FleetPlan, sortie: Sortie) -> tuple[tuple[Cell, ...], tuple[int, int]]:
-    """The sortie's cells from base to base, and the (first, last) indices of its loop part in them."""
-    smap = replace(survey_map, start=plan.base, end=plan.base, fleet=None)
+    """The sortie's cells from its vehicle's pad to it, and the (first, last) indices of its loop part in them."""
+    pad = plan.pad_of(sortie.sysid)
+    smap = replace(survey_map, start=pad, end=pad, fleet=None)
     graph = MoveGraph.build(smap, hold_m=plan.hold_s * plan.speed_m_s)
     g = smap.grid
     loop = plan.drones[sortie.slot - 1].loop
     ring = loop[:-1]
     join, leave = ring[sortie.join_index % len(ring)], ring[sortie.leave_index % len(ring)]
-    b = g.index(plan.base)
+    b = g.index(pad)
     legs = graph.paths([(b, g.index(join)), (g.index(leave), b)])
     up, down = legs[(b, g.index(join))], legs[(g.index(leave), b)]
     laps = sortie_laps(plan, sortie)
