@@ -10,10 +10,9 @@ loopback) per vehicle and flies the relief schedule in the fleet's simulated clo
 * a vehicle gets its next sortie's mission (:func:`mavsurv.mission.fleet_missions.sortie_mission`)
   once it is on the ground and disarmed, and is started (arm, MISSION_START) at its take-off
   time, less the start latency measured on the previous starts (in sim seconds); a start waits
-  for a swapped battery (>= :data:`FULL_PCT`) and for its pad to be clear by the rule the planner
-  times the schedule with (:func:`mavsurv.planning.fleet.clearance.takeoff_clear`, on telemetry
-  and the others' missions from MISSION_CURRENT on); each vehicle is homed at its own pad
-  (``plan.pad_of``); a start after its time counts as late;
+  for a swapped battery (>= :data:`FULL_PCT`) and for its pad (``plan.pad_of``, its home) to be
+  clear by the planner's rule (:func:`mavsurv.planning.fleet.clearance.takeoff_clear`, on telemetry
+  and the missions from MISSION_CURRENT on); a start after its time counts as late;
 * while any upload or start runs, the fleet's clock runs at :data:`JOB_SPEEDUP` (measured on this
   machine: a 146-item upload to one of three vehicles took 0.18 s of wall time at 1x, 0.3 s at 5x,
   0.23 s at 20x and 4.4 s at 60x, where the emulator's loop no longer keeps up), so that the
@@ -45,7 +44,7 @@ from typing import Any
 from mavsurv.errors import InputError, LinkError
 from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M
 from mavsurv.flight.fleet_report import FleetFlightReport, flight_report
-from mavsurv.flight.fleet_vehicle import VehicleWorker
+from mavsurv.flight.fleet_vehicle import VehicleWorker, route_ahead
 from mavsurv.flight.fly import mission_acceptance_radius_m
 from mavsurv.flight.timelag import horizontal_distance_m, local_xy
 from mavsurv.mission.fleet_missions import SortieMission, fleet_missions
@@ -62,7 +61,6 @@ FULL_PCT = 95.0
 JOB_SPEEDUP = 5.0
 StatusFn = Callable[[str], None]
 ReplanFn = Callable[[FleetSpec], FleetPlan]
-NAV_POSITIONS = (MavCmd.NAV_TAKEOFF, MavCmd.NAV_WAYPOINT, MavCmd.NAV_LAND)
 
 
 def one_vehicle_fewer(spec: FleetSpec) -> FleetSpec:
@@ -380,20 +378,22 @@ class _Run:
         climb = max((it.z for it in v.current.mission.items if it.command == MavCmd.NAV_TAKEOFF), default=0.0)
         pad = self.pads.get(v.worker.sysid, self.base)
         reach = self.speed_m_s * climb_window_s(climb)
+        mine = route_ahead(v.current.mission, 0, pad)
         others = []
         for o in self.vehicles.values():
             if o is v or not o.worker.samples or o.phase == "down":
                 continue
             _t, lat, lon, _alt, rel = o.worker.samples[-1]
             active = o.phase in ("starting", "flying") or rel > AIRBORNE_ALT_M
-            ahead = [] if o.current is None else [
-                local_xy(pad, (it.lat_deg, it.lon_deg)) for it in o.current.mission.items
-                if it.seq >= o.worker.mission_seq and it.command in NAV_POSITIONS]
-            others.append(Neighbour(closest_ahead_m((0.0, 0.0), local_xy(pad, (lat, lon)), ahead, reach), rel, active))
-        if takeoff_clear(climb, self.layer_m, others):
-            return True
-        self.held_for_base += 1
-        return False
+            here = local_xy(pad, (lat, lon))
+            opad = local_xy(pad, self.pads.get(o.worker.sysid, self.base))
+            branches = [[]] if o.current is None else route_ahead(o.current.mission, o.worker.mission_seq, pad)
+            others.append(Neighbour(min(closest_ahead_m((0.0, 0.0), here, br, reach) for br in branches), rel, active,
+                                    min(closest_ahead_m(opad, here, br, reach) for br in branches),
+                                    min(closest_ahead_m(opad, (0.0, 0.0), br, reach) for br in mine)))
+        clear = takeoff_clear(climb, self.layer_m, others)
+        self.held_for_base += not clear
+        return clear
 
 
 def _replan(plan: FleetPlan, smap: SurveyMap, replan: ReplanFn | None, remaining: list[int],

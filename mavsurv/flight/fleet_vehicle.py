@@ -25,6 +25,7 @@ from typing import Any, TypeVar
 
 from mavsurv.errors import LinkError
 from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M, BatterySample, FleetSample
+from mavsurv.flight.timelag import local_xy
 from mavsurv.link import LinkParams, VehicleLink
 from mavsurv.mission.items import MavCmd, Mission
 from mavsurv.wire.dialect import mavlink
@@ -154,3 +155,29 @@ class VehicleWorker:
             if item is not None:
                 item[1].cancel()
         self._link.close()
+
+
+NAV_POSITIONS = (MavCmd.NAV_TAKEOFF, MavCmd.NAV_WAYPOINT, MavCmd.NAV_LAND)
+
+
+def route_ahead(mission: Mission, seq: int, origin: tuple[float, float]) -> list[list[tuple[float, float]]]:
+    """A vehicle's route ahead from item ``seq`` (MISSION_CURRENT) as (east, north) metres from ``origin``.
+
+    One branch in item order (the loop's DO_JUMP not taken) and, when a DO_JUMP lies ahead, one
+    that takes it (the loop block once more): the ground station does not know which repeat the
+    vehicle flies, so the take-off clearance (:mod:`mavsurv.planning.fleet.clearance`) looks down both.
+    """
+    def xy(i: int) -> tuple[float, float]:
+        it = mission.items[i]
+        return local_xy(origin, (it.lat_deg, it.lon_deg))
+
+    items = mission.items
+    straight = [xy(i) for i in range(seq, len(items)) if items[i].command in NAV_POSITIONS]
+    jumps = [i for i in range(seq, len(items)) if items[i].command == MavCmd.DO_JUMP]
+    if not jumps:
+        return [straight]
+    j = jumps[0]
+    target = int(items[j].param1)
+    block = [xy(i) for i in range(target, j) if items[i].command in NAV_POSITIONS]
+    before = [xy(i) for i in range(seq, j) if items[i].command in NAV_POSITIONS]
+    return [straight, before + block]

@@ -6,10 +6,11 @@ leaves ``DIR`` as it was.  Files:
 
 * ``NAME-d<slot>.plan|.waypoints|.geojson|.kml`` and the relief roles' ``NAME-s<j>-d<slot>.*``
   (names: :mod:`mavsurv.mission.fleet_missions`);
-* ``fleet.json``: :meth:`FleetPlan.to_dict` (its ``stats`` without wall times) plus two keys of its
-  own, ``missions`` (per sortie, in ``relief.sorties`` order: its file stem, laps, altitude, join
-  wait) and ``survey_map`` (the
-  map in its ``map.yaml`` form, so that ``show``, ``view`` and ``upload --fleet`` need nothing else);
+* ``fleet.json``: :meth:`FleetPlan.to_dict` (its ``stats`` without wall times; each of its ``pads``
+  with its lat/lon, where an operator places that vehicle) plus two keys of its own, ``missions``
+  (per sortie, in ``relief.sorties`` order: its file stem, laps, altitude, join wait) and
+  ``survey_map`` (the map in its ``map.yaml`` form, so that ``show``, ``view`` and ``upload
+  --fleet`` need nothing else);
 * ``route.png``: each slot's loop in its own colour (:mod:`mavsurv.mission.fleet_plot`).
 
 :func:`read_fleet_file` reads ``fleet.json`` back; :func:`schedule_lines` is ``mavsurv show fleet.json``.
@@ -74,6 +75,8 @@ def fleet_document(plan: FleetPlan, survey_map: SurveyMap, missions: list[Sortie
          "items": len(m.mission.items), "autopilot": m.mission.autopilot}
         for i, m in enumerate(missions)]
     doc["survey_map"] = survey_map.to_dict()
+    for pad in doc["pads"]:  # where an operator places each vehicle
+        pad["lat_deg"], pad["lon_deg"] = (round(x, 7) for x in survey_map.grid.cell_to_latlon(tuple(pad["cell"])))
     return doc
 
 
@@ -168,7 +171,7 @@ def read_fleet_file(path: str | os.PathLike[str]) -> FleetFile:
 
 def _check_fits(p: Path, plan: FleetPlan, smap: SurveyMap) -> None:
     """Every loop and the base lie on the embedded map's grid, off its no-fly cells."""
-    cells: list[tuple[str, Cell]] = [("base", plan.base)]
+    cells: list[tuple[str, Cell]] = [("base", plan.base), *((f"pads[{i}]", c) for i, c in enumerate(plan.pads))]
     cells += [(f"drones[{d.slot - 1}].loop", c) for d in plan.drones for c in d.loop]
     for what, c in cells:
         if not smap.grid.contains(c) or c in smap.no_fly:
@@ -193,6 +196,8 @@ def schedule_lines(ff: FleetFile) -> list[str]:
         f"{ff.path}: {plan.map_name}, {plan.objective}, {spec.drones} drone{'s' if spec.drones != 1 else ''}"
         f"{spares}, endurance {spec.endurance_s:g} s, swap {spec.swap_s:g} s, layers {spec.layer_m:g} m apart",
         f"base {_where(smap, plan.base)}; speed {plan.speed_m_s:g} m/s, hold {plan.hold_s:g} s per target pass",
+        *([f"take-off pads: {', '.join(f'sysid {i} {_where(smap, plan.pad_of(i))}' for i in spec.sysids())}"]
+          if plan.pads else []),
         f"value: worst weighted time lag {plan.worst_weighted_time_lag_s:.1f} s by {plan.solver}; "
         f"lower bound {plan.lower_bound:.1f} s ({plan.bound_source}), {gap}",
         "",

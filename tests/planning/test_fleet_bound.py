@@ -83,7 +83,8 @@ def test_lower_bound_below_brute_force(seed: int, k: int, drones: int, spares: i
     bound = fleet_lower_bound(costs, spec)
     assert 0.0 < bound <= exact
     plan = plan_fleet(smap, spec, speed_m_s=5.0, hold_s=5.0, method="learner")
-    assert plan.lower_bound == pytest.approx(bound)
+    # the plan's pads keep away from its loops (pads.py): its bound is the smaller of theirs and these
+    assert plan.lower_bound <= bound + 1e-9
     assert bound <= plan.worst_weighted_time_lag_s
 
 

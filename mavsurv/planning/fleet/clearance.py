@@ -12,8 +12,11 @@ climbing to ``climb_m`` now.  Another vehicle holds it while it is
   (:data:`HORIZONTAL_SEPARATION_M` plus a margin for corner cutting and telemetry age) of the
   pad (:func:`closest_ahead_m`).
 
-A vehicle descending over its own pad has no route ahead, and pads are
-:data:`~.pads.PAD_SPACING_M` apart: two vertical moves never meet.  (With one shared base cell
+It is also held while another active vehicle is over its own pad or gets there within the same
+reach (climbing or descending there: :data:`AT_PAD_M`) and the climber's own route ahead passes
+within :data:`CLEAR_RADIUS_M` of that pad: the climber would fly past a vertical move.  A landing
+itself cannot be held, so :mod:`.pads` keeps the pads away from every loop.  Pads are
+:data:`~.pads.PAD_SPACING_M` apart, so two vertical moves never meet.  (With one shared base cell
 they did: the old rule counted only the vehicles *below* the climber, so a higher vehicle
 returning to the base began its descent onto a vehicle climbing there, the 0 m event of
 docs/performance.md, "Fleet flight".)
@@ -38,6 +41,8 @@ CLEAR_MARGIN_S = 2.0
 CLEAR_RADIUS_M = HORIZONTAL_SEPARATION_M + 5.0
 """A route ahead this near the pad holds the climb: the separation plus 5 m (an autopilot cuts a
 corner inside its acceptance radius, and positions are sampled)."""
+AT_PAD_M = HORIZONTAL_SEPARATION_M / 2.0
+"""A vehicle this near its own pad is climbing or descending there."""
 CHECK_WINDOW_S = 5.0
 """The planner keeps a planned take-off clear this long either side (the flight's start lead and lag)."""
 
@@ -52,11 +57,15 @@ class Neighbour:
         closest_ahead_m: :func:`closest_ahead_m` of its route ahead from the climber's pad.
         rel_alt_m: its height above its home (pads share the base's altitude).
         active: starting, airborne or landing (not parked on its pad).
+        own_pad_ahead_m: :func:`closest_ahead_m` of its route ahead from its own pad.
+        pad_from_route_m: the same of the climber's route ahead from the other's pad.
     """
 
     closest_ahead_m: float
     rel_alt_m: float
     active: bool
+    own_pad_ahead_m: float = math.inf
+    pad_from_route_m: float = math.inf
 
 
 def climb_window_s(climb_m: float) -> float:
@@ -95,7 +104,11 @@ def closest_ahead_m(pad: XY, here: XY, ahead: Sequence[XY], reach_m: float) -> f
 
 def blocking(climb_m: float, layer_m: float, other: Neighbour) -> bool:
     """Whether ``other`` holds a climb to ``climb_m`` (module text)."""
-    return other.active and other.rel_alt_m < climb_m + layer_m and other.closest_ahead_m < CLEAR_RADIUS_M
+    if not other.active:
+        return False
+    if other.rel_alt_m < climb_m + layer_m and other.closest_ahead_m < CLEAR_RADIUS_M:
+        return True
+    return other.own_pad_ahead_m < AT_PAD_M and other.pad_from_route_m < CLEAR_RADIUS_M
 
 
 def takeoff_clear(climb_m: float, layer_m: float, others: Iterable[Neighbour]) -> bool:

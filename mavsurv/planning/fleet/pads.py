@@ -10,7 +10,9 @@ the nearest cells to it (Euclidean, row-major on ties) that are
   eight neighbours (a pad's centre keeps at least a cell from every no-fly cell, more than
   the map's ``no_fly_margin_m``, which is below half a cell);
 * reachable from the base over legal moves;
-* at least :data:`PAD_SPACING_M` from every pad chosen before.
+* at least :data:`PAD_SPACING_M` from every pad chosen before, and from every cell of ``avoid``
+  (the plan passes its loops' cells: a vehicle looping past a pad while another lands there
+  would meet its descent, and a landing cannot be held).
 
 Pads are listed in ``fleet.json`` (``pads``, by system id) so that an operator places each real
 drone on its own; the missions take off from and land at their vehicle's pad, and the
@@ -20,6 +22,9 @@ emulated fleet homes each vehicle there.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+
+import numpy as np
 
 from mavsurv.survey.fleet_spec import HORIZONTAL_SEPARATION_M
 from mavsurv.survey.grid import Cell, king_neighbours, reachable
@@ -38,7 +43,8 @@ def pad_ok(survey_map: SurveyMap, cell: Cell) -> bool:
     return not any(n in survey_map.no_fly for n in king_neighbours(cell) if g.contains(n))
 
 
-def fleet_pads(survey_map: SurveyMap, base: Cell, vehicles: int, spacing_m: float = PAD_SPACING_M) -> tuple[Cell, ...]:
+def fleet_pads(survey_map: SurveyMap, base: Cell, vehicles: int, spacing_m: float = PAD_SPACING_M,
+               avoid: Iterable[Cell] = ()) -> tuple[Cell, ...]:
     """One pad per vehicle (system id 1 first), the nearest to the base first (module text).
 
     Raises:
@@ -47,7 +53,12 @@ def fleet_pads(survey_map: SurveyMap, base: Cell, vehicles: int, spacing_m: floa
     g = survey_map.grid
     size = g.cell_size_m
     reach = reachable(g, base, survey_map.no_fly)
-    candidates = sorted((c for c in g.cells() if reach[c] and pad_ok(survey_map, c)),
+    away = np.array(sorted(set(avoid)), dtype=np.float64).reshape(-1, 2)
+
+    def far(c: Cell) -> bool:
+        return not len(away) or float(np.hypot(away[:, 0] - c[0], away[:, 1] - c[1]).min()) * size >= spacing_m - 1e-9
+
+    candidates = sorted((c for c in g.cells() if reach[c] and pad_ok(survey_map, c) and far(c)),
                         key=lambda c: (math.hypot(c[0] - base[0], c[1] - base[1]), c))
     pads: list[Cell] = []
     for c in candidates:

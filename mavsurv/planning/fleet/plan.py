@@ -184,17 +184,24 @@ def plan_fleet(survey_map: SurveyMap, spec: FleetSpec | None = None, *, seed: in
 
 def _build(smap: SurveyMap, spec: FleetSpec, costs: FleetCosts, evaluator: FleetEvaluator, parts: Partition,
            solver: str, base: tuple[int, int]) -> FleetPlan:
-    """The cell loops, relief schedule and lags of a partition."""
-    loops, timings, handover, lengths, seqs = [], [], [], [], []
-    for p in parts:
-        seq = evaluator.slot(p)[0]
-        loop = sequence_loop(costs, seq)
+    """The cell loops, relief schedule and lags of a partition (legs timed from pads away from the loops)."""
+    seqs = [evaluator.slot(p)[0] for p in parts]
+    cell_loops = [sequence_loop(costs, seq) for seq in seqs]
+    try:
+        pads = fleet_pads(smap, base, spec.vehicles, avoid={c for lp in cell_loops for c in lp})
+    except ValueError:  # no room away from the loops: the pads near the base (the flight holds what it must)
+        pads = costs.pads
+    near_base = costs
+    if pads != costs.pads:
+        costs = FleetCosts.build(smap, base, costs.speed_m_s, costs.hold_s,
+                                 top_alt_m=spec.altitude_m(spec.vehicles, smap.altitude_m), pads=pads)
+    loops, timings, handover, lengths = [], [], [], []
+    for p, loop in zip(parts, cell_loops, strict=True):
         timing, idx, length = loop_timing(costs, loop, p)
         loops.append(loop)
         timings.append(timing)
         handover.append(idx)
         lengths.append(length)
-        seqs.append(seq)
     cycle = best_cycle(timings, spec)
     # the handover cell moves the pause: one pass of slot-by-slot descent over the targets' cells
     for k, (loop, p) in enumerate(zip(loops, parts, strict=True)):
@@ -214,7 +221,9 @@ def _build(smap: SurveyMap, spec: FleetSpec, costs: FleetCosts, evaluator: Fleet
         drones.append(DroneLoop(slot=k + 1, sysid=k + 1, loop=loop, loop_length_m=length, loop_time_s=timing.lap_s,
                                 targets=tuple(order)))
     lags = {name: cycle.lags_s[name] for name in names}
-    lower = check_bound(fleet_lower_bound(costs, spec), cycle.value, BOUND_SOURCE)
+    # valid for this plan's pads, and no more than the map's bound with the pads nearest the base
+    lower = check_bound(min(fleet_lower_bound(costs, spec), fleet_lower_bound(near_base, spec)), cycle.value,
+                        BOUND_SOURCE)
     plan = FleetPlan(map_name=smap.name, objective=smap.objective, spec=spec, base=base, drones=tuple(drones),
                      sorties=sorties, schedule_period_s=period, time_lags_s=lags,
                      worst_weighted_time_lag_s=cycle.value, lower_bound=lower, bound_source=BOUND_SOURCE,

@@ -25,6 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from mavsurv.planning.fleet.clearance import (
+    AT_PAD_M,
     CHECK_WINDOW_S,
     CLEAR_RADIUS_M,
     Neighbour,
@@ -113,15 +114,23 @@ def _blocked(plan: FleetPlan, survey_map: SurveyMap, s: Sortie, others: list[Tra
     reach = plan.speed_m_s * climb_window_s(climb)
     layer = plan.spec.layer_m
     out = np.zeros(times.shape, dtype=bool)
+    mine = sortie_track(plan, survey_map, s)
+    my_route = _route_ahead(mine, float(mine.t_s[0]))
     for tr in others:
         if tr.t_s[0] > times[-1] or tr.land_s < times[0]:
             continue
         x, y, z, active = tr.at(times)
+        opad = (float(tr.x_m[0]), float(tr.y_m[0]))  # its own pad: where its track starts
+        pad_from_route = closest_ahead_m(opad, pxy, my_route, reach)
         near = active & (z < climb + layer) & (np.hypot(x - pxy[0], y - pxy[1]) < CLEAR_RADIUS_M + reach)
+        if pad_from_route < CLEAR_RADIUS_M:  # my route passes its pad: its vertical moves count too
+            near |= active & (np.hypot(x - opad[0], y - opad[1]) < AT_PAD_M + reach)
         for k in np.flatnonzero(near & ~out):
             t = float(times[k])
-            ahead = closest_ahead_m(pxy, (float(x[k]), float(y[k])), _route_ahead(tr, t), reach)
-            out[k] = blocking(climb, layer, Neighbour(ahead, float(z[k]), True))
+            here = (float(x[k]), float(y[k]))
+            route = _route_ahead(tr, t)
+            out[k] = blocking(climb, layer, Neighbour(closest_ahead_m(pxy, here, route, reach), float(z[k]), True,
+                                                      closest_ahead_m(opad, here, route, reach), pad_from_route))
     return out
 
 
