@@ -50,8 +50,8 @@ def test_each_mission_flies_its_sortie_on_its_layer_within_the_endurance(estate)
     out, _ = estate
     ff = read_fleet_file(out / "fleet.json")
     smap = ff.survey_map
-    base = smap.grid.cell_to_latlon(ff.plan.base)
     for i, s in enumerate(ff.plan.sorties):
+        base = smap.grid.cell_to_latlon(ff.plan.pad_of(s.sysid))  # its vehicle's own pad
         m = formats.read(ff.mission_path(i))
         takeoff, land = m.items[0], m.items[-1]
         assert takeoff.command == MavCmd.NAV_TAKEOFF and land.command == MavCmd.NAV_LAND
@@ -59,11 +59,12 @@ def test_each_mission_flies_its_sortie_on_its_layer_within_the_endurance(estate)
         assert (round(land.lat_deg, 6), round(land.lon_deg, 6)) == tuple(round(v, 6) for v in base)
         assert takeoff.z == smap.altitude_m + (s.sysid - 1) * ff.plan.spec.layer_m
         # the flown mission (climb and descent included) lasts the schedule's sortie, which is timed at the
-        # fleet's top layer: a lower vehicle descends for less, and every one lands within the battery
+        # fleet's top layer and from the farthest pad: a lower vehicle descends for less, one on a nearer pad
+        # flies a shorter return leg (pads are a few cells apart), and every one lands within the battery
         spec = ff.plan.spec
         top_m, own_m = spec.altitude_m(spec.vehicles, smap.altitude_m), spec.altitude_m(s.sysid, smap.altitude_m)
         t = mission_time_s(m)
-        assert t == pytest.approx(s.duration_s - (top_m - own_m) / DESCEND_M_S, abs=1.0)
+        assert s.duration_s - (top_m - own_m) / DESCEND_M_S - 15.0 <= t <= s.duration_s - (top_m - own_m) / DESCEND_M_S + 1.0
         assert t <= spec.endurance_s
         jumps = [it for it in m.items if it.command == MavCmd.DO_JUMP]
         laps = ff.missions[i]["laps"]

@@ -110,6 +110,22 @@ def test_the_rule_holds_for_a_lower_vehicle_heading_for_the_pad_only() -> None:
     assert not takeoff_clear(climb, layer, [Neighbour(100.0, 20.0, True), near])
 
 
+def test_the_rule_holds_for_a_higher_vehicle_descending_where_the_climber_will_fly() -> None:
+    """The 0 m event's case: a vehicle above the climber's layer descends onto the climber's way.
+
+    The old rule counted only vehicles below the climber; with one base cell for all, a higher vehicle
+    arriving over the base descended through a vehicle climbing there.  Now a vertical move at a pad
+    holds a climb whose route passes that pad, whatever the other's height; a vertical move at a pad
+    the climber's route keeps away from does not (pads are 20 m apart).
+    """
+    climb, layer = 30.0, 5.0
+    descending = Neighbour(closest_ahead_m=PAD_SPACING_M, rel_alt_m=38.0, active=True, own_pad_ahead_m=0.0,
+                           pad_from_route_m=HORIZONTAL_SEPARATION_M)
+    assert blocking(climb, layer, descending)
+    away = Neighbour(PAD_SPACING_M, 38.0, True, own_pad_ahead_m=0.0, pad_from_route_m=CLEAR_RADIUS_M + 1.0)
+    assert not blocking(climb, layer, away)
+
+
 def _track_samples(plan: FleetPlan, smap: SurveyMap, periods: int) -> dict[int, list[tuple[float, ...]]]:
     """Every vehicle's planned track over ``periods`` periods, sampled each second, as the flight records it."""
     g = smap.grid
