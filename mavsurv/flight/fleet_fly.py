@@ -1,9 +1,8 @@
 """Fly a fleet plan on the emulated fleet, relief included, and measure it (issue 19, items 4 and 5).
 
-:func:`fly_fleet` starts an :class:`~mavsurv.emulator.fleet.EmulatedFleet` (one UDP port
-for all vehicles, like a mesh radio, or a port each), connects one
-:class:`~mavsurv.flight.fleet_vehicle.VehicleWorker` (a VehicleLink, real MAVLink over
-loopback) per vehicle and flies the relief schedule in the fleet's simulated clock:
+:func:`fly_fleet` starts an :class:`~mavsurv.emulator.fleet.EmulatedFleet` (one UDP port for all
+vehicles, like a mesh radio, or a port each), connects one :class:`~.fleet_vehicle.VehicleWorker`
+(a VehicleLink, real MAVLink over loopback) per vehicle and flies the relief schedule in sim time:
 
 * the schedule's sorties repeat every ``schedule_period_s``: sortie ``s`` of period ``k``
   takes off at ``s.takeoff_s + k * period`` (k = 0, 1, ...) until ``hours`` are flown;
