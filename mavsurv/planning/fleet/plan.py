@@ -3,9 +3,11 @@
 Steps: leg times (:mod:`.costs`); candidate partitions from every solver of the method
 (:mod:`.baselines`, :mod:`.learner`), each valued the same way -- a loop per slot (LKH-3
 tour, plus extra passes of heavy targets on a ``patrol`` map), the relief cycle of
-:mod:`.relief` -- and the best kept; its cell loops, handover points and sorties; the
-work-rate lower bound (:mod:`.bound`).  ``solver`` names what produced the value and
-``stats["solvers"]`` every solver's value in the same run.
+:mod:`.relief` -- and the best kept; its cell loops, the vehicles' take-off pads away from
+them (:mod:`.pads`, the legs re-timed from them), handover points and sorties, the take-offs
+the flight's rule would hold moved earlier (:mod:`.tracks`); the work-rate lower bound
+(:mod:`.bound`).  ``solver`` names what produced the value and ``stats["solvers"]`` every
+solver's value in the same run.
 
 Methods: ``improved`` (every solver below, the best kept), or one solver alone: ``split``
 (the best single loop cut into N equal-time arcs), ``ortools`` (OR-Tools min-max routing),
