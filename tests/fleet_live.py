@@ -83,16 +83,24 @@ def flown_names(rec: Recorder, held: dict[str, tuple]) -> dict[int, list[str]]:
     return {k: [names.get(items, "?") for items in flights] for k, flights in rec.takeoffs.items()}
 
 
-def new_missions(ff):
-    """The re-plan after losing a vehicle, as the CLI makes it (split, deterministic), stored as PX4 keeps it."""
-    from mavsurv.flight.fleet_replan import replanner
-    from mavsurv.flight.fleet_schedule import one_vehicle_fewer
+def new_missions(ff, lost: int):
+    """The re-plan after losing vehicle ``lost``, as the CLI makes it (split, deterministic), stored as PX4 keeps
+    it: flown from the remaining vehicles' pads, for each way the new plan's system ids may go to them (the
+    airborne ones first, which only the flight knows); keys ``NAME@order``."""
+    from itertools import permutations
+
+    from mavsurv.flight.fleet_replan import on_pads, one_vehicle_fewer, replanner
     from mavsurv.mission.fleet_missions import fleet_missions
 
     plan2 = replanner(ff.survey_map, speed_m_s=ff.plan.speed_m_s, hold_s=ff.plan.hold_s)(
         one_vehicle_fewer(ff.plan.spec))
-    return {sm.name: tuple(stored_item(it, "px4") for it in sm.mission.items)
-            for sm in fleet_missions(plan2, ff.survey_map)}
+    remaining = [k for k in ff.plan.spec.sysids() if k != lost]
+    out = {}
+    for order in permutations(remaining, len(plan2.spec.sysids())):
+        flown = on_pads(ff.plan, plan2, dict(zip(plan2.spec.sysids(), order, strict=True)), ff.survey_map)
+        out.update({f"{sm.name}@{order}": tuple(stored_item(it, "px4") for it in sm.mission.items)
+                    for sm in fleet_missions(flown, ff.survey_map)})
+    return out
 
 
 def flew_new_loops(rec, new, sysids):

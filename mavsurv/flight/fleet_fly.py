@@ -12,12 +12,9 @@ loopback) per vehicle and flies the relief schedule with the one scheduler real 
 * a vehicle gets its next sortie's mission (:func:`mavsurv.mission.fleet_missions.sortie_mission`)
   once it is on the ground and disarmed, and is started (arm, MISSION_START) at its take-off
   time, less the start latency measured on the previous starts (in sim seconds); a start waits
-  for a swapped battery (>= :data:`FULL_PCT`), and for the base to be clear: no other vehicle
-  starting, nor airborne (or armed on the pad) below the starting vehicle's layer plus one layer
-  and near enough to be over the base before the climb is through (10 m plus the climb time at
-  3 m/s, plus 2 s, at the plan's speed): every vehicle climbs and lands at the one base, so a
-  take-off under another's take-off or landing would climb through it; a start after its time
-  counts as late;
+  for a swapped battery (>= :data:`FULL_PCT`) and for its pad (``plan.pad_of``, its home) to be
+  clear by the planner's rule (:func:`mavsurv.planning.fleet.clearance.takeoff_clear`, on telemetry
+  and the missions from MISSION_CURRENT on); a start after its time counts as late;
 * while any upload or start runs, the fleet's clock runs at :data:`JOB_SPEEDUP` (measured on this
   machine: a 146-item upload to one of three vehicles took 0.18 s of wall time at 1x, 0.3 s at 5x,
   0.23 s at 20x and 4.4 s at 60x, where the emulator's loop no longer keeps up), so that the
@@ -44,15 +41,9 @@ import time
 from typing import Any
 
 from mavsurv.errors import InputError, LinkError
+from mavsurv.flight.fleet_replan import ReplanFn, one_vehicle_fewer, switch_to_replan
 from mavsurv.flight.fleet_report import FleetFlightReport, flight_report
-from mavsurv.flight.fleet_schedule import (
-    FULL_PCT,
-    ReplanFn,
-    ScheduleRunner,
-    StatusFn,
-    one_vehicle_fewer,
-    switch_to_replan,
-)
+from mavsurv.flight.fleet_schedule import FULL_PCT, ScheduleRunner, StatusFn
 from mavsurv.flight.fleet_vehicle import VehicleWorker
 from mavsurv.flight.fly import mission_acceptance_radius_m
 from mavsurv.mission.fleet_missions import SortieMission, fleet_missions
@@ -118,10 +109,12 @@ def fly_fleet(
     missions = _missions(plan, survey_map, mission_options)
     m0 = missions[0].mission
     home = (m0.home_lat_deg, m0.home_lon_deg, m0.home_alt_m)  # the base
+    pads = {sid: survey_map.grid.cell_to_latlon(plan.pad_of(sid)) for sid in spec.sysids()}  # each one's home
     targets = {t.name: survey_map.grid.cell_to_latlon(t.cell) for t in survey_map.targets}
     radius = max(mission_acceptance_radius_m(m.mission) for m in missions)
     wall0 = time.monotonic()
-    with EmulatedFleet(spec.vehicles, port_per_vehicle=port_per_vehicle, speedup=speedup, home=home,
+    with EmulatedFleet(spec.vehicles, port_per_vehicle=port_per_vehicle, speedup=speedup,
+                       home=[(*pads[sid], home[2]) for sid in spec.sysids()],
                        endurance_s=spec.endurance_s, swap_s=spec.swap_s) as fleet:
         if fleet.effective_speedup < speedup:
             say(f"speed-up {speedup:g} limited to {fleet.effective_speedup:g} by the fleet's position telemetry")
@@ -130,6 +123,7 @@ def fly_fleet(
         try:
             run = ScheduleRunner(clock, workers, say, (home[0], home[1]), spec.layer_m,
                                  max(radius, 0.5 * survey_map.grid.cell_size_m), plan.speed_m_s)
+            run.pads = pads
             origin, end_s = run.begin(plan, survey_map, missions, {s: s for s in spec.sysids()},
                                       duration_s=hours * 3600.0)
             fail_at = None if fail is None else (fail[0], origin + fail[1])

@@ -21,7 +21,7 @@ HEARTBEAT stopped) when there is no re-plan.  A loss is one vehicle silent while
 (all silent at once is this ground station's link or process stalling, not a loss; of several, the
 longest silent goes first).  With ``replan`` (``--replan-on-loss``) a vehicle whose HEARTBEAT stops
 for ``heartbeat_timeout_s`` wall seconds (or that never answers, when watching) re-plans the fleet
-without it (:func:`~mavsurv.flight.fleet_schedule.switch_to_replan`): the ones in
+without it (:func:`~mavsurv.flight.fleet_replan.switch_to_replan`): the ones in
 the air get their new sortie in flight, the grounded ones follow the new schedule, which runs for
 ``hours`` from the re-plan when watching, to the same end otherwise.  Ctrl-C stops the run
 (``stopped``); the vehicles keep what they were given (nothing more is uploaded or started).
@@ -36,7 +36,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mavsurv.errors import MavsurvError
-from mavsurv.flight.fleet_schedule import ReplanFn, ScheduleRunner, StatusFn, switch_to_replan
+from mavsurv.flight.fleet_replan import ReplanFn, switch_to_replan
+from mavsurv.flight.fleet_schedule import ScheduleRunner, StatusFn
 from mavsurv.flight.fleet_vehicle import VehicleWorker
 from mavsurv.flight.fly import mission_acceptance_radius_m
 from mavsurv.mission.fleet_missions import SortieMission, fleet_missions

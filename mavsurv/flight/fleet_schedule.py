@@ -10,18 +10,16 @@ injected :class:`ScheduleClock`: the emulated fleet's simulated clock for ``fly 
   takes off at ``s.takeoff_s + k * period`` (k = 0, 1, ...) until the schedule's end;
 * a vehicle gets its next sortie's mission (uploaded and read back: the worker's upload job)
   once on the ground and disarmed (:attr:`VehicleWorker.on_ground`), and is started (arm,
-  MISSION_START; refused unless it reports the items it was given) at its take-off time, less the
-  start latency measured on the previous starts; a start waits for a swapped battery
-  (>= :data:`FULL_PCT`) and for the base to be clear (:meth:`ScheduleRunner._base_clear`: no
-  other vehicle starting, nor airborne or armed below the starter's layer plus one and near
-  enough to be over the base before the climb is through, 10 m plus the climb time at 3 m/s
-  plus 2 s at the plan's speed); a start after its time counts as late;
+  MISSION_START; refused unless it reports the items it was given) at its take-off time less the
+  start latency measured so far, once the battery is swapped (>= :data:`FULL_PCT`) and its pad
+  (``pads``, else the base) is clear by the planner's rule (:func:`~mavsurv.planning.fleet.clearance.takeoff_clear`,
+  on telemetry and each mission from MISSION_CURRENT on); a start after its time counts as late;
 * a vehicle's failed job (upload, verify, start) raises :class:`LinkError` (the emulated flight),
   or, given ``on_failure``, is told to it and that vehicle is out of the schedule (phase
   ``failed``: its later sorties are skipped) while the others go on;
 * **a lost vehicle** (``lost(now)`` names it): the remaining vehicles are handed to
-  ``on_loss(remaining, airborne)`` (:func:`switch_to_replan`: re-plan, then :meth:`begin` the new
-  schedule: the vehicles in the air get their new sortie's mission in flight, uploaded then
+  ``on_loss(remaining, airborne)`` (:func:`mavsurv.flight.fleet_replan.switch_to_replan`: re-plan,
+  then :meth:`begin` the new schedule: the vehicles in the air get their new sortie's mission in flight, uploaded then
   MISSION_START 0; the others follow the new schedule from the ground).
 
 Events are said in one line each (``vehicle K: NAME period P uploaded and verified (N items) at T s``,
@@ -34,16 +32,17 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from concurrent.futures import Future
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from mavsurv.errors import InputError, LinkError, MavsurvError
-from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M, HORIZONTAL_MIN_M
-from mavsurv.flight.fleet_vehicle import VehicleWorker
+from mavsurv.errors import LinkError, MavsurvError
+from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M
+from mavsurv.flight.fleet_vehicle import VehicleWorker, route_ahead
+from mavsurv.flight.timelag import local_xy
 from mavsurv.mission.fleet_missions import SortieMission
 from mavsurv.mission.items import MavCmd, Mission
+from mavsurv.planning.fleet.clearance import Neighbour, climb_window_s, closest_ahead_m, takeoff_clear
 from mavsurv.planning.fleet.records import FleetPlan
-from mavsurv.survey.fleet_spec import CLIMB_M_S, FleetSpec
 from mavsurv.survey.grid import horizontal_distance_m
 from mavsurv.survey.survey_map import SurveyMap
 
@@ -51,16 +50,6 @@ from mavsurv.survey.survey_map import SurveyMap
 FULL_PCT = 95.0
 StatusFn = Callable[[str], None]
 FailureFn = Callable[[int, str], None]
-ReplanFn = Callable[[FleetSpec], FleetPlan]
-
-
-def one_vehicle_fewer(spec: FleetSpec) -> FleetSpec:
-    """The fleet after losing a vehicle: one spare fewer if there is one, else one drone fewer."""
-    if spec.spares > 0:
-        return replace(spec, spares=spec.spares - 1)
-    if spec.drones <= 1:
-        raise InputError("a fleet of one drone cannot lose it and go on (--fail-drone needs 2 or more)")
-    return replace(spec, drones=spec.drones - 1)
 
 
 class ScheduleClock(Protocol):
@@ -149,6 +138,7 @@ class ScheduleRunner:
         self.base = base
         self.layer_m = layer_m
         self.held_for_base = 0
+        self.pads: dict[int, tuple[float, float]] = {}  # each vehicle's pad (lat, lon); none: the base
         self.vehicles = {sid: ScheduledVehicle(w) for sid, w in workers.items()}
         self.say = say
         self.lead_s = 0.0
@@ -353,62 +343,24 @@ class ScheduleRunner:
         self.joins += 1
 
     def _base_clear(self, v: ScheduledVehicle) -> bool:
-        """No other vehicle airborne near the base below ``v``'s layer plus one (see the module text)."""
+        """Whether ``v`` may start its climb now: the planner's rule (:func:`.clearance.takeoff_clear`)."""
         assert v.current is not None
         climb = max((it.z for it in v.current.mission.items if it.command == MavCmd.NAV_TAKEOFF), default=0.0)
-        # near enough to be over the base before this climb is through its layer (+2 s)
-        reach_m = HORIZONTAL_MIN_M + (climb / CLIMB_M_S + 2.0) * self.speed_m_s
+        pad = self.pads.get(v.worker.sysid, self.base)
+        reach = self.speed_m_s * climb_window_s(climb)
+        mine = route_ahead(v.current.mission, 0, pad)
+        others = []
         for o in self.vehicles.values():
             if o is v or not o.worker.samples or o.phase == "down":
                 continue
-            if o.phase == "starting":  # about to climb from the base
-                self.held_for_base += 1
-                return False
             _t, lat, lon, _alt, rel = o.worker.samples[-1]
-            low = rel < climb + self.layer_m and (rel > AIRBORNE_ALT_M or o.phase == "flying")
-            if low and horizontal_distance_m(lat, lon, *self.base) < reach_m:
-                self.held_for_base += 1
-                return False
-        return True
-
-
-def switch_to_replan(run: ScheduleRunner, plan: FleetPlan, smap: SurveyMap, replan: ReplanFn, remaining: list[int],
-                     airborne: list[int], missions_of: Callable[[FleetPlan], list[SortieMission]], say: StatusFn,
-                     end_s: float, *, battery_guard: bool = False) -> dict[str, Any]:
-    """Re-plan ``plan``'s fleet without one vehicle and switch the remaining ones to the new schedule.
-
-    The new plan's system ids 1, 2, ... go to the remaining vehicles, airborne first; the airborne
-    ones among the new plan's first take-offs get their new mission in flight, the others start
-    from the ground (:meth:`ScheduleRunner.begin`).  ``battery_guard`` (real vehicles): an airborne
-    vehicle whose reported charge (x the endurance) does not cover its new sortie returns home instead
-    (its first new sortie is left unflown; it flies its next from the ground).  ``wall_s`` is the re-plan's wall time,
-    ``switch_wall_s`` the whole switch's (re-plan, missions, uploads, verified read-backs).
-    """
-    t0 = time.monotonic()
-    spec2 = one_vehicle_fewer(plan.spec)
-    plan2 = replan(spec2)
-    wall = time.monotonic() - t0
-    missions2 = missions_of(plan2)
-    order = airborne + [s for s in remaining if s not in airborne]
-    sysid_of = dict(zip(plan2.spec.sysids(), order, strict=True))
-    t_first = min(s.takeoff_s for s in plan2.sorties)
-    flies_first = {sysid_of[s.sysid] for s in plan2.sorties if s.takeoff_s <= t_first + 1e-6}
-    in_air = frozenset(s for s in airborne if s in flies_first)
-    if battery_guard:
-        need: dict[int, float] = {}
-        for s in sorted(plan2.sorties, key=lambda x: x.takeoff_s):
-            need.setdefault(sysid_of[s.sysid], s.land_s - s.takeoff_s)
-        for sid in sorted(in_air):
-            pct = run.vehicles[sid].worker.battery_pct
-            if pct is not None and pct / 100.0 * plan2.spec.endurance_s < need[sid]:
-                in_air -= {sid}
-                say(f"vehicle {sid}: battery {pct:g} % does not cover its new sortie ({need[sid]:.0f} s): it returns "
-                    "home and flies its next sortie from the ground")
-    origin, _end = run.begin(plan2, smap, missions2, sysid_of, end_s=end_s, in_air=in_air)
-    switch = time.monotonic() - t0
-    say(f"re-planned in {wall:.2f} s (wall) by {plan2.solver}: worst weighted time lag "
-        f"{plan2.worst_weighted_time_lag_s:.1f} s; new missions uploaded in flight to "
-        f"{', '.join(map(str, sorted(in_air))) or 'none'}; the new schedule began {switch:.2f} s (wall) "
-        "after the loss was seen")
-    return {"plan": plan2, "wall_s": wall, "switch_wall_s": switch, "start_s": origin, "sysid_of": sysid_of,
-            "in_air": sorted(in_air)}
+            active = o.phase in ("starting", "flying") or rel > AIRBORNE_ALT_M
+            here = local_xy(pad, (lat, lon))
+            opad = local_xy(pad, self.pads.get(o.worker.sysid, self.base))
+            branches = [[]] if o.current is None else route_ahead(o.current.mission, o.worker.mission_seq, pad)
+            others.append(Neighbour(min(closest_ahead_m((0.0, 0.0), here, br, reach) for br in branches), rel, active,
+                                    min(closest_ahead_m(opad, here, br, reach) for br in branches),
+                                    min(closest_ahead_m(opad, (0.0, 0.0), br, reach) for br in mine)))
+        clear = takeoff_clear(climb, self.layer_m, others)
+        self.held_for_base += not clear
+        return clear

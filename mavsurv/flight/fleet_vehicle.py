@@ -34,6 +34,7 @@ from typing import Any, TypeVar
 
 from mavsurv.errors import LinkError
 from mavsurv.flight.fleet_measure import AIRBORNE_ALT_M, BatterySample, FleetSample
+from mavsurv.flight.timelag import local_xy
 from mavsurv.link import LinkParams, VehicleLink
 from mavsurv.mission.items import MavCmd, Mission
 from mavsurv.wire.dialect import mavlink
@@ -69,6 +70,7 @@ class VehicleWorker:
         self.sysid = sysid
         self.address = address
         self.samples: list[FleetSample] = []
+        self.mission_seq = 0  # MISSION_CURRENT's seq: the item the vehicle flies to
         self.battery: list[BatterySample] = []
         self.landed_state: int | None = None
         self._upload_fn = upload_fn
@@ -121,6 +123,8 @@ class VehicleWorker:
         elif kind == "GLOBAL_POSITION_INT":
             self.samples.append((msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0,
                                  msg.relative_alt / 1000.0))
+        elif kind == "MISSION_CURRENT":
+            self.mission_seq = int(msg.seq)
         elif kind in ("SYS_STATUS", "BATTERY_STATUS") and msg.battery_remaining >= 0 and self.samples:
             self.battery.append((self.samples[-1][0], float(msg.battery_remaining)))
 
@@ -186,3 +190,29 @@ class VehicleWorker:
             if item is not None:
                 item[1].cancel()
         self._link.close()
+
+
+NAV_POSITIONS = (MavCmd.NAV_TAKEOFF, MavCmd.NAV_WAYPOINT, MavCmd.NAV_LAND)
+
+
+def route_ahead(mission: Mission, seq: int, origin: tuple[float, float]) -> list[list[tuple[float, float]]]:
+    """A vehicle's route ahead from item ``seq`` (MISSION_CURRENT) as (east, north) metres from ``origin``.
+
+    One branch in item order (the loop's DO_JUMP not taken) and, when a DO_JUMP lies ahead, one
+    that takes it (the loop block once more): the ground station does not know which repeat the
+    vehicle flies, so the take-off clearance (:mod:`mavsurv.planning.fleet.clearance`) looks down both.
+    """
+    def xy(i: int) -> tuple[float, float]:
+        it = mission.items[i]
+        return local_xy(origin, (it.lat_deg, it.lon_deg))
+
+    items = mission.items
+    straight = [xy(i) for i in range(seq, len(items)) if items[i].command in NAV_POSITIONS]
+    jumps = [i for i in range(seq, len(items)) if items[i].command == MavCmd.DO_JUMP]
+    if not jumps:
+        return [straight]
+    j = jumps[0]
+    target = int(items[j].param1)
+    block = [xy(i) for i in range(target, j) if items[i].command in NAV_POSITIONS]
+    before = [xy(i) for i in range(seq, j) if items[i].command in NAV_POSITIONS]
+    return [straight, before + block]

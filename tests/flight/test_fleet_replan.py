@@ -10,8 +10,7 @@ import pytest
 from fleet_hand import hand_plan
 
 from mavsurv.errors import InputError
-from mavsurv.flight.fleet_replan import replanner
-from mavsurv.flight.fleet_schedule import one_vehicle_fewer
+from mavsurv.flight.fleet_replan import one_vehicle_fewer, replanner
 
 
 def test_a_lost_vehicle_takes_a_spare_first_then_a_drone() -> None:

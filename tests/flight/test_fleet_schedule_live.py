@@ -73,7 +73,7 @@ def test_a_vehicle_that_nacks_its_second_sortie_is_reported_and_the_others_fly_o
 
 def test_a_vehicle_silent_in_flight_replans_and_the_others_fly_the_new_loops(fleet_dir) -> None:
     out, ff, home, _held = fleet_dir
-    new = new_missions(ff)
+    new = new_missions(ff, lost=2)
     with emulated(ff, home) as fleet, Recorder(fleet, mute=(2, 90.0)) as rec:  # sysid 2 falls silent on yard-d2
         res = CliRunner().invoke(main, ["upload", "--fleet", str(out), "--udp", fleet.addresses[0], "--time-scale",
                                         str(SPEEDUP), "--hours", "0.1", "-q", "--replan-on-loss",

@@ -24,7 +24,7 @@ def fleet_dir(tmp_path_factory):
 
 def test_watch_replans_when_a_vehicle_is_silent_and_the_others_fly_the_new_loops(fleet_dir) -> None:
     out, ff, home, held = fleet_dir
-    new = new_missions(ff)
+    new = new_missions(ff, lost=2)
     with emulated(ff, home) as fleet, Recorder(fleet) as rec:
         up = CliRunner().invoke(main, ["upload", "--fleet", str(out), "--first-sorties-only", "--udp",
                                        fleet.addresses[0], "--time-scale", str(SPEEDUP), "-q"])
