@@ -1,7 +1,7 @@
 """``mavsurv upload --fleet DIR``: its options, and the thin call into the fleet's schedule runner.
 
 By default the whole relief schedule runs, for ``--hours`` (default
-:data:`~mavsurv.flight.fleet_live.DEFAULT_HOURS`) of schedule time (wall time x ``--time-scale``):
+:data:`DEFAULT_HOURS`) of schedule time (wall time x ``--time-scale``):
 :func:`mavsurv.flight.fleet_live.fly_live_fleet` uploads and verifies each vehicle's first sortie
 (from DIR's mission files), starts each at its take-off time, and then, for every later sortie,
 waits for its vehicle to be on the ground and disarmed, uploads and verifies that sortie's mission
@@ -35,6 +35,9 @@ from mavsurv.cli.common import FiniteFloat, signing_key_from_context
 
 #: Exit status of a fleet upload in which N vehicles failed: FAILED_BASE + N.
 FAILED_BASE = 10
+#: ``upload --fleet``'s default ``--hours``: a working shift of relief.  Defined here, not in the
+#: flight layer, so that building the CLI imports no planner (tests/cli/test_plan_imports.py).
+DEFAULT_HOURS = 8.0
 #: Exit status of a fleet run stopped by Ctrl-C (no vehicle failed).
 STOPPED = 130
 _SCHEDULE_FLAGS = ("hours", "first_sorties_only", "replan_on_loss", "heartbeat_timeout_s")
@@ -42,8 +45,6 @@ _SCHEDULE_FLAGS = ("hours", "first_sorties_only", "replan_on_loss", "heartbeat_t
 
 def fleet_upload_options(fn: Callable[..., Any]) -> Callable[..., Any]:
     """``upload``'s ``--fleet`` options (the schedule's)."""
-    from mavsurv.flight.fleet_live import DEFAULT_HOURS
-
     for opt in reversed((
         click.option("--no-start", is_flag=True, help="With --fleet: upload and verify the first sorties only, "
                                                       "start nothing."),
@@ -98,7 +99,7 @@ def _live(ff: Any, addresses: list[Any], missions: Any, *, hours: float | None, 
           max_replans: int | None = None) -> None:
     """Run :func:`~mavsurv.flight.fleet_live.fly_live_fleet`, print its lines, exit with its status."""
     from mavsurv.cli.link_options import link_params
-    from mavsurv.flight.fleet_live import DEFAULT_HOURS, fly_live_fleet
+    from mavsurv.flight.fleet_live import fly_live_fleet
     from mavsurv.flight.fleet_replan import replanner
     from mavsurv.flight.fleet_vehicle import VehicleWorker
     from mavsurv.link.fleet_upload import upload_checked

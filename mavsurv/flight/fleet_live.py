@@ -45,8 +45,6 @@ from mavsurv.mission.items import Mission
 from mavsurv.planning.fleet.records import FleetPlan
 from mavsurv.survey.survey_map import SurveyMap
 
-#: ``upload --fleet``'s default ``--hours``: a working shift of relief (the demanding case carries on).
-DEFAULT_HOURS = 8.0
 #: Without a re-plan, a vehicle silent this long (wall s) is dropped from the schedule and counted failed.
 SILENT_DROP_S = 30.0
 
