@@ -2,7 +2,7 @@
 
 Every move of slot ``k``'s loop is one ``leg`` element with ``data-slot="k"`` and the slot's colour
 (:func:`mavsurv.mission.fleet_plot.slot_colour`, the colours of ``route.png``); targets carry the
-fleet-wide planned time lag; the base is a point of kind ``base``; the
+fleet-wide planned time lag; the base and each vehicle's pad are points of kind ``base``; the
 geofence is the first sortie mission's (every sortie has the same).  The schedule (one row per sortie,
 ``data-kind="sortie"`` with ``data-sysid``, ``data-slot``, ``data-role``) is listed beside the map.
 """
@@ -44,9 +44,14 @@ def scene_from_fleet(ff: FleetFile) -> Scene:
                                 data={"data-slot": str(d.slot)},
                                 info={"slot": str(d.slot), "from": f"[{a[0]},{a[1]}]", "to": f"[{b[0]},{b[1]}]",
                                       "part": "loop"}))
+    role = "the fleet's base; each vehicle takes off and lands at its pad" if plan.pads else \
+        "take-off and landing of every sortie"
     shapes.append(Shape(kind="base", geometry="point", name="base", points=(g.cell_to_latlon(plan.base),),
-                        info={"cell": f"[{plan.base[0]},{plan.base[1]}]", "role": "take-off and landing of "
-                              "every sortie"}))
+                        info={"cell": f"[{plan.base[0]},{plan.base[1]}]", "role": role}))
+    for sid in plan.spec.sysids() if plan.pads else ():  # each vehicle's pad (planning/fleet/pads.py)
+        c = plan.pad_of(sid)
+        shapes.append(Shape(kind="base", geometry="point", name=f"pad {sid}", points=(g.cell_to_latlon(c),),
+                            info={"cell": f"[{c[0]},{c[1]}]", "role": f"take-off and landing of vehicle {sid}"}))
     if ff.missions:
         first = ff.mission_path(int(ff.missions[0]["sortie"]))
         if first.exists():

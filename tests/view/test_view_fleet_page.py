@@ -58,7 +58,7 @@ def test_the_fleet_page_draws_each_slot_in_its_colour_and_lists_the_schedule(tmp
         assert strokes == {_rgb(slot_colour(d.slot))}
     assert page.locator('[data-kind="leg"]').count() == sum(len(d.loop) - 1 for d in plan.drones)
     assert page.locator('[data-kind="target"]').count() == len(smap.targets)
-    assert page.locator('[data-kind="base"]').count() == 1
+    assert not plan.pads and page.locator('[data-kind="base"]').count() == 1  # a plan without pads: the base only
     rows = page.locator('[data-kind="sortie"]')
     assert rows.count() == len(plan.sorties)
     got = rows.evaluate_all("els => els.map(e => [e.dataset.sysid, e.dataset.slot, e.dataset.role, e.innerText])")
@@ -68,6 +68,31 @@ def test_the_fleet_page_draws_each_slot_in_its_colour_and_lists_the_schedule(tmp
     assert f"planned time lag {plan.time_lags_s['tank']:.1f} s" in page.locator("#tip").inner_text()
     page.screenshot(path=str(tmp_path / "fleet.png"), full_page=True)
     assert (tmp_path / "fleet.png").stat().st_size > 10_000
+
+
+def test_each_vehicles_pad_is_drawn_where_the_plan_puts_it(tmp_path, open_page, fleet):
+    from dataclasses import replace
+
+    from mavsurv.planning.fleet.pads import fleet_pads
+
+    smap, plan, _ = fleet
+    padded = replace(plan, pads=fleet_pads(smap, plan.base, plan.spec.vehicles))
+    out = tmp_path / "padded"
+    write_fleet_outputs(padded, smap, out, png=False)
+    html = tmp_path / "view.html"
+    r = mavsurv("view", str(out / "fleet.json"), "-o", str(html))
+    assert r.returncode == 0, r.stderr
+    page = open_page(html.as_uri()).page
+    assert page.locator('[data-kind="base"]').count() == 1 + plan.spec.vehicles  # the base and a pad each
+    spots = page.locator('[data-kind="base"][data-name^="pad "] circle').evaluate_all(
+        "els => els.map(e => e.getAttribute('cx') + ',' + e.getAttribute('cy'))")
+    assert len(set(spots)) == len(spots) == plan.spec.vehicles, spots  # each pad drawn at its own place
+    for sid in padded.spec.sysids():
+        pad = page.locator(f'[data-kind="base"][data-name="pad {sid}"]')
+        assert pad.count() == 1
+        cell = padded.pad_of(sid)  # its fields, as a click shows them (pads 20 m apart overlap their labels)
+        assert json.loads(pad.get_attribute("data-info")) == {"cell": f"[{cell[0]},{cell[1]}]",
+                                                               "role": f"take-off and landing of vehicle {sid}"}
 
 
 def test_a_fleet_json_without_its_map_is_one_line(tmp_path, fleet):
