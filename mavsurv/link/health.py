@@ -31,7 +31,10 @@ class LinkHealth:
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         kind = msg.get_type()
         if target[0] and src != target:
-            if kind.startswith("MISSION_"):
+            # a mission-protocol message from another system (a reply, addressed: it has a target);
+            # MISSION_CURRENT and MISSION_ITEM_REACHED are every vehicle's broadcast telemetry, which
+            # the other vehicles behind one mesh radio send all the time: not a misrouted reply
+            if kind.startswith("MISSION_") and hasattr(msg, "target_system"):
                 self.foreign[src] += 1
             return
         if kind == "HEARTBEAT":

@@ -244,19 +244,37 @@ DOCS_SYBIL = Sybil(parsers=[ConsoleCodeBlockParser()], patterns=["*.md"])
 
 
 @pytest.fixture(scope="session")
-def warm_kernels() -> None:
-    """The learner kernels compiled before any example runs.
+def warm_kernels(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """The learner kernels compiled before any example runs, and checked to be.
 
     The examples show what a user sees on a warm numba cache; on a cold one (a fresh
     clone) ``plan`` first says "compiling the learner kernel ..." (``mavsurv/cli/first_run.py``).
+    ``plan`` runs the chunked (resumable) kernels and ``reproduce`` the one-call ones: two
+    specialisations per method, so both are compiled here, the first by ``plan`` itself.
     """
-    from mavsurv.planning.learners import improved_params, learn, paper_params, scheduled_params
+    from click.testing import CliRunner
+
+    from mavsurv.cli import main
+    from mavsurv.planning.learners import learn
+    from mavsurv.planning.learners.jit_cache import pending_compiles
     from mavsurv.planning.mdp import PatrolMDP
+    from mavsurv.planning.planner import METHODS, default_params
     from mavsurv.survey.survey_map import SurveyMap
 
-    mdp = PatrolMDP.from_map(SurveyMap.from_yaml(ROOT / "missions" / "paper-6x6.yaml"))
-    for make in (improved_params, paper_params, scheduled_params):
-        learn(mdp, make(max_steps=1000), 0)
+    grid = ROOT / "missions" / "paper-6x6.yaml"
+    smap = SurveyMap.from_yaml(grid)
+    mdp = PatrolMDP.from_map(smap)
+    methods = [m for m in METHODS if m != "exact"]
+    out = tmp_path_factory.mktemp("warm-kernels")
+    for m in methods:
+        res = CliRunner().invoke(main, ["plan", "--grid", str(grid), "--method", m, "--max-iterations", "1000",
+                                        "--allow-partial", "-q", "--out", str(out / m)])
+        assert res.exit_code == 0, res.output
+        learn(mdp, default_params(m, max_steps=1000), 0)
+    n_states = smap.grid.n_cells * (1 << smap.n_targets) * smap.horizon
+    params = [default_params(m) for m in methods]
+    assert pending_compiles(params, n_states, resumable=True) == 0
+    assert pending_compiles(params, n_states, resumable=False) == 0
 
 
 @pytest.fixture(scope="session")
