@@ -275,6 +275,9 @@ def _replan_line(lp: Any) -> str:
             plural(st.get("dijkstra_sources", 0), "Dijkstra source")]
     if "bound_steps" in st:
         work.insert(1, plural(st["bound_steps"], "1-tree step"))
+    if "lp_solves" in st:
+        work.append(plural(st["lp_solves"], "LP solve") + (f" (from {plural(st['lp_seed_sets'], 'old cut set')})"
+                                                          if st.get("lp_seed_sets") else ""))
     if st.get("pass_learner") == "seeded":
         work.append(plural(st["pass_trials"], "learner trial") + (" (seeded, stable)" if st["pass_converged"]
                                                                    else " (seeded, at its budget)"))

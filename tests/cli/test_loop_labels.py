@@ -108,7 +108,7 @@ def test_learner_labels_follow_what_the_polish_did() -> None:
 def test_cli_turns_an_invalid_bound_into_one_line_and_exit_1(monkeypatch: pytest.MonkeyPatch) -> None:
     # A deliberately broken bound (10x too high) must surface, never print as "gap 0.00 %".
     real = lp_mod.patrol_bound  # the combinatorial bound behind every plan's reported one (lp_bound.plan_bounds)
-    monkeypatch.setattr(lp_mod, "patrol_bound", lambda *a: 10.0 * real(*a))
+    monkeypatch.setattr(lp_mod, "patrol_bound", lambda *a, **kw: 10.0 * real(*a, **kw))
     res = CliRunner().invoke(main, ["plan", "--grid", str(HARBOUR), "--method", "exact", "-q"])
     assert res.exit_code == 1, res.output
     lines = [ln for ln in res.output.splitlines() if ln.strip()]

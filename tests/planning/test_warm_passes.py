@@ -82,6 +82,24 @@ def test_a_damaged_or_newer_learner_record_is_refused_or_set_aside(small_plan) -
     assert warm.pass_note == f"its pass-learner record is version {RECORD_VERSION + 1}, this mavsurv reads version 1"
 
 
+def test_the_bound_memory_round_trips_through_route_json_and_a_damaged_one_is_set_aside(small_plan) -> None:
+    smap, lp = small_plan
+    mem = lp.bound_memory
+    assert mem is not None and mem.cut_sets and mem.windows and "_bound_memory" not in lp.stats
+    back = warm_from_plan(lp).bound_memory_for(smap)  # by target name, through the JSON
+    assert back is not None and set(back.cut_sets) == set(mem.cut_sets)
+    assert back.windows.keys() == mem.windows.keys()
+    for theta, pi in mem.windows.items():
+        assert back.windows[theta].tolist() == pi.tolist()  # to the last bit
+    doc = json.loads(_route_json(lp))
+    for bad in ({"cut_sets": "all"}, {"cut_sets": [[1, 2]]}, {"windows": [{"weight": 1.0, "dummy": "x",
+                                                                          "multipliers": {}}]}, {"windows": 3}):
+        broken = json.loads(json.dumps(doc))
+        broken["extra"][RECORD_KEY]["bound_memory"].update(bad)
+        warm = warm_from_text(json.dumps(broken), "x.json")
+        assert warm.problem.startswith("its warm-start record is damaged"), bad
+
+
 def test_the_seeded_learner_replays_its_own_best_loop_and_stops_once_stable(small_plan) -> None:
     from mavsurv.planning.patrol.pass_seed import seeded_start
 

@@ -42,6 +42,7 @@ bound as its known floor for the shuttle terms.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 import numpy.typing as npt
@@ -156,7 +157,8 @@ WINDOW_EXACT = 13
 """Up to this many targets of weight ``≥ ω`` the window bound's path is exact (Held–Karp), beyond a 1-tree bound."""
 
 
-def window_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray) -> float:
+def window_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, *,
+                 start: Mapping[float, FloatArray] | None = None, out: dict[float, FloatArray] | None = None) -> float:
     """``max ω · (m · HP(H_mω) + Σ_{x ∈ H_ω∖H_mω} (passes of x) · δ_x)`` over ``ω``, ``m ≥ 1`` (every loop).
 
     Proof.  Let ``W`` be the loop's worst weighted lag and ``H_θ`` the targets of weight
@@ -184,9 +186,20 @@ def window_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray) 
     either direction) as the optimal tour through ``H_θ`` and a dummy node at cost 0 from
     and to everything: Held–Karp up to :data:`WINDOW_EXACT` targets, else the Lagrangian
     1-tree bound on that tour (:func:`one_tree_bound`, itself a lower bound).
+
+    ``start``: per weight level ``θ``, 1-tree multipliers to start ``HP(H_θ)`` from (a re-plan: the
+    old plan's ``out``; any multipliers give a valid bound); ``out`` receives this run's, per level,
+    as ``K + 1`` numbers (the dummy node's first, then one per target; 0 outside ``H_θ``).
     """
     levels = sorted({float(x) for x in weights})
-    paths = {theta: _path_bound(cost, np.nonzero(weights >= theta)[0]) for theta in levels}
+    paths = {}
+    for theta in levels:
+        h = np.nonzero(weights >= theta)[0]
+        paths[theta], pi = _path_bound(cost, h, None if start is None else start.get(theta))
+        if out is not None and pi is not None:
+            full = np.zeros(len(weights) + 1)
+            full[np.r_[0, 1 + h]] = pi
+            out[theta] = full
     best = 0.0
     for omega in levels:
         h_om = np.nonzero(weights >= omega)[0]
@@ -236,18 +249,39 @@ def _rooted_path(cost: FloatArray, h: npt.NDArray[np.intp], min_return: FloatArr
     return best
 
 
-def _path_bound(cost: FloatArray, h: npt.NDArray[np.intp]) -> float:
-    """A lower bound on the cheapest Hamiltonian path through targets ``h`` (see :func:`window_bound`)."""
+WINDOW_WARM_STEP = 0.1
+"""The first step of a window 1-tree started from an old plan's multipliers (patience 3, settled at 1e-4).
+
+Its steps are scaled by an arbitrary tour, about 3.5 × the bound, so the cold start's first step (2.0)
+throws old multipliers away: measured (40 targets, seed 0 of ``benchmarks/bench_warm_start.py``, a target
+added, moved, removed and a no-fly block, 12 weight levels), from the old multipliers with steps of 2.0
+no step improved on the start (0.93-1.02 × the cold 100-step bound); with 0.1 every level ended at
+1.0002-1.10 × the cold bound, in 17-100 steps against its 100."""
+
+
+def _path_bound(cost: FloatArray, h: npt.NDArray[np.intp],
+                start: FloatArray | None = None) -> tuple[float, FloatArray | None]:
+    """A lower bound on the cheapest Hamiltonian path through targets ``h`` (see :func:`window_bound`).
+
+    With the 1-tree (beyond :data:`WINDOW_EXACT` targets) also its last multipliers (dummy first, then
+    ``h``'s), else None.  ``start``: ``K + 1`` multipliers to start from (``window_bound``'s ``out``
+    of an old plan), read at the dummy and at ``h``.
+    """
     if len(h) < 2:
-        return 0.0
+        return 0.0, None
     sub = cost[np.ix_(h, h)]
     aug = np.zeros((len(h) + 1, len(h) + 1))
     aug[1:, 1:] = np.minimum(sub, sub.T)
     np.fill_diagonal(aug, 0.0)
     if len(h) <= WINDOW_EXACT:
-        return held_karp(aug).length
+        return held_karp(aug).length, None
     some_tour = float(sum(aug[q, (q + 1) % len(aug)] for q in range(len(aug))))
-    return one_tree_bound(aug, some_tour, iterations=100)  # any step's best is a bound; 100 keep it quick
+    if start is None or start.shape != (cost.shape[0] + 1,):  # any step's best is a bound; 100 keep it quick
+        ot = lagrangian_one_tree(aug, some_tour, iterations=100)
+    else:  # from old multipliers: small steps (the tour that scales them is poor), stop once settled
+        ot = lagrangian_one_tree(aug, some_tour, pi0=start[np.r_[0, 1 + h]], iterations=100, step0=WINDOW_WARM_STEP,
+                                 patience=3, settle_rtol=1e-4)
+    return ot.bound, np.asarray(ot.pi)
 
 
 def _removal(cost: FloatArray, x: int, h: npt.NDArray[np.intp]) -> float:
@@ -262,7 +296,8 @@ def _removal(cost: FloatArray, x: int, h: npt.NDArray[np.intp]) -> float:
 
 
 def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, tour_lower: float,
-                 tour_upper: float, *, windows: bool = True) -> float:
+                 tour_upper: float, *, windows: bool = True, window_start: Mapping[float, FloatArray] | None = None,
+                 window_out: dict[float, FloatArray] | None = None) -> float:
     """A lower bound on the largest weighted time lag of any patrol loop.
 
     Args:
@@ -274,6 +309,8 @@ def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, 
         tour_upper: the period of some tour (caps the bisection).
         windows: include :func:`window_bound` and :func:`interval_bound` (False: the bound before
             issue 18, for the benchmark).
+        window_start: :func:`window_bound`'s ``start`` (a re-plan: the old plan's multipliers).
+        window_out: :func:`window_bound`'s ``out`` (this run's multipliers, to keep).
     """
     k = cost.shape[0]
     off = cost + np.diag(np.full(k, np.inf))
@@ -281,7 +318,7 @@ def patrol_bound(cost: FloatArray, weights: FloatArray, min_return: FloatArray, 
     base = float(np.max(weights * round_trip.max(axis=1)))
     m = np.minimum(off.min(axis=1), min_return)
     base = max(base, float(weights @ m), triple_bound(cost, weights),
-               window_bound(cost, weights, min_return) if windows else 0.0,
+               window_bound(cost, weights, min_return, start=window_start, out=window_out) if windows else 0.0,
                interval_bound(cost, weights, tour_lower) if windows else 0.0)
     t0 = max(tour_lower, float(m.sum()))
     lo, hi = base, max(base, float(weights.max()) * max(tour_upper, t0))

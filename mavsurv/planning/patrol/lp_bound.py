@@ -79,6 +79,8 @@ not only the planners' visit sequences.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -101,22 +103,76 @@ def plan_rounds(k: int) -> int:
     return PLAN_ROUNDS if k <= 50 else 4
 
 
+MEMORY_SETS_PER_TARGET = 3
+"""A plan keeps at most this many cut sets per target for a re-plan (:attr:`RateLP.sets`): every set, as
+chains of re-plans would grow the LP, or only the binding ones, which left a re-plan after a weight change
+0.2 % below the cold bound (seed 0 of ``benchmarks/bench_warm_start.py``; all sets: above it)."""
+
+
 #: What a plan's patrol bound is made of (a cold plan and a warm re-plan alike).
 PLAN_BOUND_SOURCE = "patrol bound over every loop: round trips, triples, windows, intervals, pass counts, pass-rate LP"
 
 
+@dataclass(frozen=True, slots=True)
+class BoundMemory:
+    """What a plan's patrol bound computed that a re-plan can start from (by target index).
+
+    Attributes:
+        cut_sets: the pass-rate LP's cut sets (:attr:`RateLP.sets`).
+        windows: the window bound's 1-tree multipliers per weight level (:func:`.bounds.window_bound`'s
+            ``out``: ``K + 1`` numbers each, the dummy node's first).
+
+    ``lp_solves`` is how many LPs HiGHS solved for the bound (a figure of the work, not reused).
+    Either only speeds the bound up: any set gives valid cut rows and any multipliers a valid 1-tree
+    bound, so a re-plan's bound from an old plan's memory is a bound of the new map.
+    """
+
+    cut_sets: tuple[frozenset[int], ...] = ()
+    windows: dict[float, FloatArray] = field(default_factory=dict)
+    lp_solves: int = 0
+
+
 def plan_bounds(cost: FloatArray, weights: FloatArray, ret: FloatArray, tour_low: float,
-                tour_len: float) -> tuple[float, float]:
+                tour_len: float, memory: BoundMemory | None = None) -> tuple[float, float, BoundMemory]:
     """A plan's two patrol bounds: (combinatorial :func:`.bounds.patrol_bound`, the pass-rate LP on top of it).
 
     The plan reports the larger (:data:`PLAN_BOUND_SOURCE`); the learner's model keeps the first.
+    ``memory``: start from an old plan's (a warm re-plan); the third value is this plan's, to keep.
     """
-    floor = patrol_bound(cost, weights, ret, tour_low, tour_len)
-    return floor, rate_lp_bound(cost, weights, ret, floor=floor, rounds=plan_rounds(cost.shape[0]))
+    windows: dict[float, FloatArray] = {}
+    floor = patrol_bound(cost, weights, ret, tour_low, tour_len, window_start=None if memory is None else
+                         memory.windows, window_out=windows)
+    lp = rate_lp(cost, weights, ret, floor=floor, rounds=plan_rounds(cost.shape[0]),
+                 seed_sets=() if memory is None else memory.cut_sets)
+    return floor, lp.bound, BoundMemory(cut_sets=lp.sets, windows=windows, lp_solves=lp.solves)
 
 
 def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, self_legs: bool = False,
                   floor: float = 0.0, rounds: int = 30, time_limit_s: float | None = None) -> float:
+    """``LP*`` of the module text (a lower bound on the worst weighted lag of every loop); see :func:`rate_lp`."""
+    return rate_lp(cost, weights, ret, self_legs=self_legs, floor=floor, rounds=rounds, time_limit_s=time_limit_s).bound
+
+
+@dataclass(frozen=True, slots=True)
+class RateLP:
+    """A solved pass-rate LP.
+
+    Attributes:
+        bound: ``LP*`` rounded down (a lower bound on every loop's worst weighted lag).
+        sets: the target sets (indices) of its cut rows, those binding at its last solve (or added after
+            it) first, at most :data:`MEMORY_SETS_PER_TARGET` per target: any set's rows are valid on any
+            map, so a re-plan starts from them (``seed_sets``) and needs fewer rounds.
+        solves: how many LPs HiGHS solved.
+    """
+
+    bound: float
+    sets: tuple[frozenset[int], ...]
+    solves: int
+
+
+def rate_lp(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, self_legs: bool = False,
+            floor: float = 0.0, rounds: int = 30, time_limit_s: float | None = None,
+            seed_sets: Sequence[frozenset[int]] = ()) -> RateLP:
     """``LP*`` of the module text (a lower bound on the worst weighted lag of every loop).
 
     Args:
@@ -128,10 +184,13 @@ def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, sel
             the shuttle terms of item 4 and the cuts with time of item 5.
         rounds: most cut-separation rounds (fewer cuts: a lower, still valid, bound).
         time_limit_s: stop adding cuts after this long (still valid; None: only ``rounds``).
+        seed_sets: target sets whose rows (items 3 and 5) are in the LP from its first solve, violated or
+            not (a warm re-plan: the old plan's :attr:`RateLP.sets`); sets that are empty or hold every
+            target are skipped.
     """
     k = cost.shape[0]
     if k < 2:
-        return 0.0
+        return RateLP(bound=0.0, sets=(), solves=0)
     legs = [(a, b) for a in range(k) for b in range(k) if a != b or self_legs]
     src = np.array([a for a, _ in legs])
     dst = np.array([b for _, b in legs])
@@ -154,25 +213,42 @@ def rate_lp_bound(cost: FloatArray, weights: FloatArray, ret: FloatArray, *, sel
     width = len(c)
     cuts: list[csr_matrix] = []
     rhs: list[float] = []
+    row_sets: list[frozenset[int]] = []
+    kept: dict[frozenset[int], None] = {}  # the memory: sets with a binding row at the last solve, or added after
+
+    def add(rows: list[tuple[npt.NDArray[np.intp], FloatArray, float, frozenset[int]]]) -> None:
+        for q, coef, bound, s in rows:
+            cuts.append(csr_matrix((-coef, (np.zeros(len(q), dtype=np.int64), q)), shape=(1, width)))
+            rhs.append(bound)
+            row_sets.append(s)
+            kept[s] = None
+
+    seeds = [s for s in dict.fromkeys(seed_sets) if 0 < len(s) < k and all(0 <= i < k for i in s)]
+    add(_rows(seeds, src, dst, c[:m], weights, floor if not self_legs else 0.0))
     deadline = None if time_limit_s is None else time.perf_counter() + time_limit_s
     best = 0.0
+    solves = 0
     for _ in range(rounds):
         a_ub = vstack([deg, *extra, *cuts]).tocsr()  # degrees, shuttles, cuts (3., 5.)
         b_ub = np.concatenate([-weights, np.zeros(m * len(extra)), -np.asarray(rhs, dtype=np.float64)])
         res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.zeros(k), bounds=(0, None), method="highs")
+        solves += 1
         if res.status != 0:
             break
         best = float(res.fun) * (1.0 - _SAFETY)
+        duals = np.asarray(res.ineqlin.marginals)[len(weights) + m * len(extra):]
+        kept = {row_sets[r]: None for r in np.nonzero(np.abs(duals) > 1e-12)[0]}
         y = np.zeros((k, k))
         y[src, dst] = np.asarray(res.x)[:m]
         leg_y = np.asarray(res.x)[:m]
-        new = _violated_rows(_cut_sets(y), leg_y, src, dst, c[:m], weights, floor if not self_legs else 0.0)
+        new = [(q, coef, bound, s) for q, coef, bound, s in
+               _rows(_cut_sets(y), src, dst, c[:m], weights, floor if not self_legs else 0.0)
+               if float(coef @ leg_y[q]) < bound * (1 - 1e-6)]  # only the rows the solution violates
         if not new or (deadline is not None and time.perf_counter() > deadline):
             break
-        for q, coef, bound in new:
-            cuts.append(csr_matrix((-coef, (np.zeros(len(q), dtype=np.int64), q)), shape=(1, width)))
-            rhs.append(bound)
-    return best
+        add(new)
+    pool = [*kept, *(s for s in dict.fromkeys(row_sets) if s not in kept)]  # the binding ones first
+    return RateLP(bound=best, sets=tuple(pool[:MEMORY_SETS_PER_TARGET * k]), solves=solves)
 
 
 def _h(weights: FloatArray, inside: npt.NDArray[np.bool_]) -> float:
@@ -181,25 +257,21 @@ def _h(weights: FloatArray, inside: npt.NDArray[np.bool_]) -> float:
     return wu * wv / (wu + wv)
 
 
-def _violated_rows(sets: list[frozenset[int]], y: FloatArray, src: npt.NDArray[np.intp], dst: npt.NDArray[np.intp],
-                   c: FloatArray, weights: FloatArray, floor: float,
-                   ) -> list[tuple[npt.NDArray[np.intp], FloatArray, float]]:
-    """The rows ``Σ coef · y[q] ≥ bound`` of items 3 and 5 over ``sets`` that the legs ``y`` violate."""
+def _rows(sets: Sequence[frozenset[int]], src: npt.NDArray[np.intp], dst: npt.NDArray[np.intp], c: FloatArray,
+          weights: FloatArray, floor: float) -> list[tuple[npt.NDArray[np.intp], FloatArray, float, frozenset[int]]]:
+    """The rows ``Σ coef · y[q] ≥ bound`` of items 3 and 5 over ``sets``, each with its set."""
     k = len(weights)
-    out: list[tuple[npt.NDArray[np.intp], FloatArray, float]] = []
+    out: list[tuple[npt.NDArray[np.intp], FloatArray, float, frozenset[int]]] = []
     for s in sets:
         inside = np.zeros(k, dtype=bool)
         inside[list(s)] = True
         cross = np.nonzero(inside[src] & ~inside[dst])[0]
-        rows = [(cross, np.ones(len(cross)), _h(weights, inside))]
+        out.append((cross, np.ones(len(cross)), _h(weights, inside), s))
         if floor > 0:  # item 5, for S and for its complement
             for part in (inside, ~inside):
                 heavy = float(weights[part].max())
                 internal = np.nonzero(part[src] & part[dst])[0]
-                rows.append((np.r_[cross, internal], np.r_[np.ones(len(cross)), heavy * c[internal] / floor], heavy))
-        for q, coef, bound in rows:
-            if float(coef @ y[q]) < bound * (1 - 1e-6):
-                out.append((q, coef, bound))
+                out.append((np.r_[cross, internal], np.r_[np.ones(len(cross)), heavy * c[internal] / floor], heavy, s))
     return out
 
 

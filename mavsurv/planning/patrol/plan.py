@@ -29,13 +29,7 @@ from mavsurv.planning.patrol.bounds import check_bound, one_tree_bound
 from mavsurv.planning.patrol.graph import MoveGraph
 from mavsurv.planning.patrol.heldkarp import held_karp
 from mavsurv.planning.patrol.learner import TourLearnerParams, learn_tour
-from mavsurv.planning.patrol.loop import (
-    LoopEvaluation,
-    evaluate_loop,
-    rotate_for_legs,
-    sequence_cells,
-    sequence_length,
-)
+from mavsurv.planning.patrol.loop import LoopEvaluation, evaluate_loop, rotate_for_legs, sequence_cells, sequence_length
 from mavsurv.planning.patrol.lp_bound import PLAN_BOUND_SOURCE, plan_bounds
 from mavsurv.planning.route import Route
 from mavsurv.survey.grid import Cell
@@ -78,6 +72,7 @@ class LoopPlan:
         leg_costs: the move graph's terminal distances the loop was planned on (targets, start,
             end; metres, holds included for a patrol), kept for a re-plan.
         pass_memory: what the pass-count learner learned (None: it did not run), kept for a re-plan.
+        bound_memory: a patrol bound's cut sets and multipliers (:class:`.lp_bound.BoundMemory`), likewise.
     """
 
     route: Route
@@ -97,6 +92,7 @@ class LoopPlan:
     multipliers: tuple[float, ...] | None = field(default=None, compare=False, repr=False)
     leg_costs: npt.NDArray[np.float64] | None = field(default=None, compare=False, repr=False)
     pass_memory: Any = field(default=None, compare=False, repr=False)
+    bound_memory: Any = field(default=None, compare=False, repr=False)
 
     @property
     def gap(self) -> float:
@@ -220,7 +216,7 @@ def plan_loop(
             loop, ev, value = alt_loop, alt_ev, alt_ev.worst_weighted_lag_s
     route = _route(dist_graph, loop, method, seed)
     stats = {**out.stats, "plan_time_s": round(time.perf_counter() - t0, 4)}
-    multipliers, memory = stats.pop(MULTIPLIERS_KEY, None), stats.pop(PASS_MEMORY_KEY, None)
+    multipliers, memory, bounds = (stats.pop(x, None) for x in (MULTIPLIERS_KEY, PASS_MEMORY_KEY, BOUND_MEMORY_KEY))
     lower = check_bound(out.lower_bound, value, out.bound_source)
     words = out.optimality
     if goal == "patrol" and lower >= value * (1 - 1e-9):  # the bound over every loop is met
@@ -228,7 +224,7 @@ def plan_loop(
     return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method=method, solver=out.solver,
                     value=value, lower_bound=lower, bound_source=out.bound_source, optimality=words,
                     speed_m_s=speed_m_s, hold_s=hold_s, stats=stats, visits=tuple(seq), multipliers=multipliers,
-                    leg_costs=legs, pass_memory=memory)
+                    leg_costs=legs, pass_memory=memory, bound_memory=bounds)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -246,8 +242,8 @@ class _Planned:
 
 
 _ONE_TREE = "1-tree (Held-Karp Lagrangian)"
-MULTIPLIERS_KEY, PASS_MEMORY_KEY = "_multipliers", "_pass_memory"
-"""Keys of the 1-tree multipliers and the pass learner's memory in a planner's stats (moved to the LoopPlan)."""
+MULTIPLIERS_KEY, PASS_MEMORY_KEY, BOUND_MEMORY_KEY = "_multipliers", "_pass_memory", "_bound_memory"
+"""Keys of what a planner's stats keep for a re-plan (moved to the LoopPlan): multipliers, pass and bound memory."""
 _HK_SRC = "held-karp (exact)"
 
 
@@ -356,12 +352,13 @@ def _patrol(cost: npt.NDArray[np.float64], weights: npt.NDArray[np.float64], ret
         tour, tour_low, tour_name = base.seq, base.lower_bound, base.solver
         pi = base.stats.get(MULTIPLIERS_KEY)
     tour_len = sequence_length(tour, cost)
-    floor, lp = plan_bounds(cost, weights, ret, tour_low, tour_len)
+    floor, lp, stats_bounds = plan_bounds(cost, weights, ret, tour_low, tour_len)
     src = PLAN_BOUND_SOURCE
     model = model_for(cost, weights, ret, floor, 2 * k)
     tour_value = objective(tour, model)
     stats: dict[str, Any] = {"tour_value_s": round(tour_value, 6), "tour_solver": tour_name,
-                             "max_passes": model.max_passes, "combinatorial_bound_s": floor, "rate_lp_bound_s": lp}
+                             "max_passes": model.max_passes, "combinatorial_bound_s": floor, "rate_lp_bound_s": lp,
+                             "lp_solves": stats_bounds.lp_solves, BOUND_MEMORY_KEY: stats_bounds}
     floor = max(floor, lp)
     if pi is not None:
         stats[MULTIPLIERS_KEY] = pi

@@ -50,6 +50,7 @@ from mavsurv.planning.patrol.multipliers import WARM_PATIENCE, WARM_SETTLE_RTOL,
 from mavsurv.planning.patrol.plan import (
     _HK_SRC,
     _ONE_TREE,
+    BOUND_MEMORY_KEY,
     DEFAULT_EXACT_PATROL_S,
     HELD_KARP_TARGETS,
     MULTIPLIERS_KEY,
@@ -106,7 +107,7 @@ def replan_loop(survey_map: SurveyMap, warm: WarmStart, *, objective: str | None
     route = _route(dist_graph, loop, "improved", seed)
     stats = {**out.stats, "dijkstra_sources": sources + dijkstra_sources + 2,
              "plan_time_s": round(time.perf_counter() - t0, 4)}
-    multipliers, memory = stats.pop(MULTIPLIERS_KEY, None), stats.pop(PASS_MEMORY_KEY, None)
+    multipliers, memory, bounds = (stats.pop(x, None) for x in (MULTIPLIERS_KEY, PASS_MEMORY_KEY, BOUND_MEMORY_KEY))
     lower = check_bound(out.lower_bound, value, out.bound_source)
     words = out.optimality
     if goal == "patrol" and lower >= value * (1 - 1e-9):
@@ -114,7 +115,7 @@ def replan_loop(survey_map: SurveyMap, warm: WarmStart, *, objective: str | None
     return LoopPlan(route=route, loop=loop, evaluation=ev, objective=goal, method="improved", solver=out.solver,
                     value=value, lower_bound=lower, bound_source=out.bound_source, optimality=words,
                     speed_m_s=speed_m_s, hold_s=hold_s, stats=stats, visits=tuple(seq), multipliers=multipliers,
-                    leg_costs=tdist, pass_memory=memory)
+                    leg_costs=tdist, pass_memory=memory, bound_memory=bounds)
 
 
 def _distances(graph: MoveGraph, warm: WarmStart) -> tuple[FloatArray, int]:
@@ -196,11 +197,15 @@ def _patrol(cost: FloatArray, weights: FloatArray, ret: FloatArray, warm: WarmSt
     tour, tour_low, _, stats = _repaired_tour(cost, warm, smap, "s")
     tour_len = sequence_length(tour, cost)
     stats.pop("_hk_order", None)
-    floor, lp = plan_bounds(cost, weights, ret, tour_low, tour_len)
+    old_bound = warm.bound_memory_for(smap)
+    floor, lp, stats[BOUND_MEMORY_KEY] = plan_bounds(cost, weights, ret, tour_low, tour_len, old_bound)
+    stats.update(lp_solves=stats[BOUND_MEMORY_KEY].lp_solves,
+                 lp_seed_sets=0 if old_bound is None else len(old_bound.cut_sets))
     model = model_for(cost, weights, ret, floor, 2 * k)
+    stats.update(tour_value_s=round(value_of(tour, model), 6), max_passes=model.max_passes,
+                 combinatorial_bound_s=floor, rate_lp_bound_s=lp)
     floor, src = max(floor, lp), PLAN_BOUND_SOURCE  # as in a cold plan
     old = repaired_sequence(warm, smap, cost, once=False).seq
-    stats.update(tour_value_s=round(value_of(tour, model), 6), max_passes=model.max_passes)
     if k > TREE_TARGETS and warm.pass_record is not None:  # the pass learner, seeded: no insertion runs here
         from mavsurv.planning.patrol.pass_seed import seeded_passes
 

@@ -39,6 +39,7 @@ from mavsurv.survey.grid import Cell
 from mavsurv.survey.survey_map import SurveyMap
 
 if TYPE_CHECKING:
+    from mavsurv.planning.patrol.lp_bound import BoundMemory
     from mavsurv.planning.patrol.plan import LoopPlan
 
 FloatArray = npt.NDArray[np.float64]
@@ -65,6 +66,8 @@ class WarmStart:
         pass_record: what the old plan's pass-count learner learned (:func:`.pass_seed.read_record`),
             None when the file has none; ``pass_note`` then says why, for the line that the re-plan
             learns its passes cold.
+        bound_memory: the old patrol bound's cut sets and window multipliers by target name
+            (:func:`bound_record`; None: none saved).
     """
 
     path: str
@@ -79,6 +82,7 @@ class WarmStart:
     leg_hold_m: float = 0.0
     pass_record: dict[str, Any] | None = field(default=None, repr=False)
     pass_note: str = "it has no pass-learner record (the old plan ran none, or an older mavsurv wrote it)"
+    bound_memory: dict[str, Any] | None = field(default=None, repr=False)
 
     def old_rows(self, survey_map: SurveyMap) -> list[int]:
         """Per terminal of ``survey_map`` (targets, start, end), its row in :attr:`leg_costs` (-1: none).
@@ -114,6 +118,29 @@ class WarmStart:
         if not any(v in names for v in self.visits):
             return "none of its targets is on the new map"
         return ""
+
+    def bound_memory_for(self, survey_map: SurveyMap) -> BoundMemory | None:
+        """The old patrol bound's memory on ``survey_map``'s targets (by name; None when none was saved).
+
+        A cut set keeps the targets still on the map (a moved one too; an added one is in none); a
+        window level keeps its weight's multipliers, an added target's at 0.  Any of this only starts
+        the bound elsewhere: every cut set and every multiplier gives a valid bound.
+        """
+        from mavsurv.planning.patrol.lp_bound import BoundMemory
+
+        if self.bound_memory is None:
+            return None
+        idx = {t.name: i for i, t in enumerate(survey_map.targets)}
+        sets = tuple(frozenset(idx[n] for n in names if n in idx) for names in self.bound_memory["cut_sets"])
+        windows = {}
+        for lev in self.bound_memory["windows"]:
+            pi = np.zeros(len(idx) + 1)
+            pi[0] = lev["dummy"]
+            for name, x in lev["multipliers"].items():
+                if name in idx:
+                    pi[1 + idx[name]] = x
+            windows[float(lev["weight"])] = pi
+        return BoundMemory(cut_sets=sets, windows=windows)
 
     def multipliers_for(self, survey_map: SurveyMap, unit: str) -> FloatArray | None:
         """Start multipliers for ``survey_map``'s targets, None when none were saved in ``unit``.
@@ -168,11 +195,13 @@ def warm_from_text(text: str, path: str) -> WarmStart:
         legs = _split_legs(route.survey_map, loop, visits)
         costs, hold_m = _leg_costs(rec, route.survey_map.n_targets + 2) if isinstance(rec, dict) else (None, 0.0)
         passes = _pass_record(rec, route.survey_map)
+        bounds = _bound_record(rec.get("bound_memory") if isinstance(rec, dict) else None)
     except (TypeError, ValueError, KeyError) as exc:
         return WarmStart(path=path, problem=f"its warm-start record is damaged ({exc})", old_map=route.survey_map,
                          objective=objective)
     return WarmStart(path=path, old_map=route.survey_map, objective=objective, visits=visits, multipliers=mult,
-                     multipliers_unit=unit, legs=legs, leg_costs=costs, leg_hold_m=hold_m, **passes)
+                     multipliers_unit=unit, legs=legs, leg_costs=costs, leg_hold_m=hold_m, bound_memory=bounds,
+                     **passes)
 
 
 def _pass_record(rec: Any, smap: SurveyMap) -> dict[str, Any]:
@@ -186,6 +215,31 @@ def _pass_record(rec: Any, smap: SurveyMap) -> dict[str, Any]:
     if got is not None and set(got["passes"]) != {t.name for t in smap.targets}:
         raise ValueError("the pass-learner record's targets are not the old map's")
     return {"pass_record": got, "pass_note": note}
+
+
+def _bound_record(raw: Any) -> dict[str, Any] | None:
+    """A ``bound_memory`` record checked (ValueError: damaged; None: there is none)."""
+    if raw is None:
+        return None
+    sets, windows = raw["cut_sets"], raw["windows"]
+    if not isinstance(sets, list) or not all(isinstance(s, list) and all(isinstance(n, str) for n in s) for s in sets):
+        raise ValueError("'cut_sets' is not a list of lists of target names")
+    if not isinstance(windows, list) or not all(isinstance(lev, dict) and isinstance(lev.get("multipliers"), dict)
+                                                 for lev in windows):
+        raise ValueError("'windows' is not a list of window levels")
+    for lev in windows:
+        nums = [lev["weight"], lev["dummy"], *lev["multipliers"].values()]
+        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in nums):
+            raise ValueError("a window level of 'bound_memory' is not numbers")
+    return {"cut_sets": sets, "windows": windows}
+
+
+def bound_record(memory: BoundMemory, names: Sequence[str]) -> dict[str, Any]:
+    """A plan's :class:`.lp_bound.BoundMemory` as JSON, by target name (read by :meth:`WarmStart.bound_memory_for`)."""
+    return {"cut_sets": [sorted(names[i] for i in s) for s in memory.cut_sets],
+            "windows": [{"weight": theta, "dummy": float(pi[0]),
+                         "multipliers": {n: float(pi[1 + i]) for i, n in enumerate(names) if pi[1 + i] != 0.0}}
+                        for theta, pi in sorted(memory.windows.items())]}
 
 
 def _leg_costs(rec: dict[str, Any], n: int) -> tuple[FloatArray | None, float]:
@@ -250,6 +304,8 @@ def warm_record(lp: LoopPlan) -> dict[str, Any]:
     if lp.leg_costs is not None:
         rec["leg_hold_m"] = 0.0 if lp.objective == "tour" else lp.hold_s * lp.speed_m_s
         rec["leg_costs"] = [[float(x) for x in row] for row in lp.leg_costs]
+    if lp.bound_memory is not None:
+        rec["bound_memory"] = bound_record(lp.bound_memory, names)
     if lp.pass_memory is not None:
         from mavsurv.planning.patrol.pass_seed import RECORD_KEY as PASS_KEY
         from mavsurv.planning.patrol.pass_seed import memory_record
