@@ -12,7 +12,8 @@ the same process.  Reported per change: wall-time ratio cold / warm (whole
 cold (1.0000 = equal), bound ratio warm / cold, and the work of each: 1-tree steps
 (minimum spanning trees; the cold plan's steps replayed on the same legs),
 Dijkstra sources and, for a patrol, the pass-count learner's trials (a warm
-re-plan seeds it from the old plan's record, ``mavsurv/planning/patrol/pass_seed.py``).
+re-plan seeds it from the old plan's record, ``mavsurv/planning/patrol/pass_seed.py``) and the
+pass-rate LP's solves (a warm re-plan starts it from the old plan's cut sets).
 
     python3 benchmarks/bench_warm_start.py              # 5 seeds (~2 min on 2 busy cores)
     python3 benchmarks/bench_warm_start.py --seeds 2 --targets 20
@@ -68,15 +69,16 @@ def run(seeds: int, k: int, n: int) -> list[dict[str, Any]]:
                              "steps_cold": _cold_bound_steps(cold), "steps_warm": hot.stats.get("bound_steps", 0),
                              "dijkstra_cold": sources_cold, "dijkstra_warm": hot.stats["dijkstra_sources"],
                              "trials_cold": cold.stats.get("pass_trials", 0),
-                             "trials_warm": hot.stats.get("pass_trials", 0)})
+                             "trials_warm": hot.stats.get("pass_trials", 0),
+                             "lp_cold": cold.stats.get("lp_solves", 0), "lp_warm": hot.stats.get("lp_solves", 0)})
     return rows
 
 
 def table(rows: list[dict[str, Any]]) -> list[str]:
     out = ["| objective | change | cold / warm time (median, min) | warm / cold value (worst) | warm / cold bound "
            "(worst) | 1-tree steps cold → warm (median) | Dijkstra sources cold → warm (median) | learner trials cold → "
-           "warm (median) | solvers |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "warm (median) | LP solves cold → warm (median) | solvers |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(r["objective"], r["change"]) for r in rows}, key=lambda x: (x[0] != "tour", x[1]))
     for obj, kind in keys:
         rs = [r for r in rows if r["objective"] == obj and r["change"] == kind]
@@ -89,7 +91,9 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
                    f"{statistics.median(r['dijkstra_cold'] for r in rs):.0f} → "
                    f"{statistics.median(r['dijkstra_warm'] for r in rs):.0f} | "
                    f"{statistics.median(r['trials_cold'] for r in rs):.0f} → "
-                   f"{statistics.median(r['trials_warm'] for r in rs):.0f} | {', '.join(solvers)} |")
+                   f"{statistics.median(r['trials_warm'] for r in rs):.0f} | "
+                   f"{statistics.median(r['lp_cold'] for r in rs):.0f} → "
+                   f"{statistics.median(r['lp_warm'] for r in rs):.0f} | {', '.join(solvers)} |")
     for r in rows:  # every re-plan, for the record of which change missed what
         out.append(f"    {r['objective']} seed {r['seed']} {r['change']}: {r['cold_s'] / r['warm_s']:.1f}×, "
                    f"value {r['value']:.4f}, {r['solver']}")
