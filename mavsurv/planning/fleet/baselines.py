@@ -81,8 +81,14 @@ def split_partition(costs: FleetCosts, n: int, value: Callable[[Partition], floa
     return best
 
 
-ORTOOLS_SOLUTIONS_PER_TARGET = 10
-"""Without a time limit OR-Tools stops after this many solutions per target (the same routes on any machine)."""
+ORTOOLS_SOLUTIONS_PER_TARGET = 50
+"""Without a time limit OR-Tools stops after this many solutions per target (the same routes on any machine).
+
+Measured on the 40-target, 3-drone maps of ``benchmarks/bench_fleet.py`` (load about 1, seeds 1-3): with 10 per
+target the default plan came to 1.000, 1.027 and 1.006 × OR-Tools given 60 s in 7-15 s; with 50 to 1.000, 1.014
+and 1.000 in 27-28 s.  More solutions are not better by themselves (seed 2: 870.4 s with 10, 882.5 s with 25,
+846.3 s with 50, 819.0 s with 100 in 58 s): OR-Tools minimises the longest route plus the arc costs, not the
+fleet's worst lag with relief, so the plan keeps whichever candidate is best by its own value."""
 PYVRP_ITERATIONS = 2000
 """Without a time limit each PyVRP solve stops after this many iterations."""
 SAFETY_CAP_S = 120.0
